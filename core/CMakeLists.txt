@@ -1,0 +1,10 @@
+file(GLOB WS_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+if(WS_CORE_SOURCES)
+  add_library(wheelsight_core STATIC ${WS_CORE_SOURCES})
+  set(WS_CORE_SCOPE PUBLIC)
+else()  # a module whose sources have not landed yet
+  add_library(wheelsight_core INTERFACE)
+  set(WS_CORE_SCOPE INTERFACE)
+endif()
+target_include_directories(wheelsight_core ${WS_CORE_SCOPE} ${PROJECT_SOURCE_DIR})
+target_link_libraries(wheelsight_core ${WS_CORE_SCOPE} opencv_core opencv_imgproc opencv_imgcodecs Eigen3::Eigen nlohmann_json::nlohmann_json TBB::tbb Threads::Threads)

@@ -1,0 +1,109 @@
+// The sequence folder (see docs/sequence-format.md): TUM RGB-D compatible at
+// its core, plus sequence.json, raw sensor streams and exact ground truth.
+//
+// Writing is ordered so an interrupted run never leaves a folder whose
+// sequence.json claims more than is there: any old sequence.json is removed
+// first, frames are written, and sequence.json is written last (via a
+// temporary file and rename) by Finish().
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/frame.h"
+#include "core/pose.h"
+
+namespace wheelsight::core {
+
+inline constexpr double kTumDepthScale = 5000.0;   // depth PNG units per metre
+inline constexpr int kKinectNoReading = 2047;      // raw 11-bit "no reading"
+inline constexpr const char* kSequenceFormat = "wheelsight-sequence/1";
+
+// "%.6f", the TUM timestamp spelling, used for file names too.
+std::string FormatTimestamp(double timestamp_s);
+
+struct StreamInfo {
+  std::string name;           // "depth", "rgb", "raw", "ir", "left", "right", "disparity", "depth_registered"
+  PinholeCamera camera;
+  Rigid3d rig_from_stream = Rigid3d::Identity();  // the stream's camera pose on the rig
+};
+
+struct SequenceManifest {
+  std::string format = kSequenceFormat;
+  std::string program_version;
+  std::string sensor;                      // "ideal", "kinect_v1", "bumblebee2", "tum"
+  nlohmann::json sensor_parameters = nlohmann::json::object();
+  std::vector<StreamInfo> streams;
+  std::string scene_path;                  // as given
+  std::string scene_sha256;
+  nlohmann::json trajectory;               // the trajectory file's content (or null)
+  uint64_t seed = 0;
+  double fps = 30.0;
+  double depth_scale = kTumDepthScale;
+  double disparity_scale = 16.0;           // disparity PNG units per pixel
+  bool has_ground_truth = false;
+  int frame_count = 0;                     // written by Finish()
+  nlohmann::json extra = nlohmann::json::object();  // anything a stage adds
+
+  const StreamInfo* FindStream(const std::string& name) const;
+};
+
+void to_json(nlohmann::json& j, const SequenceManifest& manifest);
+void from_json(const nlohmann::json& j, SequenceManifest& manifest);
+
+class SequenceWriter {
+ public:
+  // Creates `dir` (and parents) and removes a stale sequence.json in it.
+  SequenceWriter(std::string dir, SequenceManifest manifest);
+  // Writes the frame's non-empty images into their stream folders and
+  // appends to the TUM lists. Frames must come in time order.
+  void WriteFrame(const Frame& frame);
+  // Records the true world_from_cam pose of the depth camera for groundtruth.txt.
+  void WriteGroundTruthPose(double timestamp_s, const Rigid3d& world_from_cam);
+  // Folder gt/<ts>/ for the frame (created); the simulator writes truth there.
+  std::string GroundTruthDir(double timestamp_s) const;
+  // Writes the lists and, last, sequence.json. Nothing claims completeness before.
+  void Finish();
+  const std::string& dir() const { return dir_; }
+
+ private:
+  std::string dir_;
+  SequenceManifest manifest_;
+  std::vector<double> timestamps_;
+  std::vector<std::string> rgb_lines_, depth_lines_, pose_lines_, accel_lines_;
+  bool finished_ = false;
+};
+
+class SequenceReader {
+ public:
+  // Opens a wheelsight sequence (sequence.json) or a plain TUM RGB-D folder
+  // (rgb.txt and depth.txt; `tum_intrinsics` used then, default TUM's).
+  // Throws InputError naming the file and field on anything malformed.
+  explicit SequenceReader(std::string dir,
+                          std::optional<PinholeCamera> tum_intrinsics = std::nullopt);
+
+  const SequenceManifest& manifest() const { return manifest_; }
+  int size() const { return static_cast<int>(timestamps_.size()); }
+  double Timestamp(int index) const { return timestamps_.at(index); }
+  bool IsTum() const { return is_tum_; }
+
+  // Reads frame `index`; throws InputError naming the missing/corrupt file.
+  Frame ReadFrame(int index) const;
+
+  // Ground truth (empty when the sequence has none).
+  std::optional<Rigid3d> GroundTruthPose(int index) const;
+  std::string GroundTruthDir(int index) const;   // "" when absent
+  const std::string& dir() const { return dir_; }
+
+ private:
+  std::string dir_;
+  SequenceManifest manifest_;
+  bool is_tum_ = false;
+  std::vector<double> timestamps_;
+  std::vector<std::string> rgb_paths_, depth_paths_;  // relative, TUM folders
+  std::vector<std::optional<Rigid3d>> poses_;
+};
+
+}  // namespace wheelsight::core

@@ -1,0 +1,40 @@
+#include "sensors/sensor.h"
+
+#include <map>
+
+#include "core/check.h"
+
+namespace wheelsight::sensors {
+// Factories of the built-in sensors, defined in their own files. Listed here
+// explicitly: static self-registration is dropped by the linker from a
+// static library. Add one line per new sensor.
+std::unique_ptr<Sensor> MakeIdealSensor(const nlohmann::json& options);
+
+namespace {
+std::map<std::string, SensorFactory>& Registry() {
+  static std::map<std::string, SensorFactory> registry = {
+      {"ideal", &MakeIdealSensor},
+  };
+  return registry;
+}
+}  // namespace
+
+void RegisterSensor(const std::string& name, SensorFactory factory) { Registry()[name] = factory; }
+
+std::vector<std::string> SensorNames() {
+  std::vector<std::string> names;
+  for (const auto& [name, factory] : Registry()) names.push_back(name);
+  return names;
+}
+
+std::unique_ptr<Sensor> MakeSensor(const std::string& name, const nlohmann::json& options) {
+  auto it = Registry().find(name);
+  if (it == Registry().end()) {
+    std::string known;
+    for (const auto& n : SensorNames()) known += (known.empty() ? "" : ", ") + n;
+    core::ThrowInputError("--sensor", "unknown sensor '" + name + "' (known: " + known + ")");
+  }
+  return it->second(options);
+}
+
+}  // namespace wheelsight::sensors

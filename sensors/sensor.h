@@ -1,0 +1,60 @@
+// The sensor interface: a model turns the ray-caster's exact view into what a
+// real device would deliver, as a core::Frame. Ideal rendering and noise are
+// separate steps; zero noise reproduces the ideal output exactly.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/frame.h"
+#include "core/sequence.h"
+#include "sim/raycaster.h"
+
+namespace wheelsight::sensors {
+
+// What a sensor needs to capture one frame.
+struct CaptureContext {
+  const sim::RayCaster* caster = nullptr;
+  core::Rigid3d world_from_rig = core::Rigid3d::Identity();  // rig = the depth camera (OpenCV axes)
+  Eigen::Vector3d velocity_in_world = Eigen::Vector3d::Zero();   // m/s (motion blur)
+  Eigen::Vector3d angular_velocity_in_world = Eigen::Vector3d::Zero();  // rad/s
+  double timestamp_s = 0.0;
+  int64_t frame_index = 0;
+  uint64_t seed = 0;          // run seed; per-frame streams derive from (seed, frame_index)
+  Eigen::Vector3d gravity_in_world = Eigen::Vector3d(0, -1, 0);
+};
+
+class Sensor {
+ public:
+  virtual ~Sensor() = default;
+  virtual std::string Name() const = 0;
+  // The camera whose grid depth and the ground truth live on (rig frame).
+  virtual core::PinholeCamera DepthCamera() const = 0;
+  // Working range for the truth's "within range" rule.
+  virtual double RangeMinM() const = 0;
+  virtual double RangeMaxM() const = 0;
+  // Streams with their cameras and rig poses, for sequence.json.
+  virtual std::vector<core::StreamInfo> Streams() const = 0;
+  // Every parameter (for sequence.json and studies).
+  virtual nlohmann::json Parameters() const = 0;
+  // Disparity PNG units per pixel (stereo); ignored otherwise.
+  virtual double DisparityScale() const { return 16.0; }
+  // Captures one frame. Deterministic in (context.seed, context.frame_index),
+  // whatever the thread count.
+  virtual core::Frame Capture(const CaptureContext& context) const = 0;
+};
+
+// Makes a sensor by name ("ideal", "kinect_v1", "bumblebee2") from options
+// given as JSON (parameter name -> value; "mode": "physical"|"analytic").
+// Unknown names or keys throw core::InputError naming them.
+std::unique_ptr<Sensor> MakeSensor(const std::string& name, const nlohmann::json& options);
+std::vector<std::string> SensorNames();
+
+// Registry used by MakeSensor; each sensor's .cc registers its factory.
+using SensorFactory = std::unique_ptr<Sensor> (*)(const nlohmann::json& options);
+void RegisterSensor(const std::string& name, SensorFactory factory);
+
+}  // namespace wheelsight::sensors

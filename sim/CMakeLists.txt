@@ -1,0 +1,10 @@
+file(GLOB WS_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+if(WS_SIM_SOURCES)
+  add_library(wheelsight_sim STATIC ${WS_SIM_SOURCES})
+  set(WS_SIM_SCOPE PUBLIC)
+else()  # a module whose sources have not landed yet
+  add_library(wheelsight_sim INTERFACE)
+  set(WS_SIM_SCOPE INTERFACE)
+endif()
+target_include_directories(wheelsight_sim ${WS_SIM_SCOPE} ${PROJECT_SOURCE_DIR})
+target_link_libraries(wheelsight_sim ${WS_SIM_SCOPE} wheelsight_scenes embree)

@@ -1,0 +1,78 @@
+// Exact ground truth for one frame, as written to gt/<ts>/ (see
+// docs/sequence-format.md): depth, class, instance and ground images, and
+// gt.json with the pose, camera height/pitch/roll, visible hazards and the
+// nearest obstacle in the drive corridor.
+#pragma once
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/pose.h"
+#include "scenes/scene.h"
+#include "sim/raycaster.h"
+
+namespace wheelsight::sim {
+
+struct GroundTruthOptions {
+  double range_min_m = 0.0;          // sensor working range, for "within range"
+  double range_max_m = 10.0;
+  double ground_height_tolerance_m = 0.02;  // contract: within 0.02 m of the floor under the chair
+  double ground_normal_tolerance_deg = 10.0;// contract: normal within 10 deg of +Y
+  double hazard_visible_fraction = 0.30;    // contract: >= 30% of the segment visible
+  double hazard_max_distance_m = 4.0;       // contract: nearest point within 4 m
+  int hazard_samples = 64;                  // points along a segment for the visibility test
+  double corridor_half_width_m = 0.40;      // contract: drive corridor |lateral| <= 0.40 m
+  double corridor_length_m = 5.0;           // ahead <= 5 m
+  double obstacle_min_height_m = 0.02;      // above floor + 0.02 m
+  double obstacle_max_height_m = 1.5;       // below 1.5 m
+};
+
+// The wheelchair's frame on the floor (the frame detections use): origin at
+// the camera centre's vertical projection onto the floor under the chair, y
+// up, z the optical axis projected on the floor (ahead), x right.
+core::Rigid3d FloorFromWorld(const core::Rigid3d& world_from_cam, double floor_height_m);
+
+struct VisibleHazard {
+  const scenes::Hazard* hazard = nullptr;
+  Eigen::Vector3d a_in_world, b_in_world;
+  Eigen::Vector3d a_in_floor, b_in_floor;   // in FloorFromWorld's frame
+  double distance_m = 0.0;                  // horizontal, camera floor point to nearest segment point
+  double visible_fraction = 0.0;
+};
+
+struct FrameTruth {
+  double timestamp_s = 0.0;
+  core::Rigid3d world_from_cam = core::Rigid3d::Identity();
+  double floor_height_m = 0.0;
+  double camera_height_m = 0.0, pitch_deg = 0.0, roll_deg = 0.0;
+  // Floor plane in the camera frame: n . X + d = 0, n pointing up (towards the camera side).
+  Eigen::Vector3d floor_normal_in_cam = Eigen::Vector3d::Zero();
+  double floor_offset_m = 0.0;
+  cv::Mat depth_m;        // CV_32F exact z-depth, 0 = nothing
+  cv::Mat class_id;       // CV_8U
+  cv::Mat instance_id;    // CV_16U
+  cv::Mat ground_mask;    // CV_8U, 255 = ground (derived per the contract)
+  std::vector<VisibleHazard> hazards;       // visible ones only
+  std::vector<VisibleHazard> all_hazards;   // every annotated hazard with its fraction (diagnostics)
+  std::optional<double> nearest_obstacle_m; // drive corridor
+  std::optional<Eigen::Vector3d> nearest_obstacle_in_floor;
+  nlohmann::json ToJson() const;
+};
+
+// Floor height under a base position: the highest floor/ramp surface below
+// (x, y_probe, z); 0 if none.
+double FloorHeightAt(const RayCaster& caster, double x_m, double z_m, double y_probe_m = 1.0);
+
+FrameTruth ComputeGroundTruth(const RayCaster& caster, const core::PinholeCamera& camera,
+                              const core::Rigid3d& world_from_cam, double floor_height_m,
+                              double timestamp_s, const GroundTruthOptions& options);
+
+// Writes depth.png (TUM 5000/m), depth.pfm (exact float), class.png,
+// instance.png (16-bit), ground.png and gt.json into `dir`.
+void WriteGroundTruth(const std::string& dir, const FrameTruth& truth);
+
+}  // namespace wheelsight::sim

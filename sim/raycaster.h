@@ -1,0 +1,103 @@
+// Embree 3 ray-caster over a scenes::Scene, with exact per-pixel buffers.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/pose.h"
+#include "scenes/scene.h"
+
+namespace wheelsight::sim {
+
+struct Light {
+  Eigen::Vector3f direction_in_world = Eigen::Vector3f(0.3f, -1.0f, 0.2f).normalized();  // light travels along this
+  Eigen::Vector3f color = Eigen::Vector3f::Constant(0.8f);
+  bool point = false;                 // true: position_in_world is a point light
+  Eigen::Vector3f position_in_world = Eigen::Vector3f(0, 2.5f, 0);
+};
+
+struct RenderOptions {
+  // Rays pass through `transparent` materials (glass) when true; the truth
+  // renders glass (class 9) with this false.
+  bool skip_transparent = false;
+  bool compute_color = true;          // shading (albedo is always computed)
+  Eigen::Vector3f ambient = Eigen::Vector3f::Constant(0.35f);
+  std::vector<Light> lights = {Light{}};
+  bool cast_shadows = false;          // shadow rays towards lights
+  float max_distance_m = 1e4f;
+  int threads = 0;                    // 0 = all (TBB default)
+};
+
+// Everything one render produces, on the camera's pixel grid.
+struct RenderBuffers {
+  cv::Mat depth_m;        // CV_32F z along the optical axis, 0 = nothing hit
+  cv::Mat range_m;        // CV_32F ray length from the camera centre, 0 = nothing
+  cv::Mat point_in_world; // CV_32FC3
+  cv::Mat normal_in_world;// CV_32FC3, facing the camera
+  cv::Mat class_id;       // CV_8U, scenes::SemanticClass ids
+  cv::Mat instance_id;    // CV_16U, 0 = nothing
+  cv::Mat mesh_id;        // CV_32S, -1 = nothing
+  cv::Mat albedo;         // CV_32FC3 linear RGB, texture-sampled
+  cv::Mat ir_albedo;      // CV_32F reflectance at 830 nm
+  cv::Mat material_flags; // CV_8U bit 0 specular, bit 1 transparent
+  cv::Mat color_bgr;      // CV_8UC3 lit colour (sRGB-encoded), if compute_color
+};
+
+struct Ray {
+  Eigen::Vector3f origin;
+  Eigen::Vector3f direction;          // need not be unit length; t is in its units
+  float t_near = 0.0f;
+  float t_far = 1e30f;
+};
+
+struct RayHit {
+  float t = -1.0f;                    // < 0: miss
+  int mesh = -1;
+  int triangle = -1;
+  float u = 0, v = 0;                 // barycentrics (Embree convention)
+  Eigen::Vector3f geometric_normal = Eigen::Vector3f::Zero();  // world, unnormalised
+  bool hit() const { return t >= 0.0f; }
+};
+
+class RayCaster {
+ public:
+  // Builds the Embree device and scene (RAII; errors reported through the
+  // device error callback and thrown as std::runtime_error).
+  explicit RayCaster(const scenes::Scene& scene);
+  ~RayCaster();
+  RayCaster(const RayCaster&) = delete;
+  RayCaster& operator=(const RayCaster&) = delete;
+
+  const scenes::Scene& scene() const { return scene_; }
+
+  // Full render through a camera (distortion honoured) at world_from_cam.
+  RenderBuffers Render(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam,
+                       const RenderOptions& options = {}) const;
+
+  // Batch closest-hit query (multi-threaded).
+  void Intersect(const std::vector<Ray>& rays, std::vector<RayHit>* hits,
+                 bool skip_transparent = false) const;
+
+  // Batch visibility: visible[i] = 1 when the segment from[i] -> to[i] is
+  // unobstructed (occlusion tested up to (1 - epsilon) of its length).
+  std::vector<uint8_t> Visible(const std::vector<Eigen::Vector3f>& from,
+                               const std::vector<Eigen::Vector3f>& to,
+                               bool skip_transparent = true, float epsilon = 1e-4f) const;
+
+  // Bare rtcIntersect1 loop over the camera's primary rays, for benchmarks
+  // (returns the number of hits so the work cannot be optimised away).
+  int64_t BareIntersectLoop(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam) const;
+
+  // Texture-sampled albedo (linear RGB) of a hit.
+  Eigen::Vector3f SampleAlbedo(const RayHit& hit) const;
+
+ private:
+  struct Impl;
+  const scenes::Scene& scene_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace wheelsight::sim

@@ -1,0 +1,68 @@
+// wheelsight: one program, subcommands registered by tools/cmd_*.cc.
+#include <algorithm>
+#include <cstdio>
+#include <exception>
+#include <map>
+#include <string>
+
+#include "core/check.h"
+#include "tools/command.h"
+
+namespace wheelsight::tools {
+std::vector<Command>& CommandRegistry() {
+  static std::vector<Command> registry;
+  return registry;
+}
+}  // namespace wheelsight::tools
+
+int main(int argc, char** argv) {
+  using namespace wheelsight;
+  CLI::App app{"wheelsight: simulate, detect and score indoor hazards for smart wheelchairs"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", WHEELSIGHT_VERSION);
+  tools::GlobalFlags flags;
+  app.add_flag("-q,--quiet", flags.quiet, "Print only errors and the final summary");
+  auto& registry = tools::CommandRegistry();
+  std::sort(registry.begin(), registry.end(),
+            [](const tools::Command& a, const tools::Command& b) { return a.name < b.name; });
+  std::map<CLI::App*, std::function<int()>> runners;
+  for (const auto& command : registry) {
+    // "bench render" registers "render" under a shared "bench" group.
+    CLI::App* parent = &app;
+    std::string name = command.name;
+    const size_t space = name.find(' ');
+    if (space != std::string::npos) {
+      const std::string group = name.substr(0, space);
+      name = name.substr(space + 1);
+      CLI::App* existing = nullptr;
+      for (CLI::App* candidate : app.get_subcommands({})) {
+        if (candidate->get_name() == group) existing = candidate;
+      }
+      if (!existing) {
+        existing = app.add_subcommand(group, group + " subcommands");
+        existing->require_subcommand(1);
+      }
+      parent = existing;
+    }
+    CLI::App* sub = parent->add_subcommand(name, command.description);
+    sub->add_flag("-q,--quiet", flags.quiet, "Print only errors and the final summary");
+    runners[sub] = command.setup(sub, &flags);
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    for (auto& [sub, run] : runners) {
+      if (sub->parsed()) return run();
+    }
+  } catch (const core::InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 3;
+  }
+  return 1;
+}
