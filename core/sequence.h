@@ -21,6 +21,11 @@ inline constexpr double kTumDepthScale = 5000.0;   // depth PNG units per metre
 inline constexpr int kKinectNoReading = 2047;      // raw 11-bit "no reading"
 inline constexpr const char* kSequenceFormat = "wheelsight-sequence/1";
 
+// The fixed class ids of gt/<ts>/class.png (contract), index = id.
+inline constexpr int kNumClassIds = 10;
+inline constexpr const char* kClassIdNames[kNumClassIds] = {
+    "nothing", "floor", "wall", "ceiling", "stairs", "door", "door_frame", "ramp", "obstacle", "glass"};
+
 // "%.6f", the TUM timestamp spelling, used for file names too.
 std::string FormatTimestamp(double timestamp_s);
 
@@ -104,6 +109,7 @@ class SequenceReader {
   std::vector<double> timestamps_;
   std::vector<std::string> rgb_paths_, depth_paths_;  // relative, TUM folders
   std::vector<std::optional<Rigid3d>> poses_;
+  std::vector<std::optional<Eigen::Vector3d>> gravity_in_cam_;  // accelerometer.txt, per frame
 };
 
 }  // namespace wheelsight::core

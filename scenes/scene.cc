@@ -2,10 +2,12 @@
 
 #include <limits>
 
+#include "core/sequence.h"
+
 namespace wheelsight::scenes {
 namespace {
-constexpr const char* kClassNames[kNumClasses] = {"nothing", "floor",      "wall", "ceiling",  "stairs",
-                                                  "door",    "door_frame", "ramp", "obstacle", "glass"};
+constexpr const auto& kClassNames = core::kClassIdNames;
+static_assert(core::kNumClassIds == kNumClasses, "class ids are the contract's");
 }  // namespace
 
 const char* ClassName(SemanticClass c) {
