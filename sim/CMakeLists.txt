@@ -7,4 +7,4 @@ else()  # a module whose sources have not landed yet
   set(WS_SIM_SCOPE INTERFACE)
 endif()
 target_include_directories(wheelsight_sim ${WS_SIM_SCOPE} ${PROJECT_SOURCE_DIR})
-target_link_libraries(wheelsight_sim ${WS_SIM_SCOPE} wheelsight_scenes embree)
+target_link_libraries(wheelsight_sim ${WS_SIM_SCOPE} wheelsight_scenes embree TBB::tbb)

@@ -1,0 +1,583 @@
+// Embree 3 ray-caster: one triangle geometry per scenes::Mesh (geomID = mesh
+// index), primary rays in 8x8 tiles traced as 16-wide packets (two rows of 8)
+// on TBB, shading per hit in the camera's pixel order so the output does not
+// depend on how tiles are scheduled.
+#include "sim/raycaster.h"
+
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+namespace wheelsight::sim {
+namespace {
+
+constexpr int kTile = 8;            // tile edge in pixels
+constexpr int kPacket = 16;         // rays per packet: two 8-pixel rows of a tile
+constexpr int kPacketRows = kPacket / kTile;
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// Intersection context carrying our per-query flags to the filter callback.
+struct QueryContext {
+  RTCIntersectContext base;
+  bool skip_transparent = false;
+};
+
+void InitContext(QueryContext* context, bool coherent, bool skip_transparent) {
+  rtcInitIntersectContext(&context->base);
+  context->base.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  context->skip_transparent = skip_transparent;
+}
+
+// Attached only to transparent geometries: rejects the hit when the query
+// asks to see through glass, so the ray continues to what lies behind.
+void TransparentFilter(const RTCFilterFunctionNArguments* args) {
+  const auto* context = reinterpret_cast<const QueryContext*>(args->context);
+  if (!context->skip_transparent) return;
+  for (unsigned int i = 0; i < args->N; ++i) args->valid[i] = 0;
+}
+
+const char* ErrorName(RTCError code) {
+  switch (code) {
+    case RTC_ERROR_NONE: return "none";
+    case RTC_ERROR_UNKNOWN: return "unknown error";
+    case RTC_ERROR_INVALID_ARGUMENT: return "invalid argument";
+    case RTC_ERROR_INVALID_OPERATION: return "invalid operation";
+    case RTC_ERROR_OUT_OF_MEMORY: return "out of memory";
+    case RTC_ERROR_UNSUPPORTED_CPU: return "unsupported CPU";
+    case RTC_ERROR_CANCELLED: return "cancelled";
+  }
+  return "error";
+}
+
+float SrgbToLinear(float c) {
+  return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+uint8_t LinearToSrgb8(float c) {
+  c = std::clamp(c, 0.0f, 1.0f);
+  const float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+  return static_cast<uint8_t>(std::lround(s * 255.0f));
+}
+
+int WrapIndex(int i, int n, scenes::WrapMode mode) {
+  switch (mode) {
+    case scenes::WrapMode::kRepeat: return ((i % n) + n) % n;
+    case scenes::WrapMode::kClampToEdge: return std::clamp(i, 0, n - 1);
+    case scenes::WrapMode::kMirroredRepeat: {
+      const int period = 2 * n;
+      const int m = ((i % period) + period) % period;
+      return m < n ? m : period - 1 - m;
+    }
+  }
+  return 0;
+}
+
+// Everything Render needs to know about a camera's pixel grid: the ray of
+// every pixel centre in the camera frame as (x, y, 1) (Unproject, so lens
+// distortion is honoured) and its length.
+struct RayGrid {
+  core::PinholeCamera camera;
+  std::vector<float> dirs;  // 4 floats per pixel: x, y, 1, |(x, y, 1)|
+};
+
+bool SameCamera(const core::PinholeCamera& a, const core::PinholeCamera& b) {
+  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx &&
+         a.cy == b.cy && a.k1 == b.k1 && a.k2 == b.k2 && a.p1 == b.p1 && a.p2 == b.p2 && a.k3 == b.k3;
+}
+
+struct Tiling {
+  int tiles_x, tiles_y;
+  explicit Tiling(const core::PinholeCamera& camera)
+      : tiles_x((camera.width + kTile - 1) / kTile), tiles_y((camera.height + kTile - 1) / kTile) {}
+  int count() const { return tiles_x * tiles_y; }
+};
+
+// Runs `body` inside an arena of `threads` threads (0 = TBB's default).
+template <typename Body>
+void InArena(int threads, const Body& body) {
+  if (threads > 0) {
+    tbb::task_arena arena(threads);
+    arena.execute(body);
+  } else {
+    body();
+  }
+}
+
+}  // namespace
+
+struct RayCaster::Impl {
+  RTCDevice device = nullptr;
+  RTCScene rtc_scene = nullptr;
+
+  std::mutex error_mutex;
+  std::string first_error;  // recorded by the device callback, thrown by Check()
+
+  // Per mesh (index = geomID).
+  struct MeshInfo {
+    const scenes::Material* material = nullptr;  // nullptr = default white
+    const scenes::Texture* texture = nullptr;
+    Eigen::Vector3f base_color = Eigen::Vector3f::Ones();
+    float ir_albedo = 1.0f;
+    uint8_t flags = 0;
+    uint8_t class_id = 0;
+    uint16_t instance = 0;
+  };
+  std::vector<MeshInfo> meshes;
+  std::array<float, 256> srgb_to_linear{};
+
+  std::mutex grid_mutex;
+  std::vector<std::shared_ptr<const RayGrid>> grids;  // small cache, newest last
+
+  ~Impl() {
+    if (rtc_scene) rtcReleaseScene(rtc_scene);
+    if (device) rtcReleaseDevice(device);
+  }
+
+  static void OnError(void* user, RTCError code, const char* message) {
+    auto* impl = static_cast<Impl*>(user);
+    std::lock_guard<std::mutex> lock(impl->error_mutex);
+    if (impl->first_error.empty()) {
+      impl->first_error = std::string("embree: ") + ErrorName(code) + ": " + (message ? message : "");
+    }
+  }
+
+  void Check(const char* where) {
+    std::lock_guard<std::mutex> lock(error_mutex);
+    if (!first_error.empty()) {
+      std::string message = std::string(where) + ": " + first_error;
+      first_error.clear();
+      throw std::runtime_error(message);
+    }
+  }
+
+  std::shared_ptr<const RayGrid> Grid(const core::PinholeCamera& camera) {
+    {
+      std::lock_guard<std::mutex> lock(grid_mutex);
+      for (const auto& grid : grids)
+        if (SameCamera(grid->camera, camera)) return grid;
+    }
+    auto grid = std::make_shared<RayGrid>();
+    grid->camera = camera;
+    grid->dirs.resize(static_cast<size_t>(camera.width) * camera.height * 4);
+    tbb::parallel_for(tbb::blocked_range<int>(0, camera.height), [&](const tbb::blocked_range<int>& rows) {
+      for (int v = rows.begin(); v < rows.end(); ++v) {
+        for (int u = 0; u < camera.width; ++u) {
+          const Eigen::Vector3d d = camera.Unproject(u, v);
+          float* out = &grid->dirs[(static_cast<size_t>(v) * camera.width + u) * 4];
+          out[0] = static_cast<float>(d.x());
+          out[1] = static_cast<float>(d.y());
+          out[2] = 1.0f;
+          out[3] = static_cast<float>(d.norm());
+        }
+      }
+    });
+    std::lock_guard<std::mutex> lock(grid_mutex);
+    if (grids.size() >= 4) grids.erase(grids.begin());
+    grids.push_back(grid);
+    return grid;
+  }
+
+  Eigen::Vector3f SampleTexture(const scenes::Texture& texture, Eigen::Vector2f uv) const {
+    const cv::Mat& image = texture.rgb;
+    const int w = image.cols, h = image.rows;
+    auto texel = [&](int x, int y) {
+      const uint8_t* p = image.ptr<uint8_t>(WrapIndex(y, h, texture.wrap_t)) + 3 * WrapIndex(x, w, texture.wrap_s);
+      return Eigen::Vector3f(srgb_to_linear[p[0]], srgb_to_linear[p[1]], srgb_to_linear[p[2]]);
+    };
+    // glTF: uv (0, 0) is the top-left corner of the image; texel centres at (i + 0.5) / size.
+    const double x = static_cast<double>(uv.x()) * w - 0.5;
+    const double y = static_cast<double>(uv.y()) * h - 0.5;
+    if (texture.nearest) {
+      return texel(static_cast<int>(std::floor(x + 0.5)), static_cast<int>(std::floor(y + 0.5)));
+    }
+    const double x0 = std::floor(x), y0 = std::floor(y);
+    const float ax = static_cast<float>(x - x0), ay = static_cast<float>(y - y0);
+    const int ix = static_cast<int>(x0), iy = static_cast<int>(y0);
+    return (1 - ay) * ((1 - ax) * texel(ix, iy) + ax * texel(ix + 1, iy)) +
+           ay * ((1 - ax) * texel(ix, iy + 1) + ax * texel(ix + 1, iy + 1));
+  }
+
+  Eigen::Vector3f Albedo(const scenes::Mesh& mesh, const MeshInfo& info, int triangle, float u, float v) const {
+    if (!info.texture || mesh.uvs.empty()) return info.base_color;
+    const Eigen::Vector3i& tri = mesh.triangles[triangle];
+    const Eigen::Vector2f uv = (1 - u - v) * mesh.uvs[tri[0]] + u * mesh.uvs[tri[1]] + v * mesh.uvs[tri[2]];
+    return info.base_color.cwiseProduct(SampleTexture(*info.texture, uv));
+  }
+};
+
+RayCaster::RayCaster(const scenes::Scene& scene) : scene_(scene), impl_(std::make_unique<Impl>()) {
+  Impl& impl = *impl_;
+  for (int i = 0; i < 256; ++i) impl.srgb_to_linear[i] = SrgbToLinear(i / 255.0f);
+
+  impl.device = rtcNewDevice(nullptr);
+  if (!impl.device) {
+    throw std::runtime_error(std::string("embree: cannot create device: ") + ErrorName(rtcGetDeviceError(nullptr)));
+  }
+  rtcSetDeviceErrorFunction(impl.device, &Impl::OnError, &impl);
+  if (!rtcGetDeviceProperty(impl.device, RTC_DEVICE_PROPERTY_FILTER_FUNCTION_SUPPORTED)) {
+    throw std::runtime_error("embree: this Embree build has no filter-function support (needed for glass)");
+  }
+
+  impl.rtc_scene = rtcNewScene(impl.device);
+  rtcSetSceneFlags(impl.rtc_scene, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(impl.rtc_scene, RTC_BUILD_QUALITY_HIGH);
+  impl.Check("RayCaster: new scene");
+
+  impl.meshes.resize(scene.meshes.size());
+  for (size_t m = 0; m < scene.meshes.size(); ++m) {
+    const scenes::Mesh& mesh = scene.meshes[m];
+    const std::string where = "RayCaster: mesh " + std::to_string(m) + " '" + mesh.name + "'";
+    Impl::MeshInfo& info = impl.meshes[m];
+    if (mesh.material >= 0) {
+      if (mesh.material >= static_cast<int>(scene.materials.size())) {
+        throw std::runtime_error(where + ": material index " + std::to_string(mesh.material) + " out of range");
+      }
+      info.material = &scene.materials[mesh.material];
+      info.base_color = info.material->base_color;
+      info.ir_albedo = info.material->IrAlbedo();
+      info.flags = (info.material->specular ? 1 : 0) | (info.material->transparent ? 2 : 0);
+      if (info.material->texture >= 0) {
+        if (info.material->texture >= static_cast<int>(scene.textures.size())) {
+          throw std::runtime_error(where + ": texture index out of range");
+        }
+        info.texture = &scene.textures[info.material->texture];
+        if (info.texture->rgb.empty() || info.texture->rgb.type() != CV_8UC3) {
+          throw std::runtime_error(where + ": texture is not a non-empty CV_8UC3 image");
+        }
+      }
+    }
+    info.class_id = static_cast<uint8_t>(mesh.semantic);
+    info.instance = static_cast<uint16_t>(std::clamp(mesh.instance, 0, 65535));
+    if (!mesh.normals.empty() && mesh.normals.size() != mesh.positions.size()) {
+      throw std::runtime_error(where + ": normals and positions differ in count");
+    }
+    if (!mesh.uvs.empty() && mesh.uvs.size() != mesh.positions.size()) {
+      throw std::runtime_error(where + ": uvs and positions differ in count");
+    }
+    if (mesh.triangles.empty()) continue;
+    const int vertex_count = static_cast<int>(mesh.positions.size());
+    for (const Eigen::Vector3i& tri : mesh.triangles) {
+      if ((tri.array() < 0).any() || (tri.array() >= vertex_count).any()) {
+        throw std::runtime_error(where + ": triangle index out of range");
+      }
+    }
+
+    RTCGeometry geometry = rtcNewGeometry(impl.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
+        geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.positions.size()));
+    auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.triangles.size()));
+    if (!vertices || !indices) {
+      rtcReleaseGeometry(geometry);
+      impl.Check(where.c_str());
+      throw std::runtime_error(where + ": embree could not allocate buffers");
+    }
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+      vertices[3 * i + 0] = mesh.positions[i].x();
+      vertices[3 * i + 1] = mesh.positions[i].y();
+      vertices[3 * i + 2] = mesh.positions[i].z();
+    }
+    for (size_t i = 0; i < mesh.triangles.size(); ++i) {
+      for (int k = 0; k < 3; ++k) indices[3 * i + k] = static_cast<unsigned>(mesh.triangles[i][k]);
+    }
+    if (info.flags & 2) {
+      rtcSetGeometryIntersectFilterFunction(geometry, &TransparentFilter);
+      rtcSetGeometryOccludedFilterFunction(geometry, &TransparentFilter);
+    }
+    rtcCommitGeometry(geometry);
+    rtcAttachGeometryByID(impl.rtc_scene, geometry, static_cast<unsigned>(m));
+    rtcReleaseGeometry(geometry);
+    impl.Check(where.c_str());
+  }
+  rtcCommitScene(impl.rtc_scene);
+  impl.Check("RayCaster: scene build");
+}
+
+RayCaster::~RayCaster() = default;
+
+RenderBuffers RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam,
+                                const RenderOptions& options) const {
+  camera.Validate("Render camera");
+  const int width = camera.width, height = camera.height;
+  RenderBuffers out;
+  out.depth_m = cv::Mat(height, width, CV_32F);
+  out.range_m = cv::Mat(height, width, CV_32F);
+  out.point_in_world = cv::Mat(height, width, CV_32FC3);
+  out.normal_in_world = cv::Mat(height, width, CV_32FC3);
+  out.class_id = cv::Mat(height, width, CV_8U);
+  out.instance_id = cv::Mat(height, width, CV_16U);
+  out.mesh_id = cv::Mat(height, width, CV_32S);
+  out.albedo = cv::Mat(height, width, CV_32FC3);
+  out.ir_albedo = cv::Mat(height, width, CV_32F);
+  out.material_flags = cv::Mat(height, width, CV_8U);
+  if (options.compute_color) out.color_bgr = cv::Mat(height, width, CV_8UC3);
+
+  const std::shared_ptr<const RayGrid> grid = impl_->Grid(camera);
+  const Eigen::Matrix3f rotation = world_from_cam.linear().cast<float>();
+  const Eigen::Vector3f origin = world_from_cam.translation().cast<float>();
+  const Impl& impl = *impl_;
+  const Tiling tiling(camera);
+
+  // Light directions towards the light (unit), evaluated once.
+  std::vector<Eigen::Vector3f> to_light(options.lights.size());
+  for (size_t i = 0; i < options.lights.size(); ++i) to_light[i] = -options.lights[i].direction_in_world.normalized();
+
+  auto shade_pixel = [&](int u, int v, const RTCRayHit16& packet, int lane) {
+    const float t = packet.ray.tfar[lane];
+    const unsigned geom = packet.hit.geomID[lane];
+    float* depth = out.depth_m.ptr<float>(v) + u;
+    float* range = out.range_m.ptr<float>(v) + u;
+    float* point = out.point_in_world.ptr<float>(v) + 3 * u;
+    float* normal = out.normal_in_world.ptr<float>(v) + 3 * u;
+    float* albedo = out.albedo.ptr<float>(v) + 3 * u;
+    if (geom == RTC_INVALID_GEOMETRY_ID) {
+      *depth = *range = 0.0f;
+      std::fill(point, point + 3, 0.0f);
+      std::fill(normal, normal + 3, 0.0f);
+      std::fill(albedo, albedo + 3, 0.0f);
+      out.class_id.ptr<uint8_t>(v)[u] = 0;
+      out.instance_id.ptr<uint16_t>(v)[u] = 0;
+      out.mesh_id.ptr<int32_t>(v)[u] = -1;
+      out.ir_albedo.ptr<float>(v)[u] = 0.0f;
+      out.material_flags.ptr<uint8_t>(v)[u] = 0;
+      if (options.compute_color) std::fill(out.color_bgr.ptr<uint8_t>(v) + 3 * u, out.color_bgr.ptr<uint8_t>(v) + 3 * u + 3, 0);
+      return;
+    }
+    const scenes::Mesh& mesh = scene_.meshes[geom];
+    const Impl::MeshInfo& info = impl.meshes[geom];
+    const unsigned prim = packet.hit.primID[lane];
+    const float bu = packet.hit.u[lane], bv = packet.hit.v[lane];
+    const Eigen::Vector3f dir(packet.ray.dir_x[lane], packet.ray.dir_y[lane], packet.ray.dir_z[lane]);
+    const Eigen::Vector3f p = origin + t * dir;
+    const float* d = &grid->dirs[(static_cast<size_t>(v) * width + u) * 4];
+    *depth = t;  // the camera-frame ray is (x, y, 1): its parameter is the z-depth
+    *range = t * d[3];
+    point[0] = p.x(); point[1] = p.y(); point[2] = p.z();
+
+    const Eigen::Vector3i& tri = mesh.triangles[prim];
+    const Eigen::Vector3f& p0 = mesh.positions[tri[0]];
+    Eigen::Vector3f ng = (mesh.positions[tri[1]] - p0).cross(mesh.positions[tri[2]] - p0);
+    if (ng.dot(dir) > 0) ng = -ng;
+    Eigen::Vector3f n = ng;
+    if (!mesh.normals.empty()) {
+      const Eigen::Vector3f ns = (1 - bu - bv) * mesh.normals[tri[0]] + bu * mesh.normals[tri[1]] + bv * mesh.normals[tri[2]];
+      if (ns.squaredNorm() > 0) n = ns.dot(ng) < 0 ? -ns : ns;
+    }
+    n.normalize();
+    normal[0] = n.x(); normal[1] = n.y(); normal[2] = n.z();
+
+    const Eigen::Vector3f a = impl.Albedo(mesh, info, prim, bu, bv);
+    albedo[0] = a.x(); albedo[1] = a.y(); albedo[2] = a.z();
+    out.class_id.ptr<uint8_t>(v)[u] = info.class_id;
+    out.instance_id.ptr<uint16_t>(v)[u] = info.instance;
+    out.mesh_id.ptr<int32_t>(v)[u] = static_cast<int32_t>(geom);
+    out.ir_albedo.ptr<float>(v)[u] = info.ir_albedo;
+    out.material_flags.ptr<uint8_t>(v)[u] = info.flags;
+
+    if (options.compute_color) {
+      Eigen::Vector3f light = options.ambient;
+      for (size_t i = 0; i < options.lights.size(); ++i) {
+        const Light& l = options.lights[i];
+        Eigen::Vector3f towards = to_light[i];
+        float distance = kInf;
+        if (l.point) {
+          towards = l.position_in_world - p;
+          distance = towards.norm();
+          if (distance <= 0) continue;
+          towards /= distance;
+        }
+        const float cosine = n.dot(towards);
+        if (cosine <= 0) continue;
+        if (options.cast_shadows) {
+          QueryContext context;
+          InitContext(&context, false, options.skip_transparent);
+          RTCRay shadow{};
+          const float offset = 1e-4f * std::max(1.0f, p.cwiseAbs().maxCoeff());
+          const Eigen::Vector3f start = p + offset * n;
+          shadow.org_x = start.x(); shadow.org_y = start.y(); shadow.org_z = start.z();
+          shadow.dir_x = towards.x(); shadow.dir_y = towards.y(); shadow.dir_z = towards.z();
+          shadow.tnear = 0.0f;
+          shadow.tfar = l.point ? distance - offset : kInf;
+          shadow.mask = 0xFFFFFFFFu;
+          shadow.flags = 0;
+          rtcOccluded1(impl.rtc_scene, &context.base, &shadow);
+          if (shadow.tfar == -kInf) continue;
+        }
+        light += cosine * l.color;
+      }
+      const Eigen::Vector3f lit = a.cwiseProduct(light);
+      uint8_t* bgr = out.color_bgr.ptr<uint8_t>(v) + 3 * u;
+      bgr[0] = LinearToSrgb8(lit.z());
+      bgr[1] = LinearToSrgb8(lit.y());
+      bgr[2] = LinearToSrgb8(lit.x());
+    }
+  };
+
+  auto render_tiles = [&](const tbb::blocked_range<int>& range) {
+    QueryContext context;
+    InitContext(&context, true, options.skip_transparent);
+    alignas(64) RTCRayHit16 packet;
+    alignas(64) int valid[kPacket];
+    for (int tile = range.begin(); tile < range.end(); ++tile) {
+      const int u0 = (tile % tiling.tiles_x) * kTile;
+      const int v0 = (tile / tiling.tiles_x) * kTile;
+      for (int row = 0; row < kTile; row += kPacketRows) {
+        for (int lane = 0; lane < kPacket; ++lane) {
+          const int u = u0 + lane % kTile, v = v0 + row + lane / kTile;
+          packet.ray.org_x[lane] = origin.x();
+          packet.ray.org_y[lane] = origin.y();
+          packet.ray.org_z[lane] = origin.z();
+          packet.ray.tnear[lane] = 0.0f;
+          packet.ray.time[lane] = 0.0f;
+          packet.ray.mask[lane] = 0xFFFFFFFFu;
+          packet.ray.id[lane] = lane;
+          packet.ray.flags[lane] = 0;
+          packet.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
+          packet.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+          if (u < width && v < height) {
+            const float* d = &grid->dirs[(static_cast<size_t>(v) * width + u) * 4];
+            const Eigen::Vector3f dir = rotation * Eigen::Vector3f(d[0], d[1], 1.0f);
+            packet.ray.dir_x[lane] = dir.x();
+            packet.ray.dir_y[lane] = dir.y();
+            packet.ray.dir_z[lane] = dir.z();
+            packet.ray.tfar[lane] = options.max_distance_m / d[3];
+            valid[lane] = -1;
+          } else {
+            packet.ray.dir_x[lane] = packet.ray.dir_y[lane] = 0.0f;
+            packet.ray.dir_z[lane] = 1.0f;
+            packet.ray.tfar[lane] = -kInf;
+            valid[lane] = 0;
+          }
+        }
+        rtcIntersect16(valid, impl.rtc_scene, &context.base, &packet);
+        for (int lane = 0; lane < kPacket; ++lane) {
+          if (valid[lane]) shade_pixel(u0 + lane % kTile, v0 + row + lane / kTile, packet, lane);
+        }
+      }
+    }
+  };
+  InArena(options.threads, [&] { tbb::parallel_for(tbb::blocked_range<int>(0, tiling.count()), render_tiles); });
+  impl_->Check("Render");
+  return out;
+}
+
+void RayCaster::Intersect(const std::vector<Ray>& rays, std::vector<RayHit>* hits, bool skip_transparent) const {
+  hits->assign(rays.size(), RayHit{});
+  const Impl& impl = *impl_;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 64), [&](const tbb::blocked_range<size_t>& range) {
+    QueryContext context;
+    InitContext(&context, false, skip_transparent);
+    for (size_t i = range.begin(); i < range.end(); ++i) {
+      const Ray& ray = rays[i];
+      RTCRayHit rh{};
+      rh.ray.org_x = ray.origin.x(); rh.ray.org_y = ray.origin.y(); rh.ray.org_z = ray.origin.z();
+      rh.ray.dir_x = ray.direction.x(); rh.ray.dir_y = ray.direction.y(); rh.ray.dir_z = ray.direction.z();
+      rh.ray.tnear = ray.t_near;
+      rh.ray.tfar = ray.t_far;
+      rh.ray.mask = 0xFFFFFFFFu;
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect1(impl.rtc_scene, &context.base, &rh);
+      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+      RayHit& hit = (*hits)[i];
+      hit.t = rh.ray.tfar;
+      hit.mesh = static_cast<int>(rh.hit.geomID);
+      hit.triangle = static_cast<int>(rh.hit.primID);
+      hit.u = rh.hit.u;
+      hit.v = rh.hit.v;
+      hit.geometric_normal = Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+    }
+  });
+  impl_->Check("Intersect");
+}
+
+std::vector<uint8_t> RayCaster::Visible(const std::vector<Eigen::Vector3f>& from, const std::vector<Eigen::Vector3f>& to,
+                                        bool skip_transparent, float epsilon) const {
+  if (from.size() != to.size()) throw std::invalid_argument("Visible: 'from' and 'to' differ in size");
+  std::vector<uint8_t> visible(from.size(), 0);
+  const Impl& impl = *impl_;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, from.size(), 64), [&](const tbb::blocked_range<size_t>& range) {
+    QueryContext context;
+    InitContext(&context, false, skip_transparent);
+    for (size_t i = range.begin(); i < range.end(); ++i) {
+      const Eigen::Vector3f d = to[i] - from[i];
+      RTCRay ray{};
+      ray.org_x = from[i].x(); ray.org_y = from[i].y(); ray.org_z = from[i].z();
+      ray.dir_x = d.x(); ray.dir_y = d.y(); ray.dir_z = d.z();
+      ray.tnear = 0.0f;
+      ray.tfar = 1.0f - epsilon;  // direction spans the segment: t in [0, 1]
+      ray.mask = 0xFFFFFFFFu;
+      if (d.squaredNorm() == 0.0f) {
+        visible[i] = 1;
+        continue;
+      }
+      rtcOccluded1(impl.rtc_scene, &context.base, &ray);
+      visible[i] = ray.tfar != -kInf ? 1 : 0;
+    }
+  });
+  impl_->Check("Visible");
+  return visible;
+}
+
+int64_t RayCaster::BareIntersectLoop(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam) const {
+  camera.Validate("BareIntersectLoop camera");
+  const std::shared_ptr<const RayGrid> grid = impl_->Grid(camera);
+  const Eigen::Matrix3f rotation = world_from_cam.linear().cast<float>();
+  const Eigen::Vector3f origin = world_from_cam.translation().cast<float>();
+  const Tiling tiling(camera);
+  const RTCScene scene = impl_->rtc_scene;
+  const int width = camera.width, height = camera.height;
+  // Same tiles, same TBB default arena and same rays as Render; one
+  // rtcIntersect1 per pixel and nothing else.
+  const int64_t hits = tbb::parallel_reduce(
+      tbb::blocked_range<int>(0, tiling.count()), int64_t{0},
+      [&](const tbb::blocked_range<int>& range, int64_t count) {
+        QueryContext context;
+        InitContext(&context, true, false);
+        for (int tile = range.begin(); tile < range.end(); ++tile) {
+          const int u0 = (tile % tiling.tiles_x) * kTile, v0 = (tile / tiling.tiles_x) * kTile;
+          for (int v = v0; v < std::min(v0 + kTile, height); ++v) {
+            for (int u = u0; u < std::min(u0 + kTile, width); ++u) {
+              const float* d = &grid->dirs[(static_cast<size_t>(v) * width + u) * 4];
+              const Eigen::Vector3f dir = rotation * Eigen::Vector3f(d[0], d[1], 1.0f);
+              RTCRayHit rh;
+              rh.ray.org_x = origin.x(); rh.ray.org_y = origin.y(); rh.ray.org_z = origin.z();
+              rh.ray.dir_x = dir.x(); rh.ray.dir_y = dir.y(); rh.ray.dir_z = dir.z();
+              rh.ray.tnear = 0.0f;
+              rh.ray.tfar = kInf;
+              rh.ray.time = 0.0f;
+              rh.ray.mask = 0xFFFFFFFFu;
+              rh.ray.id = 0;
+              rh.ray.flags = 0;
+              rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+              rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+              rtcIntersect1(scene, &context.base, &rh);
+              count += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+            }
+          }
+        }
+        return count;
+      },
+      [](int64_t a, int64_t b) { return a + b; });
+  impl_->Check("BareIntersectLoop");
+  return hits;
+}
+
+Eigen::Vector3f RayCaster::SampleAlbedo(const RayHit& hit) const {
+  if (!hit.hit() || hit.mesh < 0 || hit.mesh >= static_cast<int>(scene_.meshes.size())) return Eigen::Vector3f::Zero();
+  const scenes::Mesh& mesh = scene_.meshes[hit.mesh];
+  if (hit.triangle < 0 || hit.triangle >= static_cast<int>(mesh.triangles.size())) return Eigen::Vector3f::Zero();
+  return impl_->Albedo(mesh, impl_->meshes[hit.mesh], hit.triangle, hit.u, hit.v);
+}
+
+}  // namespace wheelsight::sim
