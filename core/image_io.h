@@ -28,5 +28,7 @@ void WriteImageAtomic(const std::string& path, const cv::Mat& image);
 
 // Largest image edge any reader accepts (absurd sizes are refused, bounded memory).
 inline constexpr int kMaxImageEdge = 16384;
+// Largest image a simulated sensor renders (bounded memory for absurd options).
+inline constexpr int kMaxImageEdgeForSensors = 8192;
 
 }  // namespace wheelsight::core

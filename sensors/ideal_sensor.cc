@@ -1,0 +1,64 @@
+#include "sensors/ideal_sensor.h"
+
+#include "core/check.h"
+#include "core/image_io.h"
+#include "sensors/sensor_options.h"
+
+namespace wheelsight::sensors {
+
+std::vector<core::StreamInfo> IdealSensor::Streams() const {
+  return {core::StreamInfo{"depth", options_.camera, core::Rigid3d::Identity()},
+          core::StreamInfo{"rgb", options_.camera, core::Rigid3d::Identity()}};
+}
+
+nlohmann::json IdealSensor::Parameters() const {
+  nlohmann::json camera = options_.camera;
+  return {{"camera", camera},
+          {"range_min_m", options_.range_min_m},
+          {"range_max_m", options_.range_max_m},
+          {"ambient", options_.render.ambient.x()}};
+}
+
+core::Frame IdealSensor::Capture(const CaptureContext& context) const {
+  WS_CHECK(context.caster != nullptr, "CaptureContext without a ray-caster");
+  const sim::RenderBuffers buffers = context.caster->Render(options_.camera, context.world_from_rig, options_.render);
+  core::Frame frame;
+  frame.timestamp_s = context.timestamp_s;
+  frame.index = context.frame_index;
+  frame.sensor = Name();
+  frame.depth_camera = options_.camera;
+  frame.color_camera = options_.camera;
+  frame.depth_m = buffers.depth_m.clone();
+  // Working range: readings outside are "no reading" (0), as a device reports.
+  frame.depth_m.setTo(0.0f, (frame.depth_m < options_.range_min_m) | (frame.depth_m > options_.range_max_m));
+  frame.color_bgr = buffers.color_bgr;
+  frame.gravity_in_cam = context.world_from_rig.linear().transpose() * context.gravity_in_world.normalized();
+  return frame;
+}
+
+std::unique_ptr<Sensor> MakeIdealSensor(const nlohmann::json& json) {
+  SensorOptionReader reader(json, "ideal");
+  IdealSensorOptions options;
+  core::PinholeCamera& c = options.camera;
+  c.width = reader.Integer("width", c.width, 1, core::kMaxImageEdgeForSensors);
+  c.height = reader.Integer("height", c.height, 1, core::kMaxImageEdgeForSensors);
+  const double hfov_deg = reader.Number("hfov_deg", 0.0, 0.0, 170.0);
+  if (hfov_deg > 0) {
+    c = core::PinholeCamera::FromHorizontalFov(c.width, c.height, hfov_deg);
+  } else {
+    c.fx = reader.Number("fx", c.fx * c.width / 640.0, 1.0, 1e5);
+    c.fy = reader.Number("fy", c.fy * c.width / 640.0, 1.0, 1e5);
+    c.cx = reader.Number("cx", 0.5 * (c.width - 1), -1e5, 1e5);
+    c.cy = reader.Number("cy", 0.5 * (c.height - 1), -1e5, 1e5);
+  }
+  options.range_min_m = reader.Number("range_min_m", options.range_min_m, 0.0, 1e3);
+  options.range_max_m = reader.Number("range_max_m", options.range_max_m, 0.0, 1e4);
+  const double ambient = reader.Number("ambient", options.render.ambient.x(), 0.0, 10.0);
+  options.render.ambient = Eigen::Vector3f::Constant(static_cast<float>(ambient));
+  reader.String("mode", "physical", {"physical", "analytic"});  // accepted for a uniform CLI; ideal has one mode
+  reader.Finish();
+  if (options.range_max_m <= options.range_min_m) core::ThrowInputError("ideal option 'range_max_m'", "must exceed range_min_m");
+  return std::make_unique<IdealSensor>(std::move(options));
+}
+
+}  // namespace wheelsight::sensors
