@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/check.h"
 #include "core/image_io.h"
@@ -38,10 +40,15 @@ int Run(const StereoEvalFlags& f) {
     eval::RequireSameSize(mask, f.mask, truth.size(), f.gt);
   }
   nlohmann::json out;
+  std::vector<std::pair<std::string, eval::StereoScore>> rows;
+  auto add = [&](const std::string& key, const eval::StereoScore& score) {
+    rows.emplace_back(key, score);
+    out[key] = score;
+  };
   if (!f.disparity.empty()) {
     const cv::Mat d = eval::ReadDisparityImage(f.disparity, f.disp_scale > 0 ? f.disp_scale : f.gt_scale);
     eval::RequireSameSize(d, f.disparity, truth.size(), f.gt);
-    out["disparity"] = eval::ScoreDisparity(d, truth, mask);
+    add("disparity", eval::ScoreDisparity(d, truth, mask));
   } else {
     if (f.left.empty() || f.right.empty()) core::ThrowInputError("stereo-eval", "--left and --right are required without --disparity");
     const cv::Mat left = core::ReadImage(f.left), right = core::ReadImage(f.right);
@@ -63,18 +70,18 @@ int Run(const StereoEvalFlags& f) {
       nlohmann::json j;
       try {
         j = nlohmann::json::parse(f.matcher_options);
-      } catch (const nlohmann::json::exception& e) {
+      } catch (const nlohmann::json::exception&) {
         core::ThrowInputError("--matcher-options", "not valid JSON");
       }
       sensors::UpdateFromJson(j, "--matcher-options", &ours);
     }
     ours.Validate("--matcher-options");
-    out["ours"] = eval::ScoreDisparity(sensors::MatchStereo(left, right, ours), truth, mask);
-    out["opencv_bm"] = eval::ScoreDisparity(
-        sensors::MatchStereoOpenCvBmDefaults(left, right, ours.mask_size, 0, ours.num_disparities), truth, mask);
+    add("ours", eval::ScoreDisparity(sensors::MatchStereo(left, right, ours), truth, mask));
+    add("opencv_bm", eval::ScoreDisparity(
+        sensors::MatchStereoOpenCvBmDefaults(left, right, ours.mask_size, 0, ours.num_disparities), truth, mask));
     const int sgbm_window = 5;  // OpenCV's SGBM sample window
-    out["opencv_sgbm"] = eval::ScoreDisparity(
-        sensors::MatchStereoOpenCvSgbm(left, right, sgbm_window, 0, ours.num_disparities), truth, mask);
+    add("opencv_sgbm", eval::ScoreDisparity(
+        sensors::MatchStereoOpenCvSgbm(left, right, sgbm_window, 0, ours.num_disparities), truth, mask));
     out["window"] = ours.mask_size;
     out["num_disparities"] = ours.num_disparities;
   }
@@ -83,23 +90,12 @@ int Run(const StereoEvalFlags& f) {
     return 0;
   }
   std::printf("%-12s %7s %7s %7s %13s %8s   (percent)\n", "matcher", "bad05", "bad1", "bad2", "bad2_matched", "density");
-  for (const char* key : {"disparity", "ours", "opencv_bm", "opencv_sgbm"}) {
-    if (out.contains(key)) PrintRow(key, out[key].get<eval::StereoScore>());
-  }
+  for (const auto& [key, score] : rows) PrintRow(key.c_str(), score);
   return 0;
 }
 
 }  // namespace
 }  // namespace wheelsight::tools
-
-namespace wheelsight::eval {
-// For PrintRow's get<>: the reverse of to_json.
-inline void from_json(const nlohmann::json& j, StereoScore& s) {
-  s.bad05 = j.at("bad05"); s.bad1 = j.at("bad1"); s.bad2 = j.at("bad2");
-  s.bad2_matched = j.at("bad2_matched"); s.density = j.at("density");
-  s.evaluated = j.at("evaluated"); s.matched = j.at("matched");
-}
-}  // namespace wheelsight::eval
 
 namespace wheelsight::tools {
 namespace {
