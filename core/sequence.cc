@@ -22,6 +22,8 @@ const char* const kStreamFolders[] = {"rgb", "depth", "raw", "ir", "left", "righ
 const char* const kListFiles[] = {"rgb.txt", "depth.txt", "groundtruth.txt", "accelerometer.txt",
                                   "sequence.json"};
 
+constexpr double kStandardGravity = 9.80665;  // m/s^2
+
 void WriteTextAtomic(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
   {
@@ -291,7 +293,7 @@ void SequenceWriter::WriteFrame(const Frame& frame) {
   if (!rgb.empty()) rgb_lines_.push_back(ts + " " + rgb);
   if (!depth.empty()) depth_lines_.push_back(ts + " " + depth);
   if (frame.gravity_in_cam) {
-    const Eigen::Vector3d g = *frame.gravity_in_cam * 9.80665;
+    const Eigen::Vector3d g = *frame.gravity_in_cam * kStandardGravity;
     char buffer[128];
     std::snprintf(buffer, sizeof(buffer), "%s %.6f %.6f %.6f", ts.c_str(), g.x(), g.y(), g.z());
     accel_lines_.push_back(buffer);
@@ -350,7 +352,7 @@ SequenceReader::SequenceReader(std::string dir, std::optional<PinholeCamera> tum
     nlohmann::json j;
     try {
       j = nlohmann::json::parse(ReadText(manifest_path.string()));
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {
       ThrowInputError(manifest_path.string(), std::string("invalid JSON: ") + e.what());
     }
     try {
@@ -413,7 +415,9 @@ SequenceReader::SequenceReader(std::string dir, std::optional<PinholeCamera> tum
     if (!(in >> g.x() >> g.y() >> g.z()) || !g.allFinite() || g.norm() < 1e-6) {
       ThrowInputError(accel_path, "bad accelerometer line at " + FormatTimestamp(accel_list[k].timestamp));
     }
-    gravity_in_cam_[i] = g.normalized();
+    // Written as the unit direction times standard gravity: divide it back out
+    // (so a read-write round trip is byte-exact); other recordings are normalised.
+    gravity_in_cam_[i] = std::abs(g.norm() - kStandardGravity) < 1e-3 ? Eigen::Vector3d(g / kStandardGravity) : g.normalized();
   }
 }
 

@@ -158,7 +158,7 @@ Trajectory LoadTrajectory(const std::string& path) {
   nlohmann::json json;
   try {
     json = nlohmann::json::parse(text.str());
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse errors and number overflow
     core::ThrowInputError(path, std::string("invalid JSON: ") + e.what());
   }
   return ParseTrajectory(json, path);
