@@ -2,6 +2,54 @@
 // docs/sequence-format.md): depth, class, instance and ground images, and
 // gt.json with the pose, camera height/pitch/roll, visible hazards and the
 // nearest obstacle in the drive corridor.
+//
+// Definitions (docs/scene-format.md and the run-and-metrics contract; where
+// the contract leaves room, the choice is stated here and the scorer uses
+// the same one):
+// - Ground: the pixel sees class floor or ramp, its surface point lies within
+//   ground_height_tolerance_m of floor_height_m, and its normal is within
+//   ground_normal_tolerance_deg of +Y; for class ramp the normal may tilt by
+//   (the largest slope_deg of the scene's ramp hazards + the tolerance).
+// - Camera pitch = elevation of the optical axis (negative = down); roll =
+//   rotation about the optical axis applied after yaw and pitch, positive
+//   clockwise seen from behind: roll = atan2(-R(1,0), -R(1,1)) with R =
+//   world_from_cam's rotation (equivalently from the floor normal in the
+//   camera frame n: pitch = asin(n.z), roll = atan2(-n.x, -n.y)).
+// - Hazard visibility: hazard_samples points at the midpoints of equal
+//   sub-segments; a sample counts when it lies in front of the camera, its
+//   z-depth is within [range_min_m, range_max_m], it projects inside the image
+//   and the segment camera -> sample (shortened by 1 cm at the sample end,
+//   since the sample lies on geometry) is unoccluded (glass does not occlude).
+//   The hazard is visible when the counted fraction >= hazard_visible_fraction
+//   and its distance <= hazard_max_distance_m. A visible stairs_down is listed
+//   twice: as stairs_down and as a drop_off entry ("derived_from":
+//   "stairs_down", same id), since the contract says it also counts as one.
+// - Distance = horizontal (x, z) distance from the camera's floor point to the
+//   nearest point of the segment.
+// - Nearest obstacle: over the pixels of the exact render, world points with
+//   height above floor_height_m in (obstacle_min_height_m, obstacle_max_height_m),
+//   excluding walkable surfaces (floor/ramp pixels that pass the ground normal
+//   test, e.g. the top of a raised floor), whose floor-frame position has
+//   |x| <= corridor_half_width_m and 0 < z <= corridor_length_m. Its distance
+//   is z (ahead along the floor frame), the point is reported in the floor frame.
+//
+// gt.json schema:
+// {
+//   "timestamp": s,
+//   "world_from_cam": {"translation": [x, y, z], "quaternion_xyzw": [qx, qy, qz, qw]},
+//   "floor_height_m": h,
+//   "camera": {"height_m": ..., "pitch_deg": ..., "roll_deg": ...},
+//   "floor_plane_in_cam": {"normal": [nx, ny, nz], "offset_m": d},   // n . X + d = 0, n up
+//   "hazards": [ {"type": "drop_off" | "stairs_up" | "stairs_down" | "door_open" | "door_closed" | "ramp",
+//                 "id": scene hazard index,
+//                 "segment_world": [[x, y, z], [x, y, z]],
+//                 "segment_floor": [[x, y, z], [x, y, z]],           // FloorFromWorld frame
+//                 "distance_m": ..., "visible_fraction": ...,
+//                 drop_off: "depth_m"; stairs: "steps", "rise_m", "run_m";
+//                 doors: "height_m", "width_m"; ramp: "slope_deg";
+//                 drop_off derived from stairs_down: "derived_from": "stairs_down"} ],
+//   "nearest_obstacle": {"distance_m": z, "point_in_floor": [x, y, z]} | null
+// }
 #pragma once
 
 #include <Eigen/Core>
@@ -33,11 +81,17 @@ struct GroundTruthOptions {
 
 // The wheelchair's frame on the floor (the frame detections use): origin at
 // the camera centre's vertical projection onto the floor under the chair, y
-// up, z the optical axis projected on the floor (ahead), x right.
+// up, z the optical axis projected on the floor (ahead; the image's up
+// direction when looking straight down), x right (= z x y, horizontal).
+// NOTE: x right / y up / z ahead is a mirror frame (det = -1, like the OpenCV
+// camera frame with y flipped): use it to map points, not to extract
+// quaternions.
 core::Rigid3d FloorFromWorld(const core::Rigid3d& world_from_cam, double floor_height_m);
 
 struct VisibleHazard {
   const scenes::Hazard* hazard = nullptr;
+  scenes::HazardType type = scenes::HazardType::kDropOff;  // hazard->type, or kDropOff for a stairs_down's drop-off entry
+  bool derived_from_stairs_down = false;
   Eigen::Vector3d a_in_world, b_in_world;
   Eigen::Vector3d a_in_floor, b_in_floor;   // in FloorFromWorld's frame
   double distance_m = 0.0;                  // horizontal, camera floor point to nearest segment point

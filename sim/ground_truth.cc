@@ -1,0 +1,324 @@
+// Exact per-frame truth from the ray-caster: see sim/ground_truth.h for the
+// definitions and the gt.json schema.
+#include "sim/ground_truth.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/check.h"
+#include "core/image_io.h"
+
+namespace wheelsight::sim {
+namespace {
+
+constexpr double kDegPerRad = 180.0 / M_PI;
+// Samples lie on geometry (a lip, a riser's foot): the visibility test stops
+// this far short of them, towards the camera.
+constexpr double kHazardSampleBackoffM = 0.01;
+
+nlohmann::json Vec(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+double HorizontalDistanceToSegment(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double length2 = ab.squaredNorm();
+  const double s = length2 > 0 ? std::clamp((p - a).dot(ab) / length2, 0.0, 1.0) : 0.0;
+  return (a + s * ab - p).norm();
+}
+
+// Largest |x/z| and |y/z| any pixel of the image sees (its border,
+// undistorted), so points far outside the field of view are refused before
+// a distortion polynomial can fold them back into the image.
+Eigen::Vector2d NormalizedExtent(const core::PinholeCamera& camera) {
+  Eigen::Vector2d extent = Eigen::Vector2d::Zero();
+  auto add = [&](double u, double v) { extent = extent.cwiseMax(camera.Unproject(u, v).head<2>().cwiseAbs()); };
+  for (int u = 0; u < camera.width; ++u) {
+    add(u - 0.5, -0.5);
+    add(u - 0.5, camera.height - 0.5);
+  }
+  for (int v = 0; v < camera.height; ++v) {
+    add(-0.5, v - 0.5);
+    add(camera.width - 0.5, v - 0.5);
+  }
+  add(camera.width - 0.5, camera.height - 0.5);
+  return extent;
+}
+
+double MaxRampSlopeDeg(const scenes::Scene& scene) {
+  double slope = 0.0;
+  for (const scenes::Hazard& hazard : scene.hazards)
+    if (hazard.type == scenes::HazardType::kRamp) slope = std::max(slope, std::abs(hazard.slope_deg));
+  return slope;
+}
+
+nlohmann::json HazardJson(const VisibleHazard& visible) {
+  const scenes::Hazard& hazard = *visible.hazard;
+  nlohmann::json j;
+  j["type"] = scenes::HazardTypeName(visible.type);
+  j["id"] = hazard.id;
+  j["segment_world"] = nlohmann::json::array({Vec(visible.a_in_world), Vec(visible.b_in_world)});
+  j["segment_floor"] = nlohmann::json::array({Vec(visible.a_in_floor), Vec(visible.b_in_floor)});
+  j["a_in_floor"] = Vec(visible.a_in_floor);
+  j["b_in_floor"] = Vec(visible.b_in_floor);
+  j["distance_m"] = visible.distance_m;
+  j["visible_fraction"] = visible.visible_fraction;
+  if (visible.derived_from_stairs_down) j["derived_from"] = "stairs_down";
+  switch (hazard.type) {
+    case scenes::HazardType::kDropOff:
+      j["depth_m"] = hazard.depth_m;
+      break;
+    case scenes::HazardType::kStairsUp:
+    case scenes::HazardType::kStairsDown:
+      j["steps"] = hazard.steps;
+      j["rise_m"] = hazard.rise_m;
+      j["run_m"] = hazard.run_m;
+      if (visible.derived_from_stairs_down) j["depth_m"] = hazard.steps * hazard.rise_m;
+      break;
+    case scenes::HazardType::kDoorOpen:
+    case scenes::HazardType::kDoorClosed:
+      j["height_m"] = hazard.height_m;
+      j["width_m"] = (hazard.b - hazard.a).norm();
+      break;
+    case scenes::HazardType::kRamp:
+      j["slope_deg"] = hazard.slope_deg;
+      break;
+  }
+  return j;
+}
+
+}  // namespace
+
+core::Rigid3d FloorFromWorld(const core::Rigid3d& world_from_cam, double floor_height_m) {
+  const Eigen::Matrix3d r = world_from_cam.linear();
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+  Eigen::Vector3d ahead(r(0, 2), 0.0, r(2, 2));            // optical axis, horizontal part
+  if (ahead.norm() < 1e-9) ahead = Eigen::Vector3d(-r(0, 1), 0.0, -r(2, 1));  // looking straight down: image up
+  ahead.normalize();
+  const Eigen::Vector3d right = ahead.cross(up);
+  const Eigen::Vector3d centre = world_from_cam.translation();
+  const Eigen::Vector3d origin(centre.x(), floor_height_m, centre.z());
+  core::Rigid3d floor_from_world = core::Rigid3d::Identity();
+  floor_from_world.linear().row(0) = right.transpose();
+  floor_from_world.linear().row(1) = up.transpose();
+  floor_from_world.linear().row(2) = ahead.transpose();
+  floor_from_world.translation() = -(floor_from_world.linear() * origin);
+  return floor_from_world;
+}
+
+double FloorHeightAt(const RayCaster& caster, double x_m, double z_m, double y_probe_m) {
+  const scenes::Scene& scene = caster.scene();
+  Ray ray{Eigen::Vector3f(static_cast<float>(x_m), static_cast<float>(y_probe_m), static_cast<float>(z_m)),
+          Eigen::Vector3f(0, -1, 0)};
+  std::vector<RayHit> hits;
+  for (int attempt = 0; attempt < 256; ++attempt) {  // step past obstacles on the floor
+    caster.Intersect({ray}, &hits, /*skip_transparent=*/false);
+    const RayHit& hit = hits[0];
+    if (!hit.hit()) return 0.0;
+    const scenes::SemanticClass semantic = scene.meshes[hit.mesh].semantic;
+    if (semantic == scenes::SemanticClass::kFloor || semantic == scenes::SemanticClass::kRamp) {
+      return y_probe_m - hit.t;
+    }
+    ray.t_near = hit.t + 1e-4f;
+  }
+  return 0.0;
+}
+
+FrameTruth ComputeGroundTruth(const RayCaster& caster, const core::PinholeCamera& camera,
+                              const core::Rigid3d& world_from_cam, double floor_height_m, double timestamp_s,
+                              const GroundTruthOptions& options) {
+  WS_CHECK(options.hazard_samples > 0, "hazard_samples must be positive");
+  const scenes::Scene& scene = caster.scene();
+  FrameTruth truth;
+  truth.timestamp_s = timestamp_s;
+  truth.world_from_cam = world_from_cam;
+  truth.floor_height_m = floor_height_m;
+
+  RenderOptions render_options;
+  render_options.skip_transparent = false;  // glass is seen (class 9)
+  render_options.compute_color = false;
+  render_options.lights.clear();
+  const RenderBuffers buffers = caster.Render(camera, world_from_cam, render_options);
+  truth.depth_m = buffers.depth_m;
+  truth.class_id = buffers.class_id;
+  truth.instance_id = buffers.instance_id;
+
+  // Camera height, pitch, roll and the floor plane in the camera frame.
+  const Eigen::Matrix3d r = world_from_cam.linear();
+  const Eigen::Vector3d centre = world_from_cam.translation();
+  truth.camera_height_m = centre.y() - floor_height_m;
+  truth.pitch_deg = std::asin(std::clamp(r(1, 2), -1.0, 1.0)) * kDegPerRad;
+  truth.roll_deg = std::atan2(-r(1, 0), -r(1, 1)) * kDegPerRad;
+  truth.floor_normal_in_cam = r.row(1).transpose();  // R^T * (0, 1, 0)
+  truth.floor_offset_m = truth.camera_height_m;
+
+  // Ground mask.
+  const double cos_floor = std::cos(options.ground_normal_tolerance_deg / kDegPerRad);
+  const double cos_ramp =
+      std::cos(std::min(90.0, MaxRampSlopeDeg(scene) + options.ground_normal_tolerance_deg) / kDegPerRad);
+  auto walkable_normal = [&](uint8_t class_id, float normal_y) {
+    if (class_id == static_cast<uint8_t>(scenes::SemanticClass::kFloor)) return normal_y >= cos_floor;
+    if (class_id == static_cast<uint8_t>(scenes::SemanticClass::kRamp)) return normal_y >= cos_ramp;
+    return false;
+  };
+  truth.ground_mask = cv::Mat::zeros(camera.height, camera.width, CV_8U);
+  for (int v = 0; v < camera.height; ++v) {
+    const uint8_t* cls = buffers.class_id.ptr<uint8_t>(v);
+    const cv::Vec3f* point = buffers.point_in_world.ptr<cv::Vec3f>(v);
+    const cv::Vec3f* normal = buffers.normal_in_world.ptr<cv::Vec3f>(v);
+    uint8_t* ground = truth.ground_mask.ptr<uint8_t>(v);
+    for (int u = 0; u < camera.width; ++u) {
+      if (!walkable_normal(cls[u], normal[u][1])) continue;
+      if (std::abs(point[u][1] - floor_height_m) <= options.ground_height_tolerance_m) ground[u] = 255;
+    }
+  }
+
+  // Hazards.
+  const core::Rigid3d floor_from_world = FloorFromWorld(world_from_cam, floor_height_m);
+  const core::Rigid3d cam_from_world = world_from_cam.inverse();
+  const Eigen::Vector2d extent = NormalizedExtent(camera) * 1.001;
+  const int samples = options.hazard_samples;
+  std::vector<Eigen::Vector3f> from, to;
+  std::vector<int> owner;  // hazard index of each visibility query
+  std::vector<int> candidates(scene.hazards.size(), 0);
+  for (size_t h = 0; h < scene.hazards.size(); ++h) {
+    const scenes::Hazard& hazard = scene.hazards[h];
+    for (int i = 0; i < samples; ++i) {
+      const Eigen::Vector3d p = hazard.a + (i + 0.5) / samples * (hazard.b - hazard.a);
+      const Eigen::Vector3d p_cam = cam_from_world * p;
+      if (!(p_cam.z() > 1e-6) || p_cam.z() < options.range_min_m || p_cam.z() > options.range_max_m) continue;
+      if (std::abs(p_cam.x() / p_cam.z()) > extent.x() || std::abs(p_cam.y() / p_cam.z()) > extent.y()) continue;
+      if (!camera.InImage(camera.Project(p_cam))) continue;
+      const Eigen::Vector3d towards_camera = centre - p;
+      const double length = towards_camera.norm();
+      const Eigen::Vector3d end = length > kHazardSampleBackoffM ? p + kHazardSampleBackoffM / length * towards_camera : p;
+      from.push_back(centre.cast<float>());
+      to.push_back(end.cast<float>());
+      owner.push_back(static_cast<int>(h));
+    }
+  }
+  const std::vector<uint8_t> visible = caster.Visible(from, to, /*skip_transparent=*/true);
+  std::vector<int> visible_samples(scene.hazards.size(), 0);
+  for (size_t q = 0; q < visible.size(); ++q) visible_samples[owner[q]] += visible[q];
+
+  const Eigen::Vector2d camera_floor_point(centre.x(), centre.z());
+  for (size_t h = 0; h < scene.hazards.size(); ++h) {
+    const scenes::Hazard& hazard = scene.hazards[h];
+    VisibleHazard entry;
+    entry.hazard = &hazard;
+    entry.type = hazard.type;
+    entry.a_in_world = hazard.a;
+    entry.b_in_world = hazard.b;
+    entry.a_in_floor = floor_from_world * hazard.a;
+    entry.b_in_floor = floor_from_world * hazard.b;
+    entry.distance_m = HorizontalDistanceToSegment(camera_floor_point, Eigen::Vector2d(hazard.a.x(), hazard.a.z()),
+                                                   Eigen::Vector2d(hazard.b.x(), hazard.b.z()));
+    entry.visible_fraction = static_cast<double>(visible_samples[h]) / samples;
+    const bool is_visible = entry.visible_fraction >= options.hazard_visible_fraction &&
+                            entry.distance_m <= options.hazard_max_distance_m;
+    std::vector<VisibleHazard> entries = {entry};
+    if (hazard.type == scenes::HazardType::kStairsDown) {
+      VisibleHazard drop = entry;
+      drop.type = scenes::HazardType::kDropOff;
+      drop.derived_from_stairs_down = true;
+      entries.push_back(drop);
+    }
+    for (const VisibleHazard& e : entries) {
+      truth.all_hazards.push_back(e);
+      if (is_visible) truth.hazards.push_back(e);
+    }
+  }
+
+  // Nearest obstacle in the drive corridor (pixel order; ties keep the first).
+  for (int v = 0; v < camera.height; ++v) {
+    const int32_t* mesh = buffers.mesh_id.ptr<int32_t>(v);
+    const uint8_t* cls = buffers.class_id.ptr<uint8_t>(v);
+    const cv::Vec3f* point = buffers.point_in_world.ptr<cv::Vec3f>(v);
+    const cv::Vec3f* normal = buffers.normal_in_world.ptr<cv::Vec3f>(v);
+    for (int u = 0; u < camera.width; ++u) {
+      if (mesh[u] < 0) continue;
+      const double height = point[u][1] - floor_height_m;
+      if (height <= options.obstacle_min_height_m || height >= options.obstacle_max_height_m) continue;
+      if (walkable_normal(cls[u], normal[u][1])) continue;
+      const Eigen::Vector3d q = floor_from_world * Eigen::Vector3d(point[u][0], point[u][1], point[u][2]);
+      if (std::abs(q.x()) > options.corridor_half_width_m || q.z() <= 0.0 || q.z() > options.corridor_length_m) continue;
+      if (!truth.nearest_obstacle_m || q.z() < *truth.nearest_obstacle_m) {
+        truth.nearest_obstacle_m = q.z();
+        truth.nearest_obstacle_in_floor = q;
+      }
+    }
+  }
+  return truth;
+}
+
+nlohmann::json FrameTruth::ToJson() const {
+  nlohmann::json j;
+  j["timestamp"] = timestamp_s;
+  Eigen::Quaterniond q(world_from_cam.rotation());
+  q.normalize();
+  if (q.w() < 0) q.coeffs() *= -1.0;
+  j["world_from_cam"] = {{"translation", Vec(world_from_cam.translation())},
+                         {"quaternion_xyzw", nlohmann::json::array({q.x(), q.y(), q.z(), q.w()})}};
+  j["floor_height_m"] = floor_height_m;
+  j["camera"] = {{"height_m", camera_height_m}, {"pitch_deg", pitch_deg}, {"roll_deg", roll_deg}};
+  j["floor_plane_in_cam"] = {{"normal", Vec(floor_normal_in_cam)}, {"offset_m", floor_offset_m}};
+  j["hazards"] = nlohmann::json::array();
+  for (const VisibleHazard& h : hazards) j["hazards"].push_back(HazardJson(h));
+  j["all_hazards"] = nlohmann::json::array();
+  for (const VisibleHazard& h : all_hazards) j["all_hazards"].push_back(HazardJson(h));
+  if (nearest_obstacle_m) {
+    j["nearest_obstacle"] = {{"distance_m", *nearest_obstacle_m}, {"point_in_floor", Vec(*nearest_obstacle_in_floor)}};
+  } else {
+    j["nearest_obstacle"] = nullptr;
+  }
+  // Flat copies of the same figures, as eval/ground_truth_reader.h reads them.
+  j["camera_height_m"] = camera_height_m;
+  j["pitch_deg"] = pitch_deg;
+  j["roll_deg"] = roll_deg;
+  j["floor_normal_in_cam"] = Vec(floor_normal_in_cam);
+  j["floor_offset_m"] = floor_offset_m;
+  j["nearest_obstacle_m"] = nearest_obstacle_m ? nlohmann::json(*nearest_obstacle_m) : nlohmann::json(nullptr);
+  j["nearest_obstacle_in_floor"] =
+      nearest_obstacle_in_floor ? Vec(*nearest_obstacle_in_floor) : nlohmann::json(nullptr);
+  return j;
+}
+
+void WriteGroundTruth(const std::string& dir, const FrameTruth& truth) {
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) core::ThrowInputError(dir, "cannot create folder: " + error.message());
+  const std::filesystem::path folder(dir);
+
+  // TUM depth: 5000 units per metre; depths beyond 65535 / 5000 = 13.1 m do
+  // not fit and are written as 0 (no reading); depth.pfm keeps them exactly.
+  cv::Mat depth16(truth.depth_m.size(), CV_16U);
+  for (int v = 0; v < truth.depth_m.rows; ++v) {
+    const float* d = truth.depth_m.ptr<float>(v);
+    uint16_t* out = depth16.ptr<uint16_t>(v);
+    for (int u = 0; u < truth.depth_m.cols; ++u) {
+      const double units = std::round(static_cast<double>(d[u]) * 5000.0);
+      out[u] = units > 0 && units <= 65535 ? static_cast<uint16_t>(units) : 0;
+    }
+  }
+  core::WriteImageAtomic((folder / "depth.png").string(), depth16);
+  core::WritePfm((folder / "depth.pfm").string(), truth.depth_m);
+  core::WriteImageAtomic((folder / "class.png").string(), truth.class_id);
+  core::WriteImageAtomic((folder / "instance.png").string(), truth.instance_id);
+  core::WriteImageAtomic((folder / "ground.png").string(), truth.ground_mask);
+
+  // gt.json last, through a temporary file: its presence marks a complete folder.
+  const std::string path = (folder / "gt.json").string();
+  const std::string temporary = path + ".tmp";
+  {
+    std::ofstream out(temporary);
+    if (!out) core::ThrowInputError(temporary, "cannot write");
+    out << truth.ToJson().dump(1) << "\n";
+    if (!out) core::ThrowInputError(temporary, "write failed");
+  }
+  std::filesystem::rename(temporary, path, error);
+  if (error) core::ThrowInputError(path, "cannot rename into place: " + error.message());
+}
+
+}  // namespace wheelsight::sim
