@@ -51,7 +51,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every usage error exits 1 (docs/cli.md).
+    return app.exit(e) == 0 ? 0 : 1;
   }
   try {
     for (auto& [sub, run] : runners) {
