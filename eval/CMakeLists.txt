@@ -7,4 +7,4 @@ else()  # a module whose sources have not landed yet
   set(WS_EVAL_SCOPE INTERFACE)
 endif()
 target_include_directories(wheelsight_eval ${WS_EVAL_SCOPE} ${PROJECT_SOURCE_DIR})
-target_link_libraries(wheelsight_eval ${WS_EVAL_SCOPE} wheelsight_core)
+target_link_libraries(wheelsight_eval ${WS_EVAL_SCOPE} wheelsight_core wheelsight_detect)
