@@ -1,0 +1,378 @@
+#include "detect/ground_classifier.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "core/check.h"
+
+namespace wheelsight::detect {
+namespace {
+
+constexpr double kRadPerDeg = M_PI / 180.0;
+
+bool Fail(std::string* why, const std::string& message) {
+  if (why) *why = message;
+  return false;
+}
+
+// Distance-to-plane labelling with the local slope test.
+cv::Mat LabelCandidates(const GroundClassifierInput& in, const GroundClassifierOptions& o) {
+  const cv::Mat& pts = in.points_in_floor;
+  cv::Mat mask = cv::Mat::zeros(pts.size(), CV_8U);
+  const float base = static_cast<float>(o.height_threshold_m);
+  const float noise = static_cast<float>(o.noise_sigmas * o.depth_noise_per_m);
+  const float camera_height = static_cast<float>(in.plane.camera_height_m);
+  const float tan_max = static_cast<float>(std::tan(o.max_slope_deg * kRadPerDeg));
+  const float min_rise = static_cast<float>(o.slope_min_rise_m);
+  const float probe_px_m = static_cast<float>(o.slope_probe_m * in.fy);
+  cv::parallel_for_(cv::Range(0, pts.rows), [&](const cv::Range& range) {
+    for (int v = range.start; v < range.end; ++v) {
+      const cv::Vec3f* p = pts.ptr<cv::Vec3f>(v);
+      const float* d = in.depth_m.ptr<float>(v);
+      uint8_t* m = mask.ptr<uint8_t>(v);
+      for (int u = 0; u < pts.cols; ++u) {
+        const float h = p[u][1];
+        if (!(h == h)) continue;  // NaN: no depth
+        const float z = d[u];
+        // |dh/dz| = |h - H| / z: a depth error moves the point along its ray.
+        const float threshold = std::max(base, noise * z * std::abs(h - camera_height));
+        if (std::abs(h) > threshold) continue;
+        if (o.slope_test) {
+          const int step = std::clamp(static_cast<int>(std::lround(probe_px_m / z)), 1, 32);
+          if (v - step >= 0) {
+            const cv::Vec3f& q = pts.ptr<cv::Vec3f>(v - step)[u];
+            const float rise = q[1] - h;
+            if (rise > min_rise) {  // also false for NaN
+              const float run = std::hypot(q[0] - p[u][0], q[2] - p[u][2]);
+              if (rise > tan_max * run) continue;
+            }
+          }
+        }
+        m[u] = 255;
+      }
+    }
+  });
+  return mask;
+}
+
+// Manduchi's test on the boundary band: a mask pixel p is an obstacle when a
+// point q in its upper projected cone rises h_min..h_max above it steeper
+// than theta_max. The cone projects to a triangle of height H_max f / p_z and
+// base 2 H_max f / (tan(theta_max) p_z cos(nu)), nu = atan(p_x / p_z).
+int ManduchiBoundaryTest(const GroundClassifierInput& in, const ManduchiOptions& o, cv::Mat* mask) {
+  const int band = 2 * o.band_px + 1;
+  cv::Mat eroded;
+  cv::erode(*mask, eroded, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(band, band)));
+  const cv::Mat& pts = in.points_in_floor;
+  const double tan_max = std::tan(o.theta_max_deg * kRadPerDeg);
+  const int stride = o.scan_stride_px;
+  std::vector<cv::Point> removed;
+  for (int v = 0; v < mask->rows; ++v) {
+    const uint8_t* m = mask->ptr<uint8_t>(v);
+    const uint8_t* e = eroded.ptr<uint8_t>(v);
+    const float* d = in.depth_m.ptr<float>(v);
+    for (int u = 0; u < mask->cols; ++u) {
+      if (!m[u] || e[u]) continue;
+      const float pz = d[u];
+      const cv::Vec3f& p = pts.ptr<cv::Vec3f>(v)[u];
+      if (!(p[1] == p[1]) || !(pz > 0.0f)) continue;
+      const double px = (u - in.cx) / in.fx * pz;
+      const double nu = std::atan2(px, pz);
+      const int height_px = static_cast<int>(o.h_max_m * in.fy / pz);
+      const double half_base_px = o.h_max_m * in.fx / (tan_max * pz * std::cos(nu));
+      bool obstacle = false;
+      for (int r = 1; r <= height_px && !obstacle; r += stride) {
+        const int qv = v - r;
+        if (qv < 0) break;
+        const int half = static_cast<int>(half_base_px * r / std::max(height_px, 1));
+        const cv::Vec3f* row = pts.ptr<cv::Vec3f>(qv);
+        for (int du = -half; du <= half; du += stride) {
+          const int qu = u + du;
+          if (qu < 0 || qu >= mask->cols) continue;
+          const cv::Vec3f& q = row[qu];
+          const double rise = q[1] - p[1];
+          if (!(rise >= o.h_min_m && rise <= o.h_max_m)) continue;
+          const double run = std::hypot(q[0] - p[0], q[2] - p[2]);
+          if (rise > tan_max * run) {
+            obstacle = true;
+            break;
+          }
+        }
+      }
+      if (obstacle) removed.emplace_back(u, v);
+    }
+  }
+  for (const cv::Point& pt : removed) mask->at<uint8_t>(pt) = 0;
+  return static_cast<int>(removed.size());
+}
+
+// Hue distance on the circular hue axis (in bins).
+double HueDistance(double a, double b, int hue_bins) {
+  const double d = std::abs(a - b);
+  return std::min(d, hue_bins - d);
+}
+
+}  // namespace
+
+const char* ToString(RegionRefinement refinement) {
+  switch (refinement) {
+    case RegionRefinement::kNone: return "none";
+    case RegionRefinement::kWatershed: return "watershed";
+    case RegionRefinement::kKMeans: return "kmeans";
+  }
+  return "none";
+}
+
+RegionRefinement RegionRefinementFromString(const std::string& name, const std::string& where) {
+  if (name == "none") return RegionRefinement::kNone;
+  if (name == "watershed") return RegionRefinement::kWatershed;
+  if (name == "kmeans") return RegionRefinement::kKMeans;
+  core::ThrowInputError(where, "unknown region refinement '" + name + "' (none, watershed, kmeans)");
+}
+
+bool WatershedOptions::Check(std::string* why) const {
+  if (!(canny_low >= 0.0 && canny_high > canny_low))
+    return Fail(why, "watershed Canny thresholds must satisfy 0 <= canny_low < canny_high");
+  if (!(marker_min_edge_distance_px > 0.0)) return Fail(why, "watershed.marker_min_edge_distance_px must be > 0");
+  return true;
+}
+
+bool KMeansOptions::Check(std::string* why) const {
+  if (hue_bins < 2 || saturation_bins < 2 || value_bins < 1) return Fail(why, "kmeans bin counts too small");
+  if (max_clusters < 1) return Fail(why, "kmeans.max_clusters must be >= 1");
+  if (!(min_centroid_distance > 0.0)) return Fail(why, "kmeans.min_centroid_distance must be > 0");
+  if (max_iterations < 1) return Fail(why, "kmeans.max_iterations must be >= 1");
+  return true;
+}
+
+bool ManduchiOptions::Check(std::string* why) const {
+  if (!(theta_max_deg > 0.0 && theta_max_deg < 90.0)) return Fail(why, "manduchi.theta_max_deg must be in (0, 90)");
+  if (!(h_min_m > 0.0 && h_max_m > h_min_m)) return Fail(why, "manduchi heights must satisfy 0 < h_min_m < h_max_m");
+  if (band_px < 1) return Fail(why, "manduchi.band_px must be >= 1");
+  if (scan_stride_px < 1) return Fail(why, "manduchi.scan_stride_px must be >= 1");
+  return true;
+}
+
+bool GroundClassifierOptions::Check(std::string* why) const {
+  if (!(height_threshold_m > 0.0)) return Fail(why, "ground_classifier.height_threshold_m must be > 0");
+  if (!(depth_noise_per_m >= 0.0)) return Fail(why, "ground_classifier.depth_noise_per_m must be >= 0");
+  if (!(noise_sigmas >= 0.0)) return Fail(why, "ground_classifier.noise_sigmas must be >= 0");
+  if (!(slope_probe_m > 0.0)) return Fail(why, "ground_classifier.slope_probe_m must be > 0");
+  if (!(max_slope_deg > 0.0 && max_slope_deg < 90.0)) return Fail(why, "ground_classifier.max_slope_deg must be in (0, 90)");
+  if (!(slope_min_rise_m >= 0.0)) return Fail(why, "ground_classifier.slope_min_rise_m must be >= 0");
+  if (open_size_px < 1 || close_size_px < 1 || open_size_px % 2 == 0 || close_size_px % 2 == 0)
+    return Fail(why, "ground_classifier morphology sizes must be odd and >= 1");
+  if (!(region_ground_fraction > 0.0 && region_ground_fraction < 1.0))
+    return Fail(why, "ground_classifier.region_ground_fraction must be in (0, 1)");
+  return watershed.Check(why) && kmeans.Check(why) && manduchi_options.Check(why);
+}
+
+cv::Mat WatershedSegments(const cv::Mat& color_bgr, const WatershedOptions& o, int* count) {
+  WS_CHECK(color_bgr.type() == CV_8UC3, "watershed needs a CV_8UC3 image");
+  cv::Mat grey, edges, not_edges, distance;
+  cv::cvtColor(color_bgr, grey, cv::COLOR_BGR2GRAY);
+  cv::Canny(grey, edges, o.canny_low, o.canny_high);
+  cv::bitwise_not(edges, not_edges);
+  cv::distanceTransform(not_edges, distance, cv::DIST_L2, 3);
+  cv::Mat seeds = distance >= o.marker_min_edge_distance_px;
+  cv::Mat markers;
+  const int n = cv::connectedComponents(seeds, markers, 4, CV_32S);  // 0 = unknown, 1..n-1 blobs
+  if (n <= 1) {  // no edges-free blob at all: one segment
+    *count = 1;
+    return cv::Mat::zeros(color_bgr.size(), CV_32S);
+  }
+  cv::watershed(color_bgr, markers);
+  // Boundary pixels (-1) join their left (or upper, or right) neighbour's segment.
+  for (int v = 0; v < markers.rows; ++v) {
+    int* row = markers.ptr<int>(v);
+    for (int u = 0; u < markers.cols; ++u) {
+      if (row[u] > 0) continue;
+      int label = 1;
+      if (u > 0 && row[u - 1] > 0) label = row[u - 1];
+      else if (v > 0 && markers.ptr<int>(v - 1)[u] > 0) label = markers.ptr<int>(v - 1)[u];
+      else if (u + 1 < markers.cols && row[u + 1] > 0) label = row[u + 1];
+      row[u] = label;
+    }
+  }
+  markers -= 1;
+  *count = n - 1;
+  return markers;
+}
+
+cv::Mat HsvKMeansSegments(const cv::Mat& color_bgr, const KMeansOptions& o, int* clusters, int* count) {
+  WS_CHECK(color_bgr.type() == CV_8UC3, "k-means needs a CV_8UC3 image");
+  cv::Mat hsv;
+  cv::cvtColor(color_bgr, hsv, cv::COLOR_BGR2HSV);  // H 0..179, S, V 0..255
+  // Bins: grey bins 0..V-1 (lowest saturation bin, by value), then colour bins
+  // hue x (saturation 1..S-1). Colour bins keep their pixels' mean value.
+  const int nh = o.hue_bins, ns = o.saturation_bins, nv = o.value_bins;
+  const int n_grey = nv, n_bins = nv + nh * (ns - 1);
+  std::vector<double> weight(n_bins, 0.0), value_sum(n_bins, 0.0);
+  cv::Mat bin_of(hsv.size(), CV_16U);
+  for (int v = 0; v < hsv.rows; ++v) {
+    const cv::Vec3b* p = hsv.ptr<cv::Vec3b>(v);
+    uint16_t* b = bin_of.ptr<uint16_t>(v);
+    for (int u = 0; u < hsv.cols; ++u) {
+      const int h = std::min(nh - 1, p[u][0] * nh / 180);
+      const int s = std::min(ns - 1, p[u][1] * ns / 256);
+      const double value = (p[u][2] + 0.5) * nv / 256.0;
+      const int bin = s == 0 ? std::min(nv - 1, static_cast<int>(value)) : n_grey + h * (ns - 1) + (s - 1);
+      b[u] = static_cast<uint16_t>(bin);
+      weight[bin] += 1.0;
+      value_sum[bin] += value;
+    }
+  }
+  struct Point3 { bool has_hue; double h, s, v; };
+  std::vector<Point3> bins(n_bins);
+  for (int i = 0; i < n_bins; ++i) {
+    const double mean_v = weight[i] > 0 ? value_sum[i] / weight[i] : 0.0;
+    if (i < n_grey) bins[i] = {false, 0.0, 0.0, i + 0.5};
+    else {
+      const int c = i - n_grey;
+      bins[i] = {true, c / (ns - 1) + 0.5, c % (ns - 1) + 1.5, mean_v};
+    }
+  }
+  auto distance = [&](const Point3& a, const Point3& b) {
+    const double ds = a.s - b.s, dv = a.v - b.v;
+    const double dh = (a.has_hue && b.has_hue) ? HueDistance(a.h, b.h, nh) : 0.0;
+    return std::sqrt(dh * dh + ds * ds + dv * dv);
+  };
+  // Initial centroids: the fullest bin, then repeatedly the bin farthest from its
+  // nearest centroid, until max_clusters or the distance drops below Th_max.
+  std::vector<Point3> centroids;
+  const int first = static_cast<int>(std::max_element(weight.begin(), weight.end()) - weight.begin());
+  centroids.push_back(bins[first]);
+  while (static_cast<int>(centroids.size()) < o.max_clusters) {
+    double best = -1.0;
+    int best_bin = -1;
+    for (int i = 0; i < n_bins; ++i) {
+      if (weight[i] <= 0) continue;
+      double nearest = 1e300;
+      for (const auto& c : centroids) nearest = std::min(nearest, distance(bins[i], c));
+      if (nearest > best) { best = nearest; best_bin = i; }
+    }
+    if (best_bin < 0 || best < o.min_centroid_distance) break;
+    centroids.push_back(bins[best_bin]);
+  }
+  // K-means on the histogram bins (eq. 4.6-4.8): hue averaged as offsets relative
+  // to the centroid's hue, saturation and value over all member pixels.
+  std::vector<int> assign(n_bins, 0);
+  for (int iteration = 0; iteration < o.max_iterations; ++iteration) {
+    bool changed = false;
+    for (int i = 0; i < n_bins; ++i) {
+      if (weight[i] <= 0) continue;
+      int best = 0;
+      double best_d = 1e300;
+      for (size_t j = 0; j < centroids.size(); ++j) {
+        const double dj = distance(bins[i], centroids[j]);
+        if (dj < best_d) { best_d = dj; best = static_cast<int>(j); }
+      }
+      if (assign[i] != best) {
+        changed = true;
+        assign[i] = best;
+      }
+    }
+    if (!changed && iteration > 0) break;
+    for (size_t j = 0; j < centroids.size(); ++j) {
+      double wh = 0, sh = 0, w = 0, ss = 0, sv = 0;
+      for (int i = 0; i < n_bins; ++i) {
+        if (weight[i] <= 0 || assign[i] != static_cast<int>(j)) continue;
+        if (bins[i].has_hue) {
+          double rel = bins[i].h - centroids[j].h;
+          if (rel > nh / 2.0) rel -= nh;
+          if (rel < -nh / 2.0) rel += nh;
+          sh += rel * weight[i];
+          wh += weight[i];
+        }
+        ss += bins[i].s * weight[i];
+        sv += bins[i].v * weight[i];
+        w += weight[i];
+      }
+      if (w <= 0) continue;
+      if (wh > 0) {
+        double h = centroids[j].h + sh / wh;
+        if (h < 0) h += nh;
+        if (h >= nh) h -= nh;
+        centroids[j].h = h;
+        centroids[j].has_hue = true;
+      }
+      centroids[j].s = ss / w;
+      centroids[j].v = sv / w;
+    }
+  }
+  *clusters = static_cast<int>(centroids.size());
+  // Segments: connected regions of one cluster.
+  cv::Mat cluster(hsv.size(), CV_8U);
+  for (int v = 0; v < hsv.rows; ++v) {
+    const uint16_t* b = bin_of.ptr<uint16_t>(v);
+    uint8_t* c = cluster.ptr<uint8_t>(v);
+    for (int u = 0; u < hsv.cols; ++u) c[u] = static_cast<uint8_t>(assign[b[u]]);
+  }
+  cv::Mat segments = cv::Mat::zeros(hsv.size(), CV_32S);
+  int total = 0;
+  for (int j = 0; j < *clusters; ++j) {
+    cv::Mat labels;
+    const int n = cv::connectedComponents(cluster == j, labels, 4, CV_32S);
+    for (int v = 0; v < hsv.rows; ++v) {
+      const int* l = labels.ptr<int>(v);
+      int* s = segments.ptr<int>(v);
+      for (int u = 0; u < hsv.cols; ++u) {
+        if (l[u] > 0) s[u] = total + l[u] - 1;
+      }
+    }
+    total += n - 1;
+  }
+  *count = total;
+  return segments;
+}
+
+cv::Mat ApplyRegionRule(const cv::Mat& segments, int count, const cv::Mat& mask, double fraction) {
+  std::vector<int> total(count, 0), ground(count, 0);
+  for (int v = 0; v < segments.rows; ++v) {
+    const int* s = segments.ptr<int>(v);
+    const uint8_t* m = mask.ptr<uint8_t>(v);
+    for (int u = 0; u < segments.cols; ++u) {
+      ++total[s[u]];
+      ground[s[u]] += m[u] != 0;
+    }
+  }
+  cv::Mat out(segments.size(), CV_8U);
+  for (int v = 0; v < segments.rows; ++v) {
+    const int* s = segments.ptr<int>(v);
+    uint8_t* o = out.ptr<uint8_t>(v);
+    for (int u = 0; u < segments.cols; ++u) {
+      o[u] = ground[s[u]] > fraction * total[s[u]] ? 255 : 0;
+    }
+  }
+  return out;
+}
+
+GroundClassifierResult ClassifyGround(const GroundClassifierInput& in, const GroundClassifierOptions& o) {
+  WS_CHECK(in.points_in_floor.type() == CV_32FC3, "points_in_floor must be CV_32FC3");
+  WS_CHECK(in.depth_m.type() == CV_32F && in.depth_m.size() == in.points_in_floor.size(), "depth grid mismatch");
+  GroundClassifierResult result;
+  result.candidates = LabelCandidates(in, o);
+  cv::Mat mask = result.candidates.clone();
+  if (o.morphology) {
+    cv::morphologyEx(mask, mask, cv::MORPH_OPEN,
+                     cv::getStructuringElement(cv::MORPH_RECT, cv::Size(o.open_size_px, o.open_size_px)));
+    cv::morphologyEx(mask, mask, cv::MORPH_CLOSE,
+                     cv::getStructuringElement(cv::MORPH_RECT, cv::Size(o.close_size_px, o.close_size_px)));
+  }
+  if (o.refinement != RegionRefinement::kNone && !in.color_bgr.empty()) {
+    WS_CHECK(in.color_bgr.size() == mask.size(), "colour image must be on the depth grid");
+    int count = 0, clusters = 0;
+    const cv::Mat segments = o.refinement == RegionRefinement::kWatershed
+                                 ? WatershedSegments(in.color_bgr, o.watershed, &count)
+                                 : HsvKMeansSegments(in.color_bgr, o.kmeans, &clusters, &count);
+    result.regions = count;
+    if (count > 0) mask = ApplyRegionRule(segments, count, mask, o.region_ground_fraction);
+  }
+  if (o.manduchi) result.manduchi_removed = ManduchiBoundaryTest(in, o.manduchi_options, &mask);
+  result.mask = mask;
+  return result;
+}
+
+}  // namespace wheelsight::detect

@@ -1,0 +1,113 @@
+// Ground classification on the depth grid (seed thesis 4.2.4, 4.3.2):
+// distance-to-plane labelling with a local slope test, morphology (opening
+// 5x5 then closing 3x3, the seed's Kinect variant), region refinement by
+// watershed segmentation with the seed's 20% rule (its stereo variant) or by
+// the seed's HSV K-means (the baseline), and Manduchi et al.'s cone test on
+// the boundary of the mask (theta_max 40 deg, H_min 20 mm, H_max 100 mm).
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "detect/detections.h"
+
+namespace wheelsight::detect {
+
+enum class RegionRefinement { kNone, kWatershed, kKMeans };
+const char* ToString(RegionRefinement refinement);
+RegionRefinement RegionRefinementFromString(const std::string& name, const std::string& where);
+
+struct WatershedOptions {
+  // Canny thresholds on the grey image (the seed runs watershed on Canny edges, Fig. 5.8).
+  double canny_low = 40.0;
+  double canny_high = 120.0;
+  // Markers: pixels at least this far (px) from any edge, one marker per connected blob.
+  double marker_min_edge_distance_px = 4.0;
+  bool Check(std::string* why) const;
+};
+
+struct KMeansOptions {
+  // Soquet et al.'s quantisation (seed 4.2.4): 30 hue x 8 saturation x 8
+  // value bins, the lowest saturation bin kept as 8 grey bins.
+  int hue_bins = 30;
+  int saturation_bins = 8;
+  int value_bins = 8;
+  // Upper bound on K and the distance (in bin units) below which no further centroid is added (Th_max).
+  int max_clusters = 12;
+  double min_centroid_distance = 3.0;
+  int max_iterations = 20;
+  bool Check(std::string* why) const;
+};
+
+struct ManduchiOptions {
+  // Manduchi et al. 2005 as used by the seed (4.3.2): two points are
+  // compatible (an obstacle) when their height difference is in
+  // [h_min_m, h_max_m] and the segment between them rises more than theta_max.
+  double theta_max_deg = 40.0;
+  double h_min_m = 0.020;
+  double h_max_m = 0.100;
+  // Only mask pixels this close (px) to its boundary are tested (the seed's simplification).
+  int band_px = 8;
+  // Scan every n-th row and column of each projected cone (speed).
+  int scan_stride_px = 2;
+  bool Check(std::string* why) const;
+};
+
+struct GroundClassifierOptions {
+  // Height band of ground pixels: |height| <= max(height_threshold_m,
+  // noise_sigmas * sigma_h), with the height noise of a depth reading
+  // sigma_h = depth_noise_per_m * z^2 * |dh/dz| (Kinect v1: sigma_z ~ 1.425e-3 z^2,
+  // Khoshelham & Elberink 2012; stereo: z^2 sigma_d / (f B)).
+  double height_threshold_m = 0.02;
+  double depth_noise_per_m = 1.425e-3;
+  double noise_sigmas = 3.0;
+  // Local slope test (a short-range cone test on every candidate): compare
+  // with the pixel `slope_probe_m` higher in the image's metric scale; reject
+  // when the rise exceeds slope_min_rise_m at more than max_slope_deg.
+  // Removes the band where a wall meets the floor, which opening keeps.
+  bool slope_test = true;
+  double slope_probe_m = 0.03;
+  double max_slope_deg = 40.0;        // Manduchi's theta_max
+  double slope_min_rise_m = 0.008;
+  // Morphology: opening then closing (the seed's Kinect variant, 5x5 and 3x3).
+  bool morphology = true;
+  int open_size_px = 5;
+  int close_size_px = 3;
+  // Region refinement on the colour image with the seed's rule: a region
+  // with more than region_ground_fraction ground pixels becomes ground.
+  RegionRefinement refinement = RegionRefinement::kNone;
+  double region_ground_fraction = 0.20;
+  WatershedOptions watershed;
+  KMeansOptions kmeans;
+  // Manduchi's cone test on the boundary band of the mask.
+  bool manduchi = false;
+  ManduchiOptions manduchi_options;
+  bool Check(std::string* why) const;
+};
+
+struct GroundClassifierInput {
+  cv::Mat depth_m;          // CV_32F, the depth grid
+  cv::Mat points_in_floor;  // CV_32FC3 from ComputeFloorPoints, NaN = none
+  cv::Mat color_bgr;        // CV_8UC3 on the depth grid (for refinement); may be empty
+  double fx = 525.0, fy = 525.0;  // depth camera focal lengths (px)
+  double cx = 319.5;
+  GroundPlane plane;
+};
+
+struct GroundClassifierResult {
+  cv::Mat mask;            // CV_8U, 255 = ground
+  cv::Mat candidates;      // after labelling and the slope test, before morphology
+  int regions = 0;         // segments used by the refinement (0 when none)
+  int manduchi_removed = 0;
+};
+
+GroundClassifierResult ClassifyGround(const GroundClassifierInput& input, const GroundClassifierOptions& options);
+
+// Segmentations used by the refinement (exposed for tests): CV_32S labels
+// 0..count-1 (watershed boundaries merged into a neighbour).
+cv::Mat WatershedSegments(const cv::Mat& color_bgr, const WatershedOptions& options, int* count);
+cv::Mat HsvKMeansSegments(const cv::Mat& color_bgr, const KMeansOptions& options, int* clusters, int* count);
+// Regions with more than `fraction` of their pixels in `mask` become ground.
+cv::Mat ApplyRegionRule(const cv::Mat& segments, int count, const cv::Mat& mask, double fraction);
+
+}  // namespace wheelsight::detect

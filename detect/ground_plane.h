@@ -1,0 +1,129 @@
+// Ground plane estimation: RANSAC on depth points (3-point hypotheses, an
+// up-direction constraint so walls are never taken, early exit at a
+// consensus threshold, least-squares refinement on the inliers) and
+// v-disparity with a Hough line for stereo (seed thesis, section 4.2.2).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+
+#include "detect/depth_geometry.h"
+#include "detect/detections.h"
+
+namespace wheelsight::detect {
+
+struct RansacOptions {
+  // N points drawn at random from the subsampled cloud to score hypotheses
+  // (the seed's step 1: "randomly select N points").
+  int sample_points = 2000;
+  // Hypothesis budget; adaptive termination usually stops far earlier.
+  int max_iterations = 400;
+  // Stop when the chance of having missed an all-floor triple falls below 1 - confidence.
+  double confidence = 0.999;
+  // Early exit as soon as a hypothesis explains this fraction of the sample
+  // (the seed's "number of fitting points greater than a specified threshold").
+  double early_exit_inlier_fraction = 0.60;
+  // Seed of the hypothesis generator (combined with the frame index).
+  uint64_t seed = 0x5eed;
+  bool Check(std::string* why) const;
+};
+
+struct VDisparityOptions {
+  // Disparity bin width of the v-disparity image in pixels.
+  double bin_px = 0.5;
+  // Ignore disparities below this (far points; the floor line is ill-defined there).
+  double min_disparity_px = 2.0;
+  // Hough accumulator resolution: angle step in degrees and rho step in pixels.
+  double hough_theta_step_deg = 0.5;
+  double hough_rho_step_px = 1.0;
+  // A pixel belongs to the floor line when its disparity is within this of the line.
+  double line_tolerance_px = 1.0;
+  // Cells of the v-disparity image below this count are treated as empty.
+  int min_cell_count = 3;
+  // Strongest Hough lines tried in turn until one yields an admissible floor.
+  int max_lines_tried = 5;
+  bool Check(std::string* why) const;
+};
+
+enum class GroundPlaneMethod { kRansac, kVDisparity };
+const char* ToString(GroundPlaneMethod method);
+GroundPlaneMethod GroundPlaneMethodFromString(const std::string& name, const std::string& where);
+
+struct GroundPlaneOptions {
+  GroundPlaneMethod method = GroundPlaneMethod::kRansac;
+  // Subsampling grid of the depth image (every n-th pixel in u and v): keeps
+  // the fit O(pixels / n^2); 4 gives 19200 candidates at 640x480.
+  int grid_stride_px = 4;
+  // Depth range of the points used for the fit (Kinect v1 works from ~0.5 m;
+  // far points are noisy: sigma_z ~ 1.4e-3 z^2, Khoshelham & Elberink 2012).
+  double min_depth_m = 0.3;
+  double max_depth_m = 5.0;
+  // Inlier distance to the plane; ~3x the floor-height noise of a Kinect at 4 m.
+  double inlier_threshold_m = 0.02;
+  // Up-direction constraint (walls are large planes too; seed 4.2.2).
+  // With the accelerometer's gravity: maximum angle between the plane normal
+  // and "up"; ramps up to 1:12 (4.8 deg) plus mount vibration.
+  double max_tilt_from_gravity_deg = 12.0;
+  // With a plane from the previous frame: maximum change of the normal and of
+  // the camera height between frames (a wheelchair at 30 fps moves little).
+  double max_tilt_from_previous_deg = 8.0;
+  double max_height_change_from_previous_m = 0.15;
+  // A previous plane older than this many frames is not used as a prior.
+  int max_prior_age_frames = 5;
+  // Without any prior: the camera-down assumption of a wheelchair mount,
+  // the plane's implied pitch (negative = looking down) and roll ranges.
+  double min_pitch_deg = -75.0;
+  double max_pitch_deg = 15.0;
+  double max_abs_roll_deg = 20.0;
+  // Camera height range of a wheelchair mount (table tops under a low camera are rejected).
+  double min_camera_height_m = 0.25;
+  double max_camera_height_m = 2.5;
+  // Minimum support: fraction of the valid grid points and absolute count.
+  // A frame whose best admissible plane has less reports no plane.
+  double min_inlier_fraction = 0.04;
+  int min_inliers = 150;
+  // Least-squares (PCA) re-fits on the inliers of the grid, each with a fresh inlier set.
+  int refine_iterations = 3;
+  RansacOptions ransac;
+  VDisparityOptions v_disparity;
+  bool Check(std::string* why) const;
+};
+
+// What the pipeline knows before looking at the frame.
+struct PlanePrior {
+  std::optional<Eigen::Vector3d> up_from_gravity_in_cam;  // unit, pointing up
+  std::optional<GroundPlane> previous;                    // the last frame's plane
+};
+
+struct GroundPlaneResult {
+  std::optional<GroundPlane> plane;
+  std::string prior_used;      // "previous", "gravity", "mount"
+  int valid_points = 0;        // grid points with depth in range
+  int iterations = 0;          // hypotheses drawn
+  double inlier_rms_m = 0.0;   // rms distance of the final inliers
+  std::string failure;         // why no plane, when none
+};
+
+// Fills camera height, pitch and roll of a plane from its normal and offset
+// (normal pointing up towards the camera, offset = camera height).
+void SetPlaneAngles(GroundPlane* plane);
+// Up direction in the camera frame for a camera pitched by pitch_deg (negative
+// = down) and rolled by roll_deg (positive = clockwise seen from behind).
+Eigen::Vector3d UpInCamFromPitchRoll(double pitch_deg, double roll_deg);
+
+// RANSAC on the depth image (CV_32F metres, 0 = none); `rays` matches its grid.
+GroundPlaneResult EstimateGroundPlaneRansac(const cv::Mat& depth_m, const RayTable& rays,
+                                            const PlanePrior& prior, int64_t frame_index,
+                                            const GroundPlaneOptions& options);
+
+// v-disparity (stereo): floor line by a Hough transform on the v-disparity
+// image, floor pixels near it, then a least-squares plane on their depth
+// points with the same admissibility checks as RANSAC.
+GroundPlaneResult EstimateGroundPlaneVDisparity(const cv::Mat& disparity_px, const cv::Mat& depth_m,
+                                                const RayTable& rays, const PlanePrior& prior,
+                                                const GroundPlaneOptions& options);
+
+}  // namespace wheelsight::detect

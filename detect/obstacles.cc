@@ -1,0 +1,259 @@
+#include "detect/obstacles.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "core/check.h"
+
+namespace wheelsight::detect {
+namespace {
+
+bool Fail(std::string* why, const std::string& message) {
+  if (why) *why = message;
+  return false;
+}
+
+struct Region {
+  int pixels = 0;
+  Eigen::Vector3d min = Eigen::Vector3d::Constant(1e30), max = Eigen::Vector3d::Constant(-1e30);
+  std::vector<std::pair<float, cv::Vec3f>> corridor, all;  // (horizontal distance, point)
+  std::vector<cv::Point2f> footprint_points;
+};
+
+// k-th nearest (1-based rank, clamped) of a list of (distance, point).
+std::pair<float, cv::Vec3f> KthNearest(std::vector<std::pair<float, cv::Vec3f>>* list, int rank) {
+  const size_t k = std::min(list->size(), static_cast<size_t>(std::max(rank, 1))) - 1;
+  std::nth_element(list->begin(), list->begin() + k, list->end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  return (*list)[k];
+}
+
+}  // namespace
+
+bool ObstacleOptions::Check(std::string* why) const {
+  if (!(cell_size_m > 0.0)) return Fail(why, "obstacles.cell_size_m must be > 0");
+  if (!(grid_ahead_m > 0.0 && grid_half_width_m > 0.0)) return Fail(why, "obstacles grid extent must be > 0");
+  if (grid_ahead_m / cell_size_m > 20000 || 2 * grid_half_width_m / cell_size_m > 20000)
+    return Fail(why, "obstacles grid has more than 20000 cells along an axis");
+  if (!(max_height_m > min_height_m)) return Fail(why, "obstacles heights must satisfy min_height_m < max_height_m");
+  if (!(corridor_half_width_m > 0.0 && corridor_ahead_m > 0.0)) return Fail(why, "obstacles corridor must be > 0");
+  if (stride_px < 1) return Fail(why, "obstacles.stride_px must be >= 1");
+  if (!(region_tolerance_m > 0.0 && region_tolerance_per_m >= 0.0))
+    return Fail(why, "obstacles region tolerances must be > 0 and >= 0");
+  if (min_region_pixels < 1) return Fail(why, "obstacles.min_region_pixels must be >= 1");
+  if (nearest_rank < 1) return Fail(why, "obstacles.nearest_rank must be >= 1");
+  if (min_points_per_cell < 1) return Fail(why, "obstacles.min_points_per_cell must be >= 1");
+  return true;
+}
+
+bool TopDownOptions::Check(std::string* why) const {
+  if (!(cell_size_m > 0.0 && ahead_m > 0.0 && half_width_m > 0.0)) return Fail(why, "top_down extent must be > 0");
+  if (ahead_m / cell_size_m > 8192 || 2 * half_width_m / cell_size_m > 8192)
+    return Fail(why, "top_down map larger than 8192 pixels along an axis");
+  if (!(homography_half_width_m > 0.0 && homography_near_m > 0.0 && homography_far_m > homography_near_m))
+    return Fail(why, "top_down homography points must satisfy 0 < near < far and half width > 0");
+  return true;
+}
+
+ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_floor, const cv::Mat& ground_mask,
+                               const ObstacleOptions& o) {
+  WS_CHECK(points_in_floor.type() == CV_32FC3 && depth_m.type() == CV_32F, "obstacle inputs have wrong types");
+  WS_CHECK(ground_mask.empty() || ground_mask.size() == depth_m.size(), "ground mask grid mismatch");
+  const int s = o.stride_px;
+  const int gw = (depth_m.cols + s - 1) / s, gh = (depth_m.rows + s - 1) / s;
+  // Candidate obstacle pixels on the subsampled grid: depth, not ground, in the height band, on the map.
+  cv::Mat candidate = cv::Mat::zeros(gh, gw, CV_8U);
+  const float hmin = static_cast<float>(o.min_height_m), hmax = static_cast<float>(o.max_height_m);
+  const float ahead = static_cast<float>(o.grid_ahead_m), half = static_cast<float>(o.grid_half_width_m);
+  for (int gv = 0; gv < gh; ++gv) {
+    const int v = gv * s;
+    const cv::Vec3f* p = points_in_floor.ptr<cv::Vec3f>(v);
+    const uint8_t* g = ground_mask.empty() ? nullptr : ground_mask.ptr<uint8_t>(v);
+    uint8_t* c = candidate.ptr<uint8_t>(gv);
+    for (int gu = 0; gu < gw; ++gu) {
+      const int u = gu * s;
+      const cv::Vec3f& q = p[u];
+      if (!(q[1] >= hmin && q[1] <= hmax)) continue;  // NaN fails too
+      if (g && g[u]) continue;
+      if (!(q[2] > 0.0f && q[2] <= ahead && std::abs(q[0]) <= half)) continue;
+      c[gu] = 1;
+    }
+  }
+  // Region growing (flood fill) on depth closeness, 4-connected.
+  cv::Mat labels(gh, gw, CV_32S, cv::Scalar(-1));
+  std::vector<Region> regions;
+  std::vector<cv::Point> stack;
+  const float tol0 = static_cast<float>(o.region_tolerance_m), tol1 = static_cast<float>(o.region_tolerance_per_m);
+  for (int gv = 0; gv < gh; ++gv) {
+    for (int gu = 0; gu < gw; ++gu) {
+      if (!candidate.at<uint8_t>(gv, gu) || labels.at<int>(gv, gu) >= 0) continue;
+      const int id = static_cast<int>(regions.size());
+      regions.emplace_back();
+      labels.at<int>(gv, gu) = id;
+      stack.assign(1, cv::Point(gu, gv));
+      while (!stack.empty()) {
+        const cv::Point a = stack.back();
+        stack.pop_back();
+        const float za = depth_m.at<float>(a.y * s, a.x * s);
+        const cv::Point neighbours[4] = {{a.x + 1, a.y}, {a.x - 1, a.y}, {a.x, a.y + 1}, {a.x, a.y - 1}};
+        for (const cv::Point& b : neighbours) {
+          if (b.x < 0 || b.y < 0 || b.x >= gw || b.y >= gh) continue;
+          if (!candidate.at<uint8_t>(b) || labels.at<int>(b) >= 0) continue;
+          const float zb = depth_m.at<float>(b.y * s, b.x * s);
+          if (std::abs(za - zb) > tol0 + tol1 * std::min(za, zb)) continue;
+          labels.at<int>(b) = id;
+          stack.push_back(b);
+        }
+      }
+    }
+  }
+  // Region statistics.
+  const float corridor_half = static_cast<float>(o.corridor_half_width_m);
+  const float corridor_ahead = static_cast<float>(o.corridor_ahead_m);
+  for (int gv = 0; gv < gh; ++gv) {
+    const int* l = labels.ptr<int>(gv);
+    const cv::Vec3f* p = points_in_floor.ptr<cv::Vec3f>(gv * s);
+    for (int gu = 0; gu < gw; ++gu) {
+      if (l[gu] < 0) continue;
+      Region& r = regions[l[gu]];
+      const cv::Vec3f& q = p[gu * s];
+      ++r.pixels;
+      const Eigen::Vector3d e(q[0], q[1], q[2]);
+      r.min = r.min.cwiseMin(e);
+      r.max = r.max.cwiseMax(e);
+      const float distance = std::hypot(q[0], q[2]);
+      r.all.emplace_back(distance, q);
+      if (std::abs(q[0]) <= corridor_half && q[2] > 0.0f && q[2] <= corridor_ahead) r.corridor.emplace_back(distance, q);
+      r.footprint_points.emplace_back(q[0], q[2]);
+    }
+  }
+  ObstacleResult result;
+  const int rows = static_cast<int>(std::ceil(o.grid_ahead_m / o.cell_size_m));
+  const int cols = static_cast<int>(std::ceil(2.0 * o.grid_half_width_m / o.cell_size_m));
+  cv::Mat counts = cv::Mat::zeros(rows, cols, CV_32S);
+  std::vector<int> kept_index(regions.size(), -1);
+  for (size_t i = 0; i < regions.size(); ++i) {
+    Region& r = regions[i];
+    if (r.pixels < o.min_region_pixels) continue;
+    Obstacle obstacle;
+    obstacle.min_in_floor = r.min;
+    obstacle.max_in_floor = r.max;
+    obstacle.pixels = r.pixels * s * s;  // in depth-grid pixels
+    obstacle.in_corridor = static_cast<int>(r.corridor.size()) >= std::min(o.nearest_rank, r.pixels);
+    const auto nearest = KthNearest(obstacle.in_corridor ? &r.corridor : &r.all, o.nearest_rank);
+    obstacle.distance_m = nearest.first;
+    obstacle.nearest_in_floor = Eigen::Vector3d(nearest.second[0], nearest.second[1], nearest.second[2]);
+    if (obstacle.in_corridor &&
+        (!result.nearest_in_corridor_m || obstacle.distance_m < *result.nearest_in_corridor_m)) {
+      result.nearest_in_corridor_m = obstacle.distance_m;
+    }
+    // Footprint: every point projected onto the floor (overhangs included).
+    for (const cv::Point2f& f : r.footprint_points) {
+      const int row = static_cast<int>((o.grid_ahead_m - f.y) / o.cell_size_m);
+      const int col = static_cast<int>((f.x + o.grid_half_width_m) / o.cell_size_m);
+      if (row >= 0 && row < rows && col >= 0 && col < cols) ++counts.at<int>(row, col);
+    }
+    std::vector<cv::Point2f> hull;
+    cv::convexHull(r.footprint_points, hull);
+    kept_index[i] = static_cast<int>(result.obstacles.size());
+    result.obstacles.push_back(obstacle);
+    result.footprints.push_back(std::move(hull));
+  }
+  result.occupancy = counts >= o.min_points_per_cell;
+  // Obstacle pixels on the depth grid (nearest-neighbour upsampling of the regions).
+  cv::Mat kept_grid(gh, gw, CV_8U);
+  for (int gv = 0; gv < gh; ++gv) {
+    const int* l = labels.ptr<int>(gv);
+    uint8_t* k = kept_grid.ptr<uint8_t>(gv);
+    for (int gu = 0; gu < gw; ++gu) k[gu] = (l[gu] >= 0 && kept_index[l[gu]] >= 0) ? 255 : 0;
+  }
+  if (s == 1) {
+    result.obstacle_mask = kept_grid;
+  } else {
+    cv::Mat up;
+    cv::resize(kept_grid, up, cv::Size(gw * s, gh * s), 0, 0, cv::INTER_NEAREST);
+    result.obstacle_mask = up(cv::Rect(0, 0, depth_m.cols, depth_m.rows)).clone();
+    if (!ground_mask.empty()) result.obstacle_mask.setTo(0, ground_mask);
+  }
+  if (o.contours) {
+    result.contours.resize(result.obstacles.size());
+    for (size_t i = 0; i < regions.size(); ++i) {
+      if (kept_index[i] < 0) continue;
+      cv::Mat region_mask = labels == static_cast<int>(i);
+      std::vector<std::vector<cv::Point>> found;
+      cv::findContours(region_mask, found, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+      if (found.empty()) continue;
+      auto largest = std::max_element(found.begin(), found.end(), [](const auto& a, const auto& b) {
+        return cv::contourArea(a) < cv::contourArea(b);
+      });
+      for (cv::Point& pt : *largest) pt *= s;
+      result.contours[kept_index[i]] = std::move(*largest);
+    }
+  }
+  return result;
+}
+
+cv::Matx33d TopDownHomography(const FloorFrame& floor, const core::PinholeCamera& image_camera,
+                              const core::Rigid3d& image_cam_from_depth_cam, const TopDownOptions& o) {
+  const double xs[4] = {-o.homography_half_width_m, o.homography_half_width_m, o.homography_half_width_m,
+                        -o.homography_half_width_m};
+  const double zs[4] = {o.homography_near_m, o.homography_near_m, o.homography_far_m, o.homography_far_m};
+  std::vector<cv::Point2f> image_points, map_points;
+  for (int i = 0; i < 4; ++i) {
+    // Steps 1-3: floor point -> camera frame -> image pixel.
+    const Eigen::Vector3d in_cam = image_cam_from_depth_cam * floor.ToCam(Eigen::Vector3d(xs[i], 0.0, zs[i]));
+    if (!(in_cam.z() > 1e-6)) return cv::Matx33d::zeros();
+    const Eigen::Vector2d pixel = image_camera.Project(in_cam);
+    image_points.emplace_back(static_cast<float>(pixel.x()), static_cast<float>(pixel.y()));
+    map_points.emplace_back(static_cast<float>((xs[i] + o.half_width_m) / o.cell_size_m - 0.5),
+                            static_cast<float>((o.ahead_m - zs[i]) / o.cell_size_m - 0.5));
+  }
+  // Step 4: the 3x3 homography from the four correspondences.
+  const cv::Mat h = cv::getPerspectiveTransform(image_points, map_points);
+  return cv::Matx33d(h);
+}
+
+cv::Mat RenderTopDown(const cv::Mat& image, const core::PinholeCamera& image_camera,
+                      const core::Rigid3d& image_cam_from_depth_cam, const FloorFrame& floor,
+                      const cv::Mat& occupancy, const TopDownOptions& o) {
+  const int rows = static_cast<int>(std::ceil(o.ahead_m / o.cell_size_m));
+  const int cols = static_cast<int>(std::ceil(2.0 * o.half_width_m / o.cell_size_m));
+  cv::Mat map = cv::Mat::zeros(rows, cols, CV_8UC3);
+  if (!image.empty()) {
+    cv::Mat bgr = image;
+    if (image.type() == CV_8U) cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
+    WS_CHECK(bgr.type() == CV_8UC3, "top-down image must be CV_8U or CV_8UC3");
+    const cv::Matx33d h = TopDownHomography(floor, image_camera, image_cam_from_depth_cam, o);
+    if (h != cv::Matx33d::zeros()) {
+      // Step 5: the perspective warp.
+      cv::warpPerspective(bgr, map, h, map.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      // Map cells behind the image plane have no image: black them out (z_cam is affine in x, z).
+      const Eigen::Vector3d o0 = image_cam_from_depth_cam * floor.ToCam(Eigen::Vector3d(0, 0, 0));
+      const Eigen::Vector3d ox = image_cam_from_depth_cam * floor.ToCam(Eigen::Vector3d(1, 0, 0)) - o0;
+      const Eigen::Vector3d oz = image_cam_from_depth_cam * floor.ToCam(Eigen::Vector3d(0, 0, 1)) - o0;
+      for (int r = 0; r < rows; ++r) {
+        const double z = o.ahead_m - (r + 0.5) * o.cell_size_m;
+        cv::Vec3b* row = map.ptr<cv::Vec3b>(r);
+        for (int c = 0; c < cols; ++c) {
+          const double x = (c + 0.5) * o.cell_size_m - o.half_width_m;
+          if (o0.z() + x * ox.z() + z * oz.z() <= 0.05) row[c] = cv::Vec3b(0, 0, 0);
+        }
+      }
+    }
+  }
+  if (o.draw_occupancy && !occupancy.empty()) {
+    cv::Mat occ = occupancy;
+    if (occ.size() != map.size()) cv::resize(occupancy, occ, map.size(), 0, 0, cv::INTER_NEAREST);
+    map.setTo(cv::Scalar(0, 0, 255), occ);
+  }
+  if (o.draw_corridor) {
+    const int left = static_cast<int>((o.half_width_m - o.corridor_half_width_m) / o.cell_size_m);
+    const int right = static_cast<int>((o.half_width_m + o.corridor_half_width_m) / o.cell_size_m);
+    cv::line(map, {left, 0}, {left, rows - 1}, cv::Scalar(0, 255, 255), 1);
+    cv::line(map, {right, 0}, {right, rows - 1}, cv::Scalar(0, 255, 255), 1);
+  }
+  return map;
+}
+
+}  // namespace wheelsight::detect

@@ -1,0 +1,222 @@
+#include "detect/pipeline.h"
+
+#include <chrono>
+#include <opencv2/imgproc.hpp>
+
+#include "core/check.h"
+
+namespace wheelsight::detect {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+bool SameCamera(const core::PinholeCamera& a, const core::PinholeCamera& b) {
+  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx &&
+         a.cy == b.cy && a.k1 == b.k1 && a.k2 == b.k2 && a.p1 == b.p1 && a.p2 == b.p2 && a.k3 == b.k3;
+}
+
+}  // namespace
+
+bool PipelineOptions::Check(std::string* why) const {
+  if (!(stereo_disparity_sigma_px >= 0.0)) {
+    if (why) *why = "stereo_disparity_sigma_px must be >= 0";
+    return false;
+  }
+  return disparity_cleanup.Check(why) && ground_plane.Check(why) && floor_points.Check(why) &&
+         ground_classifier.Check(why) && obstacles.Check(why) && top_down_map.Check(why);
+}
+
+PipelineOptions PipelineOptions::ForSensor(const std::string& sensor) {
+  PipelineOptions options;
+  if (sensor == "bumblebee2" || sensor.rfind("stereo", 0) == 0) {
+    // Stereo: noisier depth, a wider inlier band for the plane fit.
+    options.ground_plane.inlier_threshold_m = 0.03;
+    options.ground_classifier.height_threshold_m = 0.025;
+  }
+  return options;
+}
+
+Pipeline::Pipeline(PipelineOptions options) : options_(std::move(options)) {
+  std::string why;
+  if (!options_.Check(&why)) core::ThrowInputError("pipeline options", why);
+}
+
+void Pipeline::Reset() { previous_plane_.reset(); }
+
+const RayTable& Pipeline::Rays(const core::PinholeCamera& camera) {
+  if (!rays_.Matches(camera)) rays_ = RayTable(camera);
+  return rays_;
+}
+
+cv::Mat ColorOnDepthGrid(const core::Frame& frame, const cv::Mat& depth_m, const RayTable& rays) {
+  const cv::Size grid = depth_m.size();
+  if (!frame.left.empty() && frame.left.size() == grid) {
+    if (frame.left.type() == CV_8UC3) return frame.left;
+    cv::Mat bgr;
+    if (frame.left.type() == CV_8U) cv::cvtColor(frame.left, bgr, cv::COLOR_GRAY2BGR);
+    return bgr;
+  }
+  if (frame.color_bgr.empty() || frame.color_bgr.type() != CV_8UC3) return cv::Mat();
+  if (frame.color_bgr.size() == grid && SameCamera(frame.color_camera, frame.depth_camera) &&
+      frame.depth_from_color.isApprox(core::Rigid3d::Identity(), 1e-12)) {
+    return frame.color_bgr;
+  }
+  const core::Rigid3d color_from_depth = frame.depth_from_color.inverse();
+  cv::Mat out = cv::Mat::zeros(grid, CV_8UC3);
+  for (int v = 0; v < grid.height; ++v) {
+    const float* d = depth_m.ptr<float>(v);
+    cv::Vec3b* o = out.ptr<cv::Vec3b>(v);
+    for (int u = 0; u < grid.width; ++u) {
+      if (!(d[u] > 0.0f)) continue;
+      const Eigen::Vector3d in_color = color_from_depth * rays.Point(u, v, d[u]);
+      if (in_color.z() <= 0.0) continue;
+      const Eigen::Vector2d px = frame.color_camera.Project(in_color);
+      const int cu = static_cast<int>(std::lround(px.x())), cv_ = static_cast<int>(std::lround(px.y()));
+      if (cu < 0 || cv_ < 0 || cu >= frame.color_bgr.cols || cv_ >= frame.color_bgr.rows) continue;
+      o[u] = frame.color_bgr.at<cv::Vec3b>(cv_, cu);
+    }
+  }
+  return out;
+}
+
+Detections Pipeline::Process(const core::Frame& frame) {
+  const auto start = Clock::now();
+  const std::string where = "frame " + std::to_string(frame.index) + " (t=" + std::to_string(frame.timestamp_s) + ")";
+  Detections detections;
+  detections.timestamp_s = frame.timestamp_s;
+  last_ = PipelineIntermediates();
+  const core::PinholeCamera& camera = frame.depth_camera;
+  camera.Validate(where + " depth camera");
+
+  // --- depth (stereo: cleanup of the disparity, then z = f B / d) -----------
+  const bool stereo = !frame.disparity_px.empty() && frame.baseline_m > 0.0;
+  GroundClassifierOptions classifier_options = options_.ground_classifier;
+  if (stereo) {
+    if (frame.disparity_px.type() != CV_32F || frame.disparity_px.cols != camera.width ||
+        frame.disparity_px.rows != camera.height) {
+      core::ThrowInputError(where, "disparity is not CV_32F on the depth camera's " + std::to_string(camera.width) +
+                                       "x" + std::to_string(camera.height) + " grid");
+    }
+    const auto t = Clock::now();
+    if (options_.clean_disparity) {
+      last_.cleanup = CleanDisparity(frame.disparity_px, options_.disparity_cleanup);
+      last_.disparity_px = last_.cleanup.disparity_px;
+    } else {
+      last_.disparity_px = frame.disparity_px;
+    }
+    last_.depth_m = DepthFromDisparity(last_.disparity_px, camera.fx, frame.baseline_m);
+    classifier_options.depth_noise_per_m = options_.stereo_disparity_sigma_px / (camera.fx * frame.baseline_m);
+    detections.timing_ms["disparity_cleanup"] = MsSince(t);
+  } else {
+    if (frame.depth_m.empty()) core::ThrowInputError(where, "has neither depth nor stereo disparity");
+    if (frame.depth_m.type() != CV_32F || frame.depth_m.cols != camera.width || frame.depth_m.rows != camera.height) {
+      core::ThrowInputError(where, "depth is not CV_32F on the depth camera's " + std::to_string(camera.width) + "x" +
+                                       std::to_string(camera.height) + " grid");
+    }
+    last_.depth_m = frame.depth_m;
+  }
+  const cv::Mat& depth = last_.depth_m;
+  const RayTable& rays = Rays(camera);
+
+  // --- ground plane ---------------------------------------------------------
+  auto t = Clock::now();
+  PlanePrior prior;
+  if (frame.gravity_in_cam && frame.gravity_in_cam->norm() > 1e-9) {
+    prior.up_from_gravity_in_cam = -frame.gravity_in_cam->normalized();
+  }
+  if (previous_plane_ && frame.index > previous_index_ &&
+      frame.index - previous_index_ <= options_.ground_plane.max_prior_age_frames) {
+    prior.previous = previous_plane_;
+  }
+  if (stereo && options_.ground_plane.method == GroundPlaneMethod::kVDisparity) {
+    last_.ground_plane = EstimateGroundPlaneVDisparity(last_.disparity_px, depth, rays, prior, options_.ground_plane);
+  } else {
+    last_.ground_plane = EstimateGroundPlaneRansac(depth, rays, prior, frame.index, options_.ground_plane);
+  }
+  detections.timing_ms["ground_plane"] = MsSince(t);
+  detections.ground_plane = last_.ground_plane.plane;
+  if (detections.ground_plane) {
+    previous_plane_ = detections.ground_plane;
+    previous_index_ = frame.index;
+  }
+
+  if (!detections.ground_plane) {
+    // No floor in view: no ground, no floor frame, no obstacles in it.
+    detections.ground_mask = cv::Mat::zeros(depth.size(), CV_8U);
+    detections.timing_ms["total"] = MsSince(start);
+    return detections;
+  }
+
+  // --- floor frame ----------------------------------------------------------
+  t = Clock::now();
+  last_.floor.emplace(*detections.ground_plane);
+  last_.points_in_floor = ComputeFloorPoints(depth, rays, *last_.floor, options_.floor_points);
+  detections.timing_ms["floor_frame"] = MsSince(t);
+
+  // --- ground classification -----------------------------------------------
+  t = Clock::now();
+  GroundClassifierInput input;
+  input.depth_m = depth;
+  input.points_in_floor = last_.points_in_floor;
+  input.fx = camera.fx;
+  input.fy = camera.fy;
+  input.cx = camera.cx;
+  input.plane = *detections.ground_plane;
+  if (classifier_options.refinement != RegionRefinement::kNone) input.color_bgr = ColorOnDepthGrid(frame, depth, rays);
+  last_.ground = ClassifyGround(input, classifier_options);
+  detections.ground_mask = last_.ground.mask;
+  detections.timing_ms["ground_classification"] = MsSince(t);
+
+  // --- obstacles ------------------------------------------------------------
+  t = Clock::now();
+  last_.obstacles = DetectObstacles(depth, last_.points_in_floor, detections.ground_mask, options_.obstacles);
+  detections.obstacles = last_.obstacles.obstacles;
+  detections.nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
+  detections.timing_ms["obstacles"] = MsSince(t);
+
+  // --- top-down map ---------------------------------------------------------
+  if (options_.top_down) {
+    t = Clock::now();
+    if (!frame.color_bgr.empty() && frame.color_bgr.type() == CV_8UC3) {
+      detections.top_down = RenderTopDown(frame.color_bgr, frame.color_camera, frame.depth_from_color.inverse(),
+                                          *last_.floor, last_.obstacles.occupancy, options_.top_down_map);
+    } else if (!frame.left.empty()) {
+      detections.top_down = RenderTopDown(frame.left, camera, core::Rigid3d::Identity(), *last_.floor,
+                                          last_.obstacles.occupancy, options_.top_down_map);
+    } else {
+      detections.top_down = RenderTopDown(cv::Mat(), camera, core::Rigid3d::Identity(), *last_.floor,
+                                          last_.obstacles.occupancy, options_.top_down_map);
+    }
+    detections.timing_ms["top_down"] = MsSince(t);
+  }
+  detections.timing_ms["total"] = MsSince(start);
+  return detections;
+}
+
+cv::Mat RenderOverlay(const cv::Mat& base_bgr, const cv::Mat& ground_mask, const cv::Mat& obstacle_mask) {
+  cv::Mat out;
+  if (base_bgr.type() == CV_8U) cv::cvtColor(base_bgr, out, cv::COLOR_GRAY2BGR);
+  else out = base_bgr.clone();
+  WS_CHECK(out.type() == CV_8UC3, "overlay base must be CV_8U or CV_8UC3");
+  auto tint = [&](const cv::Mat& mask, const cv::Vec3b& colour) {
+    if (mask.empty()) return;
+    WS_CHECK(mask.size() == out.size(), "overlay mask size differs from the image");
+    for (int v = 0; v < out.rows; ++v) {
+      const uint8_t* m = mask.ptr<uint8_t>(v);
+      cv::Vec3b* o = out.ptr<cv::Vec3b>(v);
+      for (int u = 0; u < out.cols; ++u) {
+        if (!m[u]) continue;
+        for (int c = 0; c < 3; ++c) o[u][c] = static_cast<uint8_t>((o[u][c] + colour[c]) / 2);
+      }
+    }
+  };
+  tint(ground_mask, cv::Vec3b(0, 255, 0));
+  tint(obstacle_mask, cv::Vec3b(0, 0, 255));
+  return out;
+}
+
+}  // namespace wheelsight::detect

@@ -1,0 +1,95 @@
+// The detection pipeline: core::Frame in, detect::Detections out. One
+// Options struct per stage, aggregated by PipelineOptions; per-stage timing
+// into Detections::timing_ms; state across frames (the previous ground plane
+// as a temporal prior, cached rays per calibration). Later stages (drop-offs,
+// stairs, doors, ego-motion: issues 7-8) plug in after the obstacles.
+//
+// Stages, in order (timing keys in brackets):
+//   stereo only: disparity cleanup, depth = f B / d        [disparity_cleanup]
+//   ground plane: RANSAC or v-disparity                     [ground_plane]
+//   floor frame: height / pitch / roll, per-pixel floor xyz [floor_frame]
+//   ground classification                                   [ground_classification]
+//   obstacles, occupancy grid, nearest in the corridor      [obstacles]
+//   inverse-perspective top-down map                        [top_down]
+//   and [total] for the whole frame.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "core/frame.h"
+#include "detect/depth_geometry.h"
+#include "detect/detections.h"
+#include "detect/disparity_cleanup.h"
+#include "detect/floor_frame.h"
+#include "detect/ground_classifier.h"
+#include "detect/ground_plane.h"
+#include "detect/obstacles.h"
+
+namespace wheelsight::detect {
+
+struct PipelineOptions {
+  // Stereo frames (Frame::disparity_px non-empty): clean the disparity first.
+  bool clean_disparity = true;
+  DisparityCleanupOptions disparity_cleanup;
+  // Stereo: disparity noise (px) used to set the ground classifier's depth
+  // noise to sigma_d / (f B) for the frame's own calibration.
+  double stereo_disparity_sigma_px = 0.25;
+  GroundPlaneOptions ground_plane;
+  FloorPointsOptions floor_points;
+  GroundClassifierOptions ground_classifier;
+  ObstacleOptions obstacles;
+  bool top_down = true;
+  TopDownOptions top_down_map;
+  bool Check(std::string* why) const;
+
+  // Defaults per sensor name ("kinect_v1", "bumblebee2", "ideal", "tum", ...):
+  // stereo sensors get v-disparity-free RANSAC on the cleaned disparity and a
+  // larger height noise; everything else the Kinect defaults.
+  static PipelineOptions ForSensor(const std::string& sensor);
+};
+
+// What the stages produced for the last frame (diagnostics, overlays, tests).
+struct PipelineIntermediates {
+  cv::Mat depth_m;               // the depth the stages used (from disparity for stereo)
+  cv::Mat disparity_px;          // cleaned disparity (stereo)
+  DisparityCleanupResult cleanup;
+  GroundPlaneResult ground_plane;
+  std::optional<FloorFrame> floor;
+  cv::Mat points_in_floor;       // CV_32FC3, NaN = none
+  GroundClassifierResult ground;
+  ObstacleResult obstacles;
+};
+
+class Pipeline {
+ public:
+  // Throws core::InputError when the options are invalid.
+  explicit Pipeline(PipelineOptions options);
+
+  // Throws core::InputError naming the frame when it carries no usable depth.
+  Detections Process(const core::Frame& frame);
+  // Forgets the temporal prior.
+  void Reset();
+
+  const PipelineOptions& options() const { return options_; }
+  const PipelineIntermediates& last() const { return last_; }
+
+ private:
+  const RayTable& Rays(const core::PinholeCamera& camera);
+
+  PipelineOptions options_;
+  RayTable rays_;
+  std::optional<GroundPlane> previous_plane_;
+  int64_t previous_index_ = 0;
+  PipelineIntermediates last_;
+};
+
+// The colour image resampled onto the depth grid (nearest neighbour through
+// each depth pixel's 3D point); the colour image itself when it already is
+// on that grid. Stereo: the left image. Empty when the frame has no colour.
+cv::Mat ColorOnDepthGrid(const core::Frame& frame, const cv::Mat& depth_m, const RayTable& rays);
+
+// The seed's Figure 5.10 overlay: ground tinted green, obstacles red.
+cv::Mat RenderOverlay(const cv::Mat& base_bgr, const cv::Mat& ground_mask, const cv::Mat& obstacle_mask);
+
+}  // namespace wheelsight::detect
