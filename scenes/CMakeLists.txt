@@ -8,3 +8,7 @@ else()  # a module whose sources have not landed yet
 endif()
 target_include_directories(wheelsight_scenes ${WS_SCENES_SCOPE} ${PROJECT_SOURCE_DIR})
 target_link_libraries(wheelsight_scenes ${WS_SCENES_SCOPE} wheelsight_core)
+if(WS_SCENES_SOURCES)
+  # tinygltf parses the container; images are decoded with OpenCV (no stb needed).
+  target_link_libraries(wheelsight_scenes PRIVATE TinyGLTF::TinyGLTF)
+endif()
