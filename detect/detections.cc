@@ -202,7 +202,7 @@ Detections DetectionsFromJson(const nlohmann::json& j, const std::string& where)
     if (std::abs(norm - 1.0) > 1e-3) {
       r.Fail("ground_plane.normal_in_cam", "must be a unit vector (norm " + std::to_string(norm) + ")");
     }
-    g.normal_in_cam /= norm;
+    if (std::abs(norm - 1.0) > 1e-12) g.normal_in_cam /= norm;  // keep exact round trips exact
     g.offset_m = r.Number(r.Field(plane, "offset_m", "ground_plane"), "ground_plane.offset_m");
     g.camera_height_m = r.Number(r.Field(plane, "camera_height_m", "ground_plane"), "ground_plane.camera_height_m");
     g.pitch_deg = r.Number(r.Field(plane, "pitch_deg", "ground_plane"), "ground_plane.pitch_deg");
@@ -301,7 +301,7 @@ Detections DetectionsFromJson(const nlohmann::json& j, const std::string& where)
     if (std::abs(norm - 1.0) > 1e-3) {
       r.Fail("ego_motion.rotation_xyzw", "must be a unit quaternion (norm " + std::to_string(norm) + ")");
     }
-    e.rotation_xyzw /= norm;
+    if (std::abs(norm - 1.0) > 1e-12) e.rotation_xyzw /= norm;
     e.dt_s = r.OptionalNumber(ego, "dt_s", "ego_motion").value_or(0.0);
     e.method = r.String(ego, "method", "ego_motion");
     e.time_to_contact_s = r.OptionalNumber(ego, "time_to_contact_s", "ego_motion");
