@@ -1,5 +1,6 @@
 #include "detect/floor_frame.h"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
 

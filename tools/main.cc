@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <exception>
 #include <map>
+#include <memory>
+#include <oneapi/tbb/global_control.h>
 #include <string>
 
 #include "core/check.h"
@@ -22,6 +24,9 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", WHEELSIGHT_VERSION);
   tools::GlobalFlags flags;
   app.add_flag("-q,--quiet", flags.quiet, "Print only errors and the final summary");
+  int threads = 0;
+  app.add_option("--threads", threads, "Worker threads (default: all cores); results do not depend on it")
+      ->check(CLI::Range(0, 1024));
   auto& registry = tools::CommandRegistry();
   std::sort(registry.begin(), registry.end(),
             [](const tools::Command& a, const tools::Command& b) { return a.name < b.name; });
@@ -53,6 +58,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // --help and --version exit 0; every usage error exits 1 (docs/cli.md).
     return app.exit(e) == 0 ? 0 : 1;
+  }
+  std::unique_ptr<tbb::global_control> thread_limit;
+  if (threads > 0) {
+    thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
   }
   try {
     for (auto& [sub, run] : runners) {
