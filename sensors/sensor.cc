@@ -9,11 +9,15 @@ namespace wheelsight::sensors {
 // explicitly: static self-registration is dropped by the linker from a
 // static library. Add one line per new sensor.
 std::unique_ptr<Sensor> MakeIdealSensor(const nlohmann::json& options);
+std::unique_ptr<Sensor> MakeBumblebee2Sensor(const nlohmann::json& options);
+std::unique_ptr<Sensor> MakeKinectV1Sensor(const nlohmann::json& options);
 
 namespace {
 std::map<std::string, SensorFactory>& Registry() {
   static std::map<std::string, SensorFactory> registry = {
       {"ideal", &MakeIdealSensor},
+      {"bumblebee2", &MakeBumblebee2Sensor},
+      {"kinect_v1", &MakeKinectV1Sensor},
   };
   return registry;
 }

@@ -1,0 +1,363 @@
+#include "sensors/bumblebee2.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "core/check.h"
+#include "core/image_io.h"
+#include "sensors/sensor_options.h"
+
+namespace wheelsight::sensors {
+namespace {
+
+// SplitMix64 finaliser: independent streams from (seed, frame, stream).
+uint64_t Mix(uint64_t x) {
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+uint64_t StreamSeed(uint64_t seed, int64_t frame, uint64_t stream) {
+  return Mix(Mix(Mix(seed) ^ static_cast<uint64_t>(frame)) ^ stream) | 1ull;  // cv::RNG: state 0 is special
+}
+
+double SrgbDecode(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
+double SrgbEncode(double l) { return l <= 0.0031308 ? 12.92 * l : 1.055 * std::pow(l, 1.0 / 2.4) - 0.055; }
+
+// Lookup tables of the camera's transfer curve (sRGB, as the renderer's
+// output): 8-bit code -> linear, and linear in 1/65535 steps -> code. The
+// fine table makes decode -> encode the identity on every code (tested).
+struct Transfer {
+  cv::Mat decode;                 // 1x256 CV_32F
+  std::vector<uint8_t> encode;    // 65536
+  Transfer() : decode(1, 256, CV_32F), encode(65536) {
+    for (int i = 0; i < 256; ++i) decode.at<float>(0, i) = static_cast<float>(SrgbDecode(i / 255.0));
+    for (int i = 0; i < 65536; ++i) {
+      encode[i] = static_cast<uint8_t>(std::lround(std::clamp(SrgbEncode(i / 65535.0), 0.0, 1.0) * 255.0));
+    }
+  }
+};
+const Transfer& TransferTables() {
+  static const Transfer tables;  // constants of the sRGB curve, not parameters
+  return tables;
+}
+
+// tan(HFOV/2) of the data sheet's three lenses, interpolated linearly in 1/f.
+const std::array<std::pair<double, double>, 3> kLensHfov = {{{2.5, 97.0}, {3.8, 66.0}, {6.0, 43.0}}};
+
+}  // namespace
+
+double Bumblebee2HfovDeg(double lens_mm) {
+  WS_CHECK(lens_mm > 0, "lens focal length must be positive");
+  const double f = std::clamp(lens_mm, kLensHfov.front().first, kLensHfov.back().first);
+  for (size_t i = 0; i + 1 < kLensHfov.size(); ++i) {
+    const auto [f0, h0] = kLensHfov[i];
+    const auto [f1, h1] = kLensHfov[i + 1];
+    if (f <= f1) {
+      const double t = (1.0 / f - 1.0 / f0) / (1.0 / f1 - 1.0 / f0);
+      const double tan_half = std::tan(h0 * M_PI / 360.0) + t * (std::tan(h1 * M_PI / 360.0) - std::tan(h0 * M_PI / 360.0));
+      return 360.0 / M_PI * std::atan(tan_half);
+    }
+  }
+  return kLensHfov.back().second;
+}
+
+double Bumblebee2SubpixelNoisePx(int mask_size) {
+  const double t = std::clamp((mask_size - 5) / 10.0, 0.0, 1.0);
+  return 0.18 + t * (0.10 - 0.18);
+}
+
+cv::Mat RightOcclusionMask(const cv::Mat& disparity_px) {
+  WS_CHECK(disparity_px.type() == CV_32FC1, "disparity must be CV_32F");
+  cv::Mat mask(disparity_px.size(), CV_8U, cv::Scalar(0));
+  for (int y = 0; y < disparity_px.rows; ++y) {
+    const float* d = disparity_px.ptr<float>(y);
+    uint8_t* m = mask.ptr<uint8_t>(y);
+    float min_xr_right = std::numeric_limits<float>::infinity();
+    for (int x = disparity_px.cols - 1; x >= 0; --x) {
+      if (!(d[x] > 0.0f)) continue;
+      const float xr = static_cast<float>(x) - d[x];
+      if (xr < -0.5f || min_xr_right <= xr) m[x] = 255;
+      min_xr_right = std::min(min_xr_right, xr);
+    }
+  }
+  return mask;
+}
+
+Bumblebee2Sensor::Bumblebee2Sensor(Bumblebee2Options options) : options_(std::move(options)) {
+  const Bumblebee2Options& o = options_;
+  rectified_ = core::PinholeCamera::FromHorizontalFov(o.width, o.height, Bumblebee2HfovDeg(o.lens_mm));
+  raw_ = rectified_;
+  raw_.k1 = o.k1, raw_.k2 = o.k2, raw_.p1 = o.p1, raw_.p2 = o.p2, raw_.k3 = o.k3;
+  matcher_ = o.matcher;
+  if (matcher_.num_disparities <= 0) {
+    const double max_px = rectified_.fx * o.baseline_m / o.range_min_m;
+    matcher_.num_disparities = 16 * static_cast<int>(std::ceil((max_px + 1.0) / 16.0));
+  }
+  if (matcher_.num_disparities >= o.width) {
+    core::ThrowInputError("bumblebee2 option 'range_min_m'", "needs a disparity range of " +
+                                                                 std::to_string(matcher_.num_disparities) +
+                                                                 " px, not less than the image width");
+  }
+  matcher_.Validate("bumblebee2 matcher");
+  if (raw_.HasDistortion()) {
+    const cv::Matx33d k(rectified_.fx, 0, rectified_.cx, 0, rectified_.fy, rectified_.cy, 0, 0, 1);
+    const cv::Vec<double, 5> dist(o.k1, o.k2, o.p1, o.p2, o.k3);
+    cv::initUndistortRectifyMap(k, dist, cv::Matx33d::eye(), k, cv::Size(o.width, o.height), CV_32FC1, map_x_, map_y_);
+  }
+  if (o.vignetting > 0.0) {
+    vignette_.create(o.height, o.width, CV_32F);
+    for (int v = 0; v < o.height; ++v) {
+      for (int u = 0; u < o.width; ++u) {
+        const Eigen::Vector3d ray = raw_.Unproject(u, v);  // (x, y, 1)
+        const double cos2 = 1.0 / ray.squaredNorm();
+        vignette_.at<float>(v, u) = static_cast<float>((1.0 - o.vignetting) + o.vignetting * cos2 * cos2);
+      }
+    }
+  }
+}
+
+std::vector<core::StreamInfo> Bumblebee2Sensor::Streams() const {
+  core::Rigid3d rig_from_right = core::Rigid3d::Identity();
+  rig_from_right.translation() = Eigen::Vector3d(options_.baseline_m, 0, 0);
+  return {{"left", rectified_, core::Rigid3d::Identity()},
+          {"right", rectified_, rig_from_right},
+          {"disparity", rectified_, core::Rigid3d::Identity()},
+          {"depth", rectified_, core::Rigid3d::Identity()},
+          {"rgb", rectified_, core::Rigid3d::Identity()}};
+}
+
+nlohmann::json Bumblebee2Sensor::Parameters() const {
+  const Bumblebee2Options& o = options_;
+  nlohmann::json matcher = matcher_;
+  nlohmann::json rectified = rectified_, raw = raw_;
+  return {{"mode", o.mode},
+          {"baseline_m", o.baseline_m},
+          {"lens_mm", o.lens_mm},
+          {"hfov_deg", Bumblebee2HfovDeg(o.lens_mm)},
+          {"width", o.width},
+          {"height", o.height},
+          {"rectified_camera", rectified},
+          {"raw_camera", raw},
+          {"range_min_m", o.range_min_m},
+          {"range_max_m", o.range_max_m},
+          {"exposure", o.exposure},
+          {"full_well_e", o.full_well_e},
+          {"read_noise_e", o.read_noise_e},
+          {"gain_db", o.gain_db},
+          {"image_noise", o.image_noise},
+          {"vignetting", o.vignetting},
+          {"motion_blur_samples", o.motion_blur_samples},
+          {"shutter_s", o.shutter_s},
+          {"subpixel_noise_px", o.subpixel_noise_px >= 0 ? o.subpixel_noise_px
+                                                         : Bumblebee2SubpixelNoisePx(matcher_.mask_size)},
+          {"disparity_scale", o.disparity_scale},
+          {"ambient", o.render.ambient.x()},
+          {"matcher", matcher}};
+}
+
+cv::Mat Bumblebee2Sensor::CaptureView(const CaptureContext& context, const core::Rigid3d& rig_from_cam,
+                                      uint64_t stream, cv::Mat* depth_rectified) const {
+  const Bumblebee2Options& o = options_;
+  const Transfer& tables = TransferTables();
+  const core::Rigid3d world_from_cam = context.world_from_rig * rig_from_cam;
+  // Motion blur: average the linear radiance of renders spread over the
+  // shutter, moving with the rig's velocity (and turning with its angular
+  // velocity) about the centre of the exposure.
+  const bool moving = context.velocity_in_world.squaredNorm() > 0 || context.angular_velocity_in_world.squaredNorm() > 0;
+  const int samples = moving ? std::max(1, o.motion_blur_samples) : 1;
+  cv::Mat linear(o.height, o.width, CV_32FC3, cv::Scalar::all(0));
+  cv::Mat depth_raw;
+  for (int s = 0; s < samples; ++s) {
+    const double dt = samples == 1 ? 0.0 : o.shutter_s * ((s + 0.5) / samples - 0.5);
+    core::Rigid3d pose = world_from_cam;
+    if (dt != 0.0) {
+      const Eigen::Vector3d w = context.angular_velocity_in_world * dt;
+      if (w.norm() > 0) pose.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * pose.linear();
+      pose.translation() += context.velocity_in_world * dt;
+    }
+    sim::RenderBuffers buffers = context.caster->Render(raw_, pose, o.render);
+    cv::Mat decoded;
+    cv::LUT(buffers.color_bgr, tables.decode, decoded);  // CV_32FC3 linear
+    linear += decoded;
+    if (s == samples / 2) depth_raw = buffers.depth_m;
+  }
+  if (samples > 1) linear *= 1.0 / samples;
+
+  // Photon (Poisson, as Gaussian with variance = mean electrons) and read
+  // noise, analog gain, vignetting; then the camera's transfer curve.
+  const double gain = std::pow(10.0, o.gain_db / 20.0);
+  cv::Mat signal_e = linear * (o.exposure * o.full_well_e);
+  if (!vignette_.empty()) {
+    cv::Mat v3;
+    cv::merge(std::vector<cv::Mat>{vignette_, vignette_, vignette_}, v3);
+    cv::multiply(signal_e, v3, signal_e);
+  }
+  if (o.image_noise > 0.0) {
+    cv::Mat variance = cv::max(signal_e, 0.0) + o.read_noise_e * o.read_noise_e;
+    cv::Mat sigma;
+    cv::sqrt(variance, sigma);
+    cv::Mat noise(signal_e.size(), CV_32FC3);
+    cv::RNG rng(StreamSeed(context.seed, context.frame_index, stream));
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
+    cv::multiply(noise, sigma, noise, o.image_noise);
+    signal_e += noise;
+  }
+  const float to_code = static_cast<float>(gain / o.full_well_e * 65535.0);
+  cv::Mat bgr(o.height, o.width, CV_8UC3);
+  for (int v = 0; v < o.height; ++v) {
+    const float* src = signal_e.ptr<float>(v);
+    uint8_t* dst = bgr.ptr<uint8_t>(v);
+    for (int i = 0; i < 3 * o.width; ++i) {
+      const float idx = std::clamp(src[i] * to_code, 0.0f, 65535.0f);
+      dst[i] = tables.encode[static_cast<size_t>(idx + 0.5f)];
+    }
+  }
+  if (!map_x_.empty()) {  // rectification removes the lens distortion
+    cv::Mat rectified;
+    cv::remap(bgr, rectified, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+    bgr = rectified;
+    if (depth_rectified) cv::remap(depth_raw, *depth_rectified, map_x_, map_y_, cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
+  } else if (depth_rectified) {
+    *depth_rectified = depth_raw;
+  }
+  return bgr;
+}
+
+core::Frame Bumblebee2Sensor::Capture(const CaptureContext& context) const {
+  WS_CHECK(context.caster != nullptr, "CaptureContext without a ray-caster");
+  const Bumblebee2Options& o = options_;
+  core::Rigid3d rig_from_right = core::Rigid3d::Identity();
+  rig_from_right.translation() = Eigen::Vector3d(o.baseline_m, 0, 0);
+  cv::Mat depth_true;
+  const bool analytic = o.mode == "analytic";
+  const cv::Mat left_bgr = CaptureView(context, core::Rigid3d::Identity(), 1, &depth_true);
+  const cv::Mat right_bgr = CaptureView(context, rig_from_right, 2, nullptr);
+
+  core::Frame frame;
+  frame.timestamp_s = context.timestamp_s;
+  frame.index = context.frame_index;
+  frame.sensor = Name();
+  frame.depth_camera = rectified_;
+  frame.color_camera = rectified_;
+  frame.color_bgr = left_bgr;
+  frame.baseline_m = o.baseline_m;
+  cv::cvtColor(left_bgr, frame.left, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(right_bgr, frame.right, cv::COLOR_BGR2GRAY);
+  const float fb = static_cast<float>(rectified_.fx * o.baseline_m);
+
+  if (!analytic) {
+    frame.disparity_px = MatchStereo(frame.left, frame.right, matcher_);
+  } else {
+    // True disparity, hidden where the right view is occluded, where the
+    // left image lacks texture (the matcher's texture test, on the image)
+    // and outside the search range; plus sub-pixel noise.
+    cv::Mat d(depth_true.size(), CV_32F, cv::Scalar(0));
+    for (int v = 0; v < d.rows; ++v) {
+      const float* z = depth_true.ptr<float>(v);
+      float* dv = d.ptr<float>(v);
+      for (int u = 0; u < d.cols; ++u) dv[u] = z[u] > 0 ? fb / z[u] : 0.0f;
+    }
+    const cv::Mat occluded = RightOcclusionMask(d);
+    cv::Mat invalid = occluded.clone();
+    if (matcher_.texture_validation) {
+      cv::Mat dx;
+      cv::Sobel(frame.left, dx, CV_32F, 1, 0, 3);  // StereoBM's x-Sobel prefilter
+      dx = cv::min(cv::max(dx, -matcher_.prefilter_cap), matcher_.prefilter_cap);
+      cv::Mat texture = cv::abs(dx);
+      cv::blur(texture, texture, cv::Size(matcher_.mask_size, matcher_.mask_size));
+      invalid |= texture < matcher_.texture_threshold;
+    }
+    const float d_min = static_cast<float>(matcher_.min_disparity_px);
+    const float d_max = static_cast<float>(matcher_.min_disparity_px + matcher_.num_disparities - 1);
+    invalid |= (d < d_min) | (d > d_max);
+    cv::Mat noise(d.size(), CV_32F);
+    cv::RNG rng(StreamSeed(context.seed, context.frame_index, 3));
+    const double sigma = o.subpixel_noise_px >= 0 ? o.subpixel_noise_px : Bumblebee2SubpixelNoisePx(matcher_.mask_size);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, sigma * o.image_noise);
+    d += noise;
+    d.setTo(0.0f, invalid | (d <= 0));
+    frame.disparity_px = d;
+  }
+  frame.depth_m = cv::Mat(frame.disparity_px.size(), CV_32F, cv::Scalar(0));
+  for (int v = 0; v < frame.depth_m.rows; ++v) {
+    const float* dv = frame.disparity_px.ptr<float>(v);
+    float* z = frame.depth_m.ptr<float>(v);
+    for (int u = 0; u < frame.depth_m.cols; ++u) {
+      if (dv[u] <= 0) continue;
+      const float depth = fb / dv[u];
+      if (depth >= o.range_min_m && depth <= o.range_max_m) z[u] = depth;
+    }
+  }
+  frame.gravity_in_cam = context.world_from_rig.linear().transpose() * context.gravity_in_world.normalized();
+  return frame;
+}
+
+std::unique_ptr<Sensor> MakeBumblebee2Sensor(const nlohmann::json& json) {
+  SensorOptionReader r(json, "bumblebee2");
+  Bumblebee2Options o;
+  o.mode = r.String("mode", o.mode, {"physical", "analytic"});
+  o.baseline_m = r.Number("baseline_m", o.baseline_m, 0.01, 1.0);
+  o.lens_mm = r.Number("lens_mm", o.lens_mm, 2.5, 6.0);
+  const std::string resolution = r.String("resolution", "", {"", "640x480", "1024x768", "1280x960"});
+  if (!resolution.empty()) {
+    o.width = std::stoi(resolution.substr(0, resolution.find('x')));
+    o.height = std::stoi(resolution.substr(resolution.find('x') + 1));
+  }
+  o.width = r.Integer("width", o.width, 32, core::kMaxImageEdgeForSensors);
+  o.height = r.Integer("height", o.height, 32, core::kMaxImageEdgeForSensors);
+  o.k1 = r.Number("k1", o.k1, -2.0, 2.0);
+  o.k2 = r.Number("k2", o.k2, -2.0, 2.0);
+  o.p1 = r.Number("p1", o.p1, -0.5, 0.5);
+  o.p2 = r.Number("p2", o.p2, -0.5, 0.5);
+  o.k3 = r.Number("k3", o.k3, -2.0, 2.0);
+  o.range_min_m = r.Number("range_min_m", o.range_min_m, 0.05, 100.0);
+  o.range_max_m = r.Number("range_max_m", o.range_max_m, 0.05, 1000.0);
+  o.exposure = r.Number("exposure", o.exposure, 0.0, 100.0);
+  o.full_well_e = r.Number("full_well_e", o.full_well_e, 1.0, 1e7);
+  o.read_noise_e = r.Number("read_noise_e", o.read_noise_e, 0.0, 1e4);
+  o.gain_db = r.Number("gain_db", o.gain_db, -20.0, 40.0);
+  o.image_noise = r.Number("image_noise", o.image_noise, 0.0, 100.0);
+  o.vignetting = r.Number("vignetting", o.vignetting, 0.0, 1.0);
+  o.motion_blur_samples = r.Integer("motion_blur_samples", o.motion_blur_samples, 1, 64);
+  o.shutter_s = r.Number("shutter_s", o.shutter_s, 0.0, 1.0);
+  o.subpixel_noise_px = r.Number("subpixel_noise_px", o.subpixel_noise_px, -1.0, 10.0);
+  o.disparity_scale = r.Number("disparity_scale", o.disparity_scale, 1.0, 65535.0);
+  const double ambient = r.Number("ambient", o.render.ambient.x(), 0.0, 10.0);
+  o.render.ambient = Eigen::Vector3f::Constant(static_cast<float>(ambient));
+  StereoMatcherOptions& m = o.matcher;
+  m.matcher = r.String("matcher", m.matcher, {"bm", "sgbm"});
+  m.min_disparity_px = r.Integer("min_disparity_px", m.min_disparity_px, 0, 4096);
+  m.num_disparities = r.Integer("num_disparities", m.num_disparities, 0, 4096);
+  m.mask_size = r.Integer("mask_size", m.mask_size, 1, 255);
+  m.edge_correlation = r.Bool("edge_correlation", m.edge_correlation);
+  m.edge_filter = r.String("edge_filter", m.edge_filter, {"sobel", "log"});
+  m.edge_mask = r.Integer("edge_mask", m.edge_mask, 5, 255);
+  m.prefilter_cap = r.Integer("prefilter_cap", m.prefilter_cap, 1, 63);
+  m.texture_validation = r.Bool("texture_validation", m.texture_validation);
+  m.texture_threshold = r.Number("texture_threshold", m.texture_threshold, 0.0, 63.0);
+  m.uniqueness_validation = r.Bool("uniqueness_validation", m.uniqueness_validation);
+  m.uniqueness_ratio_percent = r.Integer("uniqueness_ratio_percent", m.uniqueness_ratio_percent, 0, 100);
+  m.surface_validation = r.Bool("surface_validation", m.surface_validation);
+  m.surface_size_px = r.Integer("surface_size_px", m.surface_size_px, 0, 1 << 24);
+  m.surface_difference_px = r.Number("surface_difference_px", m.surface_difference_px, 0.0, 256.0);
+  m.back_forth_validation = r.Bool("back_forth_validation", m.back_forth_validation);
+  m.back_forth_max_diff_px = r.Integer("back_forth_max_diff_px", m.back_forth_max_diff_px, 0, 256);
+  m.subpixel = r.Bool("subpixel", m.subpixel);
+  m.sgbm_p1_factor = r.Integer("sgbm_p1_factor", m.sgbm_p1_factor, 0, 1000);
+  m.sgbm_p2_factor = r.Integer("sgbm_p2_factor", m.sgbm_p2_factor, 1, 4000);
+  r.Finish();
+  if (o.range_max_m <= o.range_min_m) core::ThrowInputError("bumblebee2 option 'range_max_m'", "must exceed range_min_m");
+  if (m.matcher == "bm" && (m.mask_size < 5 || m.mask_size % 2 == 0)) {
+    core::ThrowInputError("bumblebee2 option 'mask_size'", "must be odd and >= 5 for matcher bm (StereoBM)");
+  }
+  if (m.num_disparities % 16 != 0) core::ThrowInputError("bumblebee2 option 'num_disparities'", "must be a multiple of 16 (0 = auto)");
+  return std::make_unique<Bumblebee2Sensor>(std::move(o));
+}
+
+}  // namespace wheelsight::sensors
