@@ -1,0 +1,100 @@
+// report.html: one self-contained page per run that opens offline. Images
+// are inlined as base64 PNG data URIs and plots are generated inline SVG (no
+// scripts, no fonts or styles from the network). Content:
+//   - the run (scene, sensor, seed, frames);
+//   - the thesis-style tables with the seed's published figures side by side
+//     (eval::ThesisTablesMarkdown, rendered to HTML);
+//   - measured against true distance per hazard type and the corridor
+//     obstacle, matched detections only (the seed's Figure 5.30), and the
+//     absolute error against true distance;
+//   - per-frame strips for a sample of frames: colour, depth colour-mapped,
+//     ground (green) / obstacles (red) overlay with the hazard lines
+//     (detected: solid; truth: thin yellow), the top-down map when the
+//     detections folder has one;
+//   - a timeline per hazard type: truth visible, matched, missed, false
+//     detections, frame by frame (SVG).
+// Timings appear only in the thesis timing table (the only part of the page
+// that differs between two runs of the same inputs; it sits between the
+// markers kReportTimingBegin and kReportTimingEnd).
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "eval/metrics.h"
+
+namespace wheelsight::eval {
+
+inline constexpr const char* kReportTimingBegin = "<!-- timing:begin -->";
+inline constexpr const char* kReportTimingEnd = "<!-- timing:end -->";
+
+struct ReportOptions {
+  // Frames shown as strips, evenly spread over the sequence (first and last included).
+  int strip_frames = 6;
+  // Width of each strip image (px); aspect kept. 320 = half a 640-wide frame.
+  int thumbnail_width_px = 320;
+  // Depth colour map range (m); <= 0 = the sensor's range_max_m (else 8 m).
+  double depth_max_m = 0.0;
+  bool Check(std::string* why) const;
+};
+
+struct ReportInput {
+  std::string sequence_dir;
+  std::string detections_dir;
+  const Metrics* metrics = nullptr;     // required
+  EvaluateOptions evaluate;             // the options the metrics were computed with
+  std::string title = "wheelsight run";
+  // Shown as the run's description (key -> value), e.g. scene, sensor, seed.
+  nlohmann::json run_info = nlohmann::json::object();
+};
+
+// Per-frame state of one hazard type, for the timeline.
+struct HazardFrameStatus {
+  double timestamp_s = 0.0;
+  bool has_truth = false;    // the frame has gt/
+  bool visible = false;      // >= 1 visible hazard of the type (the scorer's HazardVisible)
+  bool matched = false;      // a detection matched a visible hazard (SegmentsMatch)
+  bool false_detection = false;  // a detection matching no hazard of its type
+  int detections = 0;
+};
+
+// One matched detection: true and measured distance.
+struct DistanceSample {
+  std::string type;          // "drop_off", "stairs_up", "door_open", "obstacle"
+  double timestamp_s = 0.0;
+  double true_m = 0.0;
+  double measured_m = 0.0;
+};
+
+struct ReportData {
+  // By hazard type ("drop_off", "stairs_up", "door_open"), one entry per frame.
+  std::map<std::string, std::vector<HazardFrameStatus>> timeline;
+  std::vector<DistanceSample> distances;
+};
+
+// Reads the sequence's truth (gt.json only) and the detections and computes
+// the timeline and the distance samples with the scorer's own rules.
+ReportData CollectReportData(const std::string& sequence_dir, const std::string& detections_dir,
+                             const EvaluateOptions& options);
+
+// The whole page. Throws core::InputError naming the file on unreadable input.
+std::string RenderReportHtml(const ReportInput& input, const ReportOptions& options);
+// Renders and writes it atomically (temporary file + rename).
+void WriteReport(const ReportInput& input, const ReportOptions& options, const std::string& path);
+
+// ---- pieces, exposed for tests --------------------------------------------------
+std::string Base64Encode(const std::string& bytes);
+// "data:image/png;base64,..." of an 8-bit (1 or 3 channel) image.
+std::string PngDataUri(const cv::Mat& image);
+// Headings (#..###), pipe tables and paragraphs of Markdown as HTML (enough
+// for ThesisTablesMarkdown's output; text is escaped).
+std::string MarkdownToHtml(const std::string& markdown);
+// `wanted` indices evenly spread over [0, count), first and last included, increasing, unique.
+std::vector<int> SampleFrames(int count, int wanted);
+// Depth (CV_32F m, 0 = none) as a colour image: TURBO-like map over (0, max_m], black where none.
+cv::Mat ColorMapDepth(const cv::Mat& depth_m, double max_m);
+
+}  // namespace wheelsight::eval

@@ -1,0 +1,86 @@
+// The main job, `wheelsight run`: simulate a trajectory through a sensor
+// (sensors::Simulate), run the detection pipeline over every frame
+// (detect::Pipeline, writing the detections folder), score it against the
+// exact truth (eval::Evaluate) and write the report. Leaves, in out_dir:
+//   scene/            only when no scene was given: the built-in default
+//                     (scenes::BuildDefaultScene, the 40 cm drop-off corridor)
+//   sequence/         the sequence folder (contract "Sequence folder")
+//   detections/       the detections folder (contract "Detections folder")
+//   metrics.json      eval::WriteMetricsJson
+//   report.html       eval::WriteReport (unless write_report is false)
+// Each output is removed before the job starts and written completely
+// (each writer finishes with its marker file), so an interrupted job never
+// leaves a folder that looks complete: report.html (or metrics.json without a
+// report) is written last.
+#pragma once
+
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "detect/pipeline.h"
+#include "eval/metrics.h"
+#include "eval/report.h"
+
+namespace wheelsight::eval {
+
+// The sensor `run` uses when none is named (contract: the Kinect).
+inline constexpr const char* kDefaultRunSensor = "kinect_v1";
+// Used instead, with a notice, only while kinect_v1 is not registered.
+inline constexpr const char* kFallbackRunSensor = "ideal";
+
+struct RunOptions {
+  // Scene (.gltf/.glb). "" = the trajectory's scene; with no trajectory
+  // either, the built-in default scene is built into out_dir/scene/.
+  std::string scene_path;
+  // Trajectory (JSON). "" with a scene = <scene without extension>.traj.json
+  // next to it (the suite's convention); it must exist.
+  std::string trajectory_path;
+  // Sensor name. "" = kDefaultRunSensor (kFallbackRunSensor, with a notice,
+  // when that is not registered). A named sensor is never replaced.
+  std::string sensor;
+  // Sensor options (sensors::MakeSensor): "mode" and parameters by name.
+  nlohmann::json sensor_options = nlohmann::json::object();
+  uint64_t seed = 0;          // sensor noise seed
+  int max_frames = -1;        // -1 = the whole trajectory
+  std::string out_dir;        // required
+  bool write_report = true;
+  ReportOptions report;
+  EvaluateOptions evaluate;
+  // Detection options; unset = detect::PipelineOptions::ForSensor(sensor).
+  std::optional<detect::PipelineOptions> pipeline;
+  // Progress of a stage ("simulate", "detect"); optional.
+  std::function<void(const std::string& stage, int done, int total)> progress;
+  // Called with each notice as it happens (e.g. the sensor fallback); optional.
+  std::function<void(const std::string& notice)> notice;
+};
+
+struct RunResult {
+  std::string sensor;                  // the sensor used
+  bool sensor_fallback = false;        // kFallbackRunSensor replaced kDefaultRunSensor
+  std::vector<std::string> notices;
+  std::string scene_path, trajectory_path;
+  bool default_scene = false;          // the built-in default was built
+  int frames = 0;
+  std::string sequence_dir, detections_dir, metrics_path, report_path;  // report_path "" when not written
+  Metrics metrics;
+};
+
+// Throws core::InputError for bad user input (scene, trajectory, sensor,
+// options) before writing anything where possible, naming the file/field.
+RunResult RunJob(const RunOptions& options);
+
+// Runs the detection pipeline over every frame of a sequence folder into a
+// detections folder (what `run` does between simulate and evaluate).
+// Returns the number of frames processed.
+int DetectSequence(const std::string& sequence_dir, const std::string& detections_dir,
+                   const detect::PipelineOptions& options,
+                   const std::function<void(int done, int total)>& progress = {});
+
+// The trajectory `run` uses for a scene given without one: <stem>.traj.json
+// next to it ("" when the scene has no .gltf/.glb extension).
+std::string TrajectoryNextToScene(const std::string& scene_path);
+
+}  // namespace wheelsight::eval

@@ -1,0 +1,75 @@
+// wheelsight suite [--sensors kinect_v1,bumblebee2] [--scenes DIR] [--frames N] [--mode ...]
+//                  [--set k=v ...] [--seed N] [--shard i/N] --out DIR
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "eval/suite.h"
+#include "tools/command.h"
+#include "tools/progress.h"
+#include "tools/sensor_flags.h"
+
+namespace wheelsight::tools {
+namespace {
+
+struct SuiteFlags {
+  std::vector<std::string> sensors = {"kinect_v1", "bumblebee2"};
+  std::vector<std::string> scene_names;
+  std::string scenes = "scenes/suite", shard, out;
+  std::string mode;
+  std::vector<std::string> settings;
+  int frames = -1;
+  uint64_t seed = 0;
+  bool no_reports = false;
+};
+
+int RunSuiteCommand(const SuiteFlags& flags, const GlobalFlags& global) {
+  eval::SuiteOptions options;
+  options.sensors = flags.sensors;
+  options.scenes_dir = flags.scenes;
+  options.scene_names = flags.scene_names;
+  options.max_frames = flags.frames;
+  SensorFlags sensor;
+  sensor.mode = flags.mode;
+  sensor.settings = flags.settings;
+  options.sensor_options = sensor.OptionsJson();
+  options.seed = flags.seed;
+  if (!flags.shard.empty()) options.shard = eval::ParseShard(flags.shard);
+  options.write_reports = !flags.no_reports;
+  options.notice = [](const std::string& text) { std::fprintf(stderr, "notice: %s\n", text.c_str()); };
+  ProgressBar bar("suite", global.quiet);
+  options.progress = [&](const std::string& id, int done, int total) {
+    bar.Update(done, total);
+    if (!global.quiet && !id.empty()) std::fprintf(stderr, "\rsuite: job %d/%d %s\n", done + 1, total, id.c_str());
+  };
+  const eval::SuiteResult result = eval::RunSuite(options, flags.out);
+  std::ifstream md(result.summary_md);
+  std::stringstream text;
+  text << md.rdbuf();
+  if (!global.quiet) std::fputs(text.str().c_str(), stdout);
+  std::printf("suite: %zu of %d jobs%s -> %s (summary.json, summary.md)\n", result.job_ids.size(), result.jobs_total,
+              options.shard.IsWhole() ? "" : (" (shard " + flags.shard + ")").c_str(), flags.out.c_str());
+  return 0;
+}
+
+const CommandRegistrar kRegistrar(Command{
+    "suite", "Run every scene of the suite through every sensor; summary table (Markdown and JSON)",
+    [](CLI::App* app, const GlobalFlags* global) -> std::function<int()> {
+      auto flags = std::make_shared<SuiteFlags>();
+      app->add_option("--sensors", flags->sensors, "Sensors, comma-separated")->delimiter(',')->capture_default_str();
+      app->add_option("--scenes", flags->scenes, "Scene folder (NAME.gltf + NAME.traj.json)")->capture_default_str();
+      app->add_option("--scene-names", flags->scene_names, "Only these scenes of the folder (comma-separated)")
+          ->delimiter(',');
+      app->add_option("--frames", flags->frames, "At most N frames per job (default: all)");
+      app->add_option("--mode", flags->mode, "Sensor mode: physical (default) or analytic")
+          ->check(CLI::IsMember({"physical", "analytic"}));
+      app->add_option("--set", flags->settings, "Sensor parameter key=value for every job (repeatable)");
+      app->add_option("--seed", flags->seed, "Random seed of the sensor noise")->capture_default_str();
+      app->add_option("--shard", flags->shard, "Run only shard i of N (jobs k with k % N == i - 1)");
+      app->add_flag("--no-reports", flags->no_reports, "Do not write each job's report.html");
+      app->add_option("--out", flags->out, "Output folder")->required();
+      return [flags, global] { return RunSuiteCommand(*flags, *global); };
+    }});
+
+}  // namespace
+}  // namespace wheelsight::tools
