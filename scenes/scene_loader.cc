@@ -496,8 +496,10 @@ json ParseJson(const Container& c, const Reporter& r) {
     const size_t colon = what.find(": ", what.find("parse error"));
     if (colon != std::string::npos) what = what.substr(colon + 2);
     r.Fail("JSON", "syntax error at byte " + std::to_string(e.byte) + ": " + what);
-  } catch (const json::exception& e) {
-    r.Fail("JSON", e.what());
+  } catch (const json::exception& e) {  // e.g. out_of_range.406: a number like 1e400 overflows
+    std::string what = e.what();
+    if (what.rfind("[json.exception.", 0) == 0 && what.find("] ") != std::string::npos) what = what.substr(what.find("] ") + 2);
+    r.Fail("JSON", what);
   }
   if (!root.is_object()) r.Fail("JSON", "the top level must be an object, got " + Describe(root));
   return root;
