@@ -63,15 +63,45 @@ float SrgbToLinear(float c) {
   return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
 }
 
-uint8_t LinearToSrgb8(float c) {
-  c = std::clamp(c, 0.0f, 1.0f);
-  const float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
-  return static_cast<uint8_t>(std::lround(s * 255.0f));
-}
+double LinearToSrgb(double c) { return c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055; }
+
+// sRGB encoding to 8 bits without pow per pixel, exact: threshold[k - 1] is
+// the linear value at which the byte turns from k - 1 to k (the encoded value
+// crosses (k - 0.5) / 255). A 16-bit bucket table gives the byte at each
+// bucket's start; one comparison finishes (buckets are narrower than the
+// gap between thresholds, the smallest gap being ~3e-4 near black).
+struct SrgbEncoder {
+  static constexpr int kBuckets = 1 << 16;
+  std::array<float, 256> threshold{};  // threshold[255] = +inf sentinel
+  std::vector<uint8_t> bucket_byte;
+  SrgbEncoder() : bucket_byte(kBuckets + 1) {
+    for (int k = 1; k < 256; ++k) {
+      double lo = 0.0, hi = 1.0;  // invert the encoding by bisection
+      for (int i = 0; i < 60; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (LinearToSrgb(mid) * 255.0 < k - 0.5 ? lo : hi) = mid;
+      }
+      threshold[k - 1] = static_cast<float>(hi);
+    }
+    threshold[255] = kInf;
+    for (int b = 0; b <= kBuckets; ++b) {
+      const float c = static_cast<float>(b) / kBuckets;
+      bucket_byte[b] = static_cast<uint8_t>(std::upper_bound(threshold.begin(), threshold.end(), c) - threshold.begin());
+    }
+  }
+  uint8_t operator()(float c) const {
+    if (!(c > 0.0f)) return 0;
+    if (c >= 1.0f) return 255;
+    const uint8_t byte = bucket_byte[static_cast<int>(c * kBuckets)];
+    return c >= threshold[byte] ? byte + 1 : byte;
+  }
+};
 
 int WrapIndex(int i, int n, scenes::WrapMode mode) {
   switch (mode) {
-    case scenes::WrapMode::kRepeat: return ((i % n) + n) % n;
+    case scenes::WrapMode::kRepeat:
+      if ((n & (n - 1)) == 0) return i & (n - 1);  // power of two (two's complement wraps negatives too)
+      return ((i % n) + n) % n;
     case scenes::WrapMode::kClampToEdge: return std::clamp(i, 0, n - 1);
     case scenes::WrapMode::kMirroredRepeat: {
       const int period = 2 * n;
@@ -134,6 +164,7 @@ struct RayCaster::Impl {
   };
   std::vector<MeshInfo> meshes;
   std::array<float, 256> srgb_to_linear{};
+  SrgbEncoder srgb_encode;
 
   std::mutex grid_mutex;
   std::vector<std::shared_ptr<const RayGrid>> grids;  // small cache, newest last
@@ -190,21 +221,21 @@ struct RayCaster::Impl {
   Eigen::Vector3f SampleTexture(const scenes::Texture& texture, Eigen::Vector2f uv) const {
     const cv::Mat& image = texture.rgb;
     const int w = image.cols, h = image.rows;
-    auto texel = [&](int x, int y) {
-      const uint8_t* p = image.ptr<uint8_t>(WrapIndex(y, h, texture.wrap_t)) + 3 * WrapIndex(x, w, texture.wrap_s);
+    auto texel = [&](int wrapped_x, int wrapped_y) {  // indices already wrapped
+      const uint8_t* p = image.ptr<uint8_t>(wrapped_y) + 3 * wrapped_x;
       return Eigen::Vector3f(srgb_to_linear[p[0]], srgb_to_linear[p[1]], srgb_to_linear[p[2]]);
     };
+    auto wrap_x = [&](double value) { return WrapIndex(static_cast<int>(value), w, texture.wrap_s); };
+    auto wrap_y = [&](double value) { return WrapIndex(static_cast<int>(value), h, texture.wrap_t); };
     // glTF: uv (0, 0) is the top-left corner of the image; texel centres at (i + 0.5) / size.
     const double x = static_cast<double>(uv.x()) * w - 0.5;
     const double y = static_cast<double>(uv.y()) * h - 0.5;
-    if (texture.nearest) {
-      return texel(static_cast<int>(std::floor(x + 0.5)), static_cast<int>(std::floor(y + 0.5)));
-    }
+    if (texture.nearest) return texel(wrap_x(std::floor(x + 0.5)), wrap_y(std::floor(y + 0.5)));
     const double x0 = std::floor(x), y0 = std::floor(y);
     const float ax = static_cast<float>(x - x0), ay = static_cast<float>(y - y0);
-    const int ix = static_cast<int>(x0), iy = static_cast<int>(y0);
-    return (1 - ay) * ((1 - ax) * texel(ix, iy) + ax * texel(ix + 1, iy)) +
-           ay * ((1 - ax) * texel(ix, iy + 1) + ax * texel(ix + 1, iy + 1));
+    const int ix0 = wrap_x(x0), ix1 = wrap_x(x0 + 1), iy0 = wrap_y(y0), iy1 = wrap_y(y0 + 1);
+    return (1 - ay) * ((1 - ax) * texel(ix0, iy0) + ax * texel(ix1, iy0)) +
+           ay * ((1 - ax) * texel(ix0, iy1) + ax * texel(ix1, iy1));
   }
 
   Eigen::Vector3f Albedo(const scenes::Mesh& mesh, const MeshInfo& info, int triangle, float u, float v) const {
@@ -307,20 +338,32 @@ RayCaster::~RayCaster() = default;
 
 RenderBuffers RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam,
                                 const RenderOptions& options) const {
+  RenderBuffers out;
+  Render(camera, world_from_cam, options, &out);
+  return out;
+}
+
+void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam,
+                       const RenderOptions& options, RenderBuffers* buffers) const {
   camera.Validate("Render camera");
   const int width = camera.width, height = camera.height;
-  RenderBuffers out;
-  out.depth_m = cv::Mat(height, width, CV_32F);
-  out.range_m = cv::Mat(height, width, CV_32F);
-  out.point_in_world = cv::Mat(height, width, CV_32FC3);
-  out.normal_in_world = cv::Mat(height, width, CV_32FC3);
-  out.class_id = cv::Mat(height, width, CV_8U);
-  out.instance_id = cv::Mat(height, width, CV_16U);
-  out.mesh_id = cv::Mat(height, width, CV_32S);
-  out.albedo = cv::Mat(height, width, CV_32FC3);
-  out.ir_albedo = cv::Mat(height, width, CV_32F);
-  out.material_flags = cv::Mat(height, width, CV_8U);
-  if (options.compute_color) out.color_bgr = cv::Mat(height, width, CV_8UC3);
+  RenderBuffers& out = *buffers;
+  // create() keeps the memory when size and type already match.
+  out.depth_m.create(height, width, CV_32F);
+  out.range_m.create(height, width, CV_32F);
+  out.point_in_world.create(height, width, CV_32FC3);
+  out.normal_in_world.create(height, width, CV_32FC3);
+  out.class_id.create(height, width, CV_8U);
+  out.instance_id.create(height, width, CV_16U);
+  out.mesh_id.create(height, width, CV_32S);
+  out.albedo.create(height, width, CV_32FC3);
+  out.ir_albedo.create(height, width, CV_32F);
+  out.material_flags.create(height, width, CV_8U);
+  if (options.compute_color) {
+    out.color_bgr.create(height, width, CV_8UC3);
+  } else {
+    out.color_bgr.release();
+  }
 
   const std::shared_ptr<const RayGrid> grid = impl_->Grid(camera);
   const Eigen::Matrix3f rotation = world_from_cam.linear().cast<float>();
@@ -417,9 +460,9 @@ RenderBuffers RayCaster::Render(const core::PinholeCamera& camera, const core::R
       }
       const Eigen::Vector3f lit = a.cwiseProduct(light);
       uint8_t* bgr = out.color_bgr.ptr<uint8_t>(v) + 3 * u;
-      bgr[0] = LinearToSrgb8(lit.z());
-      bgr[1] = LinearToSrgb8(lit.y());
-      bgr[2] = LinearToSrgb8(lit.x());
+      bgr[0] = impl.srgb_encode(lit.z());
+      bgr[1] = impl.srgb_encode(lit.y());
+      bgr[2] = impl.srgb_encode(lit.x());
     }
   };
 
@@ -468,7 +511,6 @@ RenderBuffers RayCaster::Render(const core::PinholeCamera& camera, const core::R
   };
   InArena(options.threads, [&] { tbb::parallel_for(tbb::blocked_range<int>(0, tiling.count()), render_tiles); });
   impl_->Check("Render");
-  return out;
 }
 
 void RayCaster::Intersect(const std::vector<Ray>& rays, std::vector<RayHit>* hits, bool skip_transparent) const {

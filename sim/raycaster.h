@@ -76,6 +76,11 @@ class RayCaster {
   // Full render through a camera (distortion honoured) at world_from_cam.
   RenderBuffers Render(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam,
                        const RenderOptions& options = {}) const;
+  // Same, into `buffers`, reusing their memory when sizes and types match
+  // (a sequence loop avoids reallocating ~60 bytes per pixel every frame).
+  // Every pixel of every buffer is overwritten.
+  void Render(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam, const RenderOptions& options,
+              RenderBuffers* buffers) const;
 
   // Batch closest-hit query (multi-threaded).
   void Intersect(const std::vector<Ray>& rays, std::vector<RayHit>* hits,

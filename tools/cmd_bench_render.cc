@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 
 #include "core/check.h"
@@ -52,26 +53,34 @@ int Run(const BenchRenderFlags& flags, const GlobalFlags& global) {
   using Clock = std::chrono::steady_clock;
   // Warm up both (ray grid cache, page faults), then alternate frames so
   // load from other processes hits both measurements alike.
-  const sim::RenderBuffers warm = caster.Render(camera, pose, options);
+  // The renderer runs as a sequence loop does, reusing its buffers; the
+  // figure with freshly allocated buffers every frame is reported too.
+  sim::RenderBuffers buffers;
+  caster.Render(camera, pose, options, &buffers);
   const int64_t hits = caster.BareIntersectLoop(camera, pose);
-  double render_s = 0.0, bare_s = 0.0;
-  int64_t bare_hits = 0;
+  double render_s = 0.0, fresh_s = 0.0, bare_s = 0.0;
   for (int frame = 0; frame < flags.frames; ++frame) {
     const auto t0 = Clock::now();
-    const sim::RenderBuffers buffers = caster.Render(camera, pose, options);
+    caster.Render(camera, pose, options, &buffers);
     const auto t1 = Clock::now();
-    bare_hits += caster.BareIntersectLoop(camera, pose);
+    const int64_t frame_hits = caster.BareIntersectLoop(camera, pose);
     const auto t2 = Clock::now();
+    const sim::RenderBuffers fresh = caster.Render(camera, pose, options);
+    const auto t3 = Clock::now();
+    if (frame_hits != hits) throw std::runtime_error("bench render: the bare loop's hit count changed between frames");
     render_s += std::chrono::duration<double>(t1 - t0).count();
     bare_s += std::chrono::duration<double>(t2 - t1).count();
+    fresh_s += std::chrono::duration<double>(t3 - t2).count();
   }
   const double rays = static_cast<double>(camera.width) * camera.height * flags.frames;
   const double render_mrays = rays / render_s / 1e6;
   const double bare_mrays = rays / bare_s / 1e6;
+  const double fresh_mrays = rays / fresh_s / 1e6;
   const int threads = tbb::this_task_arena::max_concurrency();
   if (flags.json) {
     nlohmann::json j = {{"mrays_per_s", render_mrays},
                         {"raw_embree_mrays_per_s", bare_mrays},
+                        {"mrays_per_s_fresh_buffers", fresh_mrays},
                         {"ratio", render_mrays / bare_mrays},
                         {"width", camera.width},
                         {"height", camera.height},
@@ -86,11 +95,9 @@ int Run(const BenchRenderFlags& flags, const GlobalFlags& global) {
                   scene.TriangleCount(), camera.width, camera.height, flags.frames, threads,
                   100.0 * hits / (camera.width * camera.height));
     }
-    std::printf("render %.2f Mrays/s, bare rtcIntersect1 %.2f Mrays/s, ratio %.2f\n", render_mrays, bare_mrays,
-                render_mrays / bare_mrays);
+    std::printf("render %.2f Mrays/s (%.2f with fresh buffers), bare rtcIntersect1 %.2f Mrays/s, ratio %.2f\n",
+                render_mrays, fresh_mrays, bare_mrays, render_mrays / bare_mrays);
   }
-  (void)warm;
-  (void)bare_hits;
   return 0;
 }
 
