@@ -4,7 +4,9 @@
 #include <tbb/global_control.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstring>
+#include <vector>
 
 #include "tests/sim/test_scenes.h"
 
@@ -336,6 +338,48 @@ TEST(RaycasterTest, LambertShadingAndShadows) {
   }
   EXPECT_GT(lit, 100);
   EXPECT_GT(shadowed, 10);
+}
+
+// With ambient 1 and no lights the lit colour is the albedo: every sRGB
+// byte decoded to linear and encoded again must come back unchanged.
+TEST(RaycasterTest, SrgbEncodingRoundTripsEveryByte) {
+  scenes::Scene scene;
+  scenes::Texture texture;
+  texture.rgb = cv::Mat(1, 256, CV_8UC3);
+  for (int b = 0; b < 256; ++b) texture.rgb.at<cv::Vec3b>(0, b) = cv::Vec3b(b, b, 255 - b);
+  texture.nearest = true;
+  texture.wrap_s = texture.wrap_t = scenes::WrapMode::kClampToEdge;
+  scene.textures.push_back(texture);
+  scenes::Material material;
+  material.texture = 0;
+  scene.materials.push_back(material);
+  AddQuad(&scene, Eigen::Vector3f(-1, 1, -1), Eigen::Vector3f(1, 1, -1), Eigen::Vector3f(1, -1, -1),
+          Eigen::Vector3f(-1, -1, -1), SemanticClass::kWall, 1, 0);
+  RayCaster caster(scene);
+  core::PinholeCamera camera;
+  camera.width = 1024;
+  camera.height = 2;
+  camera.fx = camera.fy = 512.0;
+  camera.cx = 511.5;
+  camera.cy = 0.5;
+  RenderOptions options;
+  options.ambient = Eigen::Vector3f::Ones();
+  options.lights.clear();
+  const RenderBuffers out = caster.Render(camera, CameraPose(Eigen::Vector3d::Zero()), options);
+  std::vector<int> seen(256, 0);
+  for (int u = 0; u < camera.width; ++u) {
+    const float r = out.albedo.at<cv::Vec3f>(0, u)[0];
+    int byte = -1;
+    for (int b = 0; b < 256; ++b)
+      if (std::abs(r - SrgbToLinear(b)) < 1e-6f) byte = b;  // float vs double decoding: an ulp apart
+    ASSERT_GE(byte, 0) << "albedo " << r << " is not a decoded byte";
+    const cv::Vec3b bgr = out.color_bgr.at<cv::Vec3b>(0, u);
+    ASSERT_EQ(bgr[2], byte);
+    ASSERT_EQ(bgr[1], byte);
+    ASSERT_EQ(bgr[0], 255 - byte);
+    ++seen[byte];
+  }
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 0), 0);  // all 256 values covered
 }
 
 TEST(RaycasterTest, TransparentMaterialsAreSkippedOnRequest) {
