@@ -152,6 +152,7 @@ nlohmann::json Bumblebee2Sensor::Parameters() const {
           {"gain_db", o.gain_db},
           {"image_noise", o.image_noise},
           {"vignetting", o.vignetting},
+          {"optics_blur_px", o.optics_blur_px},
           {"motion_blur_samples", o.motion_blur_samples},
           {"shutter_s", o.shutter_s},
           {"subpixel_noise_px", o.subpixel_noise_px >= 0 ? o.subpixel_noise_px
@@ -188,6 +189,7 @@ cv::Mat Bumblebee2Sensor::CaptureView(const CaptureContext& context, const core:
     if (s == samples / 2) depth_raw = buffers.depth_m;
   }
   if (samples > 1) linear *= 1.0 / samples;
+  if (o.optics_blur_px > 0.0) cv::GaussianBlur(linear, linear, cv::Size(0, 0), o.optics_blur_px, o.optics_blur_px, cv::BORDER_REPLICATE);
 
   // Photon (Poisson, as Gaussian with variance = mean electrons) and read
   // noise, analog gain, vignetting; then the camera's transfer curve.
@@ -324,6 +326,7 @@ std::unique_ptr<Sensor> MakeBumblebee2Sensor(const nlohmann::json& json) {
   o.gain_db = r.Number("gain_db", o.gain_db, -20.0, 40.0);
   o.image_noise = r.Number("image_noise", o.image_noise, 0.0, 100.0);
   o.vignetting = r.Number("vignetting", o.vignetting, 0.0, 1.0);
+  o.optics_blur_px = r.Number("optics_blur_px", o.optics_blur_px, 0.0, 20.0);
   o.motion_blur_samples = r.Integer("motion_blur_samples", o.motion_blur_samples, 1, 64);
   o.shutter_s = r.Number("shutter_s", o.shutter_s, 0.0, 1.0);
   o.subpixel_noise_px = r.Number("subpixel_noise_px", o.subpixel_noise_px, -1.0, 10.0);

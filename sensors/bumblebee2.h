@@ -51,6 +51,9 @@ struct Bumblebee2Options {
   double gain_db = 12.0;        // analog gain (amplifies signal and noise)
   double image_noise = 1.0;     // scale on every noise std (0 = noiseless; studies sweep it)
   double vignetting = 0.0;      // 0..1: blend towards cos^4 falloff
+  // Lens point spread and Bayer demosaicing as one Gaussian blur (px std)
+  // of the irradiance before noise. 0 = the renderer's sharp pixels.
+  double optics_blur_px = 0.0;
   int motion_blur_samples = 1;  // renders averaged over the shutter (1 = none)
   double shutter_s = 0.01;      // exposure time for motion blur
 
