@@ -1,0 +1,514 @@
+#include "sensors/kinect_v1.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <cmath>
+#include <limits>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
+
+#include "core/check.h"
+#include "sensors/kinect_random.h"
+
+namespace wheelsight::sensors {
+namespace {
+
+constexpr uint16_t kNoReading = 2047;
+// Noise stream tags.
+constexpr uint64_t kTagIr = 1, kTagAnalytic = 2, kTagRgb = 3;
+
+// ---------------------------------------------------------------- options
+enum class FieldType { kDouble, kInt, kUInt64, kBool };
+struct Field {
+  const char* name;
+  FieldType type;
+  void* ptr;
+};
+
+std::vector<Field> Fields(KinectOptions& o) {
+  KinectCalibration& c = o.calibration;
+  return {
+      {"ir_width", FieldType::kInt, &c.ir_camera.width},
+      {"ir_height", FieldType::kInt, &c.ir_camera.height},
+      {"ir_fx", FieldType::kDouble, &c.ir_camera.fx},
+      {"ir_fy", FieldType::kDouble, &c.ir_camera.fy},
+      {"ir_cx", FieldType::kDouble, &c.ir_camera.cx},
+      {"ir_cy", FieldType::kDouble, &c.ir_camera.cy},
+      {"baseline_m", FieldType::kDouble, &c.baseline_m},
+      {"rgb_width", FieldType::kInt, &c.rgb_camera.width},
+      {"rgb_height", FieldType::kInt, &c.rgb_camera.height},
+      {"rgb_fx", FieldType::kDouble, &c.rgb_camera.fx},
+      {"rgb_fy", FieldType::kDouble, &c.rgb_camera.fy},
+      {"rgb_cx", FieldType::kDouble, &c.rgb_camera.cx},
+      {"rgb_cy", FieldType::kDouble, &c.rgb_camera.cy},
+      {"rgb_offset_x_m", FieldType::kDouble, &c.rgb_offset_x_m},
+      {"rgb_offset_y_m", FieldType::kDouble, &c.rgb_offset_y_m},
+      {"rgb_offset_z_m", FieldType::kDouble, &c.rgb_offset_z_m},
+      {"raw_at_infinity", FieldType::kDouble, &c.raw_at_infinity},
+      {"raw_per_px", FieldType::kInt, &c.raw_per_px},
+      {"reference_distance_m", FieldType::kDouble, &c.reference_distance_m},
+      {"range_min_m", FieldType::kDouble, &c.range_min_m},
+      {"range_max_m", FieldType::kDouble, &c.range_max_m},
+      {"invalid_right_px", FieldType::kInt, &c.invalid_right_px},
+      {"pattern_seed", FieldType::kUInt64, &o.pattern.pattern_seed},
+      {"pattern_density", FieldType::kDouble, &o.pattern.pattern_density},
+      {"dot_sigma_px", FieldType::kDouble, &o.pattern.dot_sigma_px},
+      {"pattern_brightness_min", FieldType::kDouble, &o.pattern.pattern_brightness_min},
+      {"pattern_margin_px", FieldType::kInt, &o.pattern.pattern_margin_px},
+      {"pattern_supersample", FieldType::kInt, &o.pattern.pattern_supersample},
+      {"projector_peak_dn", FieldType::kDouble, &o.ir.projector_peak_dn},
+      {"ambient_ir", FieldType::kDouble, &o.ir.ambient_ir},
+      {"speckle_contrast", FieldType::kDouble, &o.ir.speckle_contrast},
+      {"read_noise_dn", FieldType::kDouble, &o.ir.read_noise_dn},
+      {"electrons_per_dn", FieldType::kDouble, &o.ir.electrons_per_dn},
+      {"saturation_dn", FieldType::kDouble, &o.ir.saturation_dn},
+      {"specular_return", FieldType::kDouble, &o.ir.specular_return},
+      {"window_px", FieldType::kInt, &o.matcher.window_px},
+      {"search_range_px", FieldType::kInt, &o.matcher.search_range_px},
+      {"min_peak_zncc", FieldType::kDouble, &o.matcher.min_peak_zncc},
+      {"min_peak_margin", FieldType::kDouble, &o.matcher.min_peak_margin},
+      {"min_window_stddev_dn", FieldType::kDouble, &o.matcher.min_window_stddev_dn},
+      {"nguyen_axial_a_m", FieldType::kDouble, &o.nguyen_axial_a_m},
+      {"nguyen_axial_b_per_m", FieldType::kDouble, &o.nguyen_axial_b_per_m},
+      {"nguyen_axial_c_m", FieldType::kDouble, &o.nguyen_axial_c_m},
+      {"nguyen_axial_d_m", FieldType::kDouble, &o.nguyen_axial_d_m},
+      {"nguyen_lateral_e_px", FieldType::kDouble, &o.nguyen_lateral_e_px},
+      {"nguyen_lateral_g_px", FieldType::kDouble, &o.nguyen_lateral_g_px},
+      {"analytic_noise_scale", FieldType::kDouble, &o.analytic_noise_scale},
+      {"analytic_max_incidence_deg", FieldType::kDouble, &o.analytic_max_incidence_deg},
+      {"analytic_min_snr", FieldType::kDouble, &o.analytic_min_snr},
+      {"speckle_filter_px", FieldType::kInt, &o.speckle_filter_px},
+      {"speckle_filter_raw_diff", FieldType::kInt, &o.speckle_filter_raw_diff},
+      {"render_rgb", FieldType::kBool, &o.render_rgb},
+      {"rgb_read_noise_dn", FieldType::kDouble, &o.rgb_read_noise_dn},
+      {"rgb_electrons_per_dn", FieldType::kDouble, &o.rgb_electrons_per_dn},
+  };
+}
+
+const char* ModeName(KinectMode mode) { return mode == KinectMode::kPhysical ? "physical" : "analytic"; }
+
+}  // namespace
+
+// ------------------------------------------------------------ calibration
+core::Rigid3d KinectCalibration::DepthFromColor() const {
+  core::Rigid3d t = core::Rigid3d::Identity();
+  t.translation() = Eigen::Vector3d(rgb_offset_x_m, rgb_offset_y_m, rgb_offset_z_m);
+  return t;
+}
+
+double KinectCalibration::DepthToRaw(double z_m) const {
+  return raw_at_infinity - raw_per_px * FocalBaseline() / z_m;
+}
+
+double KinectCalibration::RawToDepthM(double raw) const {
+  if (raw >= kNoReading || raw >= raw_at_infinity) return 0.0;
+  return raw_per_px * FocalBaseline() / (raw_at_infinity - raw);
+}
+
+void KinectCalibration::Validate(const std::string& where) const {
+  ir_camera.Validate(where + ": ir camera");
+  rgb_camera.Validate(where + ": rgb camera");
+  auto bad = [&](const char* key, const std::string& rule) { core::ThrowInputError(where + " option '" + key + "'", rule); };
+  if (!(baseline_m > 0.001 && baseline_m < 1.0)) bad("baseline_m", "must be in (0.001, 1) m");
+  if (!std::isfinite(rgb_offset_x_m) || !std::isfinite(rgb_offset_y_m) || !std::isfinite(rgb_offset_z_m) ||
+      std::abs(rgb_offset_x_m) > 1 || std::abs(rgb_offset_y_m) > 1 || std::abs(rgb_offset_z_m) > 1) {
+    bad("rgb_offset_x_m", "offsets must be finite and within 1 m");
+  }
+  if (!(raw_at_infinity > 100 && raw_at_infinity < 2047)) bad("raw_at_infinity", "must be in (100, 2047)");
+  if (raw_per_px < 1 || raw_per_px > 64) bad("raw_per_px", "must be in [1, 64]");
+  if (!(reference_distance_m > 0.1 && reference_distance_m < 100)) bad("reference_distance_m", "must be in (0.1, 100) m");
+  if (!(range_min_m > 0.05)) bad("range_min_m", "must be > 0.05 m");
+  if (!(range_max_m > range_min_m) || !std::isfinite(range_max_m)) bad("range_max_m", "must be finite and > range_min_m");
+  if (DepthToRaw(range_min_m) < 0) bad("range_min_m", "too near: its raw disparity would be negative");
+  if (invalid_right_px < 0 || invalid_right_px > ir_camera.width / 2) bad("invalid_right_px", "must be in [0, width/2]");
+}
+
+void KinectOptions::Validate(const std::string& where) const {
+  calibration.Validate(where);
+  pattern.Validate(where);
+  ir.Validate(where);
+  matcher.Validate(where);
+  auto bad = [&](const char* key, const std::string& rule) { core::ThrowInputError(where + " option '" + key + "'", rule); };
+  for (double v : {nguyen_axial_a_m, nguyen_axial_b_per_m, nguyen_axial_c_m, nguyen_axial_d_m, nguyen_lateral_e_px,
+                   nguyen_lateral_g_px}) {
+    if (!std::isfinite(v) || v < 0) bad("nguyen_*", "noise coefficients must be finite and >= 0");
+  }
+  if (!(analytic_noise_scale >= 0 && analytic_noise_scale <= 100)) bad("analytic_noise_scale", "must be in [0, 100]");
+  if (!(analytic_max_incidence_deg > 0 && analytic_max_incidence_deg < 90)) bad("analytic_max_incidence_deg", "must be in (0, 90)");
+  if (!(analytic_min_snr >= 0) || !std::isfinite(analytic_min_snr)) bad("analytic_min_snr", "must be >= 0");
+  if (speckle_filter_px < 0 || speckle_filter_px > 100000) bad("speckle_filter_px", "must be in [0, 100000]");
+  if (speckle_filter_raw_diff < 0 || speckle_filter_raw_diff > 2047) bad("speckle_filter_raw_diff", "must be in [0, 2047]");
+  if (!(rgb_read_noise_dn >= 0) || !std::isfinite(rgb_read_noise_dn)) bad("rgb_read_noise_dn", "must be >= 0");
+  if (!(rgb_electrons_per_dn > 0) || !std::isfinite(rgb_electrons_per_dn)) bad("rgb_electrons_per_dn", "must be > 0");
+}
+
+std::vector<std::string> KinectOptionNames() {
+  KinectOptions o;
+  std::vector<std::string> names = {"mode"};
+  for (const Field& f : Fields(o)) names.push_back(f.name);
+  return names;
+}
+
+KinectOptions ParseKinectOptions(const nlohmann::json& json, const std::string& where) {
+  KinectOptions o;
+  if (json.is_null()) return o;
+  if (!json.is_object()) core::ThrowInputError(where, "options must be a JSON object");
+  std::vector<Field> fields = Fields(o);
+  for (const auto& [key, value] : json.items()) {
+    if (key == "mode") {
+      if (!value.is_string()) core::ThrowInputError(where, "mode: must be \"physical\" or \"analytic\"");
+      const std::string mode = value.get<std::string>();
+      if (mode == "physical") o.mode = KinectMode::kPhysical;
+      else if (mode == "analytic") o.mode = KinectMode::kAnalytic;
+      else core::ThrowInputError(where + " option 'mode'", "unknown mode '" + mode + "' (known: physical, analytic)");
+      continue;
+    }
+    auto it = std::find_if(fields.begin(), fields.end(), [&](const Field& f) { return key == f.name; });
+    if (it == fields.end()) core::ThrowInputError(where + " option '" + key + "'", "unknown option (known: see docs/sensors/kinect.md)");
+    const Field& f = *it;
+    const std::string name = where + " option '" + key + "'";
+    if (f.type == FieldType::kBool) {
+      // "--set key=value" arrives as text.
+      if (value.is_boolean()) *static_cast<bool*>(f.ptr) = value.get<bool>();
+      else if (value == "true" || value == "1") *static_cast<bool*>(f.ptr) = true;
+      else if (value == "false" || value == "0") *static_cast<bool*>(f.ptr) = false;
+      else core::ThrowInputError(name, "must be true or false");
+      continue;
+    }
+    double v = 0;
+    if (value.is_number()) {
+      v = value.get<double>();
+    } else if (value.is_string()) {
+      const std::string text = value.get<std::string>();
+      char* end = nullptr;
+      v = std::strtod(text.c_str(), &end);
+      if (text.empty() || *end != '\0') core::ThrowInputError(name, "'" + text + "' is not a number");
+    } else {
+      core::ThrowInputError(name, "must be a number");
+    }
+    if (!std::isfinite(v)) core::ThrowInputError(name, "must be finite");
+    if (f.type == FieldType::kDouble) {
+      *static_cast<double*>(f.ptr) = v;
+    } else if (f.type == FieldType::kInt) {
+      if (v != std::floor(v) || std::abs(v) > 1e9) core::ThrowInputError(name, "must be an integer");
+      *static_cast<int*>(f.ptr) = static_cast<int>(v);
+    } else {
+      if (value.is_number_unsigned()) {
+        *static_cast<uint64_t*>(f.ptr) = value.get<uint64_t>();
+      } else if (v >= 0 && v == std::floor(v) && v < 1.8e19) {
+        *static_cast<uint64_t*>(f.ptr) = value.is_string() ? std::strtoull(value.get<std::string>().c_str(), nullptr, 10)
+                                                           : static_cast<uint64_t>(v);
+      } else {
+        core::ThrowInputError(name, "must be a non-negative integer");
+      }
+    }
+  }
+  o.Validate(where);
+  return o;
+}
+
+nlohmann::json KinectOptionsToJson(const KinectOptions& options) {
+  KinectOptions copy = options;
+  nlohmann::json j = nlohmann::json::object();
+  j["mode"] = ModeName(copy.mode);
+  for (const Field& f : Fields(copy)) {
+    switch (f.type) {
+      case FieldType::kDouble: j[f.name] = *static_cast<double*>(f.ptr); break;
+      case FieldType::kInt: j[f.name] = *static_cast<int*>(f.ptr); break;
+      case FieldType::kUInt64: j[f.name] = *static_cast<uint64_t*>(f.ptr); break;
+      case FieldType::kBool: j[f.name] = *static_cast<bool*>(f.ptr); break;
+    }
+  }
+  return j;
+}
+
+double SeedThesisRawToDepthM(double raw) {
+  if (raw >= kNoReading) return 0.0;
+  return 0.1236 * std::tan(raw / 2842.5 + 1.1863);
+}
+
+double OpenKinectRawToDepthM(double raw) {
+  const double inv = 3.3309495161 - 0.0030711016 * raw;
+  return raw >= kNoReading || inv <= 0 ? 0.0 : 1.0 / inv;
+}
+
+// ----------------------------------------------------------------- sensor
+KinectV1Sensor::KinectV1Sensor(const KinectOptions& options) : options_(options) {
+  options_.Validate("kinect_v1");
+  const KinectCalibration& cal = options_.calibration;
+  const int w = cal.ir_camera.width, h = cal.ir_camera.height, r = options_.matcher.window_px / 2;
+  // The search window: shifts relative to the reference plane, from 2 px
+  // below the disparity of range_max_m; it must reach 1 px past the
+  // disparity of range_min_m (a peak on the search boundary is refused).
+  const double fb = cal.FocalBaseline();
+  const double d0 = fb / cal.reference_distance_m;
+  search_min_shift_px_ = static_cast<int>(std::floor(fb / cal.range_max_m - d0)) - 2;
+  const int max_shift = search_min_shift_px_ + options_.matcher.search_range_px - 1;
+  if (max_shift < static_cast<int>(std::ceil(fb / cal.range_min_m - d0)) + 1) {
+    core::ThrowInputError("kinect_v1", "range_min_m: " + std::to_string(cal.range_min_m) + " m to range_max_m " +
+                                           std::to_string(cal.range_max_m) + " m needs more than search_range_px = " +
+                                           std::to_string(options_.matcher.search_range_px) + " px of disparity");
+  }
+  pattern_ = std::make_shared<DotPattern>(w, h, options_.pattern);
+  const int x_begin = -max_shift - r - 1, x_end = w - search_min_shift_px_ + r + 1;
+  cv::Mat ref = pattern_->RenderPlane(h, d0, x_begin, x_end, 700.0);
+  reference_ = std::make_shared<ReferenceImage>(ref, x_begin, options_.matcher.window_px);
+}
+
+std::vector<core::StreamInfo> KinectV1Sensor::Streams() const {
+  const KinectCalibration& cal = options_.calibration;
+  std::vector<core::StreamInfo> streams = {{"depth", cal.ir_camera, core::Rigid3d::Identity()},
+                                           {"raw", cal.ir_camera, core::Rigid3d::Identity()}};
+  if (options_.mode == KinectMode::kPhysical) streams.push_back({"ir", cal.ir_camera, core::Rigid3d::Identity()});
+  if (options_.render_rgb) {
+    streams.push_back({"rgb", cal.rgb_camera, cal.DepthFromColor()});
+    streams.push_back({"depth_registered", cal.rgb_camera, cal.DepthFromColor()});
+  }
+  return streams;
+}
+
+nlohmann::json KinectV1Sensor::Parameters() const {
+  nlohmann::json j = KinectOptionsToJson(options_);
+  j["search_min_shift_px"] = search_min_shift_px_;
+  j["depth_formula"] = "z = raw_per_px * ir_fx * baseline_m / (raw_at_infinity - raw)";
+  return j;
+}
+
+IrGeometry KinectV1Sensor::RenderGeometry(const sim::RayCaster& caster, const core::Rigid3d& world_from_rig) const {
+  const KinectCalibration& cal = options_.calibration;
+  sim::RenderOptions ro;
+  ro.skip_transparent = true;  // IR light passes through glass: the reading is of what lies behind it
+  ro.compute_color = false;
+  const sim::RenderBuffers b = caster.Render(cal.ir_camera, world_from_rig, ro);
+  const int w = cal.ir_camera.width, h = cal.ir_camera.height;
+  IrGeometry g;
+  g.point_in_rig = cv::Mat::zeros(h, w, CV_32FC3);
+  g.normal_in_rig = cv::Mat::zeros(h, w, CV_32FC3);
+  g.ir_albedo = b.ir_albedo.clone();
+  g.material_flags = b.material_flags.clone();
+  g.lit = cv::Mat::zeros(h, w, CV_8U);
+  const Eigen::Matrix3f rig_from_world_r = world_from_rig.rotation().transpose().cast<float>();
+  const Eigen::Vector3f world_t = world_from_rig.translation().cast<float>();
+  const Eigen::Vector3f projector_in_world = (world_from_rig * cal.ProjectorInRig()).cast<float>();
+  std::vector<Eigen::Vector3f> to;
+  std::vector<int> index;
+  to.reserve(static_cast<size_t>(w) * h);
+  index.reserve(static_cast<size_t>(w) * h);
+  for (int v = 0; v < h; ++v) {
+    const float* depth = b.depth_m.ptr<float>(v);
+    const cv::Vec3f* pw = b.point_in_world.ptr<cv::Vec3f>(v);
+    const cv::Vec3f* nw = b.normal_in_world.ptr<cv::Vec3f>(v);
+    cv::Vec3f* pr = g.point_in_rig.ptr<cv::Vec3f>(v);
+    cv::Vec3f* nr = g.normal_in_rig.ptr<cv::Vec3f>(v);
+    for (int u = 0; u < w; ++u) {
+      if (!(depth[u] > 0)) continue;
+      const Eigen::Vector3f p(pw[u][0], pw[u][1], pw[u][2]);
+      const Eigen::Vector3f n(nw[u][0], nw[u][1], nw[u][2]);
+      const Eigen::Vector3f p_rig = rig_from_world_r * (p - world_t);
+      const Eigen::Vector3f n_rig = (rig_from_world_r * n).normalized();
+      pr[u] = cv::Vec3f(p_rig.x(), p_rig.y(), p_rig.z());
+      nr[u] = cv::Vec3f(n_rig.x(), n_rig.y(), n_rig.z());
+      to.push_back(p);
+      index.push_back(v * w + u);
+    }
+  }
+  // Projector shadows: the segment from the projector centre to the hit.
+  const std::vector<Eigen::Vector3f> from(to.size(), projector_in_world);
+  const std::vector<uint8_t> visible = caster.Visible(from, to, /*skip_transparent=*/true);
+  for (size_t i = 0; i < index.size(); ++i) g.lit.data[index[i]] = visible[i] ? 1 : 0;
+  return g;
+}
+
+KinectV1Sensor::RawResult KinectV1Sensor::FromGeometry(const IrGeometry& geometry, uint64_t seed,
+                                                       int64_t frame_index) const {
+  return options_.mode == KinectMode::kPhysical ? Physical(geometry, seed, frame_index)
+                                                : Analytic(geometry, seed, frame_index);
+}
+
+KinectV1Sensor::RawResult KinectV1Sensor::Physical(const IrGeometry& geometry, uint64_t seed, int64_t frame_index) const {
+  const KinectCalibration& cal = options_.calibration;
+  RawResult out;
+  out.ir = FormIrImage(geometry, *pattern_, cal.ir_camera, cal.ProjectorInRig(), options_.ir,
+                       StreamKey(seed, frame_index, kTagIr));
+  const BlockMatchResult match = MatchBlocks(out.ir, *reference_, search_min_shift_px_, options_.matcher);
+  out.peak_score = match.peak_zncc;
+  const int w = out.ir.cols, h = out.ir.rows;
+  out.raw_disparity = cv::Mat(h, w, CV_16U, cv::Scalar(kNoReading));
+  out.depth_m = cv::Mat::zeros(h, w, CV_32F);
+  const double d0 = cal.FocalBaseline() / cal.reference_distance_m;
+  const int x_end = w - cal.invalid_right_px;
+  tbb::parallel_for(0, h, [&](int v) {
+    const float* shift = match.shift_px.ptr<float>(v);
+    uint16_t* raw = out.raw_disparity.ptr<uint16_t>(v);
+    float* depth = out.depth_m.ptr<float>(v);
+    for (int u = 0; u < x_end; ++u) {
+      if (std::isnan(shift[u])) continue;
+      const double code = std::round(cal.raw_at_infinity - cal.raw_per_px * (shift[u] + d0));
+      if (code < 0 || code >= kNoReading) continue;
+      const double z = cal.RawToDepthM(code);
+      if (!(z >= cal.range_min_m && z <= cal.range_max_m)) continue;
+      raw[u] = static_cast<uint16_t>(code);
+    }
+  });
+  // Region filter: isolated matches (small connected regions of similar
+  // disparity) are spurious peaks; the device's depth maps show none.
+  if (options_.speckle_filter_px > 0) {
+    cv::Mat raw16s;
+    out.raw_disparity.convertTo(raw16s, CV_16S);
+    cv::filterSpeckles(raw16s, kNoReading, options_.speckle_filter_px, options_.speckle_filter_raw_diff);
+    raw16s.convertTo(out.raw_disparity, CV_16U);
+  }
+  tbb::parallel_for(0, h, [&](int v) {
+    const uint16_t* raw = out.raw_disparity.ptr<uint16_t>(v);
+    float* depth = out.depth_m.ptr<float>(v);
+    for (int u = 0; u < w; ++u) {
+      if (raw[u] != kNoReading) depth[u] = static_cast<float>(cal.RawToDepthM(raw[u]));
+    }
+  });
+  return out;
+}
+
+KinectV1Sensor::RawResult KinectV1Sensor::Analytic(const IrGeometry& g, uint64_t seed, int64_t frame_index) const {
+  const KinectCalibration& cal = options_.calibration;
+  const KinectOptions& o = options_;
+  const int w = g.point_in_rig.cols, h = g.point_in_rig.rows;
+  const int r = o.matcher.window_px / 2;
+  RawResult out;
+  out.raw_disparity = cv::Mat(h, w, CV_16U, cv::Scalar(kNoReading));
+  out.depth_m = cv::Mat::zeros(h, w, CV_32F);
+  const uint64_t key = StreamKey(seed, frame_index, kTagAnalytic);
+  const Eigen::Vector3f proj = cal.ProjectorInRig().cast<float>();
+  const double fb = cal.FocalBaseline();
+  const double max_theta = o.analytic_max_incidence_deg * M_PI / 180.0;
+  const double mean_dot = pattern_->mean_brightness();
+  const int x_end = w - std::max(r, cal.invalid_right_px);
+  // Whether a pixel can give a reading at all (surface, light, material, signal).
+  auto readable = [&](int u, int v, double* theta) {
+    const cv::Vec3f& p = g.point_in_rig.at<cv::Vec3f>(v, u);
+    if (!(p[2] > 0) || !g.lit.at<uint8_t>(v, u)) return false;
+    const uint8_t flags = g.material_flags.at<uint8_t>(v, u);
+    if ((flags & 1u) && o.ir.specular_return <= 0) return false;
+    const cv::Vec3f& n = g.normal_in_rig.at<cv::Vec3f>(v, u);
+    const Eigen::Vector3f pe(p[0], p[1], p[2]), ne(n[0], n[1], n[2]);
+    *theta = std::acos(std::min(1.0f, std::max(-1.0f, -ne.dot(pe.normalized()))));
+    if (*theta > max_theta) return false;
+    IrSignal s = ExpectedIrSignal(pe, ne, g.ir_albedo.at<float>(v, u), proj, mean_dot, o.ir);
+    if (flags & 1u) s.dot_dn *= static_cast<float>(o.ir.specular_return);
+    return !s.saturated && s.dot_dn >= o.analytic_min_snr * s.noise_dn;
+  };
+  tbb::parallel_for(r, h - r, [&](int v) {
+    uint16_t* raw = out.raw_disparity.ptr<uint16_t>(v);
+    float* depth = out.depth_m.ptr<float>(v);
+    for (int u = r; u < x_end; ++u) {
+      double theta = 0;
+      if (!readable(u, v, &theta)) continue;
+      float n0, n1, n2, n3;
+      const uint64_t index = static_cast<uint64_t>(v) * w + u;
+      GaussianPair(key, 2 * index, &n0, &n1);
+      GaussianPair(key, 2 * index + 1, &n2, &n3);
+      const double half_pi = 0.5 * M_PI;
+      // Lateral noise (Nguyen et al. 2012): the reading comes from a pixel
+      // displaced by sigma_L; nearest neighbour, so edges fray.
+      const double sigma_l = o.analytic_noise_scale * (o.nguyen_lateral_e_px + o.nguyen_lateral_g_px * theta / (half_pi - theta));
+      const int us = std::min(w - 1, std::max(0, static_cast<int>(std::lround(u + sigma_l * n0))));
+      const int vs = std::min(h - 1, std::max(0, static_cast<int>(std::lround(v + sigma_l * n1))));
+      double theta_s = theta;
+      if ((us != u || vs != v) && !readable(us, vs, &theta_s)) continue;
+      const double z_true = g.point_in_rig.at<cv::Vec3f>(vs, us)[2];
+      // Axial noise, converted to raw units; the 1/8-px rounding below adds
+      // 1/12 raw^2 of variance, deducted so the total matches Nguyen's.
+      const double sigma_z = o.nguyen_axial_a_m + o.nguyen_axial_b_per_m * std::pow(z_true - o.nguyen_axial_c_m, 2) +
+                             o.nguyen_axial_d_m / std::sqrt(z_true) * theta_s * theta_s /
+                                 std::pow(half_pi - theta_s, 2);
+      const double sigma_raw = o.analytic_noise_scale * sigma_z * cal.raw_per_px * fb / (z_true * z_true);
+      const double sigma_add = std::sqrt(std::max(0.0, sigma_raw * sigma_raw - 1.0 / 12.0));
+      const double code = std::round(cal.DepthToRaw(z_true) + sigma_add * n2);
+      if (code < 0 || code >= kNoReading) continue;
+      const double z = cal.RawToDepthM(code);
+      if (!(z >= cal.range_min_m && z <= cal.range_max_m)) continue;
+      raw[u] = static_cast<uint16_t>(code);
+      depth[u] = static_cast<float>(z);
+    }
+  });
+  return out;
+}
+
+cv::Mat KinectV1Sensor::RegisterDepth(const cv::Mat& depth_m) const {
+  const KinectCalibration& cal = options_.calibration;
+  const core::PinholeCamera& ir = cal.ir_camera;
+  const core::PinholeCamera& rgb = cal.rgb_camera;
+  const core::Rigid3d color_from_depth = cal.DepthFromColor().inverse();
+  cv::Mat out = cv::Mat::zeros(rgb.height, rgb.width, CV_32F);
+  // Forward mapping with a z-buffer (nearest surface wins), as OpenNI's
+  // registration: each depth pixel lands on the RGB pixel it projects to.
+  for (int v = 0; v < depth_m.rows; ++v) {
+    const float* d = depth_m.ptr<float>(v);
+    for (int u = 0; u < depth_m.cols; ++u) {
+      if (!(d[u] > 0)) continue;
+      const Eigen::Vector3d p = color_from_depth * (ir.Unproject(u, v) * d[u]);
+      if (p.z() <= 0) continue;
+      const Eigen::Vector2d px = rgb.Project(p);
+      const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
+      if (x < 0 || y < 0 || x >= rgb.width || y >= rgb.height) continue;
+      float& cell = out.at<float>(y, x);
+      const float z = static_cast<float>(p.z());
+      if (cell == 0 || z < cell) cell = z;
+    }
+  }
+  return out;
+}
+
+core::Frame KinectV1Sensor::Capture(const CaptureContext& context) const {
+  WS_CHECK(context.caster != nullptr, "CaptureContext without a ray-caster");
+  const KinectCalibration& cal = options_.calibration;
+  core::Frame frame;
+  frame.timestamp_s = context.timestamp_s;
+  frame.index = context.frame_index;
+  frame.sensor = Name();
+  frame.depth_camera = cal.ir_camera;
+  const IrGeometry geometry = RenderGeometry(*context.caster, context.world_from_rig);
+  RawResult raw = FromGeometry(geometry, context.seed, context.frame_index);
+  frame.depth_m = raw.depth_m;
+  frame.raw_disparity = raw.raw_disparity;
+  frame.ir = raw.ir;
+  frame.color_camera = cal.rgb_camera;
+  frame.depth_from_color = cal.DepthFromColor();
+  if (options_.render_rgb) {
+    sim::RenderOptions ro;
+    ro.skip_transparent = true;  // the colour camera sees through glass too
+    ro.compute_color = true;
+    const sim::RenderBuffers b = context.caster->Render(cal.rgb_camera, context.world_from_rig * cal.DepthFromColor(), ro);
+    cv::Mat color = b.color_bgr.clone();
+    const uint64_t key = StreamKey(context.seed, context.frame_index, kTagRgb);
+    const float read2 = static_cast<float>(options_.rgb_read_noise_dn * options_.rgb_read_noise_dn);
+    const float inv_e = static_cast<float>(1.0 / options_.rgb_electrons_per_dn);
+    tbb::parallel_for(0, color.rows, [&](int v) {
+      uint8_t* row = color.ptr<uint8_t>(v);
+      for (int i = 0; i < color.cols * 3; i += 3) {
+        float n[4];
+        const uint64_t index = static_cast<uint64_t>(v) * color.cols + i / 3;
+        GaussianPair(key, 2 * index, &n[0], &n[1]);
+        GaussianPair(key, 2 * index + 1, &n[2], &n[3]);
+        for (int c = 0; c < 3; ++c) {
+          const float value = row[i + c];
+          const float noisy = value + std::sqrt(read2 + value * inv_e) * n[c];
+          row[i + c] = static_cast<uint8_t>(std::lround(std::min(255.0f, std::max(0.0f, noisy))));
+        }
+      }
+    });
+    frame.color_bgr = color;
+    frame.registered_depth_m = RegisterDepth(frame.depth_m);
+  }
+  const Eigen::Vector3d g = context.world_from_rig.rotation().transpose() * context.gravity_in_world;
+  if (g.norm() > 0) frame.gravity_in_cam = g.normalized();
+  return frame;
+}
+
+std::unique_ptr<Sensor> MakeKinectV1Sensor(const nlohmann::json& options) {
+  return std::make_unique<KinectV1Sensor>(ParseKinectOptions(options, "kinect_v1"));
+}
+
+}  // namespace wheelsight::sensors

@@ -1,0 +1,181 @@
+// The Kinect v1 (PrimeSense PS1080) structured-light sensor model.
+//
+// Physical mode: a seeded pseudo-random dot pattern is projected from a
+// projector 7.5 cm along +x of the IR camera; the IR image is formed per
+// pixel from the ray-cast scene (projector shadows, 1/r^2 and incidence
+// falloff, IR albedo, ambient IR, laser speckle, shot and read noise,
+// saturation) and block-matched (ZNCC, 9x9, 64 px search) against the
+// reference image of the pattern on a plane at a known distance, refined to
+// 1/8 pixel and reported as the device's 11-bit raw disparity.
+// Analytic mode: the true disparity plus the axial and lateral noise of
+// Nguyen et al. 2012, 1/8-pixel quantisation, and the same shadows, range
+// limits and material failures. See docs/sensors/kinect.md.
+#pragma once
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "core/camera.h"
+#include "core/pose.h"
+#include "sensors/kinect_block_matcher.h"
+#include "sensors/kinect_ir.h"
+#include "sensors/kinect_pattern.h"
+#include "sensors/sensor.h"
+
+namespace wheelsight::sensors {
+
+// Geometry and disparity constants of one device. Two devices with different
+// calibrations coexist (no statics).
+struct KinectCalibration {
+  // IR camera: 640x480, f ~ 580 px (Konolige & Mihelich 2011, ROS
+  // kinect_calibration "technical": f_IR = 580 px; 57.8 x 45 deg FOV, the
+  // 57 x 43 deg of the data sheet). Principal point at the image centre.
+  core::PinholeCamera ir_camera = {640, 480, 580.0, 580.0, 319.5, 239.5};
+  // Projector centre along +x of the IR camera (m): 7.5 cm (Khoshelham &
+  // Oude Elberink 2012; Konolige & Mihelich 2011: b ~ 7.5 cm).
+  double baseline_m = 0.075;
+  // RGB camera: 640x480, f ~ 525 px (ROS/OpenNI default, Konolige & Mihelich
+  // 2011; Smisek et al. 2011 calibrate ~ 523 px).
+  core::PinholeCamera rgb_camera = {640, 480, 525.0, 525.0, 319.5, 239.5};
+  // RGB camera centre in the IR camera frame (m): between IR camera and
+  // projector, ~2.5 cm from the IR camera (Smisek et al. 2011: 2.5 cm).
+  double rgb_offset_x_m = 0.025;
+  double rgb_offset_y_m = 0.0;
+  double rgb_offset_z_m = 0.0;
+  // Raw disparity at infinite depth, "doff" (raw units): the device reports
+  // raw = doff - 8 d with d the disparity in pixels relative to infinity
+  // (Konolige & Mihelich 2011: doff ~ 1090). So z = 8 f b / (doff - raw)
+  // (inverse-linear, exact for triangulation); with f = 580, b = 0.075 the
+  // slope is 1/348 m^-1 per raw unit vs the OpenKinect wiki's fit of another
+  // device, 1/z = 3.3309495161 - 0.0030711016 raw (doff 1084.6, 8fb = 325.6).
+  double raw_at_infinity = 1090.0;
+  // Raw units per pixel of disparity: 1/8-pixel sub-pixel steps (Konolige &
+  // Mihelich 2011; Khoshelham & Oude Elberink 2012).
+  int raw_per_px = 8;
+  // Distance of the factory reference plane the pattern is matched against
+  // (m). Only shifts the search origin; any value gives the same depth.
+  double reference_distance_m = 1.5;
+  // Working range (m): no reading nearer or farther. Seed thesis chapter 5
+  // (after [76]): useful range ~0.7 - 7 m; data sheet 1.2 - 3.5 m.
+  double range_min_m = 0.7;
+  double range_max_m = 7.0;
+  // Invalid band at the right image edge (px): every libfreenect depth frame
+  // has its last 8 columns at 2047 (measured on the realdata frames). The
+  // other edges lose the half correlation window (see KinectOptions::window_px).
+  int invalid_right_px = 8;
+
+  core::Rigid3d DepthFromColor() const;
+  Eigen::Vector3d ProjectorInRig() const { return Eigen::Vector3d(baseline_m, 0, 0); }
+  // f * b in pixel-metres: disparity (px) = FocalBaseline() / z.
+  double FocalBaseline() const { return ir_camera.fx * baseline_m; }
+  // Raw 11-bit disparity (continuous) of a depth, and back. RawToDepthM
+  // returns 0 for raw >= doff or the no-reading code.
+  double DepthToRaw(double z_m) const;
+  double RawToDepthM(double raw) const;
+  void Validate(const std::string& where) const;
+};
+
+enum class KinectMode { kPhysical, kAnalytic };
+
+struct KinectOptions {
+  KinectMode mode = KinectMode::kPhysical;
+  KinectCalibration calibration;
+  DotPatternOptions pattern;
+  IrFormationOptions ir;
+  BlockMatchOptions matcher;
+
+  // --- Analytic mode (Nguyen, Izadi & Lovell 2012, "Modeling Kinect sensor
+  // noise for improved 3D reconstruction and tracking") ---
+  // Axial sigma_z(z, theta) = a + b (z - c)^2 + d / sqrt(z) * theta^2 / (pi/2 - theta)^2 (m).
+  double nguyen_axial_a_m = 0.0012;
+  double nguyen_axial_b_per_m = 0.0019;
+  double nguyen_axial_c_m = 0.4;
+  double nguyen_axial_d_m = 0.0001;
+  // Lateral sigma_L(theta) = e + g * theta / (pi/2 - theta) (px).
+  double nguyen_lateral_e_px = 0.8;
+  double nguyen_lateral_g_px = 0.035;
+  // Multiplies both noise terms (1 = Nguyen's figures; 0 = noise-free, only
+  // the 1/8-px quantisation remains).
+  double analytic_noise_scale = 1.0;
+  // Incidence angle beyond which the analytic mode gives no reading (deg);
+  // Nguyen et al. measured up to ~70-80 deg before the data vanish.
+  double analytic_max_incidence_deg = 80.0;
+  // Analytic validity from the IR model's signal: the dot contrast must
+  // exceed this many noise sigmas (same IR parameters as physical mode).
+  double analytic_min_snr = 3.0;
+
+  // Physical mode: connected regions of similar raw disparity (neighbours
+  // within speckle_filter_raw_diff raw units) smaller than speckle_filter_px
+  // pixels are removed, as the PS1080's output shows no isolated readings
+  // (spurious correlation peaks). 0 disables.
+  int speckle_filter_px = 50;
+  int speckle_filter_raw_diff = 8;
+
+  // Render the RGB camera and registered depth (costs one more render).
+  bool render_rgb = true;
+  // RGB noise (8-bit sRGB DN): read noise and a photon term
+  // sigma^2 = read^2 + value / rgb_electrons_per_dn (simplified, assumed).
+  double rgb_read_noise_dn = 1.5;
+  double rgb_electrons_per_dn = 8.0;
+
+  void Validate(const std::string& where) const;
+};
+
+// Parses options from JSON: flat keys "mode" ("physical"|"analytic"),
+// "render_rgb" and every numeric field by name (see OptionNames()); unknown
+// keys throw InputError naming the key.
+KinectOptions ParseKinectOptions(const nlohmann::json& json, const std::string& where = "kinect_v1");
+nlohmann::json KinectOptionsToJson(const KinectOptions& options);
+std::vector<std::string> KinectOptionNames();
+
+// The seed thesis' conversion (eq. 5.1, after the OpenKinect wiki):
+// z = 0.1236 tan(raw / 2842.5 + 1.1863) m. An empirical fit for one device;
+// provided for comparison, not used by the model (which uses the exact
+// inverse-linear form of its own calibration, see KinectCalibration).
+double SeedThesisRawToDepthM(double raw);
+// The OpenKinect wiki's inverse-linear fit: z = 1 / (3.3309495161 - 0.0030711016 raw).
+double OpenKinectRawToDepthM(double raw);
+
+class KinectV1Sensor : public Sensor {
+ public:
+  explicit KinectV1Sensor(const KinectOptions& options);
+  std::string Name() const override { return "kinect_v1"; }
+  core::PinholeCamera DepthCamera() const override { return options_.calibration.ir_camera; }
+  double RangeMinM() const override { return options_.calibration.range_min_m; }
+  double RangeMaxM() const override { return options_.calibration.range_max_m; }
+  std::vector<core::StreamInfo> Streams() const override;
+  nlohmann::json Parameters() const override;
+  core::Frame Capture(const CaptureContext& context) const override;
+
+  const KinectOptions& options() const { return options_; }
+  const DotPattern& pattern() const { return *pattern_; }
+  const ReferenceImage& reference() const { return *reference_; }
+
+  // The stages below Capture, exposed for tests and validation: everything
+  // from per-pixel geometry on (no ray-caster needed).
+  struct RawResult {
+    cv::Mat raw_disparity;  // CV_16U, 2047 = none
+    cv::Mat depth_m;        // CV_32F, 0 = none
+    cv::Mat ir;             // CV_16U 10-bit (physical mode; empty in analytic)
+    cv::Mat peak_score;     // CV_32F ZNCC peak (physical mode)
+  };
+  RawResult FromGeometry(const IrGeometry& geometry, uint64_t seed, int64_t frame_index) const;
+  // Geometry of the IR camera's view from the ray-caster (shadow rays included).
+  IrGeometry RenderGeometry(const sim::RayCaster& caster, const core::Rigid3d& world_from_rig) const;
+
+ private:
+  RawResult Physical(const IrGeometry& geometry, uint64_t seed, int64_t frame_index) const;
+  RawResult Analytic(const IrGeometry& geometry, uint64_t seed, int64_t frame_index) const;
+  // Registration of depth onto the RGB grid (forward mapping with a z-buffer, as OpenNI).
+  cv::Mat RegisterDepth(const cv::Mat& depth_m) const;
+
+  KinectOptions options_;
+  std::shared_ptr<const DotPattern> pattern_;
+  std::shared_ptr<const ReferenceImage> reference_;
+  int search_min_shift_px_ = 0;  // integer shift range searched vs the reference
+};
+
+std::unique_ptr<Sensor> MakeKinectV1Sensor(const nlohmann::json& options);
+
+}  // namespace wheelsight::sensors
