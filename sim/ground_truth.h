@@ -125,8 +125,9 @@ FrameTruth ComputeGroundTruth(const RayCaster& caster, const core::PinholeCamera
                               const core::Rigid3d& world_from_cam, double floor_height_m,
                               double timestamp_s, const GroundTruthOptions& options);
 
-// Writes depth.png (TUM 5000/m), depth.pfm (exact float), class.png,
-// instance.png (16-bit), ground.png and gt.json into `dir`.
+// Writes depth.png (TUM 5000/m; depths beyond 65535/5000 = 13.1 m are 0
+// there), depth.pfm (exact float), class.png, instance.png (16-bit),
+// ground.png and, last, gt.json (via a temporary file) into `dir`.
 void WriteGroundTruth(const std::string& dir, const FrameTruth& truth);
 
 }  // namespace wheelsight::sim

@@ -73,7 +73,10 @@ class RayCaster {
 
   const scenes::Scene& scene() const { return scene_; }
 
-  // Full render through a camera (distortion honoured) at world_from_cam.
+  // Full render through a camera (distortion honoured) at world_from_cam:
+  // one ray per pixel centre, 8x8 tiles on TBB traced as 16-wide packets;
+  // every pixel is computed from its own ray only, so the bytes do not
+  // depend on the thread count.
   RenderBuffers Render(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam,
                        const RenderOptions& options = {}) const;
   // Same, into `buffers`, reusing their memory when sizes and types match
@@ -93,7 +96,9 @@ class RayCaster {
                                bool skip_transparent = true, float epsilon = 1e-4f) const;
 
   // Bare rtcIntersect1 loop over the camera's primary rays, for benchmarks
-  // (returns the number of hits so the work cannot be optimised away).
+  // (returns the number of hits so the work cannot be optimised away). Same
+  // rays, same 8x8 tiles and same TBB default arena (all hardware threads) as
+  // Render with threads = 0; no shading, no buffers.
   int64_t BareIntersectLoop(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam) const;
 
   // Texture-sampled albedo (linear RGB) of a hit.
