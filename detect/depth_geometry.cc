@@ -1,6 +1,7 @@
 #include "detect/depth_geometry.h"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 

@@ -1,5 +1,7 @@
 #include "detect/ground_plane.h"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -59,10 +61,55 @@ bool Admissible(const Plane3& plane, PriorKind kind, const PlanePrior& prior,
   return false;
 }
 
-std::vector<Eigen::Vector3f> GridPoints(const cv::Mat& depth_m, const RayTable& rays,
-                                        const GroundPlaneOptions& options, const cv::Mat* keep = nullptr) {
+// Grid cell of every point and the point of every cell (-1: none), for local sampling.
+struct GridIndex {
+  int rows = 0, cols = 0;
+  std::vector<int> point_of_cell;
+  std::vector<int> cell_of_point;
+};
+
+// Points with their local surface normals (zero = none: far, or a neighbour missing).
+struct Cloud {
   std::vector<Eigen::Vector3f> points;
+  std::vector<Eigen::Vector3f> normals;
+  size_t size() const { return points.size(); }
+  void Add(const Cloud& other, size_t i) {
+    points.push_back(other.points[i]);
+    if (!other.normals.empty()) normals.push_back(other.normals[i]);
+  }
+};
+
+// Local normals from the grid neighbours (cross product of the horizontal and
+// vertical central differences), for points nearer than max_depth_m.
+void ComputeNormals(const GridIndex& index, double max_depth_m, Cloud* cloud) {
+  cloud->normals.assign(cloud->points.size(), Eigen::Vector3f::Zero());
+  auto at = [&](int r, int c) -> const Eigen::Vector3f* {
+    if (r < 0 || c < 0 || r >= index.rows || c >= index.cols) return nullptr;
+    const int p = index.point_of_cell[static_cast<size_t>(r) * index.cols + c];
+    return p >= 0 ? &cloud->points[p] : nullptr;
+  };
+  for (size_t i = 0; i < cloud->points.size(); ++i) {
+    if (cloud->points[i].z() > max_depth_m) continue;
+    const int cell = index.cell_of_point[i], r = cell / index.cols, c = cell % index.cols;
+    const Eigen::Vector3f *left = at(r, c - 1), *right = at(r, c + 1), *up = at(r - 1, c), *down = at(r + 1, c);
+    if (!left || !right || !up || !down) continue;
+    const Eigen::Vector3f n = (*right - *left).cross(*down - *up);
+    const float norm = n.norm();
+    if (norm > 0.0f) cloud->normals[i] = n / norm;
+  }
+}
+
+Cloud GridPoints(const cv::Mat& depth_m, const RayTable& rays, const GroundPlaneOptions& options,
+                 const cv::Mat* keep = nullptr, GridIndex* index = nullptr) {
+  Cloud cloud;
+  std::vector<Eigen::Vector3f>& points = cloud.points;
   const int stride = options.grid_stride_px;
+  if (index) {
+    index->rows = (depth_m.rows - stride / 2 + stride - 1) / stride;
+    index->cols = (depth_m.cols - stride / 2 + stride - 1) / stride;
+    index->point_of_cell.assign(static_cast<size_t>(index->rows) * index->cols, -1);
+    index->cell_of_point.clear();
+  }
   points.reserve(static_cast<size_t>(depth_m.rows / stride + 1) * (depth_m.cols / stride + 1));
   const float zmin = static_cast<float>(options.min_depth_m), zmax = static_cast<float>(options.max_depth_m);
   for (int v = stride / 2; v < depth_m.rows; v += stride) {
@@ -74,45 +121,84 @@ std::vector<Eigen::Vector3f> GridPoints(const cv::Mat& depth_m, const RayTable& 
       const float z = d[u];
       if (!(z >= zmin && z <= zmax)) continue;
       if (k && !k[u]) continue;
+      if (index) {
+        const int cell = (v / stride) * index->cols + u / stride;
+        index->point_of_cell[cell] = static_cast<int>(points.size());
+        index->cell_of_point.push_back(cell);
+      }
       points.emplace_back(rx[u] * z, ry[u] * z, z);
     }
   }
-  return points;
+  if (index && options.normal_check_max_depth_m > 0.0) ComputeNormals(*index, options.normal_check_max_depth_m, &cloud);
+  return cloud;
 }
 
-int CountInliers(const std::vector<Eigen::Vector3f>& points, const Plane3& plane, float threshold) {
-  const float nx = static_cast<float>(plane.normal.x()), ny = static_cast<float>(plane.normal.y()),
-              nz = static_cast<float>(plane.normal.z()), d = static_cast<float>(plane.offset);
+// A point supports the plane when it is within `threshold` of it and its
+// local normal (where known) is within the deviation cone of the plane's.
+inline bool Supports(const Eigen::Vector3f& p, const Eigen::Vector3f* normal, const Eigen::Vector3f& n, float d,
+                     float threshold, float min_cos) {
+  if (!(std::abs(n.dot(p) + d) < threshold)) return false;
+  if (!normal || normal->isZero()) return true;
+  return std::abs(normal->dot(n)) >= min_cos;
+}
+
+int CountInliers(const Cloud& cloud, const Plane3& plane, float threshold, float min_cos) {
+  const Eigen::Vector3f n = plane.normal.cast<float>();
+  const float d = static_cast<float>(plane.offset);
+  const bool normals = !cloud.normals.empty();
   int count = 0;
-  for (const auto& p : points) {
-    count += std::abs(nx * p.x() + ny * p.y() + nz * p.z() + d) < threshold;
+  for (size_t i = 0; i < cloud.points.size(); ++i) {
+    count += Supports(cloud.points[i], normals ? &cloud.normals[i] : nullptr, n, d, threshold, min_cos);
   }
   return count;
 }
 
-// Least-squares refinement: inliers of the full grid, PCA, repeat. Keeps the
-// last admissible plane. Returns the inlier count of the returned plane.
-int Refine(const std::vector<Eigen::Vector3f>& grid, PriorKind kind, const PlanePrior& prior,
-           const GroundPlaneOptions& options, Plane3* plane, double* rms_m) {
-  const float threshold = static_cast<float>(options.inlier_threshold_m);
+float MinCos(const GroundPlaneOptions& options) {
+  return static_cast<float>(std::cos(options.max_normal_deviation_deg * M_PI / 180.0));
+}
+
+// Least-squares refinement: inliers of the full grid, PCA, repeat; then a
+// few re-fits with the band tightened to the inliers' own spread (so points
+// of walls and objects just above the floor pull less). A hypothesis whose
+// least-squares plane is not an admissible floor is rejected: a plane
+// cutting a wall at a slant has the wall as its least-squares plane.
+std::optional<int> Refine(const Cloud& grid, PriorKind kind, const PlanePrior& prior,
+                          const GroundPlaneOptions& options, Plane3* plane, double* rms_m) {
   std::vector<Eigen::Vector3f> inliers;
   inliers.reserve(grid.size());
-  int count = CountInliers(grid, *plane, threshold);
-  for (int iteration = 0; iteration < options.refine_iterations; ++iteration) {
+  float threshold = static_cast<float>(options.inlier_threshold_m);
+  const int total = options.refine_iterations + options.tighten_iterations;
+  for (int iteration = 0; iteration < total; ++iteration) {
     inliers.clear();
     const Plane3 current = *plane;
-    for (const auto& p : grid) {
-      if (std::abs(current.SignedDistance(p.cast<double>())) < threshold) inliers.push_back(p);
+    const Eigen::Vector3f n = current.normal.cast<float>();
+    const float d = static_cast<float>(current.offset);
+    for (size_t i = 0; i < grid.size(); ++i) {
+      if (Supports(grid.points[i], grid.normals.empty() ? nullptr : &grid.normals[i], n, d, threshold, MinCos(options)))
+        inliers.push_back(grid.points[i]);
     }
     double rms = 0.0;
     const std::optional<Plane3> fitted = FitPlaneLeastSquares(inliers, &rms);
-    if (!fitted) break;
+    if (!fitted) return std::nullopt;
     const Plane3 oriented = OrientTowardsCamera(*fitted);
-    if (!Admissible(oriented, kind, prior, options)) break;
-    const int refit_count = CountInliers(grid, oriented, threshold);
+    if (!Admissible(oriented, kind, prior, options)) return std::nullopt;
     *plane = oriented;
-    count = refit_count;
     if (rms_m) *rms_m = rms;
+    if (iteration + 1 >= options.refine_iterations) {
+      threshold = static_cast<float>(std::clamp(options.tighten_sigmas * rms, options.min_inlier_threshold_m,
+                                                options.inlier_threshold_m));
+    }
+  }
+  // Support is counted with the full band.
+  const int count = CountInliers(grid, *plane, static_cast<float>(options.inlier_threshold_m), MinCos(options));
+  // Under the weak mount assumption, a plane through a wall-floor corner at
+  // a slant is admissible; it has the wall behind it. Nothing but a drop-off
+  // lies below the floor: reject planes with more points below than on them.
+  if (kind == PriorKind::kMount && options.max_below_to_inlier_ratio > 0.0) {
+    const float below = static_cast<float>(-options.below_distance_m);
+    int count_below = 0;
+    for (const auto& p : grid.points) count_below += plane->SignedDistance(p.cast<double>()) < below;
+    if (count_below > options.max_below_to_inlier_ratio * count) return std::nullopt;
   }
   return count;
 }
@@ -126,8 +212,8 @@ GroundPlane ToGroundPlane(const Plane3& plane, int inliers) {
   return ground;
 }
 
-GroundPlaneResult RansacWithPrior(const std::vector<Eigen::Vector3f>& grid, PriorKind kind,
-                                  const PlanePrior& prior, int64_t frame_index,
+GroundPlaneResult RansacWithPrior(const Cloud& grid, const GridIndex& grid_index,
+                                  PriorKind kind, const PlanePrior& prior, int64_t frame_index,
                                   const GroundPlaneOptions& options) {
   GroundPlaneResult result;
   result.prior_used = PriorName(kind);
@@ -141,7 +227,7 @@ GroundPlaneResult RansacWithPrior(const std::vector<Eigen::Vector3f>& grid, Prio
   // Deterministic per frame: the same frame gives the same plane whatever came before.
   std::mt19937_64 rng(options.ransac.seed ^ (static_cast<uint64_t>(frame_index) * 0x9E3779B97F4A7C15ull));
   // The N points scored per hypothesis (seed step 1).
-  std::vector<Eigen::Vector3f> sample;
+  Cloud sample;
   const size_t n = std::min<size_t>(grid.size(), static_cast<size_t>(options.ransac.sample_points));
   if (n == grid.size()) {
     sample = grid;
@@ -151,28 +237,76 @@ GroundPlaneResult RansacWithPrior(const std::vector<Eigen::Vector3f>& grid, Prio
     for (size_t i = 0; i < n; ++i) {
       std::uniform_int_distribution<size_t> pick(i, index.size() - 1);
       std::swap(index[i], index[pick(rng)]);
-      sample.push_back(grid[index[i]]);
+      sample.Add(grid, index[i]);
     }
   }
   const float threshold = static_cast<float>(options.inlier_threshold_m);
   std::uniform_int_distribution<size_t> pick(0, sample.size() - 1);
+  // The strongest distinct hypotheses, strongest first; each is refined in turn.
+  struct Hypothesis {
+    int count;
+    Plane3 plane;
+  };
+  std::vector<Hypothesis> top;
+  const size_t keep = static_cast<size_t>(options.ransac.hypotheses_refined);
+  auto distinct = [](const Plane3& a, const Plane3& b) {
+    return AngleDeg(a.normal, b.normal) > 2.0 || std::abs(a.offset - b.offset) > 0.05;
+  };
   int best_count = 0;
-  Plane3 best;
   int needed = options.ransac.max_iterations;
   const int early_exit = static_cast<int>(std::ceil(options.ransac.early_exit_inlier_fraction * sample.size()));
   int iteration = 0;
+  // Every other hypothesis is local (NAPSAC-style): a random grid point and two
+  // from its image neighbourhood, so a floor covering a few percent of the
+  // view still yields all-floor triples at the rate of its area, not its cube.
+  std::uniform_int_distribution<size_t> pick_grid(0, grid.size() - 1);
+  const int radius = options.ransac.local_radius_cells;
+  std::uniform_int_distribution<int> offset(-radius, radius);
+  auto local_neighbour = [&](size_t centre) -> int {
+    const int cell = grid_index.cell_of_point[centre];
+    const int r0 = cell / grid_index.cols, c0 = cell % grid_index.cols;
+    for (int attempt = 0; attempt < 8; ++attempt) {
+      const int r = r0 + offset(rng), c = c0 + offset(rng);
+      if (r < 0 || c < 0 || r >= grid_index.rows || c >= grid_index.cols) continue;
+      const int point = grid_index.point_of_cell[static_cast<size_t>(r) * grid_index.cols + c];
+      if (point >= 0 && point != static_cast<int>(centre)) return point;
+    }
+    return -1;
+  };
   for (; iteration < needed; ++iteration) {
-    const size_t i = pick(rng), j = pick(rng), k = pick(rng);
-    if (i == j || j == k || i == k) continue;
-    const std::optional<Plane3> hypothesis =
-        PlaneFromPoints(sample[i].cast<double>(), sample[j].cast<double>(), sample[k].cast<double>());
+    Eigen::Vector3d a, b, c;
+    if (radius > 0 && (iteration & 1)) {
+      const size_t centre = pick_grid(rng);
+      const int j = local_neighbour(centre), k = local_neighbour(centre);
+      if (j < 0 || k < 0 || j == k) continue;
+      a = grid.points[centre].cast<double>();
+      b = grid.points[j].cast<double>();
+      c = grid.points[k].cast<double>();
+    } else {
+      const size_t i = pick(rng), j = pick(rng), k = pick(rng);
+      if (i == j || j == k || i == k) continue;
+      a = sample.points[i].cast<double>();
+      b = sample.points[j].cast<double>();
+      c = sample.points[k].cast<double>();
+    }
+    const std::optional<Plane3> hypothesis = PlaneFromPoints(a, b, c);
     if (!hypothesis) continue;
     const Plane3 plane = OrientTowardsCamera(*hypothesis);
     if (!Admissible(plane, kind, prior, options)) continue;
-    const int count = CountInliers(sample, plane, threshold);
+    const int count = CountInliers(sample, plane, threshold, MinCos(options));
+    if (top.size() == keep && count <= top.back().count) continue;
+    // Insert, replacing a similar weaker hypothesis.
+    auto similar = std::find_if(top.begin(), top.end(), [&](const Hypothesis& h) { return !distinct(h.plane, plane); });
+    if (similar != top.end()) {
+      if (similar->count >= count) continue;
+      top.erase(similar);
+    }
+    top.insert(std::upper_bound(top.begin(), top.end(), count,
+                                [](int c, const Hypothesis& h) { return c > h.count; }),
+               Hypothesis{count, plane});
+    if (top.size() > keep) top.pop_back();
     if (count > best_count) {
       best_count = count;
-      best = plane;
       if (count >= early_exit) {
         ++iteration;
         break;
@@ -188,19 +322,26 @@ GroundPlaneResult RansacWithPrior(const std::vector<Eigen::Vector3f>& grid, Prio
     }
   }
   result.iterations = iteration;
-  if (best_count < 3) {
+  if (top.empty()) {
     result.failure = "no admissible floor hypothesis (" + std::string(PriorName(kind)) + " prior)";
     return result;
   }
-  double rms = 0.0;
-  const int count = Refine(grid, kind, prior, options, &best, &rms);
-  result.inlier_rms_m = rms;
-  if (count < min_support) {
-    result.failure = "best admissible plane has " + std::to_string(count) + " inliers, below " +
-                     std::to_string(min_support);
+  result.failure = "no hypothesis survives refinement (" + std::string(PriorName(kind)) + " prior)";
+  for (const Hypothesis& h : top) {
+    Plane3 plane = h.plane;
+    double rms = 0.0;
+    const std::optional<int> count = Refine(grid, kind, prior, options, &plane, &rms);
+    if (!count) continue;
+    if (*count < min_support) {
+      result.failure = "best admissible plane has " + std::to_string(*count) + " inliers, below " +
+                       std::to_string(min_support);
+      continue;
+    }
+    result.inlier_rms_m = rms;
+    result.failure.clear();
+    result.plane = ToGroundPlane(plane, *count);
     return result;
   }
-  result.plane = ToGroundPlane(best, count);
   return result;
 }
 
@@ -218,6 +359,8 @@ std::vector<PriorKind> PriorOrder(const PlanePrior& prior) {
 bool RansacOptions::Check(std::string* why) const {
   if (sample_points < 3) return Fail(why, "ransac.sample_points must be >= 3");
   if (max_iterations < 1) return Fail(why, "ransac.max_iterations must be >= 1");
+  if (hypotheses_refined < 1) return Fail(why, "ransac.hypotheses_refined must be >= 1");
+  if (local_radius_cells < 0) return Fail(why, "ransac.local_radius_cells must be >= 0");
   if (!(confidence > 0.0 && confidence < 1.0)) return Fail(why, "ransac.confidence must be in (0, 1)");
   if (!(early_exit_inlier_fraction > 0.0 && early_exit_inlier_fraction <= 1.0))
     return Fail(why, "ransac.early_exit_inlier_fraction must be in (0, 1]");
@@ -267,7 +410,15 @@ bool GroundPlaneOptions::Check(std::string* why) const {
   if (!(min_inlier_fraction >= 0.0 && min_inlier_fraction < 1.0))
     return Fail(why, "ground_plane.min_inlier_fraction must be in [0, 1)");
   if (min_inliers < 3) return Fail(why, "ground_plane.min_inliers must be >= 3");
-  if (refine_iterations < 0) return Fail(why, "ground_plane.refine_iterations must be >= 0");
+  if (!(max_below_to_inlier_ratio >= 0.0)) return Fail(why, "ground_plane.max_below_to_inlier_ratio must be >= 0");
+  if (!(below_distance_m > 0.0)) return Fail(why, "ground_plane.below_distance_m must be > 0");
+  if (!(max_normal_deviation_deg > 0.0 && max_normal_deviation_deg <= 90.0))
+    return Fail(why, "ground_plane.max_normal_deviation_deg must be in (0, 90]");
+  if (refine_iterations < 1) return Fail(why, "ground_plane.refine_iterations must be >= 1");
+  if (tighten_iterations < 0) return Fail(why, "ground_plane.tighten_iterations must be >= 0");
+  if (!(tighten_sigmas > 0.0)) return Fail(why, "ground_plane.tighten_sigmas must be > 0");
+  if (!(min_inlier_threshold_m > 0.0 && min_inlier_threshold_m <= inlier_threshold_m))
+    return Fail(why, "ground_plane.min_inlier_threshold_m must be in (0, inlier_threshold_m]");
   return ransac.Check(why) && v_disparity.Check(why);
 }
 
@@ -288,10 +439,11 @@ GroundPlaneResult EstimateGroundPlaneRansac(const cv::Mat& depth_m, const RayTab
                                             const GroundPlaneOptions& options) {
   WS_CHECK(depth_m.type() == CV_32F, "depth must be CV_32F");
   WS_CHECK(rays.width() == depth_m.cols && rays.height() == depth_m.rows, "ray table does not match the depth grid");
-  const std::vector<Eigen::Vector3f> grid = GridPoints(depth_m, rays, options);
+  GridIndex grid_index;
+  const Cloud grid = GridPoints(depth_m, rays, options, nullptr, &grid_index);
   GroundPlaneResult result;
   for (PriorKind kind : PriorOrder(prior)) {
-    result = RansacWithPrior(grid, kind, prior, frame_index, options);
+    result = RansacWithPrior(grid, grid_index, kind, prior, frame_index, options);
     if (result.plane) return result;
   }
   return result;
@@ -351,7 +503,8 @@ GroundPlaneResult EstimateGroundPlaneVDisparity(const cv::Mat& disparity_px, con
       }
     }
   }
-  const std::vector<Eigen::Vector3f> grid = GridPoints(depth_m, rays, options);
+  GridIndex grid_index;
+  const Cloud grid = GridPoints(depth_m, rays, options, nullptr, &grid_index);
   result.valid_points = static_cast<int>(grid.size());
   const int min_support = std::max(options.min_inliers,
                                    static_cast<int>(std::ceil(options.min_inlier_fraction * grid.size())));
@@ -379,20 +532,20 @@ GroundPlaneResult EstimateGroundPlaneVDisparity(const cv::Mat& disparity_px, con
         k[u] = std::abs(d[u] - line_d) <= vo.line_tolerance_px + 0.5 * vo.bin_px;
       }
     }
-    const std::vector<Eigen::Vector3f> floor_points = GridPoints(depth_m, rays, options, &keep);
+    const Cloud floor_points = GridPoints(depth_m, rays, options, &keep);
     double rms = 0.0;
-    const std::optional<Plane3> fitted = FitPlaneLeastSquares(floor_points, &rms);
+    const std::optional<Plane3> fitted = FitPlaneLeastSquares(floor_points.points, &rms);
     if (!fitted) continue;
     const Plane3 plane = OrientTowardsCamera(*fitted);
     for (PriorKind kind : PriorOrder(prior)) {
       if (!Admissible(plane, kind, prior, options)) continue;
       Plane3 refined = plane;
-      const int count = Refine(grid, kind, prior, options, &refined, &rms);
-      if (count < min_support) continue;
+      const std::optional<int> count = Refine(grid, kind, prior, options, &refined, &rms);
+      if (!count || *count < min_support) continue;
       result.prior_used = PriorName(kind);
       result.inlier_rms_m = rms;
       result.iterations = peak + 1;
-      result.plane = ToGroundPlane(refined, count);
+      result.plane = ToGroundPlane(refined, *count);
       return result;
     }
   }

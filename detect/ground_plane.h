@@ -26,6 +26,12 @@ struct RansacOptions {
   // Early exit as soon as a hypothesis explains this fraction of the sample
   // (the seed's "number of fitting points greater than a specified threshold").
   double early_exit_inlier_fraction = 0.60;
+  // The strongest distinct hypotheses kept and refined in turn: the first
+  // whose least-squares plane is still an admissible floor wins.
+  int hypotheses_refined = 5;
+  // Every other hypothesis draws its 2nd and 3rd points within this many grid
+  // cells of the 1st (local sampling, NAPSAC, Torr et al. 2002); 0 = global only.
+  int local_radius_cells = 10;
   // Seed of the hypothesis generator (combined with the frame index).
   uint64_t seed = 0x5eed;
   bool Check(std::string* why) const;
@@ -85,8 +91,26 @@ struct GroundPlaneOptions {
   // A frame whose best admissible plane has less reports no plane.
   double min_inlier_fraction = 0.04;
   int min_inliers = 150;
-  // Least-squares (PCA) re-fits on the inliers of the grid, each with a fresh inlier set.
-  int refine_iterations = 3;
+  // Least-squares (PCA) re-fits on the inliers of the grid, each with a fresh
+  // inlier set (>= 1: a hypothesis must survive its own least-squares fit).
+  int refine_iterations = 2;
+  // Then re-fits with the band tightened to tighten_sigmas x the inliers' rms
+  // distance (not below min_inlier_threshold_m): wall bases pull less.
+  int tighten_iterations = 2;
+  double tighten_sigmas = 2.5;
+  double min_inlier_threshold_m = 0.004;
+  // A point supports a plane only if its local normal (grid neighbours) is
+  // within this angle of the plane's; computed for points nearer than
+  // normal_check_max_depth_m (farther, Kinect noise swamps the normal), 0 = off.
+  // Keeps slanted planes through wall-floor corners from collecting both.
+  double max_normal_deviation_deg = 30.0;
+  double normal_check_max_depth_m = 3.0;
+  // Without a gravity or previous-plane prior: reject a plane when more than
+  // this ratio of points lie more than below_distance_m below it than on it
+  // (a slanted plane through a wall-floor corner has the wall behind it;
+  // only a drop-off puts much below the real floor). 0 = off.
+  double max_below_to_inlier_ratio = 1.0;
+  double below_distance_m = 0.06;
   RansacOptions ransac;
   VDisparityOptions v_disparity;
   bool Check(std::string* why) const;
