@@ -495,7 +495,7 @@ json ParseJson(const Container& c, const Reporter& r) {
     std::string what = e.what();
     const size_t colon = what.find(": ", what.find("parse error"));
     if (colon != std::string::npos) what = what.substr(colon + 2);
-    r.Fail("JSON", "syntax error at byte " + std::to_string(e.byte) + ": " + what);
+    r.Fail("JSON", "at byte " + std::to_string(e.byte) + ": " + what);
   } catch (const json::exception& e) {  // e.g. out_of_range.406: a number like 1e400 overflows
     std::string what = e.what();
     if (what.rfind("[json.exception.", 0) == 0 && what.find("] ") != std::string::npos) what = what.substr(what.find("] ") + 2);
@@ -1002,8 +1002,8 @@ class DocumentChecker {
       }
     }
     if (n_scenes == 0) r_.Fail("scenes", "the file has no scene");
-    out_.scene = j_.Index(root_, "scene", "file", n_scenes, "scenes");
-    if (out_.scene < 0) out_.scene = 0;
+    const json* scene = Member(root_, "scene");
+    out_.scene = scene == nullptr ? 0 : j_.IndexValue(*scene, "scene", n_scenes, "scenes");
   }
 
   const json& root_;

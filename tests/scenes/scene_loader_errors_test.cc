@@ -70,7 +70,7 @@ TEST_F(LoadError, EmptyFile) { EXPECT_TRUE(Fails(Write(""), "file", "empty file"
 
 TEST_F(LoadError, TruncatedGltf) {
   const std::string text = MinimalTriangle().Text();
-  EXPECT_TRUE(Fails(Write(text.substr(0, text.size() / 2)), "JSON", "syntax error at byte"));
+  EXPECT_TRUE(Fails(Write(text.substr(0, text.size() / 2)), "JSON", "at byte"));
 }
 
 TEST_F(LoadError, BadJson) { EXPECT_TRUE(Fails(Write("{\"asset\": {\"version\": \"2.0\"},, }"), "JSON", "syntax error")); }
@@ -242,7 +242,7 @@ TEST_F(LoadError, SceneNodeOutOfRange) {
 }
 
 TEST_F(LoadError, DefaultSceneOutOfRange) {
-  EXPECT_TRUE(Fails(Corrupt([](json& d) { d["scene"] = 1; }), "file.scene", "out of range (the file has 1 scenes)"));
+  EXPECT_TRUE(Fails(Corrupt([](json& d) { d["scene"] = 1; }), "scene", "out of range (the file has 1 scenes)"));
 }
 
 TEST_F(LoadError, NoScenes) {
