@@ -3,12 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <string>
 
 #include "core/check.h"
 #include "core/image_io.h"
+#include "sensors/stereo_matcher.h"
 
 namespace wheelsight::eval {
 namespace {
@@ -111,6 +113,40 @@ TEST(StereoEval, ReproducesPublishedMiddleburyBad1OfAlg117) {
       EXPECT_NEAR(std::round(percent * 100.0) / 100.0, published[m], 1e-9)
           << c.name << " " << masks[m] << ": " << percent;
     }
+  }
+}
+
+}  // namespace
+}  // namespace wheelsight::eval
+
+namespace wheelsight::eval {
+namespace {
+
+// Our Triclops-style matcher against OpenCV's StereoBM defaults at the same
+// window, at non-occluded pixels of the real Middlebury pairs.
+TEST(StereoEval, TriclopsStyleMatcherIsNoWorseThanStereoBmDefaultsOnMiddlebury) {
+  const std::string root = std::string(WS_REALDATA_DIR) + "/middlebury";
+  if (!std::filesystem::exists(root + "/tsukuba/imL.png")) {
+    GTEST_SKIP() << "Middlebury real data not found at " << root << " (../shared/realdata absent)";
+  }
+  struct Case { const char* name; double scale; int num_disparities; };
+  const Case cases[] = {{"tsukuba", 16, 16}, {"venus", 8, 32}, {"teddy", 4, 64}, {"cones", 4, 64}};
+  for (const Case& c : cases) {
+    const std::string dir = root + "/" + c.name + "/";
+    const cv::Mat truth = ReadDisparityImage(dir + "groundtruth.png", c.scale);
+    const cv::Mat mask = ReadEvalMask(dir + "nonocc.png");
+    const cv::Mat left = core::ReadImage(dir + "imL.png"), right = core::ReadImage(dir + "imR.png");
+    sensors::StereoMatcherOptions ours;
+    ours.num_disparities = c.num_disparities;
+    const StereoScore s_ours = ScoreDisparity(sensors::MatchStereo(left, right, ours), truth, mask);
+    const StereoScore s_bm = ScoreDisparity(
+        sensors::MatchStereoOpenCvBmDefaults(left, right, ours.mask_size, 0, c.num_disparities), truth, mask);
+    std::printf("[ %s nonocc ] ours bad2_matched %.2f%% density %.1f%% | StereoBM %.2f%% density %.1f%%\n", c.name,
+                100 * s_ours.bad2_matched, 100 * s_ours.density, 100 * s_bm.bad2_matched, 100 * s_bm.density);
+    EXPECT_LE(s_ours.bad2_matched, s_bm.bad2_matched) << c.name;
+    // A density a correlation camera plausibly reaches on such scenes.
+    EXPECT_GT(s_ours.density, 0.6) << c.name;
+    EXPECT_LT(s_ours.density, 0.95) << c.name;
   }
 }
 
