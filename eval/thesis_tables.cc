@@ -72,7 +72,7 @@ std::vector<SeedTiming> SeedTimings() {
       {"5.8", "Optical flow points tracking and motion calculation", 54, "ego_motion"},
       {"5.9", "RANSAC ground plane detection", 45, "ground_plane"},
       {"5.9", "Ground pixel classification", 38, "ground_classification"},
-      {"5.9", "Reference frame calculation", 26, "reference_frame"},
+      {"5.9", "Reference frame calculation", 26, "floor_frame"},
       {"5.9", "Obstacle detection", 180, "obstacles"},
       {"5.9", "Drop-off detection", 54, "drop_off"},
       {"5.9", "Open-door detection", 79, "doors"},
@@ -143,6 +143,7 @@ std::string ThesisTablesMarkdown(const Metrics& m, const EvaluateOptions& option
       << "|---|---|---|---|---|---|\n";
   const std::vector<SeedTiming> seed = SeedTimings();
   auto seed_cell = [&](const std::string& stage, const std::string& table) {
+    if (stage == "total") return std::string(table == "5.8" ? "692 (sum of its rows)" : "422 (sum of its rows)");
     double total = 0;
     std::string steps;
     for (const SeedTiming& s : seed) {
@@ -164,7 +165,10 @@ std::string ThesisTablesMarkdown(const Metrics& m, const EvaluateOptions& option
     out << "| " << s.stage << " (not run) | n/a | n/a | 0 | " << seed_cell(s.stage, "5.8") << " | "
         << seed_cell(s.stage, "5.9") << " |\n";
   }
-  out << "| total (seed: sum of its rows) | | | | 692 | 422 |\n";
+  if (!m.timing_ms.count("total")) {
+    out << "| total (not reported) | n/a | n/a | 0 | " << seed_cell("total", "5.8") << " | " << seed_cell("total", "5.9")
+        << " |\n";
+  }
   return out.str();
 }
 
