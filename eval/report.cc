@@ -361,7 +361,7 @@ std::string MarkdownToHtml(const std::string& markdown) {
     while (level < static_cast<int>(line.size()) && line[level] == '#') ++level;
     if (level > 0 && level <= 6 && level < static_cast<int>(line.size()) && line[level] == ' ') {
       flush();
-      out << "<h" << level + 1 << ">" << InlineMarkdown(line.substr(level + 1)) << "</h" << level + 1 << ">\n";
+      out << "<h" << level << ">" << InlineMarkdown(line.substr(level + 1)) << "</h" << level << ">\n";
       continue;
     }
     if (line.front() == '|') {
@@ -498,7 +498,9 @@ std::string RenderReportHtml(const ReportInput& input, const ReportOptions& opti
   }
   h << "<tr><th>frames</th><td>" << metrics.frames << " (" << metrics.frames_with_gt << " with truth, "
     << metrics.frames_detected << " detected)</td></tr>\n";
-  h << "<tr><th>sensor</th><td>" << HtmlEscape(sequence.manifest().sensor) << "</td></tr>\n";
+  if (!input.run_info.is_object() || !input.run_info.contains("sensor")) {
+    h << "<tr><th>sensor</th><td>" << HtmlEscape(sequence.manifest().sensor) << "</td></tr>\n";
+  }
   h << "</tbody></table>\n";
 
   // Thesis-style tables with the seed's figures; the timing section is marked.

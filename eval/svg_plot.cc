@@ -76,10 +76,17 @@ std::vector<double> NiceTicks(double lo, double hi, int target) {
     step = m * magnitude;
     if (step >= raw) break;
   }
+  // Ticks as k * m * 10^e computed so that 0.6 is 6 / 10, not 3 * 0.2 (exact decimal spelling).
+  const double m = step / magnitude;
+  const double exponent = std::round(std::log10(magnitude));
+  const double scale = std::pow(10.0, std::abs(exponent));
+  auto tick = [&](long long k) {
+    return exponent < 0 ? static_cast<double>(k) * m / scale : static_cast<double>(k) * m * scale;
+  };
   std::vector<double> ticks;
-  const double first = std::floor(lo / step + 1e-9) * step;
-  for (double t = first; t <= hi + step * 0.999; t += step) {
-    ticks.push_back(std::abs(t) < step * 1e-9 ? 0.0 : t);
+  const long long first = static_cast<long long>(std::floor(lo / step + 1e-9));
+  for (long long k = first; tick(k) <= hi + step * 0.999; ++k) {
+    ticks.push_back(tick(k) == 0.0 ? 0.0 : tick(k));
     if (ticks.size() > 100) break;
   }
   return ticks;

@@ -1,0 +1,259 @@
+#include "eval/suite.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
+
+#include "core/check.h"
+#include "eval/merge.h"
+#include "eval/study.h"
+#include "scenes/scene_builder.h"
+#include "tests/eval/run_test_util.h"
+
+namespace wheelsight::eval {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using testing_util::FreshDir;
+using testing_util::ReadFile;
+using testing_util::WriteSmallScene;
+
+std::vector<std::string> RelativeFiles(const std::string& root) {
+  std::vector<std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(root)) {
+    if (e.is_regular_file()) files.push_back(fs::relative(e.path(), root).string());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+// Timing is the one thing that differs between two runs of the same inputs:
+// it lives in frames.jsonl lines, metrics.json and the report's timing table.
+std::string WithoutTiming(const std::string& relative, const std::string& text) {
+  if (relative.size() >= 12 && relative.compare(relative.size() - 12, 12, "frames.jsonl") == 0) {
+    std::string out;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+      json j = json::parse(line);
+      j.erase("timing_ms");
+      out += j.dump() + "\n";
+    }
+    return out;
+  }
+  if (relative.size() >= 12 && relative.compare(relative.size() - 12, 12, "metrics.json") == 0) {
+    json j = json::parse(text);
+    j.erase("timing_ms");
+    return j.dump();
+  }
+  if (relative.size() >= 11 && relative.compare(relative.size() - 11, 11, "report.html") == 0) {
+    const size_t a = text.find(kReportTimingBegin), b = text.find(kReportTimingEnd);
+    if (a == std::string::npos || b == std::string::npos) return "<no timing markers>";
+    return text.substr(0, a) + text.substr(b);
+  }
+  return text;
+}
+
+// Folders a and b hold the same files with the same bytes (timing aside, see above).
+void ExpectSameTree(const std::string& a, const std::string& b) {
+  const std::vector<std::string> fa = RelativeFiles(a), fb = RelativeFiles(b);
+  ASSERT_EQ(fa, fb);
+  for (const std::string& f : fa) {
+    const std::string ta = ReadFile(a + "/" + f), tb = ReadFile(b + "/" + f);
+    EXPECT_EQ(WithoutTiming(f, ta), WithoutTiming(f, tb)) << f;
+  }
+}
+
+TEST(Shard, ParsesAndPartitionsTheJobs) {
+  const Shard s = ParseShard("2/3");
+  EXPECT_EQ(s.index, 2);
+  EXPECT_EQ(s.count, 3);
+  for (const char* bad : {"0/3", "4/3", "3", "a/b", "1/0", "-1/2", "1/2/3", ""}) {
+    EXPECT_THROW(ParseShard(bad), core::InputError) << bad;
+  }
+  // Every job in exactly one shard, for several N.
+  for (int n = 1; n <= 5; ++n) {
+    for (int job = 0; job < 17; ++job) {
+      int owners = 0;
+      for (int i = 1; i <= n; ++i) owners += Shard{i, n}.Takes(job);
+      EXPECT_EQ(owners, 1);
+    }
+  }
+}
+
+TEST(Suite, JobsAreSortedAndScenesNeedTrajectories) {
+  const std::string dir = FreshDir("suite_list");
+  WriteSmallScene(dir, "b_corridor", scenes::SceneType::kCorridor, {{"length_m", 6}, {"travel_m", 2}, {"side_opening_m", 0}});
+  WriteSmallScene(dir, "a_drop", scenes::SceneType::kDropOff);
+  SuiteOptions options;
+  options.scenes_dir = dir;
+  options.sensors = {"kinect_v1", "ideal"};
+  const std::vector<SuiteJob> jobs = ListSuiteJobs(options);
+  ASSERT_EQ(jobs.size(), 4u);
+  EXPECT_EQ(jobs[0].id, "a_drop__ideal");
+  EXPECT_EQ(jobs[1].id, "a_drop__kinect_v1");
+  EXPECT_EQ(jobs[2].id, "b_corridor__ideal");
+  EXPECT_EQ(jobs[3].id, "b_corridor__kinect_v1");
+  options.sensors = {"ideal", "ideal"};
+  EXPECT_THROW(ListSuiteJobs(options), core::InputError);
+  options.sensors = {"ideal"};
+  options.scene_names = {"nope"};
+  EXPECT_THROW(ListSuiteJobs(options), core::InputError);
+  fs::remove(dir + "/a_drop.traj.json");
+  options.scene_names.clear();
+  EXPECT_THROW(ListSuiteJobs(options), core::InputError);
+  EXPECT_THROW(ListSuiteScenes(dir + "/missing"), core::InputError);
+}
+
+TEST(Suite, MetricPaths) {
+  EXPECT_TRUE(ValidMetricPath("drop_off.tp_rate"));
+  EXPECT_TRUE(ValidMetricPath("ground.fp"));
+  EXPECT_TRUE(ValidMetricPath("drop_off.distance_abs_error_m.0-1"));
+  EXPECT_TRUE(ValidMetricPath("timing_ms.ground_plane.median"));
+  EXPECT_FALSE(ValidMetricPath("drop_off"));          // an object, not a figure
+  EXPECT_FALSE(ValidMetricPath("drop_off.tp_rat"));
+  EXPECT_FALSE(ValidMetricPath("sensor"));            // a string
+  EXPECT_FALSE(ValidMetricPath(""));
+  const json m = {{"a", {{"b", 0.5}, {"c", nullptr}}}};
+  EXPECT_EQ(MetricAt(m, "a.b"), 0.5);
+  EXPECT_TRUE(MetricAt(m, "a.c").is_null());
+  EXPECT_TRUE(MetricAt(m, "a.x").is_null());
+}
+
+// Unsharded vs 2 shards + merge on a 3-job suite (ideal sensor, 3 frames):
+// byte-identical summary files, job folders identical up to their timing figures.
+TEST(Merge, TwoShardsMergeIntoExactlyTheUnshardedSuite) {
+  const std::string dir = FreshDir("merge");
+  const std::string scenes = dir + "/scenes";
+  fs::create_directories(scenes);
+  WriteSmallScene(scenes, "corridor", scenes::SceneType::kCorridor, {{"length_m", 6}, {"travel_m", 2}, {"side_opening_m", 0}});
+  WriteSmallScene(scenes, "door", scenes::SceneType::kDoor);
+  WriteSmallScene(scenes, "drop", scenes::SceneType::kDropOff);
+  SuiteOptions options;
+  options.scenes_dir = scenes;
+  options.sensors = {"ideal"};
+  options.max_frames = 3;
+  options.report.strip_frames = 2;
+  const SuiteResult whole = RunSuite(options, dir + "/whole");
+  EXPECT_EQ(whole.jobs_total, 3);
+  options.shard = {1, 2};
+  const SuiteResult s1 = RunSuite(options, dir + "/s1");
+  options.shard = {2, 2};
+  const SuiteResult s2 = RunSuite(options, dir + "/s2");
+  EXPECT_EQ(s1.job_ids, (std::vector<std::string>{"corridor__ideal", "drop__ideal"}));
+  EXPECT_EQ(s2.job_ids, (std::vector<std::string>{"door__ideal"}));
+  EXPECT_NE(ReadFile(dir + "/s1/summary.json"), ReadFile(dir + "/whole/summary.json"));
+
+  const MergeResult merged = MergeShards({dir + "/s2", dir + "/s1"}, dir + "/merged");  // any order
+  EXPECT_EQ(merged.kind, "suite");
+  EXPECT_EQ(merged.jobs, 3);
+  EXPECT_EQ(ReadFile(dir + "/merged/summary.json"), ReadFile(dir + "/whole/summary.json"));
+  EXPECT_EQ(ReadFile(dir + "/merged/summary.md"), ReadFile(dir + "/whole/summary.md"));
+  ExpectSameTree(dir + "/whole", dir + "/merged");
+
+  // The summary: one row per job with the key metrics, no timing, no absolute path.
+  const json summary = json::parse(ReadFile(dir + "/whole/summary.json"));
+  ASSERT_EQ(summary["rows"].size(), 3u);
+  EXPECT_EQ(summary["rows"][2]["id"], "drop__ideal");
+  EXPECT_EQ(summary["rows"][2]["metrics"]["frames"], 3);
+  EXPECT_EQ(summary["rows"][2]["metrics"]["drop_off.frames_with_gt"], 3);
+  EXPECT_TRUE(summary["rows"][0]["metrics"]["drop_off.tp_rate"].is_null());  // no drop-off in the corridor
+  const std::string text = ReadFile(dir + "/whole/summary.json") + ReadFile(dir + "/whole/summary.md");
+  EXPECT_EQ(text.find("timing"), std::string::npos);
+  EXPECT_EQ(text.find(dir), std::string::npos);
+  EXPECT_NE(ReadFile(dir + "/whole/summary.md").find("| drop__ideal | 3 |"), std::string::npos);
+
+  // Refusals, with nothing written.
+  EXPECT_THROW(MergeShards({dir + "/s1"}, dir + "/bad1"), core::InputError);                 // shard 2 missing
+  EXPECT_THROW(MergeShards({dir + "/s1", dir + "/s1", dir + "/s2"}, dir + "/bad2"), core::InputError);  // twice
+  EXPECT_THROW(MergeShards({dir + "/s1", dir + "/nothing"}, dir + "/bad3"), core::InputError);
+  options.shard = {2, 2};
+  options.max_frames = 2;  // another configuration
+  RunSuite(options, dir + "/other");
+  EXPECT_THROW(MergeShards({dir + "/s1", dir + "/other"}, dir + "/bad4"), core::InputError);
+  for (const char* bad : {"/bad1", "/bad2", "/bad3", "/bad4"}) EXPECT_FALSE(fs::exists(dir + bad)) << bad;
+}
+
+TEST(Study, SweepParsing) {
+  const Sweep s = ParseSweep("ambient_ir=0:4:5");
+  EXPECT_EQ(s.param, "ambient_ir");
+  EXPECT_EQ(s.Values(), (std::vector<double>{0, 1, 2, 3, 4}));
+  EXPECT_EQ(ParseSweep("x=0.1:0.3:3").Values().back(), 0.3);  // the end exactly
+  EXPECT_EQ(ParseSweep("x=2:2:1").Values(), std::vector<double>{2});
+  for (const char* bad : {"x", "=0:1:2", "x=0:1", "x=0:1:0", "x=0:1:2.5", "x=a:1:2", "x=0:1:2:3", "x=0:1:1"}) {
+    EXPECT_THROW(ParseSweep(bad), core::InputError) << bad;
+  }
+}
+
+TEST(Study, SweepsASensorParameterWritesCsvAndPlotsAndMergesExactly) {
+  const std::string dir = FreshDir("study");
+  const std::string scenes = dir + "/scenes";
+  fs::create_directories(scenes);
+  WriteSmallScene(scenes, "drop", scenes::SceneType::kDropOff);
+  StudyOptions options;
+  options.sweeps = {ParseSweep("range_max_m=2:8:3")};  // the ideal sensor's working range
+  options.metrics = {"drop_off.frames_with_gt", "ground.tp"};
+  options.suite.scenes_dir = scenes;
+  options.suite.sensors = {"ideal"};
+  options.suite.max_frames = 2;
+  const StudyResult whole = RunStudy(options, dir + "/whole");
+  EXPECT_EQ(whole.jobs_total, 3);
+  const std::string csv = ReadFile(whole.csv_path);
+  std::vector<std::vector<std::string>> cells;
+  {
+    std::istringstream in(csv);
+    for (std::string line; std::getline(in, line);) {
+      cells.emplace_back();
+      std::istringstream ls(line);
+      for (std::string cell; std::getline(ls, cell, ',');) cells.back().push_back(cell);
+    }
+  }
+  ASSERT_EQ(cells.size(), 4u) << csv;
+  EXPECT_EQ(cells[0], (std::vector<std::string>{"sensor", "scene", "range_max_m", "drop_off.frames_with_gt", "ground.tp"}));
+  const char* ranges[3] = {"2", "5", "8"};
+  for (int r = 1; r <= 3; ++r) {
+    ASSERT_EQ(cells[r].size(), 5u) << csv;
+    EXPECT_EQ(cells[r][0], "ideal");
+    EXPECT_EQ(cells[r][1], "drop");
+    EXPECT_EQ(cells[r][2], ranges[r - 1]);
+    EXPECT_DOUBLE_EQ(std::stod(cells[r][4]), whole.rows[r - 1]["metrics"]["ground.tp"].get<double>());
+  }
+  // The lip is ~3 m ahead: beyond a 2 m working range it is never visible, within 5 m it is.
+  EXPECT_EQ(cells[1][3], "0");
+  EXPECT_EQ(cells[2][3], "2");
+  EXPECT_EQ(cells[3][3], "2");
+  const std::string html = ReadFile(whole.html_path);
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_NE(html.find("drop_off.frames_with_gt against range_max_m"), std::string::npos);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+
+  options.suite.shard = {1, 2};
+  RunStudy(options, dir + "/s1");
+  options.suite.shard = {2, 2};
+  RunStudy(options, dir + "/s2");
+  const MergeResult merged = MergeShards({dir + "/s1", dir + "/s2"}, dir + "/merged");
+  EXPECT_EQ(merged.kind, "study");
+  for (const char* f : {"/study.json", "/study.csv", "/study.html"}) {
+    EXPECT_EQ(ReadFile(dir + "/merged" + f), ReadFile(dir + "/whole" + f)) << f;
+  }
+
+  // A parameter the sensor does not have is refused by the sensor, naming it, before any job.
+  options.suite.shard = {};
+  options.sweeps = {ParseSweep("ambient_ir=0:1:2")};
+  try {
+    RunStudy(options, dir + "/bad");
+    FAIL() << "ideal has no ambient_ir";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ambient_ir"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir + "/bad"));
+  options.sweeps = {ParseSweep("range_max_m=2:8:3")};
+  options.metrics = {"drop_off.tp_rat"};
+  EXPECT_THROW(RunStudy(options, dir + "/bad"), core::InputError);
+}
+
+}  // namespace
+}  // namespace wheelsight::eval
