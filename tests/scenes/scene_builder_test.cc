@@ -52,6 +52,16 @@ SceneSpec Spec(SceneType type, std::map<std::string, double> params = {}) {
   return s;
 }
 
+// Builds are deterministic, so tests share them (keeps the suite fast).
+const BuiltScene& Built(const SceneSpec& spec) {
+  static std::map<std::string, BuiltScene> cache;
+  std::string key = SceneTypeName(spec.type);
+  for (const auto& [k, v] : spec.params) key += " " + k + "=" + std::to_string(v);
+  auto it = cache.find(key);
+  if (it == cache.end()) it = cache.emplace(key, BuildScene(spec)).first;
+  return it->second;
+}
+
 // ---- our own decoding of the embedded buffer (independent of any loader)
 
 struct Decoded {
@@ -248,7 +258,7 @@ TEST(SceneBuilder, DefaultOptionsAreValid) {
 
 TEST(SceneBuilder, EveryTypeIsValidGltf) {
   for (SceneType type : AllSceneTypes()) {
-    const BuiltScene built = BuildScene(Spec(type));
+    const BuiltScene& built = Built(Spec(type));
     CheckDocument(built.gltf, SceneTypeName(type));
     // tinygltf reads it without errors or warnings.
     tinygltf::TinyGLTF reader;
@@ -279,7 +289,7 @@ TEST(SceneBuilder, LoadsThroughSceneLoaderWithClassesAndHazards) {
   };
   for (SceneType type : AllSceneTypes()) {
     SCOPED_TRACE(SceneTypeName(type));
-    const BuiltScene built = BuildScene(Spec(type));
+    const BuiltScene& built = Built(Spec(type));
     const Scene scene = WriteAndLoad(built, SceneTypeName(type));
     std::set<SemanticClass> classes;
     std::set<int> instances;
@@ -336,13 +346,13 @@ TEST(SceneBuilder, HazardsPerType) {
       {SceneType::kDrive, {}},
   };
   for (const auto& [type, hazards] : expected) {
-    const BuiltScene built = BuildScene(Spec(type));
+    const BuiltScene& built = Built(Spec(type));
     std::vector<HazardType> got;
     for (const Hazard& h : built.hazards) got.push_back(h.type);
     EXPECT_EQ(got, hazards) << SceneTypeName(type);
     EXPECT_TRUE(built.gltf["scenes"][0]["extras"]["hazards"].is_array());
   }
-  EXPECT_EQ(BuildScene(Spec(SceneType::kDoor, {{"open", 0}})).hazards.at(0).type, HazardType::kDoorClosed);
+  EXPECT_EQ(Built(Spec(SceneType::kDoor, {{"open", 0}})).hazards.at(0).type, HazardType::kDoorClosed);
 }
 
 TEST(SceneBuilder, DropEdgeLiesOnTheUpperFloorsEnd) {
@@ -525,7 +535,7 @@ TEST(SceneBuilder, CorridorWallsAndUntexturedVariant) {
 }
 
 TEST(SceneBuilder, ClutterObjectsAndMultiPartInstances) {
-  const BuiltScene built = BuildScene(Spec(SceneType::kClutter));
+  const BuiltScene& built = Built(Spec(SceneType::kClutter));
   const Scene scene = WriteAndLoad(built, "clutter");
   std::map<std::string, const BuiltObject*> by_name;
   for (const BuiltObject& o : built.objects) by_name[o.name] = &o;
@@ -581,12 +591,12 @@ TEST(SceneBuilder, ClutterObjectsAndMultiPartInstances) {
 
 TEST(SceneBuilder, SameSpecSameBytesOtherSeedOtherTextures) {
   for (SceneType type : {SceneType::kDropOff, SceneType::kClutter}) {
-    const std::string a = SerializeGltf(BuildScene(Spec(type)).gltf);
-    const std::string b = SerializeGltf(BuildScene(Spec(type)).gltf);
+    const std::string a = SerializeGltf(Built(Spec(type)).gltf);
+    const std::string b = SerializeGltf(BuildScene(Spec(type)).gltf);  // a fresh build
     EXPECT_EQ(a, b) << SceneTypeName(type);
     const BuiltScene other = BuildScene(Spec(type, {{"seed", 7}}));
     EXPECT_NE(SerializeGltf(other.gltf), a);
-    EXPECT_EQ(other.gltf["buffers"], BuildScene(Spec(type)).gltf["buffers"]) << "seed changes textures only";
+    EXPECT_EQ(other.gltf["buffers"], Built(Spec(type)).gltf["buffers"]) << "seed changes textures only";
   }
 }
 
@@ -637,7 +647,7 @@ TEST(SceneBuilder, TrajectoriesFollowTheContractAndDoNotCollide) {
   const WheelchairFootprint chair;
   for (const SuiteEntry& entry : SuiteEntries()) {
     SCOPED_TRACE(entry.name);
-    const BuiltScene built = BuildScene(entry.spec);
+    const BuiltScene& built = Built(entry.spec);
     const json& traj = built.trajectory;
     std::set<std::string> keys;
     for (const auto& item : traj.items()) keys.insert(item.key());
@@ -709,7 +719,7 @@ TEST(SceneBuilder, TrajectoriesFollowTheContractAndDoNotCollide) {
 }
 
 TEST(SceneBuilder, DriveHasStraightRunsAndOneLeftTurn) {
-  const BuiltScene built = BuildScene(Spec(SceneType::kDrive));
+  const BuiltScene& built = Built(Spec(SceneType::kDrive));
   const json& path = built.trajectory["path"];
   EXPECT_EQ(path.back()["yaw_deg"], 90.0);
   double max_yaw_step = 0.0;
@@ -774,7 +784,12 @@ TEST(SceneBuilder, BadParamsNameTheParam) {
   EXPECT_EQ(message("dropoff", {"drop_m=0.12", "seed=3"}), "");
   // Geometric conflicts are caught when building.
   EXPECT_THROW(BuildScene(Spec(SceneType::kDoor, {{"door_width_m", 1.95}})), core::InputError);
-  EXPECT_THROW(BuildScene(Spec(SceneType::kDropOff, {{"length_m", 3.0}, {"stop_before_m", 2.0}})), core::InputError);
+  try {
+    BuildScene(Spec(SceneType::kDropOff, {{"length_m", 3.0}, {"stop_before_m", 1.5}, {"forward_m", 1.0}}));
+    ADD_FAILURE() << "expected InputError";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("scene param length_m: too short"), std::string::npos) << e.what();
+  }
   EXPECT_THROW(BuildScene(Spec(SceneType::kCorridor, {{"travel_m", 10.0}})), core::InputError);
 }
 
