@@ -165,18 +165,21 @@ nlohmann::json DetectionsToJson(const Detections& d) {
                      {"passable", h.passable}});
   }
   j["doors"] = std::move(doors);
-  if (d.ego_motion) {
-    const EgoMotion& e = *d.ego_motion;
-    j["ego_motion"] = {{"translation_m", Vec3(e.translation_m)},
-                       {"rotation_xyzw", json::array({Finite(e.rotation_xyzw[0], "rotation"),
-                                                      Finite(e.rotation_xyzw[1], "rotation"),
-                                                      Finite(e.rotation_xyzw[2], "rotation"),
-                                                      Finite(e.rotation_xyzw[3], "rotation")})},
-                       {"dt_s", Finite(e.dt_s, "dt_s")},
-                       {"method", e.method},
-                       {"time_to_contact_s", Optional(e.time_to_contact_s, "time_to_contact_s")}};
-  } else {
-    j["ego_motion"] = nullptr;
+  auto ego_json = [](const EgoMotion& e) {
+    return json{{"translation_m", Vec3(e.translation_m)},
+                {"rotation_xyzw", json::array({Finite(e.rotation_xyzw[0], "rotation"),
+                                               Finite(e.rotation_xyzw[1], "rotation"),
+                                               Finite(e.rotation_xyzw[2], "rotation"),
+                                               Finite(e.rotation_xyzw[3], "rotation")})},
+                {"dt_s", Finite(e.dt_s, "dt_s")},
+                {"method", e.method},
+                {"time_to_contact_s", Optional(e.time_to_contact_s, "time_to_contact_s")}};
+  };
+  j["ego_motion"] = d.ego_motion ? ego_json(*d.ego_motion) : json(nullptr);
+  if (!d.ego_motion_alternatives.empty()) {
+    json alternatives = json::array();
+    for (const EgoMotion& e : d.ego_motion_alternatives) alternatives.push_back(ego_json(e));
+    j["ego_motion_alternatives"] = std::move(alternatives);
   }
   json timing = json::object();
   for (const auto& [stage, ms] : d.timing_ms) timing[stage] = Finite(ms, "timing_ms");
@@ -289,23 +292,31 @@ Detections DetectionsFromJson(const nlohmann::json& j, const std::string& where)
     d.doors.push_back(h);
   }
 
-  const json& ego = r.Field(j, "ego_motion", "");
-  if (!ego.is_null()) {
-    if (!ego.is_object()) r.Fail("ego_motion", "expected an object or null");
+  auto read_ego = [&](const json& ego, const std::string& path) {
+    if (!ego.is_object()) r.Fail(path, "expected an object or null");
     EgoMotion e;
-    e.translation_m = r.Vector3(r.Field(ego, "translation_m", "ego_motion"), "ego_motion.translation_m");
-    const json& q = r.Field(ego, "rotation_xyzw", "ego_motion");
-    if (!q.is_array() || q.size() != 4) r.Fail("ego_motion.rotation_xyzw", "expected [qx, qy, qz, qw]");
-    for (int k = 0; k < 4; ++k) e.rotation_xyzw[k] = r.Number(q[k], "ego_motion.rotation_xyzw[" + std::to_string(k) + "]");
+    e.translation_m = r.Vector3(r.Field(ego, "translation_m", path), path + ".translation_m");
+    const json& q = r.Field(ego, "rotation_xyzw", path);
+    if (!q.is_array() || q.size() != 4) r.Fail(path + ".rotation_xyzw", "expected [qx, qy, qz, qw]");
+    for (int k = 0; k < 4; ++k) e.rotation_xyzw[k] = r.Number(q[k], path + ".rotation_xyzw[" + std::to_string(k) + "]");
     const double norm = e.rotation_xyzw.norm();
     if (std::abs(norm - 1.0) > 1e-3) {
-      r.Fail("ego_motion.rotation_xyzw", "must be a unit quaternion (norm " + std::to_string(norm) + ")");
+      r.Fail(path + ".rotation_xyzw", "must be a unit quaternion (norm " + std::to_string(norm) + ")");
     }
     if (std::abs(norm - 1.0) > 1e-12) e.rotation_xyzw /= norm;
-    e.dt_s = r.OptionalNumber(ego, "dt_s", "ego_motion").value_or(0.0);
-    e.method = r.String(ego, "method", "ego_motion");
-    e.time_to_contact_s = r.OptionalNumber(ego, "time_to_contact_s", "ego_motion");
-    d.ego_motion = e;
+    e.dt_s = r.OptionalNumber(ego, "dt_s", path).value_or(0.0);
+    e.method = r.String(ego, "method", path);
+    e.time_to_contact_s = r.OptionalNumber(ego, "time_to_contact_s", path);
+    return e;
+  };
+  const json& ego = r.Field(j, "ego_motion", "");
+  if (!ego.is_null()) d.ego_motion = read_ego(ego, "ego_motion");
+  if (j.contains("ego_motion_alternatives")) {
+    const json& alternatives = j.at("ego_motion_alternatives");
+    if (!alternatives.is_array()) r.Fail("ego_motion_alternatives", "expected an array");
+    for (size_t i = 0; i < alternatives.size(); ++i) {
+      d.ego_motion_alternatives.push_back(read_ego(alternatives[i], "ego_motion_alternatives[" + std::to_string(i) + "]"));
+    }
   }
 
   const json& timing = r.Field(j, "timing_ms", "");

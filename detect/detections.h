@@ -78,6 +78,10 @@ struct Detections {
   std::vector<StairsUp> stairs_up;
   std::vector<Door> doors;
   std::optional<EgoMotion> ego_motion;
+  // The other ego-motion estimators of this frame (the seed's method and
+  // the alternative sound one, detect/ego_motion.h), each chained like
+  // ego_motion; JSON "ego_motion_alternatives", omitted when empty.
+  std::vector<EgoMotion> ego_motion_alternatives;
   std::map<std::string, double> timing_ms;    // per stage
   cv::Mat ground_mask;                        // CV_8U on the depth grid, 255 = ground; may be empty
   cv::Mat top_down;                           // CV_8UC3 top-down map; may be empty
