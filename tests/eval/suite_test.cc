@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <map>
 #include <set>
 
 #include "core/check.h"
@@ -253,6 +254,61 @@ TEST(Study, SweepsASensorParameterWritesCsvAndPlotsAndMergesExactly) {
   options.sweeps = {ParseSweep("range_max_m=2:8:3")};
   options.metrics = {"drop_off.tp_rat"};
   EXPECT_THROW(RunStudy(options, dir + "/bad"), core::InputError);
+}
+
+// The reduced suite as a regression test: every scene of scenes/suite through
+// both sensors, analytic mode, the first 8 frames of each trajectory. Accuracy
+// thresholds only (never timing): a change that makes detection worse fails.
+// Thresholds: issue 6's targets where they are met by the pipeline today
+// (ground Kinect TP >= 99.0% / FP <= 0.5%, stereo TP >= 98.6% / FP <= 0.8%;
+// height 2 cm, pitch/roll 1 deg; corridor obstacle within 3 m: 0.10 m Kinect,
+// 0.20 m stereo), the seed's published rates as the bound for hazard false
+// positives (drop-off 14%, stairs 30%, doors 6%). One documented exception:
+// the untextured corridor is stereo's failure case (nothing to match on the
+// walls), its ground FP bound is 5%.
+struct Threshold {
+  double ground_tp_min, ground_fp_max, obstacle_error_max_m;
+};
+
+TEST(SuiteRegression, ReducedSuiteMeetsTheAccuracyThresholds) {
+  std::string scenes = std::string(WS_SOURCE_DIR) + "/scenes/suite";
+  if (!fs::exists(scenes + "/corridor.gltf")) {
+    scenes = FreshDir("regression_scenes");
+    scenes::BuildSuite(scenes);  // the same files, regenerated
+  }
+  const std::string dir = FreshDir("regression");
+  SuiteOptions options;
+  options.scenes_dir = scenes;
+  options.sensors = {"bumblebee2", "kinect_v1"};
+  options.max_frames = 8;
+  options.sensor_options = {{"mode", "analytic"}};
+  options.write_reports = false;
+  const SuiteResult result = RunSuite(options, dir);
+  ASSERT_GE(result.jobs_total, 20);
+  const std::map<std::string, Threshold> by_sensor = {{"kinect_v1", {0.990, 0.005, 0.10}},
+                                                       {"bumblebee2", {0.986, 0.008, 0.20}}};
+  auto number = [](const json& v, double fallback) { return v.is_number() ? v.get<double>() : fallback; };
+  for (const json& row : result.rows) {
+    const std::string id = row["id"], sensor = row["sensor"], scene = row["scene"];
+    const json& m = row["metrics"];
+    const Threshold t = by_sensor.at(sensor);
+    SCOPED_TRACE(id);
+    EXPECT_EQ(m["frames"], 8);
+    EXPECT_EQ(m["frames_detected"], 8);
+    ASSERT_TRUE(m["ground.tp"].is_number());
+    EXPECT_GE(m["ground.tp"].get<double>(), t.ground_tp_min);
+    const double fp_max = (sensor == "bumblebee2" && scene == "corridor_white") ? 0.05 : t.ground_fp_max;
+    EXPECT_LE(number(m["ground.fp"], 0.0), fp_max);
+    ASSERT_TRUE(m["camera.height_abs_error_m"].is_number());
+    EXPECT_LE(m["camera.height_abs_error_m"].get<double>(), 0.02);
+    EXPECT_LE(m["camera.pitch_abs_error_deg"].get<double>(), 1.0);
+    EXPECT_LE(m["camera.roll_abs_error_deg"].get<double>(), 1.0);
+    EXPECT_LE(number(m["obstacle.distance_abs_error_m.max_within_3m"], 0.0), t.obstacle_error_max_m);
+    if (number(m["obstacle.frames_with_gt"], 0) > 0) EXPECT_GE(number(m["obstacle.detected_rate"], 0.0), 0.9);
+    EXPECT_LE(number(m["drop_off.fp_rate"], 0.0), 0.14);
+    EXPECT_LE(number(m["stairs_up.fp_rate"], 0.0), 0.30);
+    EXPECT_LE(number(m["door_open.fp_rate"], 0.0), 0.06);
+  }
 }
 
 }  // namespace
