@@ -1,0 +1,90 @@
+// The live runner: capture, detection and display on separate threads.
+//
+//   capture thread   source.Next() -> detection queue (bounded: when full the
+//                    OLDEST waiting frame is dropped, so detection works on
+//                    the newest frame instead of lagging) and, with --record,
+//                    the recorder's queue (lossless: a recording keeps every
+//                    frame the camera delivered)
+//   detection thread detect::Pipeline -> writer queue and the display slot
+//   writer thread    detect::DetectionsWriter (frames.jsonl, ground/, top_down/)
+//   recorder thread  core::SequenceWriter (raw data included)
+//   calling thread   the OpenCV window (highgui wants one thread), or waits
+//
+// Stops at the end of the stream, after max_frames, when *stop becomes true
+// (SIGINT/SIGTERM) or on a fault; in every case the queues drain, and the
+// detections folder and the recording are finished (detections.json and
+// sequence.json written last), so what was recorded so far is a complete,
+// replayable sequence. Faults come back in LiveRunResult::fault.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "detect/pipeline.h"
+#include "sensors/live_source.h"
+
+namespace wheelsight::sensors {
+
+struct LiveRunOptions {
+  std::string out_dir;            // detections folder (required)
+  std::string record_dir;         // "" = no recording
+  int max_frames = -1;            // stop after this many captured frames; -1 = no limit
+  // Frames waiting for detection. 1 = always the newest; 2 lets detection
+  // start the next frame at once while keeping staleness below two frame times.
+  int queue_capacity = 2;
+  // Capture waits for detection instead of dropping (replays, tests, bench).
+  bool lossless = false;
+  // No frame within this time: a fault ("unplugged or stalled").
+  double frame_timeout_s = 5.0;
+  // Recorder queue bound (frames); beyond it capture waits for the disk.
+  int record_queue_frames = 64;
+  // Detection defaults by sensor name ("" = the source's SensorModel()).
+  std::string pipeline_sensor;
+  std::optional<detect::PipelineOptions> pipeline;  // overrides pipeline_sensor
+  bool window = false;            // OpenCV window with overlays and the top-down map
+  std::string overlay_dir;        // "" = none; else the window's picture per frame as PNG
+  std::atomic<bool>* stop = nullptr;  // set from a signal handler
+};
+
+struct LiveRunResult {
+  int captured = 0;       // frames the source delivered
+  int processed = 0;      // frames detection ran on
+  int dropped = 0;        // stale frames removed from the queue unprocessed
+  int recorded = 0;       // frames written by --record
+  double wall_s = 0.0;    // first capture to last detection
+  double capture_fps = 0.0;
+  double fps = 0.0;       // processed frames per second
+  double latency_p50_ms = 0.0, latency_p95_ms = 0.0, latency_max_ms = 0.0;  // capture -> detections
+  double pipeline_p50_ms = 0.0, pipeline_p95_ms = 0.0;                      // Pipeline::Process alone
+  std::string end;        // "end of stream: ...", "frame limit", "stopped (signal)", "window closed", "fault"
+  std::string fault;      // one line; empty when none
+  std::string source_status;  // LiveSource::StatusLine() at the end
+  std::string pipeline_sensor;
+  nlohmann::json ToJson() const;
+  std::string SummaryLine() const;
+};
+
+// Opens `source` (LiveFault from Open() is returned as a fault, nothing
+// written), runs until it ends and returns the statistics. Throws
+// core::InputError for bad options (before anything is written).
+LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options);
+
+// The window's picture: the colour image (or depth) with the ground tinted
+// green and obstacles red (detect::RenderOverlay), and the top-down map
+// beside it, with a status line.
+class LiveViewRenderer {
+ public:
+  cv::Mat Render(const core::Frame& frame, const detect::Detections& detections, const cv::Mat& obstacle_mask,
+                 const std::string& status);
+
+ private:
+  detect::RayTable rays_;  // cached per depth calibration
+};
+
+// p in [0, 100] of the values (nearest rank); 0 for none.
+double Percentile(std::vector<double> values, double p);
+
+}  // namespace wheelsight::sensors

@@ -1,0 +1,262 @@
+#include "sensors/live_stereo.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+
+#include "core/check.h"
+#include "core/image_io.h"
+
+namespace wheelsight::sensors {
+
+namespace {
+
+cv::Mat ReadMatrix(const cv::FileStorage& fs, const std::string& path, const std::string& key, int rows, int cols_min,
+                   int cols_max) {
+  const cv::FileNode node = fs[key];
+  if (node.empty()) core::ThrowInputError(path, "missing key '" + key + "'");
+  cv::Mat m;
+  try {
+    node >> m;
+  } catch (const cv::Exception&) {
+    core::ThrowInputError(path, "key '" + key + "' is not a matrix (!!opencv-matrix)");
+  }
+  if (m.empty()) core::ThrowInputError(path, "key '" + key + "' is not a matrix (!!opencv-matrix)");
+  m.convertTo(m, CV_64F);
+  // Distortion / translation vectors may be stored as a row or a column.
+  if (rows == 1 && m.cols == 1) m = m.t();
+  if (rows == 3 && cols_min == 1 && m.rows == 1) m = m.t();
+  if (m.rows != rows || m.cols < cols_min || m.cols > cols_max) {
+    core::ThrowInputError(path, "key '" + key + "' is " + std::to_string(m.rows) + "x" + std::to_string(m.cols) +
+                                    ", expected " + std::to_string(rows) + "x" +
+                                    (cols_min == cols_max ? std::to_string(cols_min)
+                                                          : std::to_string(cols_min) + ".." + std::to_string(cols_max)));
+  }
+  if (!cv::checkRange(m)) core::ThrowInputError(path, "key '" + key + "' has a non-finite entry");
+  return m;
+}
+
+bool IsDigits(const std::string& s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+}  // namespace
+
+StereoCalibration ReadStereoCalibration(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) core::ThrowInputError(path, "stereo calibration file not found");
+  cv::FileStorage fs;
+  try {
+    fs.open(path, cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    core::ThrowInputError(path, "not an OpenCV YAML/XML file");
+  }
+  if (!fs.isOpened()) core::ThrowInputError(path, "not an OpenCV YAML/XML file");
+  const cv::FileNode root = fs.root();
+  if (!root.isMap()) core::ThrowInputError(path, "top level is not a map of keys");
+  const std::set<std::string> known = {"K1", "D1", "K2", "D2", "R", "T", "image_width", "image_height", "image_size",
+                                       "E", "F", "R1", "R2", "P1", "P2", "Q"};
+  for (const std::string& key : root.keys()) {
+    if (!known.count(key)) {
+      core::ThrowInputError(path, "unknown key '" + key +
+                                      "' (expected K1 D1 K2 D2 R T and image_width/image_height or image_size)");
+    }
+  }
+  StereoCalibration c;
+  c.k1 = ReadMatrix(fs, path, "K1", 3, 3, 3);
+  c.d1 = ReadMatrix(fs, path, "D1", 1, 4, 14);
+  c.k2 = ReadMatrix(fs, path, "K2", 3, 3, 3);
+  c.d2 = ReadMatrix(fs, path, "D2", 1, 4, 14);
+  c.r = ReadMatrix(fs, path, "R", 3, 3, 3);
+  c.t = ReadMatrix(fs, path, "T", 3, 1, 1);
+  if (!root["image_size"].empty()) {
+    if (!root["image_width"].empty() || !root["image_height"].empty())
+      core::ThrowInputError(path, "give either image_size or image_width/image_height, not both");
+    std::vector<int> size;
+    root["image_size"] >> size;
+    if (size.size() != 2) core::ThrowInputError(path, "key 'image_size' must be [width, height]");
+    c.image_size = cv::Size(size[0], size[1]);
+  } else {
+    if (root["image_width"].empty()) core::ThrowInputError(path, "missing key 'image_width' (or image_size)");
+    if (root["image_height"].empty()) core::ThrowInputError(path, "missing key 'image_height' (or image_size)");
+    if (!root["image_width"].isInt() || !root["image_height"].isInt())
+      core::ThrowInputError(path, "image_width and image_height must be integers");
+    c.image_size = cv::Size(static_cast<int>(root["image_width"]), static_cast<int>(root["image_height"]));
+  }
+  if (c.image_size.width < 16 || c.image_size.height < 16 || c.image_size.width > core::kMaxImageEdge ||
+      c.image_size.height > core::kMaxImageEdge) {
+    core::ThrowInputError(path, "image size " + std::to_string(c.image_size.width) + "x" +
+                                    std::to_string(c.image_size.height) + " out of range");
+  }
+  for (const auto& [name, k] : {std::pair<const char*, cv::Mat>{"K1", c.k1}, {"K2", c.k2}}) {
+    if (!(k.at<double>(0, 0) > 0 && k.at<double>(1, 1) > 0) || k.at<double>(2, 2) != 1.0 || k.at<double>(1, 0) != 0 ||
+        k.at<double>(2, 0) != 0 || k.at<double>(2, 1) != 0) {
+      core::ThrowInputError(path, std::string("key '") + name + "' is not a camera matrix [fx s cx; 0 fy cy; 0 0 1]");
+    }
+  }
+  if (cv::norm(c.r * c.r.t() - cv::Mat::eye(3, 3, CV_64F)) > 1e-6 || cv::determinant(c.r) < 0) {
+    core::ThrowInputError(path, "key 'R' is not a rotation matrix");
+  }
+  const double baseline = cv::norm(c.t);
+  if (!(baseline > 0.005 && baseline < 5.0)) {
+    core::ThrowInputError(path, "key 'T' has length " + std::to_string(baseline) +
+                                    "; it must be the baseline in metres (0.005..5)");
+  }
+  return c;
+}
+
+StereoRectification ComputeRectification(const StereoCalibration& c) {
+  cv::Mat r1, r2, p1, p2, q;
+  cv::stereoRectify(c.k1, c.d1, c.k2, c.d2, c.image_size, c.r, c.t, r1, r2, p1, p2, q, cv::CALIB_ZERO_DISPARITY, 0.0,
+                    c.image_size);
+  StereoRectification rect;
+  cv::initUndistortRectifyMap(c.k1, c.d1, r1, p1, c.image_size, CV_16SC2, rect.map_left_x, rect.map_left_y);
+  cv::initUndistortRectifyMap(c.k2, c.d2, r2, p2, c.image_size, CV_16SC2, rect.map_right_x, rect.map_right_y);
+  rect.rectified.width = c.image_size.width;
+  rect.rectified.height = c.image_size.height;
+  rect.rectified.fx = p1.at<double>(0, 0);
+  rect.rectified.fy = p1.at<double>(1, 1);
+  rect.rectified.cx = p1.at<double>(0, 2);
+  rect.rectified.cy = p1.at<double>(1, 2);
+  rect.baseline_m = cv::norm(c.t);
+  return rect;
+}
+
+core::Frame StereoFrame(const cv::Mat& left_bgr, const cv::Mat& right_bgr, const StereoRectification& rect,
+                        const StereoMatcherOptions& matcher) {
+  core::Frame frame;
+  frame.sensor = "stereo";
+  cv::Mat left, right;
+  cv::remap(left_bgr, left, rect.map_left_x, rect.map_left_y, cv::INTER_LINEAR);
+  cv::remap(right_bgr, right, rect.map_right_x, rect.map_right_y, cv::INTER_LINEAR);
+  frame.color_bgr = left.channels() == 3 ? left : cv::Mat();
+  if (left.channels() == 3) {
+    cv::cvtColor(left, frame.left, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(right, frame.right, cv::COLOR_BGR2GRAY);
+  } else {
+    frame.left = left;
+    frame.right = right;
+  }
+  frame.depth_camera = rect.rectified;
+  frame.color_camera = rect.rectified;
+  frame.baseline_m = rect.baseline_m;
+  frame.disparity_px = MatchStereo(frame.left, frame.right, matcher);
+  const float fb = static_cast<float>(rect.rectified.fx * rect.baseline_m);
+  frame.depth_m = cv::Mat(frame.disparity_px.size(), CV_32F, cv::Scalar(0));
+  for (int v = 0; v < frame.depth_m.rows; ++v) {
+    const float* d = frame.disparity_px.ptr<float>(v);
+    float* z = frame.depth_m.ptr<float>(v);
+    for (int u = 0; u < frame.depth_m.cols; ++u) if (d[u] > 0) z[u] = fb / d[u];
+  }
+  return frame;
+}
+
+StereoSource::StereoSource(std::string calibration_path, const LiveSourceOptions& options)
+    : calibration_path_(std::move(calibration_path)), options_(options) {
+  calibration_ = ReadStereoCalibration(calibration_path_);  // bad input fails before any device is touched
+  matcher_.Validate("stereo matcher");
+}
+
+void StereoSource::OpenCapture(cv::VideoCapture* capture, const std::string& device, cv::Size size) {
+  bool ok = false;
+  if (IsDigits(device)) {
+    ok = capture->open(std::stoi(device), cv::CAP_V4L2);
+  } else if (device.rfind("/dev/", 0) == 0) {
+    if (!std::filesystem::exists(device)) throw LiveFault("stereo: camera " + device + " not found (unplugged?)");
+    ok = capture->open(device, cv::CAP_V4L2);
+  } else {
+    if (!std::filesystem::is_regular_file(device)) throw LiveFault("stereo: video file " + device + " not found");
+    ok = capture->open(device, cv::CAP_ANY);
+    from_file_ = true;
+  }
+  if (!ok || !capture->isOpened()) throw LiveFault("stereo: cannot open camera " + device);
+  if (!from_file_) {
+    capture->set(cv::CAP_PROP_FRAME_WIDTH, size.width);
+    capture->set(cv::CAP_PROP_FRAME_HEIGHT, size.height);
+  }
+}
+
+void StereoSource::Open() {
+  rect_ = ComputeRectification(calibration_);
+  const cv::Size size = calibration_.image_size;
+  side_by_side_ = !options_.stereo_side_by_side.empty();
+  if (side_by_side_) {
+    OpenCapture(&left_, options_.stereo_side_by_side, cv::Size(2 * size.width, size.height));
+  } else {
+    OpenCapture(&left_, options_.stereo_left, size);
+    OpenCapture(&right_, options_.stereo_right, size);
+  }
+  next_index_ = 0;
+  start_ = std::chrono::steady_clock::now();
+}
+
+LiveResult StereoSource::Next(double timeout_s) {
+  cv::Mat left, right;
+  if (side_by_side_) {
+    cv::Mat both;
+    if (!left_.read(both) || both.empty()) {
+      if (from_file_) return LiveResult::End("end of the video (" + std::to_string(next_index_) + " frames)");
+      return LiveResult::Fault("stereo: no frame from " + options_.stereo_side_by_side + " (unplugged?)");
+    }
+    const cv::Size want(2 * calibration_.image_size.width, calibration_.image_size.height);
+    if (both.size() != want) {
+      return LiveResult::Fault("stereo: side-by-side frame " + std::to_string(next_index_) + " is " +
+                               std::to_string(both.cols) + "x" + std::to_string(both.rows) + ", the calibration needs " +
+                               std::to_string(want.width) + "x" + std::to_string(want.height));
+    }
+    left = both(cv::Rect(0, 0, want.width / 2, want.height)).clone();
+    right = both(cv::Rect(want.width / 2, 0, want.width / 2, want.height)).clone();
+  } else {
+    const bool got = left_.grab() && right_.grab();  // grab both first: closest in time
+    if (!got || !left_.retrieve(left) || !right_.retrieve(right) || left.empty() || right.empty()) {
+      if (from_file_) return LiveResult::End("end of the video (" + std::to_string(next_index_) + " frames)");
+      return LiveResult::Fault("stereo: no frame from " + options_.stereo_left + " / " + options_.stereo_right +
+                               " (unplugged?)");
+    }
+    for (const auto& [name, image] : {std::pair<const char*, cv::Mat>{"left", left}, {"right", right}}) {
+      if (image.size() != calibration_.image_size) {
+        return LiveResult::Fault(std::string("stereo: ") + name + " frame " + std::to_string(next_index_) + " is " +
+                                 std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                                 ", the calibration is " + std::to_string(calibration_.image_size.width) + "x" +
+                                 std::to_string(calibration_.image_size.height));
+      }
+    }
+  }
+  core::Frame frame = StereoFrame(left, right, rect_, matcher_);
+  frame.index = next_index_++;
+  if (from_file_) {
+    const double fps = left_.get(cv::CAP_PROP_FPS);
+    frame.timestamp_s = frame.index / (fps > 0 ? fps : 30.0);
+  } else {
+    frame.timestamp_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+  return LiveResult::Frame(std::move(frame));
+}
+
+void StereoSource::Close() {
+  left_.release();
+  right_.release();
+}
+
+core::SequenceManifest StereoSource::RecordingManifest() const {
+  core::SequenceManifest m;
+  m.sensor = SensorModel();
+  m.fps = 30.0;
+  core::Rigid3d right_in_rig = core::Rigid3d::Identity();
+  right_in_rig.translation() = Eigen::Vector3d(rect_.baseline_m, 0, 0);
+  m.streams = {{"depth", rect_.rectified, core::Rigid3d::Identity()},
+               {"rgb", rect_.rectified, core::Rigid3d::Identity()},
+               {"left", rect_.rectified, core::Rigid3d::Identity()},
+               {"right", rect_.rectified, right_in_rig},
+               {"disparity", rect_.rectified, core::Rigid3d::Identity()}};
+  m.sensor_parameters = {{"baseline_m", rect_.baseline_m}, {"calibration", calibration_path_}};
+  nlohmann::json matcher;
+  to_json(matcher, matcher_);
+  m.sensor_parameters["matcher"] = matcher;
+  m.extra = {{"live_source", Name()}};
+  return m;
+}
+
+}  // namespace wheelsight::sensors

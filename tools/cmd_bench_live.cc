@@ -1,0 +1,79 @@
+// wheelsight bench live: a sequence replayed through the live runner, (1) at
+// its own frame rate with the live drop policy (what a camera at that rate
+// gets: frames/s kept, dropped frames, latency) and (2) as fast as the
+// pipeline takes frames (throughput).
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <thread>
+#include <unistd.h>
+
+#include "core/check.h"
+#include "sensors/live_runner.h"
+#include "sensors/live_sequence.h"
+#include "tools/command.h"
+
+namespace wheelsight::tools {
+namespace {
+
+struct BenchLiveFlags {
+  std::string sequence, out, pipeline_sensor;
+  int frames = -1;
+  bool json = false;
+};
+
+sensors::LiveRunResult RunOnce(const BenchLiveFlags& f, bool realtime, const std::string& out) {
+  sensors::LiveSourceOptions source_options;
+  source_options.realtime = realtime;
+  sensors::SequenceSource source(f.sequence, source_options);
+  sensors::LiveRunOptions options;
+  options.out_dir = out;
+  options.max_frames = f.frames;
+  options.lossless = !realtime;
+  options.pipeline_sensor = f.pipeline_sensor;
+  return sensors::RunLive(source, options);
+}
+
+std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
+  auto f = std::make_shared<BenchLiveFlags>();
+  app->add_option("--sequence", f->sequence, "Sequence folder to replay")->required();
+  app->add_option("--frames", f->frames, "Use at most N frames");
+  app->add_option("--out", f->out, "Scratch folder for the detections (default: a temporary folder, removed)");
+  app->add_option("--pipeline-sensor", f->pipeline_sensor, "Detection defaults (default: the sequence's sensor)");
+  app->add_flag("--json", f->json, "Print JSON");
+  return [f, global]() {
+    namespace fs = std::filesystem;
+    const bool scratch = f->out.empty();
+    const fs::path out = scratch ? fs::temp_directory_path() / ("wheelsight-bench-live-" + std::to_string(::getpid()))
+                                 : fs::path(f->out);
+    const sensors::LiveRunResult paced = RunOnce(*f, true, (out / "paced").string());
+    const sensors::LiveRunResult full = RunOnce(*f, false, (out / "full_speed").string());
+    if (scratch) fs::remove_all(out);
+    for (const auto* r : {&paced, &full})
+      if (!r->fault.empty()) core::ThrowInputError(f->sequence, r->fault);
+    if (f->json) {
+      std::printf("%s\n", nlohmann::json{{"sequence", f->sequence},
+                                         {"hardware_threads", std::thread::hardware_concurrency()},
+                                         {"paced", paced.ToJson()},
+                                         {"full_speed", full.ToJson()}}
+                              .dump()
+                              .c_str());
+    } else {
+      std::printf("paced at the sequence's rate (%.1f frames/s delivered): %d frames, %d dropped, %.1f frames/s, "
+                  "latency p50 %.1f ms p95 %.1f ms\n",
+                  paced.capture_fps, paced.captured, paced.dropped, paced.fps, paced.latency_p50_ms,
+                  paced.latency_p95_ms);
+      std::printf("full speed (lossless): %d frames, %.1f frames/s, pipeline p50 %.1f ms p95 %.1f ms, latency p50 "
+                  "%.1f ms p95 %.1f ms\n",
+                  full.processed, full.fps, full.pipeline_p50_ms, full.pipeline_p95_ms, full.latency_p50_ms,
+                  full.latency_p95_ms);
+    }
+    return 0;
+  };
+}
+
+const CommandRegistrar kRegistrar({"bench live", "Replay a sequence through the live runner: frames/s, latency, drops",
+                                   Setup});
+
+}  // namespace
+}  // namespace wheelsight::tools

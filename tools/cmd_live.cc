@@ -1,0 +1,97 @@
+// wheelsight live: the detection pipeline on a camera (or a recording played
+// through the real driver), with a window, headless outputs and recording.
+#include <csignal>
+#include <cstdio>
+
+#include "core/check.h"
+#include "sensors/live_runner.h"
+#include "sensors/live_source.h"
+#include "tools/command.h"
+
+namespace wheelsight::tools {
+namespace {
+
+// Set by SIGINT/SIGTERM; the runner polls it (a flag, not a parameter).
+std::atomic<bool> g_stop_requested{false};
+
+extern "C" void OnStopSignal(int) {
+  g_stop_requested = true;
+  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
+  std::signal(SIGTERM, SIG_DFL);
+}
+
+// Exit code for a camera or recording fault (docs/live.md).
+constexpr int kExitSourceFault = 4;
+
+struct LiveFlags {
+  std::string source, record, out, pipeline_sensor, overlay_dir;
+  std::string left = "/dev/video0", right = "/dev/video1", side_by_side;
+  bool no_window = false, lossless = false, fast = false;
+  int frames = -1, queue = 2, kinect_device = 0;
+  double frame_timeout_s = 5.0;
+};
+
+std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
+  auto f = std::make_shared<LiveFlags>();
+  app->add_option("--source", f->source, "kinect | openni2[:FILE.oni] | stereo:CALIB.yml | sequence:SEQ")->required();
+  app->add_option("--out", f->out, "Detections folder (frames.jsonl, ground/, top_down/, detections.json)")->required();
+  app->add_flag("--no-window", f->no_window, "No OpenCV window (headless)");
+  app->add_option("--frames", f->frames, "Stop after N captured frames");
+  app->add_option("--record", f->record, "Also write what the camera saw as a sequence folder (raw data included)");
+  app->add_option("--queue", f->queue, "Frames waiting for detection; older ones are dropped")->capture_default_str();
+  app->add_flag("--lossless", f->lossless, "Capture waits for detection instead of dropping stale frames");
+  app->add_flag("--fast", f->fast, "sequence / .oni: replay as fast as detection takes frames (implies --lossless)");
+  app->add_option("--frame-timeout", f->frame_timeout_s, "Seconds without a frame before it is a fault")
+      ->capture_default_str();
+  app->add_option("--pipeline-sensor", f->pipeline_sensor,
+                  "Detection defaults of this sensor (default: the source's: live:kinect, live:openni2, stereo, "
+                  "or the sequence's sensor)");
+  app->add_option("--overlay-dir", f->overlay_dir, "Also write the window's picture per frame as PNG here");
+  app->add_option("--kinect-device", f->kinect_device, "libfreenect device index")->capture_default_str();
+  app->add_option("--left", f->left, "stereo: left camera (V4L2 device or index; a video file)")->capture_default_str();
+  app->add_option("--right", f->right, "stereo: right camera")->capture_default_str();
+  app->add_option("--side-by-side", f->side_by_side, "stereo: one camera delivering left|right in one image");
+  return [f, global]() {
+    sensors::LiveSourceOptions source_options;
+    source_options.realtime = !f->fast;
+    source_options.kinect_device = f->kinect_device;
+    source_options.stereo_left = f->left;
+    source_options.stereo_right = f->right;
+    source_options.stereo_side_by_side = f->side_by_side;
+    std::unique_ptr<sensors::LiveSource> source = sensors::MakeLiveSource(f->source, source_options);
+
+    sensors::LiveRunOptions options;
+    options.out_dir = f->out;
+    options.record_dir = f->record;
+    options.max_frames = f->frames;
+    options.queue_capacity = f->queue;
+    options.lossless = f->lossless || f->fast;
+    options.frame_timeout_s = f->frame_timeout_s;
+    options.pipeline_sensor = f->pipeline_sensor;
+    options.window = !f->no_window;
+    options.overlay_dir = f->overlay_dir;
+    g_stop_requested = false;
+    options.stop = &g_stop_requested;
+    std::signal(SIGINT, OnStopSignal);
+    std::signal(SIGTERM, OnStopSignal);
+    const sensors::LiveRunResult result = sensors::RunLive(*source, options);
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+
+    std::printf("%s\n", result.SummaryLine().c_str());
+    if (!global->quiet && !result.source_status.empty()) std::printf("live: %s\n", result.source_status.c_str());
+    if (!global->quiet && result.processed > 0) std::printf("live: detections -> %s\n", f->out.c_str());
+    if (!f->record.empty() && result.recorded > 0)
+      std::printf("live: recorded %d frames -> %s\n", result.recorded, f->record.c_str());
+    if (!result.fault.empty()) {
+      std::fprintf(stderr, "error: %s\n", result.fault.c_str());
+      return kExitSourceFault;
+    }
+    return 0;
+  };
+}
+
+const CommandRegistrar kRegistrar({"live", "Run the detection pipeline on a live camera or a replayed recording", Setup});
+
+}  // namespace
+}  // namespace wheelsight::tools
