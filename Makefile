@@ -13,7 +13,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config \
   libfreenect-dev libfreenect-bin libopenni2-dev \
   chromium
 
-.PHONY: deps build demo test clean
+.PHONY: deps build demo test clean fuzz-deps fuzz test-asan
 
 # Idempotent: installs only what is missing; no network use when all is there.
 deps:
@@ -38,3 +38,30 @@ test: build
 
 clean:
 	rm -rf $(BUILD_DIR)
+
+# ---- Hardening (docs/hardening.md) ----------------------------------------
+# make fuzz: libFuzzer + ASan + UBSan build in build-fuzz/, every target run
+# FUZZ_SECONDS (default 60) each; fails on any finding.
+FUZZ_BUILD_DIR ?= build-fuzz
+FUZZ_SECONDS ?= 60
+FUZZ_CXX ?= clang++-14
+FUZZ_PACKAGES := clang-14 libclang-rt-14-dev libfuzzer-14-dev
+FUZZ_TARGETS ?= fuzz_gltf fuzz_glb fuzz_trajectory fuzz_sequence_manifest fuzz_tum_list \
+  fuzz_image fuzz_fakenect_pgm fuzz_detections_jsonl
+
+# Same idempotent mechanism as deps, for the clang toolchain.
+fuzz-deps:
+	@missing=$$(for p in $(FUZZ_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q "install ok installed" || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "make fuzz-deps: installing:" $$missing; \
+	  SUDO=$$( [ "$$(id -u)" -eq 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
+	else echo "make fuzz-deps: clang toolchain present"; fi
+
+fuzz: deps fuzz-deps
+	@CXX=$(FUZZ_CXX) cmake -S . -B $(FUZZ_BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DCMAKE_CXX_COMPILER=$(FUZZ_CXX) -DWHEELSIGHT_FUZZ=ON >/dev/null
+	@cmake --build $(FUZZ_BUILD_DIR) -j $(JOBS) --target fuzz_all
+	@fuzz/run_fuzz.sh $(FUZZ_BUILD_DIR) $(FUZZ_SECONDS) $(FUZZ_TARGETS)

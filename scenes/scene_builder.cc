@@ -908,7 +908,8 @@ std::map<std::string, double> ResolveParams(const SceneSpec& spec) {
   std::map<std::string, double> out;
   for (const SceneParam& param : table) out[param.name] = param.default_value;
   for (const auto& [key, value] : spec.params) {
-    const auto it = std::find_if(table.begin(), table.end(), [&](const SceneParam& q) { return q.name == key; });
+    const std::string& name = key;  // clang 14 cannot capture a structured binding
+    const auto it = std::find_if(table.begin(), table.end(), [&](const SceneParam& q) { return q.name == name; });
     if (it == table.end()) {
       std::string valid;
       for (const SceneParam& q : table) valid += (valid.empty() ? "" : ", ") + q.name;
