@@ -17,6 +17,7 @@ void BlockMatchOptions::Validate(const std::string& where) const {
   if (search_range_px < 4 || search_range_px > 256) bad("search_range_px", "must be in [4, 256]");
   if (!(min_peak_zncc >= -1 && min_peak_zncc <= 1)) bad("min_peak_zncc", "must be in [-1, 1]");
   if (!(min_peak_margin >= 0 && min_peak_margin <= 2)) bad("min_peak_margin", "must be in [0, 2]");
+  if (window_shift_px < 0 || window_shift_px > window_px / 2) bad("window_shift_px", "must be in [0, window_px / 2]");
   if (!(min_window_stddev_dn >= 0) || !std::isfinite(min_window_stddev_dn)) bad("min_window_stddev_dn", "must be >= 0");
 }
 
@@ -88,7 +89,9 @@ BlockMatchResult MatchBlocks(const cv::Mat& ir, const ReferenceImage& reference,
     std::vector<uint32_t> col_i(w), col_i2(w);
     std::vector<float> score(static_cast<size_t>(n_shifts) * w);
     std::vector<float> mean_i(w), inv_sd_i(w);
-    std::vector<uint8_t> textured(w);
+    std::vector<uint8_t> textured(w), passes(w);
+    std::vector<int> best_k(w);
+    std::vector<float> best_zncc(w);
     for (int block = blocks.begin(); block < blocks.end(); ++block) {
       const int y0 = y_first + block * block_rows;
       const int y1 = std::min(y_last, y0 + block_rows - 1);
@@ -165,6 +168,7 @@ BlockMatchResult MatchBlocks(const cv::Mat& ir, const ReferenceImage& reference,
         }
         float* out_shift = result.shift_px.ptr<float>(y);
         float* out_peak = result.peak_zncc.ptr<float>(y);
+        // Best and second-best (>= 2 px away) shift of every window centre.
         for (int x = r; x < w - r; ++x) {
           int best = 0;
           float best_score = -2.0f;
@@ -180,13 +184,27 @@ BlockMatchResult MatchBlocks(const cv::Mat& ir, const ReferenceImage& reference,
             if (k >= best - 1 && k <= best + 1) continue;
             second = std::max(second, score[static_cast<size_t>(k) * w + x]);
           }
-          out_peak[x] = best_score;
-          if (!textured[x] || best == 0 || best == n_shifts - 1 || best_score < o.min_peak_zncc ||
-              best_score - second < o.min_peak_margin) {
-            continue;
+          best_k[x] = best;
+          best_zncc[x] = best_score;
+          passes[x] = textured[x] && best > 0 && best < n_shifts - 1 && best_score >= o.min_peak_zncc &&
+                      best_score - second >= o.min_peak_margin;
+        }
+        // Shiftable windows: a pixel takes the best passing window among
+        // those centred within window_shift_px of it along the row.
+        for (int x = r; x < w - r; ++x) {
+          int centre = -1;
+          float centre_score = -2.0f;
+          for (int c = std::max(r, x - o.window_shift_px); c <= std::min(w - 1 - r, x + o.window_shift_px); ++c) {
+            if (passes[c] && best_zncc[c] > centre_score) {
+              centre_score = best_zncc[c];
+              centre = c;
+            }
           }
-          const double delta = SubpixelPeakOffset(score[static_cast<size_t>(best - 1) * w + x], best_score,
-                                                  score[static_cast<size_t>(best + 1) * w + x]);
+          out_peak[x] = best_zncc[x];
+          if (centre < 0) continue;
+          const int best = best_k[centre];
+          const double delta = SubpixelPeakOffset(score[static_cast<size_t>(best - 1) * w + centre], best_zncc[centre],
+                                                  score[static_cast<size_t>(best + 1) * w + centre]);
           out_shift[x] = static_cast<float>(min_shift_px + best + delta);
         }
       }

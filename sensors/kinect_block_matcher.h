@@ -20,12 +20,17 @@ struct BlockMatchOptions {
   int search_range_px = 64;
   // A match is valid when the ZNCC peak reaches this value (set so a flat
   // wall in range is read everywhere while no wall out of range is) ...
-  double min_peak_zncc = 0.7;
+  double min_peak_zncc = 0.6;
   // ... exceeds every correlation at least 2 px away by this margin ...
   double min_peak_margin = 0.1;
   // ... and the IR window is not flat (standard deviation in DN), which
   // rejects saturated, shadowed and unlit windows.
   double min_window_stddev_dn = 2.0;
+  // Shiftable windows (Fusiello, Roberto & Trucco 1997; Bobick & Intille
+  // 1999): a pixel takes the best valid window centred up to this many px
+  // away along the row, so a window straddling a depth edge or a shadow
+  // border does not widen the band of no readings by half a window. 0 = off.
+  int window_shift_px = 1;
 
   void Validate(const std::string& where) const;
 };

@@ -71,6 +71,7 @@ std::vector<Field> Fields(KinectOptions& o) {
       {"min_peak_zncc", FieldType::kDouble, &o.matcher.min_peak_zncc},
       {"min_peak_margin", FieldType::kDouble, &o.matcher.min_peak_margin},
       {"min_window_stddev_dn", FieldType::kDouble, &o.matcher.min_window_stddev_dn},
+      {"window_shift_px", FieldType::kInt, &o.matcher.window_shift_px},
       {"nguyen_axial_a_m", FieldType::kDouble, &o.nguyen_axial_a_m},
       {"nguyen_axial_b_per_m", FieldType::kDouble, &o.nguyen_axial_b_per_m},
       {"nguyen_axial_c_m", FieldType::kDouble, &o.nguyen_axial_c_m},
