@@ -48,6 +48,11 @@ FUZZ_CXX ?= clang++-14
 FUZZ_PACKAGES := clang-14 libclang-rt-14-dev libfuzzer-14-dev
 FUZZ_TARGETS ?= fuzz_gltf fuzz_glb fuzz_trajectory fuzz_sequence_manifest fuzz_tum_list \
   fuzz_image fuzz_fakenect_pgm fuzz_detections_jsonl
+# FUZZ_LIVE=1 adds the live-source readers (needs sensors/ to build with clang 14).
+FUZZ_LIVE ?= 0
+ifeq ($(FUZZ_LIVE),1)
+FUZZ_TARGETS += fuzz_stereo_calib fuzz_fakenect_index
+endif
 
 # Same idempotent mechanism as deps, for the clang toolchain.
 fuzz-deps:
@@ -62,6 +67,23 @@ fuzz-deps:
 
 fuzz: deps fuzz-deps
 	@CXX=$(FUZZ_CXX) cmake -S . -B $(FUZZ_BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-	  -DCMAKE_CXX_COMPILER=$(FUZZ_CXX) -DWHEELSIGHT_FUZZ=ON >/dev/null
+	  -DCMAKE_CXX_COMPILER=$(FUZZ_CXX) -DWHEELSIGHT_FUZZ=ON \
+	  -DWHEELSIGHT_FUZZ_LIVE=$(if $(filter 1,$(FUZZ_LIVE)),ON,OFF) >/dev/null
 	@cmake --build $(FUZZ_BUILD_DIR) -j $(JOBS) --target fuzz_all
 	@fuzz/run_fuzz.sh $(FUZZ_BUILD_DIR) $(FUZZ_SECONDS) $(FUZZ_TARGETS)
+
+# make test-asan: the test suite built with AddressSanitizer + UBSan
+# (WHEELSIGHT_SANITIZE) in build-asan/, LeakSanitizer on, any report fails
+# the test. ASAN_CTEST_EXCLUDE drops the slowest end-to-end tests (they run
+# unsanitized in `make test`); tests/sanitizers/lsan.supp holds the only
+# suppressions (third-party leaks, each documented there).
+ASAN_BUILD_DIR ?= build-asan
+ASAN_CTEST_EXCLUDE ?= ReportBrowser\.|Merge\.TwoShards|Study\.Sweeps|SceneBuilder\.(SameSpec|Trajectories|ShippedSuite|HazardsPerType|LoadsThrough|EveryType)|KinectWall\.|KinectRange\.|KinectMaterials\.|KinectV1\.Sunlight
+ASAN_ENV := ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:detect_stack_use_after_return=0:check_initialization_order=1 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizers/lsan.supp:print_suppressions=0
+
+test-asan: deps
+	@cmake -S . -B $(ASAN_BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Release -DWHEELSIGHT_SANITIZE=ON >/dev/null
+	@$(ASAN_ENV) cmake --build $(ASAN_BUILD_DIR) -j $(JOBS)
+	@cd $(ASAN_BUILD_DIR) && $(ASAN_ENV) ctest --output-on-failure -j $(JOBS) -E '$(ASAN_CTEST_EXCLUDE)'
