@@ -19,6 +19,7 @@ struct Region {
   Eigen::Vector3d min = Eigen::Vector3d::Constant(1e30), max = Eigen::Vector3d::Constant(-1e30);
   std::vector<std::pair<float, cv::Vec3f>> corridor, all;  // (horizontal distance, point)
   std::vector<cv::Point2f> footprint_points;
+  int u0 = 1 << 30, v0 = 1 << 30, u1 = -1, v1 = -1;  // bounding box on the grid
 };
 
 // k-th nearest (1-based rank, clamped) of a list of (distance, point).
@@ -83,6 +84,7 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
   // Region growing (flood fill) on depth closeness, 4-connected.
   cv::Mat labels(gh, gw, CV_32S, cv::Scalar(-1));
   std::vector<Region> regions;
+  std::vector<int> region_size;
   std::vector<cv::Point> stack;
   const float tol0 = static_cast<float>(o.region_tolerance_m), tol1 = static_cast<float>(o.region_tolerance_per_m);
   for (int gv = 0; gv < gh; ++gv) {
@@ -92,9 +94,11 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
       regions.emplace_back();
       labels.at<int>(gv, gu) = id;
       stack.assign(1, cv::Point(gu, gv));
+      int size = 0;
       while (!stack.empty()) {
         const cv::Point a = stack.back();
         stack.pop_back();
+        ++size;
         const float za = depth_m.at<float>(a.y * s, a.x * s);
         const cv::Point neighbours[4] = {{a.x + 1, a.y}, {a.x - 1, a.y}, {a.x, a.y + 1}, {a.x, a.y - 1}};
         for (const cv::Point& b : neighbours) {
@@ -106,6 +110,7 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
           stack.push_back(b);
         }
       }
+      region_size.push_back(size);
     }
   }
   // Region statistics.
@@ -115,10 +120,14 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
     const int* l = labels.ptr<int>(gv);
     const cv::Vec3f* p = points_in_floor.ptr<cv::Vec3f>(gv * s);
     for (int gu = 0; gu < gw; ++gu) {
-      if (l[gu] < 0) continue;
+      if (l[gu] < 0 || region_size[l[gu]] < o.min_region_pixels) continue;  // noise: no statistics
       Region& r = regions[l[gu]];
       const cv::Vec3f& q = p[gu * s];
       ++r.pixels;
+      r.u0 = std::min(r.u0, gu);
+      r.u1 = std::max(r.u1, gu);
+      r.v0 = std::min(r.v0, gv);
+      r.v1 = std::max(r.v1, gv);
       const Eigen::Vector3d e(q[0], q[1], q[2]);
       r.min = r.min.cwiseMin(e);
       r.max = r.max.cwiseMax(e);
@@ -135,7 +144,7 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
   std::vector<int> kept_index(regions.size(), -1);
   for (size_t i = 0; i < regions.size(); ++i) {
     Region& r = regions[i];
-    if (r.pixels < o.min_region_pixels) continue;
+    if (region_size[i] < o.min_region_pixels) continue;
     Obstacle obstacle;
     obstacle.min_in_floor = r.min;
     obstacle.max_in_floor = r.max;
@@ -180,9 +189,12 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
     result.contours.resize(result.obstacles.size());
     for (size_t i = 0; i < regions.size(); ++i) {
       if (kept_index[i] < 0) continue;
-      cv::Mat region_mask = labels == static_cast<int>(i);
+      const Region& r = regions[i];
+      // Within the region's bounding box (one pixel of margin), offset back to the grid.
+      const cv::Rect box = cv::Rect(r.u0 - 1, r.v0 - 1, r.u1 - r.u0 + 3, r.v1 - r.v0 + 3) & cv::Rect(0, 0, gw, gh);
+      cv::Mat region_mask = labels(box) == static_cast<int>(i);
       std::vector<std::vector<cv::Point>> found;
-      cv::findContours(region_mask, found, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+      cv::findContours(region_mask, found, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE, box.tl());
       if (found.empty()) continue;
       auto largest = std::max_element(found.begin(), found.end(), [](const auto& a, const auto& b) {
         return cv::contourArea(a) < cv::contourArea(b);

@@ -36,6 +36,13 @@ PipelineOptions PipelineOptions::ForSensor(const std::string& sensor) {
     // Stereo: noisier depth, a wider inlier band for the plane fit.
     options.ground_plane.inlier_threshold_m = 0.03;
     options.ground_classifier.height_threshold_m = 0.025;
+  } else if (sensor == "tum" || sensor.rfind("live", 0) == 0) {
+    // Real, uncalibrated Kinect depth (TUM RGB-D at the default intrinsics, a
+    // live device): its systematic depth distortion bends the floor by
+    // several cm towards the image edges (Smisek et al. 2011; Herrera et al.
+    // 2012), beyond the simulated sensor's random noise.
+    options.ground_classifier.height_threshold_m = 0.05;
+    options.ground_plane.inlier_threshold_m = 0.03;
   }
   return options;
 }

@@ -1,0 +1,101 @@
+// wheelsight detect --sequence SEQ --out DET [--intrinsics fx,fy,cx,cy]:
+// runs the detection pipeline (detect::Pipeline) over every frame of a
+// sequence folder or a plain TUM RGB-D folder and writes the detections
+// folder (frames.jsonl, ground/<ts>.png, top_down/<ts>.png, detections.json).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/check.h"
+#include "core/sequence.h"
+#include "detect/detections_io.h"
+#include "detect/pipeline.h"
+#include "tools/command.h"
+
+namespace wheelsight::tools {
+namespace {
+
+struct DetectFlags {
+  std::string sequence;
+  std::string out;
+  std::string intrinsics;
+  std::string sensor;  // override of the manifest's sensor name for the defaults
+};
+
+// "fx,fy,cx,cy" -> a 640x480 TUM camera.
+core::PinholeCamera ParseIntrinsics(const std::string& text) {
+  std::vector<double> values;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) {
+    try {
+      size_t used = 0;
+      const double value = std::stod(item, &used);
+      if (used != item.size()) throw std::invalid_argument(item);
+      values.push_back(value);
+    } catch (const std::exception&) {
+      core::ThrowInputError("--intrinsics", "'" + item + "' is not a number (expected fx,fy,cx,cy)");
+    }
+  }
+  if (values.size() != 4) core::ThrowInputError("--intrinsics", "expected 4 numbers fx,fy,cx,cy, got " + std::to_string(values.size()));
+  core::PinholeCamera camera;  // TUM: 640x480
+  camera.fx = values[0];
+  camera.fy = values[1];
+  camera.cx = values[2];
+  camera.cy = values[3];
+  camera.Validate("--intrinsics");
+  return camera;
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
+}
+
+int Run(const DetectFlags& flags, const GlobalFlags& global) {
+  std::optional<core::PinholeCamera> intrinsics;
+  if (!flags.intrinsics.empty()) intrinsics = ParseIntrinsics(flags.intrinsics);
+  const core::SequenceReader sequence(flags.sequence, intrinsics);
+  if (intrinsics && !sequence.IsTum()) {
+    core::ThrowInputError("--intrinsics", "only applies to a plain TUM folder; " + flags.sequence +
+                                              " has a sequence.json with its own calibration");
+  }
+  const std::string sensor = !flags.sensor.empty() ? flags.sensor : (sequence.IsTum() ? "tum" : sequence.manifest().sensor);
+  detect::Pipeline pipeline(detect::PipelineOptions::ForSensor(sensor));
+  detect::DetectionsWriter writer(flags.out);
+  int with_plane = 0, with_obstacle = 0;
+  std::vector<double> total_ms;
+  for (int i = 0; i < sequence.size(); ++i) {
+    const core::Frame frame = sequence.ReadFrame(i);
+    const detect::Detections detections = pipeline.Process(frame);
+    with_plane += detections.ground_plane.has_value();
+    with_obstacle += detections.nearest_obstacle_m.has_value();
+    total_ms.push_back(detections.timing_ms.at("total"));
+    writer.Write(detections);
+    if (!global.quiet && (i + 1) % 50 == 0) std::fprintf(stderr, "detect: %d/%d frames\n", i + 1, sequence.size());
+  }
+  writer.Finish({{"sensor", sensor}, {"frames_in_sequence", sequence.size()}});
+  std::printf("detect: %d frames (%s), ground plane in %d, obstacle in the corridor in %d, median %.1f ms/frame -> %s\n",
+              sequence.size(), sensor.c_str(), with_plane, with_obstacle, Median(total_ms), flags.out.c_str());
+  return 0;
+}
+
+CommandRegistrar detect_registrar(Command{
+    "detect", "Run the detection pipeline over a sequence (or plain TUM folder) into a detections folder",
+    [](CLI::App* app, const GlobalFlags* global) -> std::function<int()> {
+      auto flags = std::make_shared<DetectFlags>();
+      app->add_option("--sequence", flags->sequence, "Sequence folder or plain TUM RGB-D folder")->required();
+      app->add_option("--out", flags->out, "Detections folder to write")->required();
+      app->add_option("--intrinsics", flags->intrinsics,
+                      "TUM folders: fx,fy,cx,cy of the depth camera (default 525,525,319.5,239.5)");
+      app->add_option("--sensor", flags->sensor, "Sensor name for the pipeline defaults (default: the sequence's)");
+      return [flags, global] { return Run(*flags, *global); };
+    }});
+
+}  // namespace
+}  // namespace wheelsight::tools
