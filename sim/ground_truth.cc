@@ -2,12 +2,15 @@
 // definitions and the gt.json schema.
 #include "sim/ground_truth.h"
 
+#include <tbb/parallel_invoke.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
 
 #include "core/check.h"
 #include "core/image_io.h"
@@ -126,21 +129,51 @@ double FloorHeightAt(const RayCaster& caster, double x_m, double z_m, double y_p
   return 0.0;
 }
 
+RenderOptions GroundTruthRenderOptions() {
+  RenderOptions render_options;
+  render_options.skip_transparent = false;  // glass is seen (class 9)
+  render_options.compute_color = false;
+  render_options.lights.clear();
+  render_options.buffers = kGroundTruthBuffers;
+  return render_options;
+}
+
+bool RenderServesGroundTruth(const RenderOptions& options) {
+  const RenderOptions truth = GroundTruthRenderOptions();
+  return options.skip_transparent == truth.skip_transparent && options.max_distance_m == truth.max_distance_m &&
+         (options.buffers & kGroundTruthBuffers) == kGroundTruthBuffers;
+}
+
 FrameTruth ComputeGroundTruth(const RayCaster& caster, const core::PinholeCamera& camera,
                               const core::Rigid3d& world_from_cam, double floor_height_m, double timestamp_s,
                               const GroundTruthOptions& options) {
   WS_CHECK(options.hazard_samples > 0, "hazard_samples must be positive");
+  const RenderBuffers buffers = caster.Render(camera, world_from_cam, GroundTruthRenderOptions());
+  return ComputeGroundTruth(caster, camera, world_from_cam, floor_height_m, timestamp_s, options, buffers);
+}
+
+FrameTruth ComputeGroundTruth(const RayCaster& caster, const core::PinholeCamera& camera,
+                              const core::Rigid3d& world_from_cam, double floor_height_m, double timestamp_s,
+                              const GroundTruthOptions& options, const RenderBuffers& buffers) {
+  WS_CHECK(options.hazard_samples > 0, "hazard_samples must be positive");
+  auto check_buffer = [&](const cv::Mat& mat, int type, const char* name) {
+    if (mat.rows != camera.height || mat.cols != camera.width || mat.type() != type) {
+      throw std::logic_error(std::string("ComputeGroundTruth: the given render's ") + name +
+                             " is missing or not on the camera's grid (" + std::to_string(camera.width) + "x" +
+                             std::to_string(camera.height) + ")");
+    }
+  };
+  check_buffer(buffers.depth_m, CV_32F, "depth_m");
+  check_buffer(buffers.point_in_world, CV_32FC3, "point_in_world");
+  check_buffer(buffers.normal_in_world, CV_32FC3, "normal_in_world");
+  check_buffer(buffers.class_id, CV_8U, "class_id");
+  check_buffer(buffers.instance_id, CV_16U, "instance_id");
+  check_buffer(buffers.mesh_id, CV_32S, "mesh_id");
   const scenes::Scene& scene = caster.scene();
   FrameTruth truth;
   truth.timestamp_s = timestamp_s;
   truth.world_from_cam = world_from_cam;
   truth.floor_height_m = floor_height_m;
-
-  RenderOptions render_options;
-  render_options.skip_transparent = false;  // glass is seen (class 9)
-  render_options.compute_color = false;
-  render_options.lights.clear();
-  const RenderBuffers buffers = caster.Render(camera, world_from_cam, render_options);
   truth.depth_m = buffers.depth_m;
   truth.class_id = buffers.class_id;
   truth.instance_id = buffers.instance_id;
@@ -302,11 +335,12 @@ void WriteGroundTruth(const std::string& dir, const FrameTruth& truth) {
       out[u] = units > 0 && units <= 65535 ? static_cast<uint16_t>(units) : 0;
     }
   }
-  core::WriteImageAtomic((folder / "depth.png").string(), depth16);
-  core::WritePfm((folder / "depth.pfm").string(), truth.depth_m);
-  core::WriteImageAtomic((folder / "class.png").string(), truth.class_id);
-  core::WriteImageAtomic((folder / "instance.png").string(), truth.instance_id);
-  core::WriteImageAtomic((folder / "ground.png").string(), truth.ground_mask);
+  // Five independent files, encoded concurrently (PNG encoding is single-threaded).
+  tbb::parallel_invoke([&] { core::WriteImageAtomic((folder / "depth.png").string(), depth16); },
+                       [&] { core::WritePfm((folder / "depth.pfm").string(), truth.depth_m); },
+                       [&] { core::WriteImageAtomic((folder / "class.png").string(), truth.class_id); },
+                       [&] { core::WriteImageAtomic((folder / "instance.png").string(), truth.instance_id); },
+                       [&] { core::WriteImageAtomic((folder / "ground.png").string(), truth.ground_mask); });
 
   // gt.json last, through a temporary file: its presence marks a complete folder.
   const std::string path = (folder / "gt.json").string();

@@ -125,6 +125,25 @@ FrameTruth ComputeGroundTruth(const RayCaster& caster, const core::PinholeCamera
                               const core::Rigid3d& world_from_cam, double floor_height_m,
                               double timestamp_s, const GroundTruthOptions& options);
 
+// The render the truth is made from: glass seen (skip_transparent = false),
+// no colour, sim::kGroundTruthBuffers only, default max_distance_m.
+RenderOptions GroundTruthRenderOptions();
+// True when a render made with `options` (of the truth's camera at the
+// truth's pose) gives the truth's geometry buffers byte for byte: glass seen
+// and the same max_distance_m (colour, lights and shadows change only
+// color_bgr). It must also hold sim::kGroundTruthBuffers.
+bool RenderServesGroundTruth(const RenderOptions& options);
+
+// Same as above, from `view`: a render the caller already made of `camera`
+// at `world_from_cam` with options for which RenderServesGroundTruth holds
+// (e.g. the ideal sensor's own render), so nothing is rendered twice. The
+// result is byte-identical to the overload above; depth_m, class_id and
+// instance_id share `view`'s memory (no copy). Throws std::logic_error when
+// a needed buffer is missing or not on the camera's grid.
+FrameTruth ComputeGroundTruth(const RayCaster& caster, const core::PinholeCamera& camera,
+                              const core::Rigid3d& world_from_cam, double floor_height_m,
+                              double timestamp_s, const GroundTruthOptions& options, const RenderBuffers& view);
+
 // Writes depth.png (TUM 5000/m; depths beyond 65535/5000 = 13.1 m are 0
 // there), depth.pfm (exact float), class.png, instance.png (16-bit),
 // ground.png and, last, gt.json (via a temporary file) into `dir`.

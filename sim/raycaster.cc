@@ -10,6 +10,10 @@
 #include <tbb/parallel_reduce.h>
 #include <tbb/task_arena.h>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -145,6 +149,16 @@ void InArena(int threads, const Body& body) {
 
 }  // namespace
 
+void RetainFreedMemoryForReuse() {
+#if defined(__GLIBC__)
+  static std::once_flag once;  // a process-wide switch, set once; not a parameter
+  std::call_once(once, [] {
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest allowed value on 64-bit (HEAP_MAX_SIZE / 2)
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  });
+#endif
+}
+
 struct RayCaster::Impl {
   RTCDevice device = nullptr;
   RTCScene rtc_scene = nullptr;
@@ -247,6 +261,7 @@ struct RayCaster::Impl {
 };
 
 RayCaster::RayCaster(const scenes::Scene& scene) : scene_(scene), impl_(std::make_unique<Impl>()) {
+  RetainFreedMemoryForReuse();
   Impl& impl = *impl_;
   for (int i = 0; i < 256; ++i) impl.srgb_to_linear[i] = SrgbToLinear(i / 255.0f);
 
@@ -348,22 +363,34 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
   camera.Validate("Render camera");
   const int width = camera.width, height = camera.height;
   RenderBuffers& out = *buffers;
-  // create() keeps the memory when size and type already match.
-  out.depth_m.create(height, width, CV_32F);
-  out.range_m.create(height, width, CV_32F);
-  out.point_in_world.create(height, width, CV_32FC3);
-  out.normal_in_world.create(height, width, CV_32FC3);
-  out.class_id.create(height, width, CV_8U);
-  out.instance_id.create(height, width, CV_16U);
-  out.mesh_id.create(height, width, CV_32S);
-  out.albedo.create(height, width, CV_32FC3);
-  out.ir_albedo.create(height, width, CV_32F);
-  out.material_flags.create(height, width, CV_8U);
-  if (options.compute_color) {
-    out.color_bgr.create(height, width, CV_8UC3);
-  } else {
-    out.color_bgr.release();
-  }
+  const uint32_t wanted = options.buffers;
+  // create() keeps the memory when size and type already match; buffers
+  // not asked for are released.
+  auto prepare = [&](cv::Mat* mat, bool want, int type) {
+    if (want) {
+      mat->create(height, width, type);
+    } else {
+      mat->release();
+    }
+  };
+  prepare(&out.depth_m, wanted & kBufferDepth, CV_32F);
+  prepare(&out.range_m, wanted & kBufferRange, CV_32F);
+  prepare(&out.point_in_world, wanted & kBufferPoint, CV_32FC3);
+  prepare(&out.normal_in_world, wanted & kBufferNormal, CV_32FC3);
+  prepare(&out.class_id, wanted & kBufferClass, CV_8U);
+  prepare(&out.instance_id, wanted & kBufferInstance, CV_16U);
+  prepare(&out.mesh_id, wanted & kBufferMesh, CV_32S);
+  prepare(&out.albedo, wanted & kBufferAlbedo, CV_32FC3);
+  prepare(&out.ir_albedo, wanted & kBufferIrAlbedo, CV_32F);
+  prepare(&out.material_flags, wanted & kBufferMaterialFlags, CV_8U);
+  prepare(&out.color_bgr, options.compute_color, CV_8UC3);
+  const bool want_depth = wanted & kBufferDepth, want_range = wanted & kBufferRange;
+  const bool want_point = wanted & kBufferPoint, want_normal = wanted & kBufferNormal;
+  const bool want_class = wanted & kBufferClass, want_instance = wanted & kBufferInstance;
+  const bool want_mesh = wanted & kBufferMesh, want_albedo = wanted & kBufferAlbedo;
+  const bool want_ir = wanted & kBufferIrAlbedo, want_flags = wanted & kBufferMaterialFlags;
+  const bool need_normal = want_normal || options.compute_color;
+  const bool need_albedo = want_albedo || options.compute_color;
 
   const std::shared_ptr<const RayGrid> grid = impl_->Grid(camera);
   const Eigen::Matrix3f rotation = world_from_cam.linear().cast<float>();
@@ -378,22 +405,18 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
   auto shade_pixel = [&](int u, int v, const RTCRayHit16& packet, int lane) {
     const float t = packet.ray.tfar[lane];
     const unsigned geom = packet.hit.geomID[lane];
-    float* depth = out.depth_m.ptr<float>(v) + u;
-    float* range = out.range_m.ptr<float>(v) + u;
-    float* point = out.point_in_world.ptr<float>(v) + 3 * u;
-    float* normal = out.normal_in_world.ptr<float>(v) + 3 * u;
-    float* albedo = out.albedo.ptr<float>(v) + 3 * u;
     if (geom == RTC_INVALID_GEOMETRY_ID) {
-      *depth = *range = 0.0f;
-      std::fill(point, point + 3, 0.0f);
-      std::fill(normal, normal + 3, 0.0f);
-      std::fill(albedo, albedo + 3, 0.0f);
-      out.class_id.ptr<uint8_t>(v)[u] = 0;
-      out.instance_id.ptr<uint16_t>(v)[u] = 0;
-      out.mesh_id.ptr<int32_t>(v)[u] = -1;
-      out.ir_albedo.ptr<float>(v)[u] = 0.0f;
-      out.material_flags.ptr<uint8_t>(v)[u] = 0;
-      if (options.compute_color) std::fill(out.color_bgr.ptr<uint8_t>(v) + 3 * u, out.color_bgr.ptr<uint8_t>(v) + 3 * u + 3, 0);
+      if (want_depth) out.depth_m.ptr<float>(v)[u] = 0.0f;
+      if (want_range) out.range_m.ptr<float>(v)[u] = 0.0f;
+      if (want_point) std::fill_n(out.point_in_world.ptr<float>(v) + 3 * u, 3, 0.0f);
+      if (want_normal) std::fill_n(out.normal_in_world.ptr<float>(v) + 3 * u, 3, 0.0f);
+      if (want_albedo) std::fill_n(out.albedo.ptr<float>(v) + 3 * u, 3, 0.0f);
+      if (want_class) out.class_id.ptr<uint8_t>(v)[u] = 0;
+      if (want_instance) out.instance_id.ptr<uint16_t>(v)[u] = 0;
+      if (want_mesh) out.mesh_id.ptr<int32_t>(v)[u] = -1;
+      if (want_ir) out.ir_albedo.ptr<float>(v)[u] = 0.0f;
+      if (want_flags) out.material_flags.ptr<uint8_t>(v)[u] = 0;
+      if (options.compute_color) std::fill_n(out.color_bgr.ptr<uint8_t>(v) + 3 * u, 3, uint8_t{0});
       return;
     }
     const scenes::Mesh& mesh = scene_.meshes[geom];
@@ -403,29 +426,43 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     const Eigen::Vector3f dir(packet.ray.dir_x[lane], packet.ray.dir_y[lane], packet.ray.dir_z[lane]);
     const Eigen::Vector3f p = origin + t * dir;
     const float* d = &grid->dirs[(static_cast<size_t>(v) * width + u) * 4];
-    *depth = t;  // the camera-frame ray is (x, y, 1): its parameter is the z-depth
-    *range = t * d[3];
-    point[0] = p.x(); point[1] = p.y(); point[2] = p.z();
-
-    const Eigen::Vector3i& tri = mesh.triangles[prim];
-    const Eigen::Vector3f& p0 = mesh.positions[tri[0]];
-    Eigen::Vector3f ng = (mesh.positions[tri[1]] - p0).cross(mesh.positions[tri[2]] - p0);
-    if (ng.dot(dir) > 0) ng = -ng;
-    Eigen::Vector3f n = ng;
-    if (!mesh.normals.empty()) {
-      const Eigen::Vector3f ns = (1 - bu - bv) * mesh.normals[tri[0]] + bu * mesh.normals[tri[1]] + bv * mesh.normals[tri[2]];
-      if (ns.squaredNorm() > 0) n = ns.dot(ng) < 0 ? -ns : ns;
+    if (want_depth) out.depth_m.ptr<float>(v)[u] = t;  // the camera-frame ray is (x, y, 1): its parameter is the z-depth
+    if (want_range) out.range_m.ptr<float>(v)[u] = t * d[3];
+    if (want_point) {
+      float* point = out.point_in_world.ptr<float>(v) + 3 * u;
+      point[0] = p.x(); point[1] = p.y(); point[2] = p.z();
     }
-    n.normalize();
-    normal[0] = n.x(); normal[1] = n.y(); normal[2] = n.z();
+    if (want_class) out.class_id.ptr<uint8_t>(v)[u] = info.class_id;
+    if (want_instance) out.instance_id.ptr<uint16_t>(v)[u] = info.instance;
+    if (want_mesh) out.mesh_id.ptr<int32_t>(v)[u] = static_cast<int32_t>(geom);
+    if (want_ir) out.ir_albedo.ptr<float>(v)[u] = info.ir_albedo;
+    if (want_flags) out.material_flags.ptr<uint8_t>(v)[u] = info.flags;
+    if (!need_normal && !need_albedo) return;
+
+    Eigen::Vector3f n = Eigen::Vector3f::Zero();
+    if (need_normal) {
+      const Eigen::Vector3i& tri = mesh.triangles[prim];
+      const Eigen::Vector3f& p0 = mesh.positions[tri[0]];
+      Eigen::Vector3f ng = (mesh.positions[tri[1]] - p0).cross(mesh.positions[tri[2]] - p0);
+      if (ng.dot(dir) > 0) ng = -ng;
+      n = ng;
+      if (!mesh.normals.empty()) {
+        const Eigen::Vector3f ns = (1 - bu - bv) * mesh.normals[tri[0]] + bu * mesh.normals[tri[1]] + bv * mesh.normals[tri[2]];
+        if (ns.squaredNorm() > 0) n = ns.dot(ng) < 0 ? -ns : ns;
+      }
+      n.normalize();
+      if (want_normal) {
+        float* normal = out.normal_in_world.ptr<float>(v) + 3 * u;
+        normal[0] = n.x(); normal[1] = n.y(); normal[2] = n.z();
+      }
+    }
+    if (!need_albedo) return;
 
     const Eigen::Vector3f a = impl.Albedo(mesh, info, prim, bu, bv);
-    albedo[0] = a.x(); albedo[1] = a.y(); albedo[2] = a.z();
-    out.class_id.ptr<uint8_t>(v)[u] = info.class_id;
-    out.instance_id.ptr<uint16_t>(v)[u] = info.instance;
-    out.mesh_id.ptr<int32_t>(v)[u] = static_cast<int32_t>(geom);
-    out.ir_albedo.ptr<float>(v)[u] = info.ir_albedo;
-    out.material_flags.ptr<uint8_t>(v)[u] = info.flags;
+    if (want_albedo) {
+      float* albedo = out.albedo.ptr<float>(v) + 3 * u;
+      albedo[0] = a.x(); albedo[1] = a.y(); albedo[2] = a.z();
+    }
 
     if (options.compute_color) {
       Eigen::Vector3f light = options.ambient;

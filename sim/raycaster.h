@@ -19,11 +19,32 @@ struct Light {
   Eigen::Vector3f position_in_world = Eigen::Vector3f(0, 2.5f, 0);
 };
 
+// Which RenderBuffers a render fills (bit mask). A buffer left out is
+// released (empty Mat), never left holding an older frame; every buffer that
+// is filled holds exactly the bytes a full render gives (the mask changes
+// what is stored, not how anything is computed).
+enum RenderBuffer : uint32_t {
+  kBufferDepth = 1u << 0,          // depth_m
+  kBufferRange = 1u << 1,          // range_m
+  kBufferPoint = 1u << 2,          // point_in_world
+  kBufferNormal = 1u << 3,         // normal_in_world
+  kBufferClass = 1u << 4,          // class_id
+  kBufferInstance = 1u << 5,       // instance_id
+  kBufferMesh = 1u << 6,           // mesh_id
+  kBufferAlbedo = 1u << 7,         // albedo
+  kBufferIrAlbedo = 1u << 8,       // ir_albedo
+  kBufferMaterialFlags = 1u << 9,  // material_flags
+  kAllBuffers = (1u << 10) - 1,    // every buffer above (colour is RenderOptions::compute_color)
+  // What ComputeGroundTruth reads.
+  kGroundTruthBuffers = kBufferDepth | kBufferPoint | kBufferNormal | kBufferClass | kBufferInstance | kBufferMesh,
+};
+
 struct RenderOptions {
   // Rays pass through `transparent` materials (glass) when true; the truth
   // renders glass (class 9) with this false.
   bool skip_transparent = false;
-  bool compute_color = true;          // shading (albedo is always computed)
+  bool compute_color = true;          // shading into color_bgr
+  uint32_t buffers = kAllBuffers;     // RenderBuffer bits to fill (default: all)
   Eigen::Vector3f ambient = Eigen::Vector3f::Constant(0.35f);
   std::vector<Light> lights = {Light{}};
   bool cast_shadows = false;          // shadow rays towards lights
@@ -62,10 +83,24 @@ struct RayHit {
   bool hit() const { return t >= 0.0f; }
 };
 
+// Makes the C allocator keep freed large blocks for reuse instead of giving
+// them back to the kernel (glibc: mmap threshold 32 MiB, no heap trimming
+// below 1 GiB). Renders and sensor models allocate ~20-60 MB of images per
+// frame; by default glibc maps every block >= 128 KiB (its dynamic threshold
+// grows only up to the largest freed block, and the heap top is trimmed
+// again), so each frame page-faults its memory in afresh: ~14 us per 4 KiB
+// page on the project's VM, ~100 ms per 640x480 frame, more than the ray
+// casting itself. Process-wide and idempotent; the cost is that the peak heap
+// stays resident until exit (what a frame loop reuses anyway). Called by the
+// RayCaster constructor, so every program that renders gets it; a no-op
+// outside glibc. Changes no output.
+void RetainFreedMemoryForReuse();
+
 class RayCaster {
  public:
   // Builds the Embree device and scene (RAII; errors reported through the
-  // device error callback and thrown as std::runtime_error).
+  // device error callback and thrown as std::runtime_error). Calls
+  // RetainFreedMemoryForReuse().
   explicit RayCaster(const scenes::Scene& scene);
   ~RayCaster();
   RayCaster(const RayCaster&) = delete;
@@ -81,7 +116,8 @@ class RayCaster {
                        const RenderOptions& options = {}) const;
   // Same, into `buffers`, reusing their memory when sizes and types match
   // (a sequence loop avoids reallocating ~60 bytes per pixel every frame).
-  // Every pixel of every buffer is overwritten.
+  // Every pixel of every requested buffer is overwritten; the others are
+  // released. Not safe to call concurrently on the same `buffers`.
   void Render(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam, const RenderOptions& options,
               RenderBuffers* buffers) const;
 

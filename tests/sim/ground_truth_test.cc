@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -370,6 +371,68 @@ TEST(GroundTruthTest, JsonSchemaAndFilesOnDisk) {
   EXPECT_EQ(nlohmann::json::parse(in), nlohmann::json::parse(j.dump()));
   EXPECT_FALSE(std::filesystem::exists(dir + "/gt.json.tmp"));
   std::filesystem::remove_all(std::filesystem::temp_directory_path() / "ws_gt_test");
+}
+
+// Truth from a render the caller made (a sensor's own view) is the truth
+// ComputeGroundTruth renders itself, byte for byte, glass included; a render
+// lacking a needed buffer is refused.
+TEST(GroundTruthTest, TruthFromAGivenRenderIsByteIdentical) {
+  scenes::Scene scene = testing::StepScene(-2.5f, 0.2f, 1.5f);
+  scenes::Material glass;
+  glass.transparent = true;
+  scene.materials.push_back(glass);
+  AddBox(&scene, Eigen::Vector3f(-0.3f, 0.0f, -1.6f), Eigen::Vector3f(0.1f, 0.5f, -1.4f), SemanticClass::kObstacle, 7);
+  testing::AddQuad(&scene, Eigen::Vector3f(0.2f, 0.0f, -1.2f), Eigen::Vector3f(0.8f, 0.0f, -1.2f),
+                   Eigen::Vector3f(0.8f, 1.5f, -1.2f), Eigen::Vector3f(0.2f, 1.5f, -1.2f), SemanticClass::kGlass, 8, 0);
+  RayCaster caster(scene);
+  core::PinholeCamera camera;
+  camera.width = 120;
+  camera.height = 90;
+  camera.fx = camera.fy = 100.0;
+  camera.cx = 59.5;
+  camera.cy = 44.5;
+  const core::Rigid3d pose = CameraPose(Eigen::Vector3d(0.1, 0.9, 0.0), 3, -25, 1);
+  GroundTruthOptions options;
+  const FrameTruth expected = ComputeGroundTruth(caster, camera, pose, 0.0, 1.5, options);
+  ASSERT_GT(cv::countNonZero(expected.class_id == static_cast<int>(SemanticClass::kGlass)), 0);
+  ASSERT_TRUE(expected.nearest_obstacle_m.has_value());
+  ASSERT_FALSE(expected.hazards.empty());
+
+  auto expect_same = [&](const FrameTruth& got) {
+    EXPECT_EQ(got.ToJson().dump(), expected.ToJson().dump());
+    for (auto [a, b] : {std::pair{&got.depth_m, &expected.depth_m}, {&got.class_id, &expected.class_id},
+                        {&got.instance_id, &expected.instance_id}, {&got.ground_mask, &expected.ground_mask}}) {
+      ASSERT_EQ(a->type(), b->type());
+      ASSERT_EQ(a->size(), b->size());
+      EXPECT_EQ(std::memcmp(a->data, b->data, a->total() * a->elemSize()), 0);
+    }
+  };
+  // A full colour render (as the ideal sensor makes) and the truth's own options both serve.
+  RenderOptions sensor_options;
+  sensor_options.cast_shadows = true;
+  ASSERT_TRUE(RenderServesGroundTruth(sensor_options));
+  expect_same(ComputeGroundTruth(caster, camera, pose, 0.0, 1.5, options, caster.Render(camera, pose, sensor_options)));
+  ASSERT_TRUE(RenderServesGroundTruth(GroundTruthRenderOptions()));
+  expect_same(ComputeGroundTruth(caster, camera, pose, 0.0, 1.5, options,
+                                 caster.Render(camera, pose, GroundTruthRenderOptions())));
+
+  // Renders that would change the truth are not accepted as its view.
+  RenderOptions see_through = sensor_options;
+  see_through.skip_transparent = true;
+  EXPECT_FALSE(RenderServesGroundTruth(see_through));
+  RenderOptions shorter = sensor_options;
+  shorter.max_distance_m = 5.0f;
+  EXPECT_FALSE(RenderServesGroundTruth(shorter));
+  RenderOptions depth_only = sensor_options;
+  depth_only.buffers = kBufferDepth;
+  EXPECT_FALSE(RenderServesGroundTruth(depth_only));
+  EXPECT_THROW(ComputeGroundTruth(caster, camera, pose, 0.0, 1.5, options, caster.Render(camera, pose, depth_only)),
+               std::logic_error);
+  core::PinholeCamera other = camera;
+  other.width = 64;
+  other.cx = 31.5;
+  EXPECT_THROW(ComputeGroundTruth(caster, camera, pose, 0.0, 1.5, options, caster.Render(other, pose)),
+               std::logic_error);
 }
 
 }  // namespace

@@ -545,6 +545,59 @@ TEST(RaycasterTest, OutputIsByteIdenticalWhateverTheThreadCount) {
   ExpectSameBuffers(one, again.Render(camera, pose, options));
 }
 
+// Every subset of buffers holds exactly the full render's bytes; the
+// buffers left out are empty, also when a reused RenderBuffers held them.
+TEST(RaycasterTest, BufferMaskFillsExactlyTheRequestedBuffersWithTheFullRendersBytes) {
+  const scenes::Scene scene = DeterminismScene();
+  RayCaster caster(scene);
+  const core::PinholeCamera camera = SmallCamera(true);
+  const core::Rigid3d pose = CameraPose(Eigen::Vector3d(0.3, 1.1, 0.5), 8, -5, 2);  // floor, boxes, glass, sky
+  for (bool skip_transparent : {false, true}) {
+    RenderOptions options;
+    options.cast_shadows = true;
+    options.skip_transparent = skip_transparent;
+    const RenderBuffers full = caster.Render(camera, pose, options);
+    ASSERT_GT(cv::countNonZero(full.mesh_id < 0), 0);  // some misses
+    ASSERT_GT(cv::countNonZero(full.material_flags == 2), skip_transparent ? -1 : 0);  // glass seen unless skipped
+    RenderBuffers reused = caster.Render(camera, pose, options);  // holds every buffer before each masked render
+    const std::vector<uint32_t> masks = {0u, kBufferDepth, kBufferRange, kBufferPoint, kBufferNormal, kBufferClass,
+                                         kBufferInstance, kBufferMesh, kBufferAlbedo, kBufferIrAlbedo,
+                                         kBufferMaterialFlags, kGroundTruthBuffers, kAllBuffers,
+                                         kBufferDepth | kBufferIrAlbedo | kBufferMaterialFlags};
+    for (uint32_t mask : masks) {
+      for (bool color : {false, true}) {
+        SCOPED_TRACE("mask " + std::to_string(mask) + (color ? " + colour" : ""));
+        RenderOptions masked = options;
+        masked.buffers = mask;
+        masked.compute_color = color;
+        const RenderBuffers fresh = caster.Render(camera, pose, masked);
+        caster.Render(camera, pose, masked, &reused);
+        for (const RenderBuffers* out : {&fresh, static_cast<const RenderBuffers*>(&reused)}) {
+          auto expect = [&](const cv::Mat& got, const cv::Mat& want, bool wanted) {
+            if (wanted) {
+              EXPECT_TRUE(SameBytes(got, want));
+            } else {
+              EXPECT_TRUE(got.empty());
+            }
+          };
+          expect(out->depth_m, full.depth_m, mask & kBufferDepth);
+          expect(out->range_m, full.range_m, mask & kBufferRange);
+          expect(out->point_in_world, full.point_in_world, mask & kBufferPoint);
+          expect(out->normal_in_world, full.normal_in_world, mask & kBufferNormal);
+          expect(out->class_id, full.class_id, mask & kBufferClass);
+          expect(out->instance_id, full.instance_id, mask & kBufferInstance);
+          expect(out->mesh_id, full.mesh_id, mask & kBufferMesh);
+          expect(out->albedo, full.albedo, mask & kBufferAlbedo);
+          expect(out->ir_albedo, full.ir_albedo, mask & kBufferIrAlbedo);
+          expect(out->material_flags, full.material_flags, mask & kBufferMaterialFlags);
+          expect(out->color_bgr, full.color_bgr, color);
+        }
+        caster.Render(camera, pose, options, &reused);  // refill everything for the next mask
+      }
+    }
+  }
+}
+
 TEST(RaycasterTest, BareLoopCountsTheSameHitsAsRender) {
   const scenes::Scene scene = DeterminismScene();
   RayCaster caster(scene);
