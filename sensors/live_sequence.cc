@@ -23,6 +23,18 @@ void SequenceSource::Open() {
   }
   if (reader_->size() == 0) throw LiveFault("sequence: " + dir_ + " is empty (no frames)");
   next_ = 0;
+  if (options_.preload) {
+    preloaded_.clear();
+    for (int i = 0; i < reader_->size(); ++i) {
+      try {
+        preloaded_.push_back(reader_->ReadFrame(i));
+      } catch (const core::InputError& e) {
+        preload_failed_at_ = i;
+        preload_failure_ = e.what();
+        break;
+      }
+    }
+  }
 }
 
 LiveResult SequenceSource::Next(double timeout_s) {
@@ -38,7 +50,13 @@ LiveResult SequenceSource::Next(double timeout_s) {
   const int i = next_++;
   core::Frame frame;
   try {
-    frame = reader_->ReadFrame(i);
+    if (!options_.preload) {
+      frame = reader_->ReadFrame(i);
+    } else if (i == preload_failed_at_) {
+      throw core::InputError(preload_failure_);
+    } else {
+      frame = std::move(preloaded_[i]);
+    }
   } catch (const core::InputError& e) {
     failed_ = true;
     failure_ = "sequence: frame " + std::to_string(i) + ": " + e.what();

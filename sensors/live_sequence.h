@@ -8,6 +8,7 @@
 #include <chrono>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/sequence.h"
 #include "sensors/live_source.h"
@@ -30,6 +31,9 @@ class SequenceSource : public LiveSource {
   LiveSourceOptions options_;
   std::unique_ptr<core::SequenceReader> reader_;
   int next_ = 0;
+  std::vector<core::Frame> preloaded_;  // LiveSourceOptions::preload
+  int preload_failed_at_ = -1;
+  std::string preload_failure_;
   cv::Size depth_size_, color_size_;
   std::chrono::steady_clock::time_point start_;
   bool failed_ = false;

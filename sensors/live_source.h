@@ -69,6 +69,10 @@ struct LiveSourceOptions {
   // sequence: replay at the sequence's own timestamps (true) or as fast as
   // the consumer takes frames (false).
   bool realtime = true;
+  // sequence: decode every frame into memory at Open() (as a camera delivers
+  // decoded buffers), so a replay measures the live path, not PNG decoding.
+  // A frame that fails to read is still a fault at its turn in the stream.
+  bool preload = false;
   // sequence / TUM: intrinsics for a plain TUM folder (default TUM's).
   std::optional<core::PinholeCamera> tum_intrinsics;
   // kinect: libfreenect device index.

@@ -20,11 +20,13 @@ struct BenchLiveFlags {
   std::string sequence, out, pipeline_sensor;
   int frames = -1;
   bool json = false;
+  bool preload = true;
 };
 
 sensors::LiveRunResult RunOnce(const BenchLiveFlags& f, bool realtime, const std::string& out) {
   sensors::LiveSourceOptions source_options;
   source_options.realtime = realtime;
+  source_options.preload = f.preload;
   sensors::SequenceSource source(f.sequence, source_options);
   sensors::LiveRunOptions options;
   options.out_dir = out;
@@ -41,6 +43,9 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
   app->add_option("--out", f->out, "Scratch folder for the detections (default: a temporary folder, removed)");
   app->add_option("--pipeline-sensor", f->pipeline_sensor, "Detection defaults (default: the sequence's sensor)");
   app->add_flag("--json", f->json, "Print JSON");
+  app->add_flag("--preload,!--no-preload", f->preload,
+                "Decode the frames into memory first, as a camera delivers them (default); --no-preload decodes "
+                "PNGs on the capture thread");
   return [f, global]() {
     namespace fs = std::filesystem;
     const bool scratch = f->out.empty();
@@ -54,6 +59,7 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
     if (f->json) {
       std::printf("%s\n", nlohmann::json{{"sequence", f->sequence},
                                          {"hardware_threads", std::thread::hardware_concurrency()},
+                                         {"preload", f->preload},
                                          {"paced", paced.ToJson()},
                                          {"full_speed", full.ToJson()}}
                               .dump()

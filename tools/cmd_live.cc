@@ -26,7 +26,7 @@ constexpr int kExitSourceFault = 4;
 struct LiveFlags {
   std::string source, record, out, pipeline_sensor, overlay_dir;
   std::string left = "/dev/video0", right = "/dev/video1", side_by_side;
-  bool no_window = false, lossless = false, fast = false;
+  bool no_window = false, lossless = false, fast = false, preload = false;
   int frames = -1, queue = 2, kinect_device = 0;
   double frame_timeout_s = 5.0;
 };
@@ -41,6 +41,7 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
   app->add_option("--queue", f->queue, "Frames waiting for detection; older ones are dropped")->capture_default_str();
   app->add_flag("--lossless", f->lossless, "Capture waits for detection instead of dropping stale frames");
   app->add_flag("--fast", f->fast, "sequence / .oni: replay as fast as detection takes frames (implies --lossless)");
+  app->add_flag("--preload", f->preload, "sequence: decode every frame into memory before the replay starts");
   app->add_option("--frame-timeout", f->frame_timeout_s, "Seconds without a frame before it is a fault")
       ->capture_default_str();
   app->add_option("--pipeline-sensor", f->pipeline_sensor,
@@ -54,6 +55,7 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
   return [f, global]() {
     sensors::LiveSourceOptions source_options;
     source_options.realtime = !f->fast;
+    source_options.preload = f->preload;
     source_options.kinect_device = f->kinect_device;
     source_options.stereo_left = f->left;
     source_options.stereo_right = f->right;
