@@ -1,8 +1,11 @@
 #include "sensors/bumblebee2.h"
 
+#include <tbb/parallel_invoke.h>
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -11,6 +14,7 @@
 #include "core/check.h"
 #include "core/image_io.h"
 #include "sensors/sensor_options.h"
+#include "sim/ground_truth.h"
 
 namespace wheelsight::sensors {
 namespace {
@@ -163,7 +167,8 @@ nlohmann::json Bumblebee2Sensor::Parameters() const {
 }
 
 cv::Mat Bumblebee2Sensor::CaptureView(const CaptureContext& context, const core::Rigid3d& rig_from_cam,
-                                      uint64_t stream, cv::Mat* depth_rectified) const {
+                                      uint64_t stream, cv::Mat* depth_rectified, sim::RenderBuffers* truth_view,
+                                      bool* truth_view_filled) const {
   const Bumblebee2Options& o = options_;
   const Transfer& tables = TransferTables();
   const core::Rigid3d world_from_cam = context.world_from_rig * rig_from_cam;
@@ -182,7 +187,21 @@ cv::Mat Bumblebee2Sensor::CaptureView(const CaptureContext& context, const core:
       if (w.norm() > 0) pose.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * pose.linear();
       pose.translation() += context.velocity_in_world * dt;
     }
-    sim::RenderBuffers buffers = context.caster->Render(raw_, pose, o.render);
+    // Only colour and depth are used: the other buffers are not filled.
+    sim::RenderOptions render = o.render;
+    render.buffers = sim::kGroundTruthBuffers;  // when shared with the truth; else depth only
+    sim::RenderBuffers buffers;
+    const bool share = truth_view != nullptr && samples == 1 && !raw_.HasDistortion() &&
+                       sim::RenderServesGroundTruth(render) &&
+                       std::memcmp(pose.data(), context.world_from_rig.data(), sizeof(double) * 16) == 0;
+    if (share) {
+      context.caster->Render(raw_, pose, render, truth_view);
+      buffers = *truth_view;  // shares the memory
+      if (truth_view_filled) *truth_view_filled = true;
+    } else {
+      render.buffers = sim::kBufferDepth;
+      context.caster->Render(raw_, pose, render, &buffers);
+    }
     cv::Mat decoded;
     cv::LUT(buffers.color_bgr, tables.decode, decoded);  // CV_32FC3 linear
     linear += decoded;
@@ -232,14 +251,31 @@ cv::Mat Bumblebee2Sensor::CaptureView(const CaptureContext& context, const core:
 }
 
 core::Frame Bumblebee2Sensor::Capture(const CaptureContext& context) const {
+  return CaptureImpl(context, nullptr, nullptr);
+}
+
+bool Bumblebee2Sensor::CaptureWithTruthView(const CaptureContext& context, core::Frame* frame,
+                                            sim::RenderBuffers* view) const {
+  bool filled = false;
+  *frame = CaptureImpl(context, view, &filled);
+  return filled;
+}
+
+core::Frame Bumblebee2Sensor::CaptureImpl(const CaptureContext& context, sim::RenderBuffers* truth_view,
+                                          bool* truth_view_filled) const {
   WS_CHECK(context.caster != nullptr, "CaptureContext without a ray-caster");
   const Bumblebee2Options& o = options_;
   core::Rigid3d rig_from_right = core::Rigid3d::Identity();
   rig_from_right.translation() = Eigen::Vector3d(o.baseline_m, 0, 0);
   cv::Mat depth_true;
   const bool analytic = o.mode == "analytic";
-  const cv::Mat left_bgr = CaptureView(context, core::Rigid3d::Identity(), 1, &depth_true);
-  const cv::Mat right_bgr = CaptureView(context, rig_from_right, 2, nullptr);
+  // The two views are independent (own renders, own noise streams): they
+  // are formed concurrently, so one view's single-threaded image formation
+  // overlaps the other's render. The bytes do not depend on the overlap.
+  cv::Mat left_bgr, right_bgr;
+  tbb::parallel_invoke(
+      [&] { left_bgr = CaptureView(context, core::Rigid3d::Identity(), 1, &depth_true, truth_view, truth_view_filled); },
+      [&] { right_bgr = CaptureView(context, rig_from_right, 2, nullptr); });
 
   core::Frame frame;
   frame.timestamp_s = context.timestamp_s;

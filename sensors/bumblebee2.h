@@ -16,6 +16,7 @@
 #include "core/camera.h"
 #include "sensors/sensor.h"
 #include "sensors/stereo_matcher.h"
+#include "sensors/truth_view.h"
 #include "sim/raycaster.h"
 
 namespace wheelsight::sensors {
@@ -84,7 +85,9 @@ double Bumblebee2SubpixelNoisePx(int mask_size);
 // leaves the image. CV_8U, 255 = occluded or out of view.
 cv::Mat RightOcclusionMask(const cv::Mat& disparity_px);
 
-class Bumblebee2Sensor : public Sensor {
+// Thread safety: Capture keeps no state between calls (fresh images per
+// frame; RayCaster's allocator policy makes them as cheap as reused ones).
+class Bumblebee2Sensor : public Sensor, public TruthViewSensor {
  public:
   explicit Bumblebee2Sensor(Bumblebee2Options options);
   std::string Name() const override { return "bumblebee2"; }
@@ -95,6 +98,10 @@ class Bumblebee2Sensor : public Sensor {
   nlohmann::json Parameters() const override;
   double DisparityScale() const override { return options_.disparity_scale; }
   core::Frame Capture(const CaptureContext& context) const override;
+  // The left view's render is the truth's view when there is no lens
+  // distortion, a single render per view (no motion blur) and glass is seen.
+  bool CaptureWithTruthView(const CaptureContext& context, core::Frame* frame,
+                            sim::RenderBuffers* view) const override;
 
   const Bumblebee2Options& options() const { return options_; }
   const StereoMatcherOptions& matcher() const { return matcher_; }
@@ -103,8 +110,13 @@ class Bumblebee2Sensor : public Sensor {
 
  private:
   // One view: render(s), image formation, rectification. BGR 8-bit.
+  // When truth_view is given and this view's single render is the truth's
+  // view, that render (with sim::kGroundTruthBuffers) is left there and
+  // *truth_view_filled set.
   cv::Mat CaptureView(const CaptureContext& context, const core::Rigid3d& rig_from_cam, uint64_t stream,
-                      cv::Mat* depth_rectified) const;
+                      cv::Mat* depth_rectified, sim::RenderBuffers* truth_view = nullptr,
+                      bool* truth_view_filled = nullptr) const;
+  core::Frame CaptureImpl(const CaptureContext& context, sim::RenderBuffers* truth_view, bool* truth_view_filled) const;
 
   Bumblebee2Options options_;
   StereoMatcherOptions matcher_;   // with the range resolved

@@ -3,6 +3,7 @@
 #include "core/check.h"
 #include "core/image_io.h"
 #include "sensors/sensor_options.h"
+#include "sim/ground_truth.h"
 
 namespace wheelsight::sensors {
 
@@ -19,21 +20,53 @@ nlohmann::json IdealSensor::Parameters() const {
           {"ambient", options_.render.ambient.x()}};
 }
 
-core::Frame IdealSensor::Capture(const CaptureContext& context) const {
-  WS_CHECK(context.caster != nullptr, "CaptureContext without a ray-caster");
-  const sim::RenderBuffers buffers = context.caster->Render(options_.camera, context.world_from_rig, options_.render);
+namespace {
+
+// The frame from a render holding depth_m and color_bgr.
+core::Frame FrameFromRender(const IdealSensorOptions& options, const std::string& name, const CaptureContext& context,
+                            const sim::RenderBuffers& buffers) {
   core::Frame frame;
   frame.timestamp_s = context.timestamp_s;
   frame.index = context.frame_index;
-  frame.sensor = Name();
-  frame.depth_camera = options_.camera;
-  frame.color_camera = options_.camera;
+  frame.sensor = name;
+  frame.depth_camera = options.camera;
+  frame.color_camera = options.camera;
+  // Working range: readings outside are "no reading" (0), as a device reports
+  // (compared in float, as cv::compare does with a scalar on a CV_32F image).
   frame.depth_m = buffers.depth_m.clone();
-  // Working range: readings outside are "no reading" (0), as a device reports.
-  frame.depth_m.setTo(0.0f, (frame.depth_m < options_.range_min_m) | (frame.depth_m > options_.range_max_m));
+  const float range_min = static_cast<float>(options.range_min_m), range_max = static_cast<float>(options.range_max_m);
+  for (int v = 0; v < frame.depth_m.rows; ++v) {
+    float* z = frame.depth_m.ptr<float>(v);
+    for (int u = 0; u < frame.depth_m.cols; ++u)
+      if (z[u] < range_min || z[u] > range_max) z[u] = 0.0f;
+  }
   frame.color_bgr = buffers.color_bgr;
   frame.gravity_in_cam = context.world_from_rig.linear().transpose() * context.gravity_in_world.normalized();
   return frame;
+}
+
+}  // namespace
+
+core::Frame IdealSensor::Capture(const CaptureContext& context) const {
+  WS_CHECK(context.caster != nullptr, "CaptureContext without a ray-caster");
+  sim::RenderOptions render = options_.render;
+  render.buffers = sim::kBufferDepth;  // plus colour: all the frame holds
+  const sim::RenderBuffers buffers = context.caster->Render(options_.camera, context.world_from_rig, render);
+  return FrameFromRender(options_, Name(), context, buffers);
+}
+
+bool IdealSensor::CaptureWithTruthView(const CaptureContext& context, core::Frame* frame,
+                                       sim::RenderBuffers* view) const {
+  WS_CHECK(context.caster != nullptr, "CaptureContext without a ray-caster");
+  sim::RenderOptions render = options_.render;
+  render.buffers = sim::kGroundTruthBuffers;  // includes depth_m; plus colour
+  if (!sim::RenderServesGroundTruth(render)) {
+    *frame = Capture(context);
+    return false;
+  }
+  context.caster->Render(options_.camera, context.world_from_rig, render, view);
+  *frame = FrameFromRender(options_, Name(), context, *view);
+  return true;
 }
 
 std::unique_ptr<Sensor> MakeIdealSensor(const nlohmann::json& json) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "sensors/sensor.h"
+#include "sensors/truth_view.h"
 
 namespace wheelsight::sensors {
 
@@ -14,7 +15,10 @@ struct IdealSensorOptions {
   sim::RenderOptions render;      // lighting of the colour image
 };
 
-class IdealSensor : public Sensor {
+// Thread safety: Capture keeps no state between calls (fresh buffers per
+// frame; RayCaster's allocator policy makes them as cheap as reused ones), so
+// concurrent captures are safe and deterministic.
+class IdealSensor : public Sensor, public TruthViewSensor {
  public:
   explicit IdealSensor(IdealSensorOptions options) : options_(std::move(options)) {}
   std::string Name() const override { return "ideal"; }
@@ -24,6 +28,10 @@ class IdealSensor : public Sensor {
   std::vector<core::StreamInfo> Streams() const override;
   nlohmann::json Parameters() const override;
   core::Frame Capture(const CaptureContext& context) const override;
+  // Renders once for the frame and the truth (the ideal camera is the
+  // truth's camera; shares unless options_.render sees through glass).
+  bool CaptureWithTruthView(const CaptureContext& context, core::Frame* frame,
+                            sim::RenderBuffers* view) const override;
 
  private:
   IdealSensorOptions options_;
