@@ -1,0 +1,219 @@
+#include "detect/door_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "core/check.h"
+
+namespace wheelsight::detect {
+namespace {
+
+bool Fail(std::string* why, const std::string& what) {
+  if (why) *why = what;
+  return false;
+}
+
+double TiltFromVerticalDeg(const LineSegment2& s) { return 90.0 - s.AngleToHorizontalDeg(); }
+
+// Unit direction pointing down the image (dy >= 0).
+cv::Point2d DownDir(const LineSegment2& s) {
+  cv::Point2d d(s.b.x - s.a.x, s.b.y - s.a.y);
+  if (d.y < 0) d = -d;
+  const double n = std::hypot(d.x, d.y);
+  return n > 0 ? d / n : cv::Point2d(0, 1);
+}
+
+double PerpDistance(const LineSegment2& line, const cv::Point2d& p) {
+  const cv::Point2d d = DownDir(line);
+  const cv::Point2d r(p.x - line.a.x, p.y - line.a.y);
+  return std::abs(r.x * d.y - r.y * d.x);
+}
+
+int Find(std::vector<int>* parent, int i) {
+  while ((*parent)[i] != i) i = (*parent)[i] = (*parent)[(*parent)[i]];
+  return i;
+}
+
+// Median of the first `count` readings met walking from u0 in direction
+// `step` (+1 / -1) over at most `reach` pixels: bands of no reading beside a
+// depth edge (the Kinect's projector shadow) are crossed.
+double SideMedianDepth(const cv::Mat& depth, int v, int u0, int step, int count, int reach) {
+  std::vector<double> vals;
+  for (int k = 0; k < reach && static_cast<int>(vals.size()) < count; ++k) {
+    const int u = u0 + step * k;
+    if (u < 0 || u >= depth.cols) break;
+    const float z = depth.at<float>(v, u);
+    if (z > 0) vals.push_back(z);
+  }
+  return Median(&vals);
+}
+
+DoorJamb AnalyseJamb(const DoorInput& in, const LineSegment2& line, const DoorOptions& o) {
+  DoorJamb jamb;
+  jamb.line = line;
+  const cv::Mat& depth = in.depth_m;
+  const std::vector<cv::Point> samples = SamplePixels(line, o.sample_step_px, depth.size());
+  int votes[3] = {0, 0, 0}, both = 0;
+  std::vector<double> near1, far1, near2, far2;
+  for (const cv::Point& p : samples) {
+    const double zl = SideMedianDepth(depth, p.y, p.x - o.side_offset_px, -1, o.side_band_px, o.side_reach_px);
+    const double zr = SideMedianDepth(depth, p.y, p.x + o.side_offset_px, +1, o.side_band_px, o.side_reach_px);
+    if (!(std::isfinite(zl) && std::isfinite(zr))) continue;
+    ++both;
+    if (zr - zl >= o.min_step_m && zr - zl <= o.max_step_m) ++votes[1], near1.push_back(zl), far1.push_back(zr);
+    else if (zl - zr >= o.min_step_m && zl - zr <= o.max_step_m) ++votes[2], near2.push_back(zr), far2.push_back(zl);
+  }
+  if (both == 0) return jamb;
+  const int type = votes[1] >= votes[2] ? 1 : 2;
+  if (votes[type] < o.min_type_fraction * both) return jamb;
+  jamb.type = type;
+  jamb.near_depth_m = Median(type == 1 ? &near1 : &near2);
+  jamb.far_depth_m = Median(type == 1 ? &far1 : &far2);
+  // Edge pixels: walking from the near side towards the far side, the last
+  // near reading before the first far one; the edge lies half a pixel on.
+  const int toward_far = type == 1 ? 1 : -1;
+  const double split = 0.5 * (jamb.near_depth_m + jamb.far_depth_m);
+  std::vector<double> xs, zs, hs;
+  for (const cv::Point& p : samples) {
+    int last_near = -1;
+    float last_z = 0;
+    for (int k = -o.side_offset_px - 2; k <= o.side_reach_px; ++k) {
+      const int u = p.x + toward_far * k;
+      if (u < 0 || u + 1 >= depth.cols) break;
+      const float z = depth.at<float>(p.y, u);
+      if (!(z > 0)) {
+        if (last_near >= 0) break;  // the no-reading band beside the edge starts
+        continue;
+      }
+      if (z > split) break;
+      last_near = u, last_z = z;
+    }
+    if (last_near < 0) continue;
+    const int other = last_near + toward_far;
+    if (other < 0 || other >= depth.cols) continue;
+    const Eigen::Vector3d ray = 0.5 * (in.rays->Ray(last_near, p.y) + in.rays->Ray(other, p.y));
+    const Eigen::Vector3d edge = in.floor->ToFloor(ray * last_z);
+    xs.push_back(edge.x()), zs.push_back(edge.z()), hs.push_back(edge.y());
+  }
+  if (xs.size() < 3) {
+    jamb.type = 0;
+    return jamb;
+  }
+  jamb.edge_xz = Eigen::Vector2d(Median(&xs), Median(&zs));
+  std::sort(hs.begin(), hs.end());
+  jamb.bottom_m = hs[hs.size() / 10];
+  jamb.top_m = hs[hs.size() - 1 - hs.size() / 10];
+  return jamb;
+}
+
+}  // namespace
+
+bool DoorOptions::Check(std::string* why) const {
+  if (!(max_tilt_deg > 0 && max_tilt_deg <= 90)) return Fail(why, "doors.max_tilt_deg must lie in (0, 90]");
+  if (!(merge_angle_deg >= 0 && merge_distance_px >= 0 && merge_gap_px >= 0)) return Fail(why, "doors merge options must be >= 0");
+  if (side_offset_px < 1 || side_band_px < 1 || sample_step_px < 1 || side_reach_px < side_band_px) return Fail(why, "doors side bands must be >= 1 px");
+  if (!(min_type_fraction > 0 && min_type_fraction <= 1)) return Fail(why, "doors.min_type_fraction must lie in (0, 1]");
+  if (!(min_step_m > 0 && max_step_m > min_step_m)) return Fail(why, "doors needs 0 < min_step_m < max_step_m");
+  if (!(min_width_m > 0 && max_width_m > min_width_m && passable_width_m > 0))
+    return Fail(why, "doors needs 0 < min_width_m < max_width_m and passable_width_m > 0");
+  if (!(max_wall_difference_m > 0 && min_jamb_height_m >= 0 && max_distance_m > 0))
+    return Fail(why, "doors wall difference, jamb height and distance out of range");
+  return true;
+}
+
+std::vector<LineSegment2> MergeVerticalLines(const std::vector<LineSegment2>& lines, const DoorOptions& o) {
+  std::vector<LineSegment2> vertical;
+  for (const LineSegment2& l : lines) {
+    if (TiltFromVerticalDeg(l) <= o.max_tilt_deg) vertical.push_back(l);
+  }
+  const int n = static_cast<int>(vertical.size());
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      const LineSegment2& a = vertical[i];
+      const LineSegment2& b = vertical[j];
+      const cv::Point2d da = DownDir(a), db = DownDir(b);
+      const double angle = std::acos(std::min(1.0, std::abs(da.dot(db)))) * 180.0 / M_PI;
+      if (angle > o.merge_angle_deg) continue;
+      const cv::Point2d mb(0.5 * (b.a.x + b.b.x), 0.5 * (b.a.y + b.b.y));
+      const cv::Point2d ma(0.5 * (a.a.x + a.b.x), 0.5 * (a.a.y + a.b.y));
+      if (0.5 * (PerpDistance(a, mb) + PerpDistance(b, ma)) > o.merge_distance_px) continue;
+      const double a0 = std::min(a.a.y, a.b.y), a1 = std::max(a.a.y, a.b.y);
+      const double b0 = std::min(b.a.y, b.b.y), b1 = std::max(b.a.y, b.b.y);
+      const double gap = std::max(a0, b0) - std::min(a1, b1);
+      if (gap > o.merge_gap_px) continue;
+      parent[Find(&parent, i)] = Find(&parent, j);
+    }
+  }
+  std::vector<std::vector<int>> groups(n);
+  for (int i = 0; i < n; ++i) groups[Find(&parent, i)].push_back(i);
+  std::vector<LineSegment2> out;
+  for (const auto& g : groups) {
+    if (g.empty()) continue;
+    // x = m y + c through all end points (length-weighted), spanning the group's rows.
+    double sw = 0, sy = 0, sx = 0, syy = 0, sxy = 0, y0 = 1e18, y1 = -1e18;
+    for (int i : g) {
+      const LineSegment2& l = vertical[i];
+      const double w = std::max(1.0, l.LengthPx());
+      for (const cv::Point2f& p : {l.a, l.b}) {
+        sw += w, sy += w * p.y, sx += w * p.x, syy += w * p.y * p.y, sxy += w * p.x * p.y;
+        y0 = std::min<double>(y0, p.y), y1 = std::max<double>(y1, p.y);
+      }
+    }
+    const double den = sw * syy - sy * sy;
+    const double m = std::abs(den) > 1e-9 ? (sw * sxy - sy * sx) / den : 0.0;
+    const double c = (sx - m * sy) / sw;
+    out.push_back({cv::Point2f(static_cast<float>(m * y0 + c), static_cast<float>(y0)),
+                   cv::Point2f(static_cast<float>(m * y1 + c), static_cast<float>(y1))});
+  }
+  return out;
+}
+
+DoorResult DetectDoors(const DoorInput& input, const DoorOptions& options) {
+  WS_CHECK(input.rays && input.floor, "door input needs rays and the floor frame");
+  WS_CHECK(input.depth_m.type() == CV_32F, "door input depth must be CV_32F");
+  DoorResult result;
+  for (const LineSegment2& line : MergeVerticalLines(input.discontinuity_lines, options)) {
+    result.jambs.push_back(AnalyseJamb(input, line, options));
+  }
+  std::sort(result.jambs.begin(), result.jambs.end(), [](const DoorJamb& a, const DoorJamb& b) {
+    return a.line.a.x + a.line.b.x < b.line.a.x + b.line.b.x;
+  });
+  const int rows = input.depth_m.rows;
+  auto tall_enough = [&](const DoorJamb& j) {
+    const bool reaches_bottom = std::max(j.line.a.y, j.line.b.y) >= rows - 12;
+    const bool reaches_top = std::min(j.line.a.y, j.line.b.y) <= 12;
+    if (!reaches_bottom && j.bottom_m > options.max_jamb_bottom_m) return false;
+    return j.top_m - j.bottom_m >= options.min_jamb_height_m || (reaches_top && reaches_bottom);
+  };
+  const int n = static_cast<int>(result.jambs.size());
+  for (int i = 0; i < n; ++i) {
+    const DoorJamb& left = result.jambs[i];
+    if (left.type != 1 || !tall_enough(left)) continue;
+    for (int j = i + 1; j < n; ++j) {
+      const DoorJamb& right = result.jambs[j];
+      if (right.type != 2) continue;
+      // The first Type 2 to the right of the Type 1 (the seed's grouping).
+      if (!tall_enough(right)) break;
+      const double dl = left.edge_xz.norm(), dr = right.edge_xz.norm();
+      if (std::abs(dl - dr) > options.max_wall_difference_m) break;
+      const double width = (right.edge_xz - left.edge_xz).norm();
+      if (width < options.min_width_m || width > options.max_width_m) break;
+      Door door;
+      door.segment.a_in_floor = Eigen::Vector3d(left.edge_xz.x(), 0, left.edge_xz.y());
+      door.segment.b_in_floor = Eigen::Vector3d(right.edge_xz.x(), 0, right.edge_xz.y());
+      door.distance_m = HorizontalDistanceToSegment(door.segment);
+      if (door.distance_m > options.max_distance_m) break;
+      door.width_m = width;
+      door.passable = width >= options.passable_width_m;
+      result.doors.push_back(door);
+      i = j;
+      break;
+    }
+  }
+  return result;
+}
+
+}  // namespace wheelsight::detect

@@ -1,0 +1,88 @@
+// Open doors (seed thesis 4.3.5, 5.5.5, 5.6.4): nearly vertical Hough lines
+// in the depth-discontinuity map, merged when close and parallel (the seed's
+// Fig. 4.26), classed by which side is deeper (Type 1: the right side deeper,
+// a left jamb; Type 2: the left side deeper, a right jamb), sorted and
+// paired left to right (a Type 1 with the next Type 2), kept when the depth
+// step at each jamb lies in [min_step_m, max_step_m] (the seed: 0.5-2 m).
+// Added: the jambs are located in the floor frame (the near-side edge pixel,
+// moved half a pixel onto the edge), both near sides must belong to one wall
+// (similar distance), the jambs must stand on the floor and be tall enough,
+// the width between them must be door-like; width and a `passable` flag
+// (clear width >= passable_width_m) are reported.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "detect/depth_geometry.h"
+#include "detect/detections.h"
+#include "detect/floor_frame.h"
+#include "detect/hazard_geometry.h"
+#include "detect/line_detector.h"
+
+namespace wheelsight::detect {
+
+struct DoorOptions {
+  // Nearly vertical: within this angle of the image columns.
+  double max_tilt_deg = 20.0;
+  // Merging (Fig. 4.26): parallel within merge_angle_deg, perpendicular
+  // distance below merge_distance_px, vertical gap below merge_gap_px.
+  double merge_angle_deg = 6.0;
+  double merge_distance_px = 8.0;
+  double merge_gap_px = 40.0;
+  // Side bands for the depth of each side: band_px columns starting offset_px from the line.
+  int side_offset_px = 4;
+  int side_band_px = 8;
+  // ... the first side_band_px readings within side_reach_px of the offset
+  // (crossing the band of no readings a Kinect leaves beside a jamb).
+  int side_reach_px = 56;
+  int sample_step_px = 4;
+  // Share of samples that must agree on the type.
+  double min_type_fraction = 0.6;
+  // Depth step across a jamb (seed: 0.5-2 m).
+  double min_step_m = 0.5;
+  double max_step_m = 2.0;
+  // Both jambs' near sides on one wall: horizontal distances within this.
+  double max_wall_difference_m = 0.35;
+  // Door-like widths and the wheelchair's clear-width minimum (a common
+  // accessibility minimum, e.g. ADA 2010 404.2.3: 32 in = 0.815 m; 0.80 m in
+  // many European codes).
+  double min_width_m = 0.55;
+  double max_width_m = 1.60;
+  double passable_width_m = 0.80;
+  // A jamb's visible part spans at least min_jamb_height_m and starts below
+  // max_jamb_bottom_m (it stands on the floor) unless it leaves the image.
+  double min_jamb_height_m = 0.20;
+  double max_jamb_bottom_m = 1.20;
+  double max_distance_m = 6.0;
+  bool Check(std::string* why) const;
+};
+
+struct DoorInput {
+  cv::Mat depth_m;                                 // CV_32F
+  cv::Mat points_in_floor;                         // CV_32FC3
+  const RayTable* rays = nullptr;
+  const FloorFrame* floor = nullptr;
+  std::vector<LineSegment2> discontinuity_lines;   // Hough lines of the depth-discontinuity map
+};
+
+struct DoorJamb {
+  LineSegment2 line;            // merged image line (a = top)
+  int type = 0;                 // 1: right side deeper; 2: left side deeper; 0: neither
+  double near_depth_m = 0, far_depth_m = 0;
+  Eigen::Vector2d edge_xz = Eigen::Vector2d::Zero();  // floor-frame x, z of the edge
+  double bottom_m = 0, top_m = 0;                     // heights spanned
+};
+
+struct DoorResult {
+  std::vector<Door> doors;
+  std::vector<DoorJamb> jambs;  // every merged vertical line with its type
+};
+
+DoorResult DetectDoors(const DoorInput& input, const DoorOptions& options);
+
+// The seed's Fig. 4.26 merging of near-vertical lines (exposed for tests).
+std::vector<LineSegment2> MergeVerticalLines(const std::vector<LineSegment2>& lines, const DoorOptions& options);
+
+}  // namespace wheelsight::detect

@@ -1,0 +1,394 @@
+#include "detect/drop_off_detector.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <optional>
+#include <cmath>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+
+#include "core/check.h"
+
+namespace wheelsight::detect {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+bool Fail(std::string* why, const std::string& what) {
+  if (why) *why = what;
+  return false;
+}
+
+// Shared per-frame lookups.
+struct Frame {
+  const DropOffInput& in;
+  cv::Size size;
+  Eigen::Vector3d up;
+  double height_m;
+
+  const cv::Vec3f& P(int v, int u) const { return in.points_in_floor.at<cv::Vec3f>(v, u); }
+  bool Valid(int v, int u) const { return !std::isnan(P(v, u)[1]); }
+  double UpDotRay(int v, int u) const {
+    return up.x() * in.rays->RayX(v)[u] + up.y() * in.rays->RayY(v)[u] + up.z();
+  }
+  double Sigma(int v, int u) const {
+    return HeightSigma(in.depth_noise_per_m, in.depth_m.at<float>(v, u), UpDotRay(v, u));
+  }
+  // Where the ray of (u, v) would meet the floor plane, floor frame; nullopt when it points up.
+  std::optional<Eigen::Vector3d> FloorHit(int v, int u) const {
+    const double d = UpDotRay(v, u);
+    if (d >= -1e-6) return std::nullopt;
+    const double t = -height_m / d;
+    return in.floor->ToFloor(in.rays->Point(u, v, t));
+  }
+};
+
+DropOff MakeDropOff(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double height, const std::string& source,
+                    double score) {
+  DropOff d;
+  d.segment.a_in_floor = Eigen::Vector3d(a.x(), 0.0, a.y());
+  d.segment.b_in_floor = Eigen::Vector3d(b.x(), 0.0, b.y());
+  d.distance_m = HorizontalDistanceToSegment(d.segment);
+  if (std::isfinite(height)) d.drop_height_m = height;
+  d.score = score;
+  d.source = source;
+  return d;
+}
+
+// ---- frontier ----------------------------------------------------------------
+
+struct Lip {
+  FloorPoint2 p;
+  double drop = kNaN;  // NaN: no return beyond
+  cv::Point px;
+};
+
+void EvaluateLip(const Frame& f, const FrontierOptions& o, int u, int vg, std::vector<Lip>* lips) {
+  const cv::Vec3f& g = f.P(vg, u);
+  const double dist = std::hypot(g[0], g[2]);
+  if (dist > o.max_distance_m) return;
+  std::vector<double> heights;
+  double beyond_z = -1.0, beyond_sigma = 0.0;
+  int first_reading = -1;
+  const int v_end = std::max(0, vg - o.max_gap_px);
+  for (int v = vg - 1; v >= v_end && static_cast<int>(heights.size()) < o.beyond_samples; --v) {
+    if (!f.Valid(v, u)) continue;
+    heights.push_back(f.P(v, u)[1]);
+    if (beyond_z < 0) beyond_z = std::hypot(f.P(v, u)[0], f.P(v, u)[2]), beyond_sigma = f.Sigma(v, u), first_reading = v;
+  }
+  Lip lip;
+  lip.p = {g[0], g[2], u};
+  lip.px = cv::Point(u, vg);
+  const int gap_rows = first_reading >= 0 ? vg - 1 - first_reading : vg;
+  if (o.lip_extension_px > 0 && gap_rows >= o.lip_extension_px && vg - o.lip_extension_px >= 0) {
+    if (const auto hit = f.FloorHit(vg - o.lip_extension_px, u)) lip.p = {hit->x(), hit->z(), u};
+  }
+  if (static_cast<int>(heights.size()) >= o.beyond_samples) {
+    const double med = Median(&heights);
+    const double thr = std::max(o.min_drop_m, o.noise_sigmas * beyond_sigma);
+    if (med < -thr && beyond_z > dist) {
+      lip.drop = -med;
+      lips->push_back(lip);
+    }
+    return;
+  }
+  if (!o.no_return) return;
+  // (Almost) nothing returned beyond: would the floor have been seen?
+  for (double h : heights) {
+    if (h > -o.min_drop_m) return;  // a reading on or above the floor level: not a drop
+  }
+  const std::optional<Eigen::Vector3d> first = f.FloorHit(vg - 1 >= 0 ? vg - 1 : vg, u);
+  if (!first) return;
+  const double first_depth = f.in.floor->ToCam(*first).z();
+  if (first_depth > o.floor_visible_max_depth_m) return;
+  double far_dist = std::numeric_limits<double>::infinity();
+  if (const auto last = f.FloorHit(v_end, u)) far_dist = std::hypot(last->x(), last->z());
+  // The farthest floor the sensor would still have seen along this column.
+  const double visible_dist = dist * o.floor_visible_max_depth_m / std::max(1e-6, first_depth);
+  if (std::min(far_dist, visible_dist) - dist < o.no_return_min_floor_m) return;
+  lips->push_back(lip);
+}
+
+std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vector<cv::Point>* lip_pixels) {
+  std::vector<Lip> lips;
+  const int rows = f.size.height, cols = f.size.width;
+  for (int u = o.column_stride_px / 2; u < cols; u += o.column_stride_px) {
+    int run = 0, last_ground = -1;
+    for (int v = rows - 1; v >= 0; --v) {
+      if (f.Valid(v, u)) {
+        const double h = f.P(v, u)[1];
+        const double tol = std::max(o.ground_tolerance_m, o.noise_sigmas * f.Sigma(v, u));
+        if (std::abs(h) <= tol) {
+          if (last_ground >= 0 && last_ground - v > o.max_hole_px + 1) run = 0;
+          ++run;
+          last_ground = v;
+          continue;
+        }
+        if (run >= o.min_ground_run_px) EvaluateLip(f, o, u, last_ground, &lips);
+        run = 0;
+        last_ground = -1;
+      } else if (last_ground >= 0 && last_ground - v > o.max_hole_px) {
+        if (run >= o.min_ground_run_px) EvaluateLip(f, o, u, last_ground, &lips);
+        run = 0;
+        last_ground = -1;
+      }
+    }
+  }
+  std::vector<FloorPoint2> points;
+  points.reserve(lips.size());
+  for (const Lip& l : lips) points.push_back(l.p);
+  const std::vector<FloorLineFit> fits =
+      FitFloorLines(points, o.fit_inlier_m, o.fit_inlier_per_m, o.min_support, o.min_length_m, o.max_lines,
+                    o.ransac_iterations, o.seed);
+  std::vector<DropOff> out;
+  for (const FloorLineFit& fit : fits) {
+    int u_min = cols, u_max = -1;
+    for (int i : fit.inliers) u_min = std::min(u_min, lips[i].p.u), u_max = std::max(u_max, lips[i].p.u);
+    const double scanned = (u_max - u_min) / static_cast<double>(o.column_stride_px) + 1.0;
+    if (fit.inliers.size() < o.min_column_density * scanned) continue;
+    std::vector<double> drops;
+    for (int i : fit.inliers) {
+      if (std::isfinite(lips[i].drop)) drops.push_back(lips[i].drop);
+      if (lip_pixels) lip_pixels->push_back(lips[i].px);
+    }
+    // A height only when most lip points measured one.
+    const double height = 2 * drops.size() >= fit.inliers.size() ? Median(&drops) : kNaN;
+    out.push_back(MakeDropOff(fit.a, fit.b, height, "frontier", static_cast<double>(fit.inliers.size())));
+  }
+  return out;
+}
+
+// ---- the seed's line-based variants ----------------------------------------------
+
+// Median of a value over the rows [v0, v1] of column u (valid readings only).
+template <typename Fn>
+double BandMedian(const Frame& f, int u, int v0, int v1, Fn value, int* valid_count) {
+  std::vector<double> vals;
+  v0 = std::max(0, v0);
+  v1 = std::min(f.size.height - 1, v1);
+  for (int v = v0; v <= v1; ++v) {
+    const double x = value(v, u);
+    if (std::isfinite(x)) vals.push_back(x);
+  }
+  if (valid_count) *valid_count = static_cast<int>(vals.size());
+  return Median(&vals);
+}
+
+// A candidate from the samples of an image segment that passed: the floor
+// points just below them give the lip; its ends are the extreme samples.
+std::optional<DropOff> CandidateFromSamples(const Frame& f, const std::vector<cv::Point>& passed, int offset_px,
+                                            double drop, const std::string& source) {
+  std::vector<FloorPoint2> pts;
+  for (const cv::Point& p : passed) {
+    for (int v = p.y + 1; v <= std::min(f.size.height - 1, p.y + offset_px + 4); ++v) {
+      if (f.Valid(v, p.x)) {
+        pts.push_back({f.P(v, p.x)[0], f.P(v, p.x)[2], p.x});
+        break;
+      }
+    }
+  }
+  if (pts.size() < 2) return std::nullopt;
+  // Least-squares line through the lip points, ends at the extreme columns.
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : pts) mean += Eigen::Vector2d(p.x, p.z);
+  mean /= static_cast<double>(pts.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& p : pts) {
+    const Eigen::Vector2d r = Eigen::Vector2d(p.x, p.z) - mean;
+    cov += r * r.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  const Eigen::Vector2d d = eig.eigenvectors().col(1);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto& p : pts) {
+    const double t = d.dot(Eigen::Vector2d(p.x, p.z) - mean);
+    lo = std::min(lo, t), hi = std::max(hi, t);
+  }
+  if (hi - lo < 0.05) return std::nullopt;
+  Eigen::Vector2d a = mean + lo * d, b = mean + hi * d;
+  if (a.x() > b.x()) std::swap(a, b);
+  return MakeDropOff(a, b, drop, source, static_cast<double>(pts.size()));
+}
+
+std::vector<DropOff> SeedLines(const Frame& f, const SeedLineDropOptions& o) {
+  std::vector<DropOff> out;
+  const cv::Mat& depth = f.in.depth_m;
+  auto depth_at = [&](int v, int u) {
+    const float z = depth.at<float>(v, u);
+    return z > 0 ? static_cast<double>(z) : kNaN;
+  };
+  auto ground_at = [&](int v, int u) { return f.in.ground_mask.at<uint8_t>(v, u) ? 1.0 : 0.0; };
+  auto height_at = [&](int v, int u) { return f.Valid(v, u) ? static_cast<double>(f.P(v, u)[1]) : kNaN; };
+  for (const LineSegment2& s : f.in.ridge_lines) {
+    if (s.AngleToHorizontalDeg() > o.max_slope_deg) continue;
+    const std::vector<cv::Point> samples = SamplePixels(s, o.sample_step_px, f.size);
+    if (samples.size() < 3) continue;
+    std::vector<cv::Point> passed;
+    std::vector<double> ground, above_heights;
+    for (const cv::Point& p : samples) {
+      int n_above = 0, n_below = 0;
+      const double above = BandMedian(f, p.x, p.y - o.offset_px - o.band_px, p.y - o.offset_px, depth_at, &n_above);
+      const double below = BandMedian(f, p.x, p.y + o.offset_px, p.y + o.offset_px + o.band_px, depth_at, &n_below);
+      ground.push_back(BandMedian(f, p.x, p.y + o.offset_px, p.y + o.offset_px + o.band_px, ground_at, nullptr));
+      if (!(n_above > 0 && n_below > 0)) continue;
+      if (above >= below * o.depth_ratio && above - below >= o.min_depth_jump_m) {
+        passed.push_back(p);
+        const double h = BandMedian(f, p.x, p.y - o.offset_px - o.band_px, p.y - o.offset_px, height_at, nullptr);
+        if (std::isfinite(h)) above_heights.push_back(h);
+      }
+    }
+    double mean_ground = 0;
+    for (double g : ground) mean_ground += std::isfinite(g) ? g : 0.0;
+    mean_ground /= static_cast<double>(ground.size());
+    if (passed.size() < o.min_jump_fraction * samples.size() || mean_ground < o.min_ground_fraction) continue;
+    const double med = Median(&above_heights);
+    const double drop = std::isfinite(med) && med < -0.03 ? -med : kNaN;
+    if (auto d = CandidateFromSamples(f, passed, o.offset_px, drop, "lines")) out.push_back(*d);
+  }
+  return out;
+}
+
+std::vector<DropOff> SeedMask(const Frame& f, const SeedMaskDropOptions& o) {
+  std::vector<LineSegment2> lines = f.in.discontinuity_lines;
+  if (!f.in.ground_mask.empty()) {
+    cv::Mat boundary;
+    cv::Canny(f.in.ground_mask, boundary, 50, 150);
+    const std::vector<LineSegment2> mask_lines = HoughSegments(boundary, o.hough);
+    lines.insert(lines.end(), mask_lines.begin(), mask_lines.end());
+  }
+  auto height_at = [&](int v, int u) { return f.Valid(v, u) ? static_cast<double>(f.P(v, u)[1]) : kNaN; };
+  std::vector<DropOff> out;
+  for (const LineSegment2& s : lines) {
+    if (s.AngleToHorizontalDeg() > o.max_slope_deg) continue;
+    const std::vector<cv::Point> samples = SamplePixels(s, o.sample_step_px, f.size);
+    if (samples.size() < 3) continue;
+    std::vector<double> below_heights, drops;
+    std::vector<cv::Point> passed;
+    for (const cv::Point& p : samples) {
+      int n_below = 0, n_above = 0;
+      const double below = BandMedian(f, p.x, p.y + o.offset_px, p.y + o.offset_px + o.band_px, height_at, &n_below);
+      if (n_below > 0) below_heights.push_back(below);
+      const double above = BandMedian(f, p.x, p.y - o.offset_px - o.band_px, p.y - o.offset_px, height_at, &n_above);
+      const bool drop_above = n_above == 0 || above < -o.min_drop_m;
+      if (!o.require_drop_above || drop_above) passed.push_back(p);
+      if (n_above > 0 && above < -o.min_drop_m) drops.push_back(-above);
+    }
+    if (below_heights.empty()) continue;
+    double mean_below = 0;
+    for (double h : below_heights) mean_below += h;
+    mean_below /= static_cast<double>(below_heights.size());
+    if (std::abs(mean_below) > o.max_below_height_m) continue;
+    if (passed.size() < o.min_drop_fraction * samples.size()) continue;
+    const double drop = 2 * drops.size() >= passed.size() ? Median(&drops) : kNaN;
+    if (auto d = CandidateFromSamples(f, passed, o.offset_px, drop, "mask")) out.push_back(*d);
+  }
+  return out;
+}
+
+double SegmentAngleDeg(const Segment3& a, const Segment3& b) {
+  const Eigen::Vector2d da(a.b_in_floor.x() - a.a_in_floor.x(), a.b_in_floor.z() - a.a_in_floor.z());
+  const Eigen::Vector2d db(b.b_in_floor.x() - b.a_in_floor.x(), b.b_in_floor.z() - b.a_in_floor.z());
+  if (da.norm() < 1e-9 || db.norm() < 1e-9) return 90.0;
+  const double c = std::abs(da.normalized().dot(db.normalized()));
+  return std::acos(std::min(1.0, c)) * 180.0 / M_PI;
+}
+
+// Horizontal distance from the midpoint of `a` to the segment `b`.
+double MidpointToSegment(const Segment3& a, const Segment3& b) {
+  const Eigen::Vector3d mid = 0.5 * (a.a_in_floor + a.b_in_floor);
+  Segment3 shifted;
+  shifted.a_in_floor = b.a_in_floor - mid;
+  shifted.b_in_floor = b.b_in_floor - mid;
+  return HorizontalDistanceToSegment(shifted);
+}
+
+}  // namespace
+
+bool FrontierOptions::Check(std::string* why) const {
+  if (column_stride_px < 1) return Fail(why, "drop_off.frontier.column_stride_px must be >= 1");
+  if (!(ground_tolerance_m > 0 && noise_sigmas >= 0 && min_drop_m > 0))
+    return Fail(why, "drop_off.frontier tolerances must be > 0");
+  if (min_ground_run_px < 1 || max_hole_px < 0 || beyond_samples < 1 || max_gap_px < 1)
+    return Fail(why, "drop_off.frontier pixel counts must be >= 1 (max_hole_px >= 0)");
+  if (lip_extension_px < 0) return Fail(why, "drop_off.frontier.lip_extension_px must be >= 0");
+  if (!(floor_visible_max_depth_m > 0 && no_return_min_floor_m >= 0 && max_distance_m > 0))
+    return Fail(why, "drop_off.frontier distances must be > 0");
+  if (!(fit_inlier_m > 0 && fit_inlier_per_m >= 0 && min_support >= 2 && min_length_m >= 0 && max_lines >= 1 &&
+        ransac_iterations >= 1 && min_column_density >= 0 && min_column_density <= 1))
+    return Fail(why, "drop_off.frontier line fit options out of range");
+  return true;
+}
+
+bool SeedLineDropOptions::Check(std::string* why) const {
+  if (!(max_slope_deg >= 0 && max_slope_deg <= 90)) return Fail(why, "drop_off.lines.max_slope_deg must lie in [0, 90]");
+  if (band_px < 1 || offset_px < 0 || sample_step_px < 1) return Fail(why, "drop_off.lines band/offset/step out of range");
+  if (!(depth_ratio >= 1 && min_depth_jump_m >= 0)) return Fail(why, "drop_off.lines depth_ratio >= 1, jump >= 0");
+  if (!(min_jump_fraction >= 0 && min_jump_fraction <= 1 && min_ground_fraction >= 0 && min_ground_fraction <= 1))
+    return Fail(why, "drop_off.lines fractions must lie in [0, 1]");
+  return true;
+}
+
+bool SeedMaskDropOptions::Check(std::string* why) const {
+  if (!(max_slope_deg >= 0 && max_slope_deg <= 90)) return Fail(why, "drop_off.mask.max_slope_deg must lie in [0, 90]");
+  if (band_px < 1 || offset_px < 0 || sample_step_px < 1) return Fail(why, "drop_off.mask band/offset/step out of range");
+  if (!(max_below_height_m > 0 && min_drop_m > 0)) return Fail(why, "drop_off.mask heights must be > 0");
+  if (!(min_drop_fraction >= 0 && min_drop_fraction <= 1)) return Fail(why, "drop_off.mask.min_drop_fraction in [0, 1]");
+  return hough.Check(why);
+}
+
+bool DropOffOptions::Check(std::string* why) const {
+  if (!(fuse_distance_m > 0 && fuse_angle_deg > 0)) return Fail(why, "drop_off fusion thresholds must be > 0");
+  if (min_sources_without_frontier < 1) return Fail(why, "drop_off.min_sources_without_frontier must be >= 1");
+  if (!(max_distance_m > 0)) return Fail(why, "drop_off.max_distance_m must be > 0");
+  return frontier_options.Check(why) && lines_options.Check(why) && mask_options.Check(why);
+}
+
+DropOffResult DetectDropOffs(const DropOffInput& input, const DropOffOptions& options) {
+  WS_CHECK(input.rays && input.floor, "drop-off input needs rays and the floor frame");
+  WS_CHECK(input.depth_m.type() == CV_32F && input.points_in_floor.type() == CV_32FC3, "drop-off input types");
+  WS_CHECK(input.points_in_floor.size() == input.depth_m.size(), "drop-off input sizes differ");
+  DropOffResult result;
+  const Frame f{input, input.depth_m.size(), input.floor->up_in_cam(), input.floor->camera_height_m()};
+  if (options.frontier) result.frontier = Frontier(f, options.frontier_options, &result.lip_pixels);
+  if (options.lines && !input.ground_mask.empty()) result.lines = SeedLines(f, options.lines_options);
+  if (options.mask) result.mask = SeedMask(f, options.mask_options);
+
+  // Fusion: greedy clusters seeded by the frontier candidates (best geometry) first.
+  struct Cluster {
+    DropOff rep;
+    bool frontier = false, lines = false, mask = false;
+    double score = 0;
+  };
+  std::vector<Cluster> clusters;
+  auto add = [&](const DropOff& d, int kind) {
+    for (Cluster& c : clusters) {
+      if (SegmentAngleDeg(c.rep.segment, d.segment) < options.fuse_angle_deg &&
+          (MidpointToSegment(d.segment, c.rep.segment) < options.fuse_distance_m ||
+           MidpointToSegment(c.rep.segment, d.segment) < options.fuse_distance_m)) {
+        (kind == 0 ? c.frontier : kind == 1 ? c.lines : c.mask) = true;
+        if (!c.rep.drop_height_m && d.drop_height_m) c.rep.drop_height_m = d.drop_height_m;
+        c.score += d.score;
+        return;
+      }
+    }
+    Cluster c;
+    c.rep = d;
+    (kind == 0 ? c.frontier : kind == 1 ? c.lines : c.mask) = true;
+    c.score = d.score;
+    clusters.push_back(c);
+  };
+  for (const DropOff& d : result.frontier) add(d, 0);
+  for (const DropOff& d : result.lines) add(d, 1);
+  for (const DropOff& d : result.mask) add(d, 2);
+  for (Cluster& c : clusters) {
+    const int sources = c.frontier + c.lines + c.mask;
+    if (!c.frontier && sources < options.min_sources_without_frontier) continue;
+    if (c.rep.distance_m > options.max_distance_m) continue;
+    c.rep.source = sources > 1 ? "fused" : c.rep.source;
+    c.rep.score = c.score;
+    result.drop_offs.push_back(c.rep);
+  }
+  return result;
+}
+
+}  // namespace wheelsight::detect

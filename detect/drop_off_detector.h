@@ -1,0 +1,153 @@
+// Drop-off detection: three detectors and their fusion.
+//  - "lines" (the seed's stereo variant, 4.2.7 and 5.4.6): nearly horizontal
+//    segments of the ridge line detector whose band above is much deeper
+//    than the band below, with enough ground below (the seed's FP fix).
+//  - "mask" (the seed's Kinect variant, 4.3.4): nearly horizontal Hough lines
+//    on the boundary of the morphologically cleaned ground mask and in the
+//    depth-discontinuity map, kept when the region below lies on the ground.
+//    We add one test the seed lacked: the region above must lie below the
+//    floor or return nothing (else every wall base would be a drop-off).
+//  - "frontier" (geometric, neither had it): per image column, the far end
+//    of a run of floor points where the next readings land below the floor
+//    plane, or nothing returns although the floor should be visible there
+//    (a negative obstacle). The lip points are fitted with lines in the
+//    floor frame (RANSAC, explicit seed); the drop height is the median
+//    depth of the floor points seen beyond.
+// Fusion clusters the candidates (midpoint within fuse_distance_m, directions
+// within fuse_angle_deg) and keeps a cluster with a frontier member or with
+// members from at least min_sources_without_frontier detectors; geometry comes
+// from the frontier when present.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "detect/depth_geometry.h"
+#include "detect/detections.h"
+#include "detect/floor_frame.h"
+#include "detect/hazard_geometry.h"
+#include "detect/line_detector.h"
+
+namespace wheelsight::detect {
+
+struct FrontierOptions {
+  // Scan every n-th image column.
+  int column_stride_px = 2;
+  // Floor points: |height| <= max(ground_tolerance_m, noise_sigmas * sigma_h)
+  // with sigma_h = depth_noise_per_m * z^2 * |up . ray| (the depth noise
+  // carried along the viewing ray into height).
+  double ground_tolerance_m = 0.03;
+  double noise_sigmas = 3.0;
+  // Beyond the lip: heights below -max(min_drop_m, noise_sigmas * sigma_h).
+  // 0.05 m keeps a 0.10 m curb well clear of the Kinect's height noise at 4 m.
+  double min_drop_m = 0.05;
+  // A lip needs this many floor pixels below it in its column (holes of up
+  // to max_hole_px inside the run are bridged).
+  int min_ground_run_px = 8;
+  int max_hole_px = 3;
+  // The decision beyond the lip uses the median height of the first
+  // beyond_samples readings within max_gap_px rows above it.
+  int beyond_samples = 3;
+  int max_gap_px = 60;
+  // No return: accept a lip with (almost) no reading beyond when the floor
+  // plane, had it continued, would be seen within floor_visible_max_depth_m
+  // over at least no_return_min_floor_m of floor.
+  bool no_return = true;
+  double floor_visible_max_depth_m = 4.0;
+  double no_return_min_floor_m = 0.5;
+  // A depth sensor that loses readings next to a depth edge (the Kinect's
+  // 9x9 correlation window: about half a window) ends the floor run early;
+  // when no reading follows the last floor pixel for this many rows, the lip
+  // is put that many rows on, where its ray meets the floor plane. 0 = off.
+  int lip_extension_px = 0;
+  // Lip points farther than this (horizontal) are ignored.
+  double max_distance_m = 6.0;
+  // Line fit of the lip points in the floor's (x, z): inlier band
+  // fit_inlier_m + fit_inlier_per_m * distance, support, length, count.
+  double fit_inlier_m = 0.03;
+  double fit_inlier_per_m = 0.01;
+  int min_support = 12;
+  // Inliers per scanned column over the line's column span: a real lip is
+  // found in most columns it crosses, a chance alignment of noise is not.
+  double min_column_density = 0.5;
+  double min_length_m = 0.25;
+  int max_lines = 3;
+  int ransac_iterations = 150;
+  uint64_t seed = 7;
+  bool Check(std::string* why) const;
+};
+
+struct SeedLineDropOptions {
+  // Nearly horizontal: within this angle of the image rows.
+  double max_slope_deg = 20.0;
+  // Bands above and below the line (rows) and their offset from it.
+  int band_px = 8;
+  int offset_px = 3;
+  // "Depth above much greater than below": above >= below * depth_ratio and
+  // above - below >= min_depth_jump_m (medians over the bands).
+  double depth_ratio = 1.08;
+  double min_depth_jump_m = 0.20;
+  // Share of the line's samples that must show the jump.
+  double min_jump_fraction = 0.6;
+  // The seed's FP fix: share of ground-mask pixels in the band below.
+  double min_ground_fraction = 0.6;
+  int sample_step_px = 4;
+  bool Check(std::string* why) const;
+};
+
+struct SeedMaskDropOptions {
+  double max_slope_deg = 20.0;
+  int band_px = 8;
+  int offset_px = 3;
+  // Mean height of the band below must be within this of the floor.
+  double max_below_height_m = 0.04;
+  // Our addition: the band above must lie below the floor by min_drop_m or
+  // return nothing, on at least this share of the samples.
+  bool require_drop_above = true;
+  double min_drop_m = 0.05;
+  double min_drop_fraction = 0.6;
+  int sample_step_px = 4;
+  // Canny + Hough on the ground mask's boundary (the seed's Fig. 5.26 c, d).
+  HoughOptions hough{1.0, 1.0, 25, 30.0, 6.0};
+  bool Check(std::string* why) const;
+};
+
+struct DropOffOptions {
+  bool frontier = true;
+  bool lines = true;   // needs ridge lines in the input
+  bool mask = true;
+  FrontierOptions frontier_options;
+  SeedLineDropOptions lines_options;
+  SeedMaskDropOptions mask_options;
+  // Fusion (see the file comment).
+  double fuse_distance_m = 0.35;
+  double fuse_angle_deg = 20.0;
+  int min_sources_without_frontier = 2;
+  // Reported drop-offs only this close (horizontal, m): far lips carry the
+  // sensor's large depth error (stereo at 7 m) and the scoring stops at 4 m.
+  double max_distance_m = 4.5;
+  bool Check(std::string* why) const;
+};
+
+struct DropOffInput {
+  cv::Mat depth_m;                 // CV_32F on the depth grid, 0 = none
+  cv::Mat points_in_floor;         // CV_32FC3, NaN = none
+  cv::Mat ground_mask;             // CV_8U, 255 = ground
+  const RayTable* rays = nullptr;
+  const FloorFrame* floor = nullptr;
+  // Depth noise sigma_z = depth_noise_per_m * z^2 (Kinect 1.425e-3; stereo sigma_d / (f B)).
+  double depth_noise_per_m = 1.425e-3;
+  std::vector<LineSegment2> ridge_lines;          // for "lines" (may be empty)
+  std::vector<LineSegment2> discontinuity_lines;  // for "mask" (may be empty)
+};
+
+struct DropOffResult {
+  std::vector<DropOff> drop_offs;               // fused
+  std::vector<DropOff> frontier, lines, mask;   // each detector's candidates
+  std::vector<cv::Point> lip_pixels;            // frontier lip pixels (diagnostics, overlays)
+};
+
+DropOffResult DetectDropOffs(const DropOffInput& input, const DropOffOptions& options);
+
+}  // namespace wheelsight::detect

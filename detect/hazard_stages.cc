@@ -1,0 +1,105 @@
+#include "detect/hazard_stages.h"
+
+#include <chrono>
+
+#include "core/check.h"
+#include "detect/pipeline.h"
+
+namespace wheelsight::detect {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+}  // namespace
+
+bool HazardOptions::Check(std::string* why) const {
+  return lines.Check(why) && depth_discontinuity.Check(why) && drop_off.Check(why) && stairs_up.Check(why) &&
+         door.Check(why);
+}
+
+HazardOptions HazardOptions::ForSensor(const std::string& sensor) {
+  HazardOptions options;
+  if (sensor == "kinect_v1" || sensor == "tum" || sensor.rfind("live:kinect", 0) == 0 ||
+      sensor.rfind("live:openni", 0) == 0) {
+    options.drop_off.lines = false;
+    options.drop_off.frontier_options.floor_visible_max_depth_m = 3.3;
+    options.drop_off.frontier_options.lip_extension_px = 4;
+  }
+  return options;
+}
+
+void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, Detections* detections,
+                     HazardIntermediates* last) {
+  WS_CHECK(in.frame && in.rays && in.floor && detections && last, "hazard stages need frame, rays, floor, outputs");
+  const bool need_ridge = (options.drop_offs && options.drop_off.lines) ||
+                          (options.stairs && options.stairs_up.method != StairsMethod::kGeometric);
+  const bool need_discontinuity = options.doors || (options.drop_offs && options.drop_off.mask);
+
+  // --- lines --------------------------------------------------------------------
+  auto t = Clock::now();
+  if (need_ridge) {
+    cv::Mat colour = in.color_on_depth;
+    cv::Mat valid;
+    const bool on_grid = !in.frame->left.empty() && in.frame->left.size() == in.depth_m.size();
+    if (colour.empty()) colour = ColorOnDepthGrid(*in.frame, in.depth_m, *in.rays);
+    // Resampled colour exists only where there is depth.
+    if (!on_grid) valid = in.depth_m > 0.0f;
+    if (!colour.empty()) last->ridge = DetectRidgeLines(colour, options.lines, valid);
+  }
+  if (need_discontinuity) {
+    last->discontinuity = DepthDiscontinuityMap(in.depth_m, options.depth_discontinuity);
+    last->discontinuity_lines = HoughSegments(last->discontinuity, options.depth_discontinuity.hough);
+  }
+  detections->timing_ms["lines"] = MsSince(t);
+
+  // --- drop-offs ------------------------------------------------------------------
+  if (options.drop_offs) {
+    t = Clock::now();
+    DropOffInput input;
+    input.depth_m = in.depth_m;
+    input.points_in_floor = in.points_in_floor;
+    input.ground_mask = in.ground_mask;
+    input.rays = in.rays;
+    input.floor = in.floor;
+    input.depth_noise_per_m = in.depth_noise_per_m;
+    input.ridge_lines = last->ridge.segments;
+    input.discontinuity_lines = last->discontinuity_lines;
+    last->drop_off = DetectDropOffs(input, options.drop_off);
+    detections->drop_offs = last->drop_off.drop_offs;
+    detections->timing_ms["drop_off"] = MsSince(t);
+  }
+
+  // --- stairs up ----------------------------------------------------------------
+  if (options.stairs) {
+    t = Clock::now();
+    StairsInput input;
+    input.depth_m = in.depth_m;
+    input.points_in_floor = in.points_in_floor;
+    input.ground_mask = in.ground_mask;
+    input.floor = in.floor;
+    input.ridge_lines = last->ridge.segments;
+    last->stairs = DetectStairsUp(input, options.stairs_up);
+    detections->stairs_up = last->stairs.stairs;
+    detections->timing_ms["stairs_up"] = MsSince(t);
+  }
+
+  // --- doors --------------------------------------------------------------------
+  if (options.doors) {
+    t = Clock::now();
+    DoorInput input;
+    input.depth_m = in.depth_m;
+    input.points_in_floor = in.points_in_floor;
+    input.rays = in.rays;
+    input.floor = in.floor;
+    input.discontinuity_lines = last->discontinuity_lines;
+    last->doors = DetectDoors(input, options.door);
+    detections->doors = last->doors.doors;
+    detections->timing_ms["doors"] = MsSince(t);
+  }
+}
+
+}  // namespace wheelsight::detect

@@ -1,0 +1,351 @@
+#include "detect/stairs_detector.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/check.h"
+
+namespace wheelsight::detect {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+bool Fail(std::string* why, const std::string& what) {
+  if (why) *why = what;
+  return false;
+}
+
+struct Sample {
+  double x, z, h;
+};
+
+bool PointAt(const cv::Mat& pts, int v, int u, Eigen::Vector3d* p) {
+  const cv::Vec3f& q = pts.at<cv::Vec3f>(v, u);
+  if (std::isnan(q[1])) return false;
+  *p = Eigen::Vector3d(q[0], q[1], q[2]);
+  return true;
+}
+
+// Least squares rise through the origin: levels L_k ~ k * rise.
+double FitRise(const std::vector<double>& levels) {
+  double num = 0, den = 0;
+  for (size_t k = 0; k < levels.size(); ++k) num += (k + 1) * levels[k], den += (k + 1) * (k + 1);
+  return num / den;
+}
+
+std::vector<StairsUp> Geometric(const StairsInput& in, const GeometricStairsOptions& o, std::vector<double>* levels_out) {
+  const cv::Mat& pts = in.points_in_floor;
+  const int rows = pts.rows, cols = pts.cols, p = o.probe_px;
+  const double cos_h = std::cos(o.horizontal_max_tilt_deg * M_PI / 180.0);
+  const double sin_v = std::sin(o.vertical_max_tilt_deg * M_PI / 180.0);
+  std::vector<Sample> horizontal, vertical;
+  for (int v = p; v < rows - p; v += o.stride_px) {
+    for (int u = p; u < cols - p; u += o.stride_px) {
+      Eigen::Vector3d c, l, r, t, b;
+      if (!PointAt(pts, v, u, &c)) continue;
+      if (c.y() < 0.02 || c.y() > o.max_height_m || std::hypot(c.x(), c.z()) > o.max_distance_m) continue;
+      if (!PointAt(pts, v, u - p, &l) || !PointAt(pts, v, u + p, &r) || !PointAt(pts, v - p, u, &t) ||
+          !PointAt(pts, v + p, u, &b))
+        continue;
+      const double gap = o.max_neighbour_gap_m;
+      if ((l - c).norm() > gap || (r - c).norm() > gap || (t - c).norm() > gap || (b - c).norm() > gap) continue;
+      const Eigen::Vector3d n = (r - l).cross(b - t);
+      const double len = n.norm();
+      if (len < 1e-12) continue;
+      const double ny = std::abs(n.y()) / len;
+      if (ny >= cos_h) horizontal.push_back({c.x(), c.z(), c.y()});
+      else if (ny <= sin_v) vertical.push_back({c.x(), c.z(), c.y()});
+    }
+  }
+  // Height levels of the horizontal samples.
+  const int bins = static_cast<int>(std::ceil(o.max_height_m / o.level_bin_m)) + 1;
+  std::vector<double> hist(bins, 0.0), smooth(bins, 0.0);
+  for (const Sample& s : horizontal) hist[std::min(bins - 1, static_cast<int>(s.h / o.level_bin_m))] += 1.0;
+  for (int i = 0; i < bins; ++i) {
+    smooth[i] = 2 * hist[i] + (i > 0 ? hist[i - 1] : 0) + (i + 1 < bins ? hist[i + 1] : 0);
+  }
+  std::vector<double> levels;
+  for (int i = 0; i < bins; ++i) {
+    if (smooth[i] < o.min_level_samples) continue;
+    if ((i > 0 && smooth[i - 1] > smooth[i]) || (i + 1 < bins && smooth[i + 1] >= smooth[i])) continue;
+    double sum = 0, n = 0;
+    for (const Sample& s : horizontal) {
+      if (std::abs(s.h - (i + 0.5) * o.level_bin_m) <= o.level_tolerance_m) sum += s.h, n += 1;
+    }
+    if (n >= o.min_level_samples) levels.push_back(sum / n);
+  }
+  if (levels_out) *levels_out = levels;
+  // The longest chain k * rise.
+  std::vector<double> best;
+  for (double first : levels) {
+    if (first < o.min_rise_m || first > o.max_rise_m) continue;
+    std::vector<double> chain{first};
+    for (int k = 2;; ++k) {
+      const double rise = FitRise(chain);
+      double found = kNaN;
+      for (double l : levels) {
+        if (std::abs(l - k * rise) <= o.level_tolerance_m) found = l;
+      }
+      if (std::isnan(found)) break;
+      chain.push_back(found);
+    }
+    if (chain.size() > best.size()) best = chain;
+  }
+  if (best.empty()) return {};
+  // The first riser: vertical samples between the floor and the first tread.
+  std::vector<FloorPoint2> riser;
+  for (const Sample& s : vertical) {
+    if (s.h > 0.02 && s.h < best[0] - 0.02) riser.push_back({s.x, s.z, 0});
+  }
+  const std::vector<FloorLineFit> fits = FitFloorLines(riser, o.riser_inlier_m, 0.005, o.min_riser_support,
+                                                       o.min_riser_length_m, 1, o.ransac_iterations, o.seed);
+  if (fits.empty()) return {};
+  const FloorLineFit& fit = fits[0];
+  const Eigen::Vector2d dir = (fit.b - fit.a).normalized();
+  Eigen::Vector2d nrm(-dir.y(), dir.x());
+  if (nrm.dot(0.5 * (fit.a + fit.b)) < 0) nrm = -nrm;  // pointing away from the camera
+  const double lo = -0.2, hi = (fit.b - fit.a).norm() + 0.2;
+  auto offset = [&](const Sample& s, double* along) {
+    const Eigen::Vector2d r = Eigen::Vector2d(s.x, s.z) - fit.a;
+    *along = dir.dot(r);
+    return nrm.dot(r);
+  };
+  // Treads beyond the riser, each farther than the last.
+  std::vector<double> tread_offsets;
+  for (size_t k = 0; k < best.size(); ++k) {
+    std::vector<double> offs;
+    for (const Sample& s : horizontal) {
+      double along = 0;
+      const double off = offset(s, &along);
+      if (std::abs(s.h - best[k]) <= o.level_tolerance_m && along >= lo && along <= hi) offs.push_back(off);
+    }
+    if (static_cast<int>(offs.size()) < o.min_level_samples / 2) break;
+    const double m = Median(&offs);
+    const double prev = tread_offsets.empty() ? 0.0 : tread_offsets.back();
+    const double step = m - prev;
+    if (step < (tread_offsets.empty() ? 0.0 : o.min_run_m) || step > o.max_run_m) break;
+    tread_offsets.push_back(m);
+  }
+  if (tread_offsets.empty()) return {};
+  best.resize(tread_offsets.size());
+  // Risers k >= 2 for the run.
+  std::vector<double> riser_offsets{0.0};
+  // Risers above the treads found (the next riser rises from the last tread
+  // found, whose own tread may be out of the sensor's reach: the Kinect loses
+  // distant treads at grazing incidence long before the risers facing it).
+  const double rise_estimate = FitRise(best);
+  for (size_t k = 1; k <= best.size(); ++k) {
+    const double bottom = best[k - 1], top = k < best.size() ? best[k] : best[k - 1] + rise_estimate;
+    const double min_off = riser_offsets.back() + o.min_run_m, max_off = riser_offsets.back() + o.max_run_m;
+    std::vector<double> offs;
+    for (const Sample& s : vertical) {
+      double along = 0;
+      const double off = offset(s, &along);
+      if (s.h > bottom + 0.02 && s.h < top - 0.02 && along >= lo && along <= hi && off > min_off && off < max_off)
+        offs.push_back(off);
+    }
+    if (static_cast<int>(offs.size()) < o.min_riser_support / 2) break;
+    riser_offsets.push_back(Median(&offs));
+  }
+  // Two treads, or one tread with the riser above it: at least two steps seen.
+  const int seen_steps = std::max(static_cast<int>(best.size()), static_cast<int>(riser_offsets.size()));
+  if (seen_steps < o.min_levels) return {};
+  StairsUp stairs;
+  stairs.segment.a_in_floor = Eigen::Vector3d(fit.a.x(), 0.0, fit.a.y());
+  stairs.segment.b_in_floor = Eigen::Vector3d(fit.b.x(), 0.0, fit.b.y());
+  stairs.distance_m = HorizontalDistanceToSegment(stairs.segment);
+  stairs.steps = seen_steps;
+  stairs.rise_m = FitRise(best);
+  const std::vector<double>& offs = riser_offsets.size() >= 2 ? riser_offsets : tread_offsets;
+  double num = 0, den = 0;
+  for (size_t k = 0; k < offs.size(); ++k) num += k * (offs[k] - offs[0]), den += k * k;
+  if (den > 0) stairs.run_m = num / den;
+  return {stairs};
+}
+
+// ---- the seed's parallel-line algorithm ------------------------------------------
+
+struct LineInfo {
+  LineSegment2 s;        // a = left end
+  double mid_y = 0, depth = 0;
+  bool start = false;
+};
+
+double BandStat(const cv::Mat& img, int u, int v0, int v1, bool mean_of_mask, int* n_out) {
+  std::vector<double> vals;
+  v0 = std::max(0, v0), v1 = std::min(img.rows - 1, v1);
+  double sum = 0;
+  int n = 0;
+  for (int v = v0; v <= v1; ++v) {
+    if (mean_of_mask) {
+      sum += img.at<uint8_t>(v, u) ? 1.0 : 0.0, ++n;
+    } else {
+      const float z = img.at<float>(v, u);
+      if (z > 0) vals.push_back(z);
+    }
+  }
+  if (mean_of_mask) {
+    if (n_out) *n_out = n;
+    return n ? sum / n : kNaN;
+  }
+  if (n_out) *n_out = static_cast<int>(vals.size());
+  return Median(&vals);
+}
+
+std::vector<StairsUp> Lines(const StairsInput& in, const LineStairsOptions& o,
+                            std::vector<std::vector<LineSegment2>>* groups) {
+  std::vector<LineInfo> infos;
+  const cv::Size size = in.depth_m.size();
+  for (LineSegment2 s : in.ridge_lines) {
+    if (s.AngleToHorizontalDeg() > o.max_slope_deg) continue;
+    if (s.a.x > s.b.x) std::swap(s.a, s.b);
+    const std::vector<cv::Point> samples = SamplePixels(s, 4.0, size);
+    if (samples.size() < 3) continue;
+    std::vector<double> above, below, depth;
+    double ga = 0, gb = 0;
+    for (const cv::Point& p : samples) {
+      int na = 0, nb = 0;
+      const double za = BandStat(in.depth_m, p.x, p.y - o.offset_px - o.band_px, p.y - o.offset_px, false, &na);
+      const double zb = BandStat(in.depth_m, p.x, p.y + o.offset_px, p.y + o.offset_px + o.band_px, false, &nb);
+      if (na) above.push_back(za);
+      if (nb) below.push_back(zb);
+      if (na && nb) depth.push_back(0.5 * (za + zb));
+      ga += BandStat(in.ground_mask, p.x, p.y - o.offset_px - o.band_px, p.y - o.offset_px, true, nullptr);
+      gb += BandStat(in.ground_mask, p.x, p.y + o.offset_px, p.y + o.offset_px + o.band_px, true, nullptr);
+    }
+    ga /= samples.size(), gb /= samples.size();
+    if (above.empty() || below.empty() || depth.empty()) continue;
+    const double za = Median(&above), zb = Median(&below);
+    if (std::abs(za - zb) > o.max_depth_jump_m) continue;          // a large depth change: not a stair edge
+    if (ga >= o.ground_fraction && gb >= o.ground_fraction) continue;  // floor texture
+    LineInfo info;
+    info.s = s;
+    info.mid_y = 0.5 * (s.a.y + s.b.y);
+    info.depth = Median(&depth);
+    info.start = gb >= o.ground_fraction && ga < 1.0 - o.ground_fraction;
+    infos.push_back(info);
+  }
+  std::sort(infos.begin(), infos.end(), [](const LineInfo& a, const LineInfo& b) { return a.mid_y > b.mid_y; });
+  std::vector<StairsUp> out;
+  std::vector<char> used(infos.size(), 0);
+  for (size_t i = 0; i < infos.size(); ++i) {
+    if (!infos[i].start || used[i]) continue;
+    std::vector<size_t> chain{i};
+    for (size_t j = i + 1; j < infos.size(); ++j) {
+      const LineInfo& prev = infos[chain.back()];
+      const LineInfo& l = infos[j];
+      if (l.mid_y >= prev.mid_y) continue;
+      if (prev.mid_y - l.mid_y > o.max_vertical_gap_px) break;
+      const double tol = std::max(o.endpoint_tolerance_px, o.endpoint_tolerance_fraction * prev.s.LengthPx());
+      // The seed's fix: compare with the adjacent (previous accepted) segment.
+      if (std::abs(l.s.a.x - prev.s.a.x) > tol || std::abs(l.s.b.x - prev.s.b.x) > tol) continue;
+      if (l.depth < prev.depth + o.min_depth_step_m) continue;
+      chain.push_back(j);
+    }
+    if (static_cast<int>(chain.size()) < o.min_lines) continue;
+    // The starting line's floor points (just below it) give the segment.
+    const LineSegment2& s = infos[i].s;
+    std::vector<Eigen::Vector2d> ends;
+    for (const cv::Point2f& e : {s.a, s.b}) {
+      const int u = std::clamp(static_cast<int>(std::lround(e.x)), 0, size.width - 1);
+      for (int v = static_cast<int>(std::lround(e.y)) + 1; v < std::min(size.height, static_cast<int>(e.y) + 10); ++v) {
+        const cv::Vec3f& q = in.points_in_floor.at<cv::Vec3f>(v, u);
+        if (!std::isnan(q[1])) {
+          ends.emplace_back(q[0], q[2]);
+          break;
+        }
+      }
+    }
+    if (ends.size() != 2) continue;
+    StairsUp st;
+    st.segment.a_in_floor = Eigen::Vector3d(ends[0].x(), 0, ends[0].y());
+    st.segment.b_in_floor = Eigen::Vector3d(ends[1].x(), 0, ends[1].y());
+    st.distance_m = HorizontalDistanceToSegment(st.segment);
+    st.steps = static_cast<int>(chain.size()) - 1;
+    out.push_back(st);
+    std::vector<LineSegment2> g;
+    for (size_t k : chain) used[k] = 1, g.push_back(infos[k].s);
+    if (groups) groups->push_back(g);
+  }
+  return out;
+}
+
+bool Close(const Segment3& a, const Segment3& b, double distance_m) {
+  const Eigen::Vector3d ma = 0.5 * (a.a_in_floor + a.b_in_floor), mb = 0.5 * (b.a_in_floor + b.b_in_floor);
+  return std::hypot(ma.x() - mb.x(), ma.z() - mb.z()) < distance_m;
+}
+
+}  // namespace
+
+const char* ToString(StairsMethod method) {
+  switch (method) {
+    case StairsMethod::kGeometric: return "geometric";
+    case StairsMethod::kLines: return "lines";
+    case StairsMethod::kBoth: return "both";
+  }
+  return "?";
+}
+
+StairsMethod StairsMethodFromString(const std::string& name, const std::string& where) {
+  if (name == "geometric") return StairsMethod::kGeometric;
+  if (name == "lines") return StairsMethod::kLines;
+  if (name == "both") return StairsMethod::kBoth;
+  core::ThrowInputError(where, "unknown stairs method '" + name + "' (geometric, lines, both)");
+}
+
+bool GeometricStairsOptions::Check(std::string* why) const {
+  if (stride_px < 1 || probe_px < 1) return Fail(why, "stairs_up.geometric stride_px and probe_px must be >= 1");
+  if (!(max_neighbour_gap_m > 0 && horizontal_max_tilt_deg > 0 && vertical_max_tilt_deg > 0))
+    return Fail(why, "stairs_up.geometric gap and tilts must be > 0");
+  if (!(min_rise_m > 0 && max_rise_m > min_rise_m)) return Fail(why, "stairs_up.geometric needs 0 < min_rise_m < max_rise_m");
+  if (!(level_tolerance_m > 0 && level_bin_m > 0 && min_level_samples >= 1 && min_levels >= 1))
+    return Fail(why, "stairs_up.geometric level options out of range");
+  if (!(min_run_m >= 0 && max_run_m > min_run_m)) return Fail(why, "stairs_up.geometric needs 0 <= min_run_m < max_run_m");
+  if (!(riser_inlier_m > 0 && min_riser_support >= 2 && min_riser_length_m >= 0 && ransac_iterations >= 1))
+    return Fail(why, "stairs_up.geometric riser fit options out of range");
+  if (!(max_distance_m > 0 && max_height_m > max_rise_m)) return Fail(why, "stairs_up.geometric extent out of range");
+  return true;
+}
+
+bool LineStairsOptions::Check(std::string* why) const {
+  if (!(max_slope_deg >= 0 && max_slope_deg <= 90)) return Fail(why, "stairs_up.lines.max_slope_deg in [0, 90]");
+  if (band_px < 1 || offset_px < 0) return Fail(why, "stairs_up.lines band/offset out of range");
+  if (!(max_depth_jump_m > 0 && ground_fraction > 0 && ground_fraction <= 1))
+    return Fail(why, "stairs_up.lines depth jump > 0, ground fraction in (0, 1]");
+  if (!(endpoint_tolerance_px >= 0 && endpoint_tolerance_fraction >= 0 && max_vertical_gap_px > 0 &&
+        min_depth_step_m >= 0 && min_lines >= 2))
+    return Fail(why, "stairs_up.lines chain options out of range");
+  return true;
+}
+
+bool StairsOptions::Check(std::string* why) const { return geometric.Check(why) && lines.Check(why); }
+
+StairsResult DetectStairsUp(const StairsInput& input, const StairsOptions& options) {
+  WS_CHECK(input.points_in_floor.type() == CV_32FC3 && input.depth_m.type() == CV_32F, "stairs input types");
+  StairsResult result;
+  if (options.method != StairsMethod::kLines) {
+    result.geometric = Geometric(input, options.geometric, &result.levels_m);
+  }
+  if (options.method != StairsMethod::kGeometric && !input.ground_mask.empty()) {
+    result.lines = Lines(input, options.lines, &result.line_groups);
+  }
+  switch (options.method) {
+    case StairsMethod::kGeometric: result.stairs = result.geometric; break;
+    case StairsMethod::kLines: result.stairs = result.lines; break;
+    case StairsMethod::kBoth:
+      for (const StairsUp& g : result.geometric) {
+        for (const StairsUp& l : result.lines) {
+          if (Close(g.segment, l.segment, 0.35)) {
+            result.stairs.push_back(g);
+            break;
+          }
+        }
+      }
+      break;
+  }
+  return result;
+}
+
+}  // namespace wheelsight::detect
