@@ -7,5 +7,5 @@ else()  # a module whose sources have not landed yet
   set(WS_DETECT_SCOPE INTERFACE)
 endif()
 target_include_directories(wheelsight_detect ${WS_DETECT_SCOPE} ${PROJECT_SOURCE_DIR})
-target_link_libraries(wheelsight_detect ${WS_DETECT_SCOPE} wheelsight_core opencv_calib3d opencv_video opencv_features2d)
+target_link_libraries(wheelsight_detect ${WS_DETECT_SCOPE} wheelsight_core opencv_calib3d opencv_video opencv_features2d opencv_ximgproc)
 # detect must never see ground truth: it links only core (frames), never sim or scenes.
