@@ -27,7 +27,8 @@ bool PipelineOptions::Check(std::string* why) const {
     return false;
   }
   return disparity_cleanup.Check(why) && ground_plane.Check(why) && floor_points.Check(why) &&
-         ground_classifier.Check(why) && obstacles.Check(why) && top_down_map.Check(why);
+         ground_classifier.Check(why) && obstacles.Check(why) && top_down_map.Check(why) && ego_motion.Check(why) &&
+         time_to_contact.Check(why);
 }
 
 PipelineOptions PipelineOptions::ForSensor(const std::string& sensor) {
@@ -50,9 +51,58 @@ PipelineOptions PipelineOptions::ForSensor(const std::string& sensor) {
 Pipeline::Pipeline(PipelineOptions options) : options_(std::move(options)) {
   std::string why;
   if (!options_.Check(&why)) core::ThrowInputError("pipeline options", why);
+  ego_motion_.emplace(options_.ego_motion);
+  time_to_contact_.emplace(options_.time_to_contact);
 }
 
-void Pipeline::Reset() { previous_plane_.reset(); }
+void Pipeline::Reset() {
+  previous_plane_.reset();
+  reference_height_m_.reset();
+  ego_motion_->Reset();
+  time_to_contact_->Reset();
+}
+
+void Pipeline::RunEgoMotion(const core::Frame& frame, Detections* detections) {
+  if (!options_.ego_motion.enabled) return;
+  const auto t = Clock::now();
+  const bool stereo = !frame.disparity_px.empty() && frame.baseline_m > 0.0;
+  const cv::Mat depth_override = stereo && !options_.ego_motion.stereo_raw_disparity ? last_.depth_m : cv::Mat();
+  const std::optional<EgoMotionInput> input =
+      TryMakeEgoMotionInput(frame, detections->ground_plane, options_.ego_motion, depth_override, nullptr);
+  if (!input) {
+    // Nothing to track on (e.g. depth only): no motion, tracking restarts.
+    ego_motion_->Reset();
+    time_to_contact_->Reset();
+    detections->timing_ms["ego_motion"] = MsSince(t);
+    return;
+  }
+  last_.ego_motion = ego_motion_->Process(*input);
+  const int primary = static_cast<int>(options_.ego_motion.primary);
+  const int rigid = static_cast<int>(EgoMotionMethod::kRigid);
+  int chosen = primary;
+  if (!last_.ego_motion.by_method[primary] && options_.ego_motion.primary == EgoMotionMethod::kPlanar) chosen = rigid;
+  detections->ego_motion = last_.ego_motion.by_method[chosen];
+  for (int m = 0; m < 3; ++m) {
+    if (m != chosen && options_.ego_motion.alternatives && last_.ego_motion.by_method[m]) {
+      detections->ego_motion_alternatives.push_back(*last_.ego_motion.by_method[m]);
+    }
+  }
+  // Time to contact (eq. 3.1) with the nearest corridor obstacle.
+  if (last_.floor) {
+    std::optional<Eigen::Vector3d> nearest_point;
+    for (const Obstacle& o : detections->obstacles) {
+      if (o.in_corridor && detections->nearest_obstacle_m && o.distance_m == *detections->nearest_obstacle_m) {
+        nearest_point = o.nearest_in_floor;
+      }
+    }
+    const std::optional<double> ttc = time_to_contact_->Update(
+        detections->ego_motion, last_.floor->floor_from_cam_linear(), detections->nearest_obstacle_m, nearest_point);
+    if (detections->ego_motion) detections->ego_motion->time_to_contact_s = ttc;
+  } else {
+    time_to_contact_->Reset();
+  }
+  detections->timing_ms["ego_motion"] = MsSince(t);
+}
 
 const RayTable& Pipeline::Rays(const core::PinholeCamera& camera) {
   if (!rays_.Matches(camera)) rays_ = RayTable(camera);
@@ -139,6 +189,10 @@ Detections Pipeline::Process(const core::Frame& frame) {
       frame.index - previous_index_ <= options_.ground_plane.max_prior_age_frames) {
     prior.previous = previous_plane_;
   }
+  if (reference_height_m_ && frame.index > reference_index_ &&
+      frame.index - reference_index_ <= options_.ground_plane.max_reference_age_frames) {
+    prior.reference_height_m = reference_height_m_;
+  }
   if (stereo && options_.ground_plane.method == GroundPlaneMethod::kVDisparity) {
     last_.ground_plane = EstimateGroundPlaneVDisparity(last_.disparity_px, depth, rays, prior, options_.ground_plane);
   } else {
@@ -149,11 +203,17 @@ Detections Pipeline::Process(const core::Frame& frame) {
   if (detections.ground_plane) {
     previous_plane_ = detections.ground_plane;
     previous_index_ = frame.index;
+    // The reference height follows well-supported planes only; any plane keeps it alive.
+    if (!last_.ground_plane.normal_from_prior || !reference_height_m_) {
+      reference_height_m_ = detections.ground_plane->camera_height_m;
+    }
+    reference_index_ = frame.index;
   }
 
   if (!detections.ground_plane) {
     // No floor in view: no ground, no floor frame, no obstacles in it.
     detections.ground_mask = cv::Mat::zeros(depth.size(), CV_8U);
+    RunEgoMotion(frame, &detections);
     detections.timing_ms["total"] = MsSince(start);
     return detections;
   }
@@ -200,6 +260,7 @@ Detections Pipeline::Process(const core::Frame& frame) {
     }
     detections.timing_ms["top_down"] = MsSince(t);
   }
+  RunEgoMotion(frame, &detections);
   detections.timing_ms["total"] = MsSince(start);
   return detections;
 }

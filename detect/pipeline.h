@@ -11,6 +11,9 @@
 //   ground classification                                   [ground_classification]
 //   obstacles, occupancy grid, nearest in the corridor      [obstacles]
 //   inverse-perspective top-down map                        [top_down]
+//   ego-motion (LK tracks, seed / rigid / planar estimators)
+//   and time to contact (detect/ego_motion.h,
+//   detect/time_to_contact.h); runs without a floor too     [ego_motion]
 //   and [total] for the whole frame.
 #pragma once
 
@@ -21,10 +24,12 @@
 #include "detect/depth_geometry.h"
 #include "detect/detections.h"
 #include "detect/disparity_cleanup.h"
+#include "detect/ego_motion.h"
 #include "detect/floor_frame.h"
 #include "detect/ground_classifier.h"
 #include "detect/ground_plane.h"
 #include "detect/obstacles.h"
+#include "detect/time_to_contact.h"
 
 namespace wheelsight::detect {
 
@@ -41,6 +46,12 @@ struct PipelineOptions {
   ObstacleOptions obstacles;
   bool top_down = true;
   TopDownOptions top_down_map;
+  // Ego-motion: the primary estimator goes to Detections::ego_motion (the
+  // rigid one stands in, named as such, where the planar one has no floor),
+  // the others to Detections::ego_motion_alternatives; time to contact with
+  // the nearest corridor obstacle in ego_motion.time_to_contact_s.
+  EgoMotionOptions ego_motion;
+  TimeToContactOptions time_to_contact;
   bool Check(std::string* why) const;
 
   // Defaults per sensor name ("kinect_v1", "bumblebee2", "ideal", "tum", ...):
@@ -59,6 +70,7 @@ struct PipelineIntermediates {
   cv::Mat points_in_floor;       // CV_32FC3, NaN = none
   GroundClassifierResult ground;
   ObstacleResult obstacles;
+  EgoMotionResult ego_motion;
 };
 
 class Pipeline {
@@ -76,12 +88,19 @@ class Pipeline {
 
  private:
   const RayTable& Rays(const core::PinholeCamera& camera);
+  // The ego-motion stage (also on frames without a floor).
+  void RunEgoMotion(const core::Frame& frame, Detections* detections);
 
   PipelineOptions options_;
   RayTable rays_;
   std::optional<GroundPlane> previous_plane_;
   int64_t previous_index_ = 0;
+  // Camera height of the last well-supported floor (PlanePrior::reference_height_m).
+  std::optional<double> reference_height_m_;
+  int64_t reference_index_ = 0;
   PipelineIntermediates last_;
+  std::optional<EgoMotionEstimator> ego_motion_;
+  std::optional<TimeToContactEstimator> time_to_contact_;
 };
 
 // The colour image resampled onto the depth grid (nearest neighbour through
