@@ -1,0 +1,86 @@
+// Where does the ego-motion error come from? (issue 8; the seed's open
+// question in 5.4.8/5.6: its stereo motion was "unreliable because of the
+// incorrectly interpolated disparity values".)
+//
+// Re-runs detect::EgoMotionEstimator over a simulated sequence several times
+// on the same images and tracks, changing only the depth the tracked points
+// read:
+//   "sensor"   the sensor's own depth (stereo: the raw disparity, what the
+//              pipeline's ego-motion uses by default);
+//   "cleaned"  stereo only: the pipeline's hole-filled disparity (the
+//              seed's setup);
+//   "truth"    the exact depth gt/<ts>/depth.pfm on the depth camera's grid.
+// Each variant is scored with the scorer's RPE (1 s windows) for each of the
+// three estimators. The RPE left with exact depth is the tracking and
+// estimator error; the difference is what wrong depth costs. It also
+// measures the depth error at the tracked points (sensor vs truth) and, from
+// a detections folder, the time-to-contact error against the truth.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "detect/ego_motion.h"
+
+namespace wheelsight::eval {
+
+struct EgoMotionDiagnosisOptions {
+  // Unset = detect::PipelineOptions::ForSensor(sensor).ego_motion.
+  std::optional<detect::EgoMotionOptions> ego_motion;
+  double rpe_delta_s = 1.0;           // the contract's RPE window
+  int max_frames = -1;                // -1 = all
+  bool truth_depth = true;            // run the "truth" variant
+  bool cleaned_depth = true;          // stereo: run the "cleaned" variant
+  // Ground planes: from the detections folder when given, else the truth's
+  // floor plane (gt.json); recorded in EgoMotionDiagnosis::plane_source.
+  // Time to contact is scored over frames where the truth's nearest corridor
+  // obstacle is within this distance and the true closing speed above the minimum.
+  double ttc_max_distance_m = 3.0;
+  double ttc_min_speed_mps = 0.2;
+  bool Check(std::string* why) const;
+};
+
+struct EgoMotionRpeRow {
+  std::string method;                 // "seed_flow", "rigid_ransac", "planar_ransac"
+  std::string depth;                  // "sensor", "cleaned", "truth"
+  std::optional<double> rpe_trans_m, rpe_rot_deg;
+  int pairs = 0;
+  int frames_with_motion = 0;         // frames where the method produced a motion
+};
+
+struct DepthErrorStats {
+  std::string depth;                  // "sensor" or "cleaned"
+  int points = 0;                     // tracked points with both depths
+  double median_abs_m = 0.0, p90_abs_m = 0.0;
+  double mean_signed_m = 0.0;         // sensor - truth
+  double fraction_over_5cm = 0.0;
+  double median_relative = 0.0;       // |error| / true depth
+};
+
+struct TtcStats {
+  int frames = 0;                     // frames scored (truth within range, closing)
+  int reported = 0;                   // of them, with a time to contact reported
+  std::optional<double> median_relative_error, p90_relative_error, max_relative_error;
+};
+
+struct EgoMotionDiagnosis {
+  std::string sensor;
+  int frames = 0;
+  std::string plane_source;           // "detections" or "truth"
+  std::vector<EgoMotionRpeRow> rows;
+  std::vector<DepthErrorStats> depth_errors;
+  std::optional<TtcStats> ttc;        // when a detections folder was given
+  double median_tracks = 0.0, median_points_with_depth = 0.0;
+};
+
+// Throws core::InputError naming the folder/file when the sequence has no
+// ground truth or cannot be read.
+EgoMotionDiagnosis DiagnoseEgoMotion(const std::string& sequence_dir, const std::string& detections_dir,
+                                     const EgoMotionDiagnosisOptions& options);
+
+// Markdown: the RPE table (methods x depth sources), the depth error at the
+// tracked points and the time-to-contact figures.
+std::string EgoMotionDiagnosisMarkdown(const EgoMotionDiagnosis& diagnosis);
+
+}  // namespace wheelsight::eval
