@@ -44,6 +44,10 @@ const char* PriorName(PriorKind kind) {
 bool Admissible(const Plane3& plane, PriorKind kind, const PlanePrior& prior,
                 const GroundPlaneOptions& options) {
   if (plane.offset < options.min_camera_height_m || plane.offset > options.max_camera_height_m) return false;
+  if (prior.reference_height_m &&
+      std::abs(plane.offset - *prior.reference_height_m) > options.max_height_change_from_reference_m) {
+    return false;
+  }
   const Eigen::Vector3d& n = plane.normal;
   switch (kind) {
     case PriorKind::kPrevious:
@@ -203,6 +207,73 @@ std::optional<int> Refine(const Cloud& grid, PriorKind kind, const PlanePrior& p
   return count;
 }
 
+// Weak support (see GroundPlaneOptions::weak_support_forward_extent_m): the
+// forward span of the plane's inliers; below the threshold, the prior's
+// normal with the offset re-fitted (median) on the inliers.
+void ApplyWeakSupportPrior(const Cloud& grid, PriorKind kind, const PlanePrior& prior,
+                           const GroundPlaneOptions& options, Plane3* plane, int* count,
+                           GroundPlaneResult* result) {
+  result->normal_from_prior = false;
+  result->forward_extent_m = 0.0;
+  const float threshold = static_cast<float>(options.inlier_threshold_m);
+  const float min_cos = MinCos(options);
+  auto inliers_of = [&](const Plane3& p) {
+    std::vector<size_t> in;
+    const Eigen::Vector3f n = p.normal.cast<float>();
+    const float d = static_cast<float>(p.offset);
+    for (size_t i = 0; i < grid.size(); ++i) {
+      if (Supports(grid.points[i], grid.normals.empty() ? nullptr : &grid.normals[i], n, d, threshold, min_cos))
+        in.push_back(i);
+    }
+    return in;
+  };
+  const std::vector<size_t> inliers = inliers_of(*plane);
+  if (inliers.size() < 3) return;
+  Eigen::Vector3d forward = Eigen::Vector3d::UnitZ() - plane->normal.z() * plane->normal;
+  if (forward.norm() < 1e-6) return;
+  forward.normalize();
+  // Only inliers whose local normal confirmed them count: far inliers (no
+  // normal check) include the lines where a tilted plane cuts walls and the
+  // lower floor beyond a drop-off, which would fake a long floor.
+  std::vector<float> along;
+  along.reserve(inliers.size());
+  for (size_t i : inliers) {
+    if (!grid.normals.empty() && grid.normals[i].isZero()) continue;
+    along.push_back(forward.cast<float>().dot(grid.points[i]));
+  }
+  if (along.empty()) along.push_back(0.0f);
+  auto percentile = [&](double q) {
+    const size_t k = static_cast<size_t>(q * (along.size() - 1));
+    std::nth_element(along.begin(), along.begin() + k, along.end());
+    return along[k];
+  };
+  const double lo = percentile(0.05), hi = percentile(0.95);
+  result->forward_extent_m = hi - lo;
+  if (!(options.weak_support_forward_extent_m > 0.0) || result->forward_extent_m >= options.weak_support_forward_extent_m)
+    return;
+  std::optional<Eigen::Vector3d> normal;
+  if (kind == PriorKind::kPrevious) normal = prior.previous->normal_in_cam.normalized();
+  else if (prior.up_from_gravity_in_cam) normal = prior.up_from_gravity_in_cam->normalized();
+  if (!normal) return;
+  Plane3 fixed;
+  fixed.normal = *normal;
+  fixed.offset = plane->offset;
+  // Offset: median of the inliers' offsets under the prior normal, twice
+  // (the second time on the inliers of the first estimate).
+  std::vector<size_t> support = inliers;
+  for (int pass = 0; pass < 2 && support.size() >= 3; ++pass) {
+    std::vector<double> offsets(support.size());
+    for (size_t i = 0; i < support.size(); ++i) offsets[i] = -fixed.normal.dot(grid.points[support[i]].cast<double>());
+    std::nth_element(offsets.begin(), offsets.begin() + offsets.size() / 2, offsets.end());
+    fixed.offset = offsets[offsets.size() / 2];
+    support = inliers_of(fixed);
+  }
+  if (!Admissible(fixed, kind, prior, options)) return;
+  *plane = fixed;
+  *count = static_cast<int>(support.size());
+  result->normal_from_prior = true;
+}
+
 GroundPlane ToGroundPlane(const Plane3& plane, int inliers) {
   GroundPlane ground;
   ground.normal_in_cam = plane.normal;
@@ -330,8 +401,9 @@ GroundPlaneResult RansacWithPrior(const Cloud& grid, const GridIndex& grid_index
   for (const Hypothesis& h : top) {
     Plane3 plane = h.plane;
     double rms = 0.0;
-    const std::optional<int> count = Refine(grid, kind, prior, options, &plane, &rms);
+    std::optional<int> count = Refine(grid, kind, prior, options, &plane, &rms);
     if (!count) continue;
+    ApplyWeakSupportPrior(grid, kind, prior, options, &plane, &*count, &result);
     if (*count < min_support) {
       result.failure = "best admissible plane has " + std::to_string(*count) + " inliers, below " +
                        std::to_string(min_support);
@@ -401,6 +473,11 @@ bool GroundPlaneOptions::Check(std::string* why) const {
   if (!(max_height_change_from_previous_m > 0.0))
     return Fail(why, "ground_plane.max_height_change_from_previous_m must be > 0");
   if (max_prior_age_frames < 0) return Fail(why, "ground_plane.max_prior_age_frames must be >= 0");
+  if (!(max_height_change_from_reference_m > 0.0))
+    return Fail(why, "ground_plane.max_height_change_from_reference_m must be > 0");
+  if (max_reference_age_frames < 0) return Fail(why, "ground_plane.max_reference_age_frames must be >= 0");
+  if (!(weak_support_forward_extent_m >= 0.0))
+    return Fail(why, "ground_plane.weak_support_forward_extent_m must be >= 0");
   if (!(min_pitch_deg >= -90.0 && max_pitch_deg <= 90.0 && min_pitch_deg < max_pitch_deg))
     return Fail(why, "ground_plane pitch range must satisfy -90 <= min_pitch_deg < max_pitch_deg <= 90");
   if (!(max_abs_roll_deg > 0.0 && max_abs_roll_deg < 90.0))
@@ -540,8 +617,10 @@ GroundPlaneResult EstimateGroundPlaneVDisparity(const cv::Mat& disparity_px, con
     for (PriorKind kind : PriorOrder(prior)) {
       if (!Admissible(plane, kind, prior, options)) continue;
       Plane3 refined = plane;
-      const std::optional<int> count = Refine(grid, kind, prior, options, &refined, &rms);
-      if (!count || *count < min_support) continue;
+      std::optional<int> count = Refine(grid, kind, prior, options, &refined, &rms);
+      if (!count) continue;
+      ApplyWeakSupportPrior(grid, kind, prior, options, &refined, &*count, &result);
+      if (*count < min_support) continue;
       result.prior_used = PriorName(kind);
       result.inlier_rms_m = rms;
       result.iterations = peak + 1;

@@ -79,6 +79,24 @@ struct GroundPlaneOptions {
   double max_height_change_from_previous_m = 0.15;
   // A previous plane older than this many frames is not used as a prior.
   int max_prior_age_frames = 5;
+  // Reference camera height: the camera sits at a fixed height above the
+  // floor under the wheels (ramps included), so a plane much lower than the
+  // height of the last well-supported floor is the lower floor beyond a
+  // drop-off (the demo's 40 cm drop: once the near floor leaves the view the
+  // lower floor is the largest plane), not the floor we stand on. Gate on
+  // the reference height; 0.08 m is below the suite's smallest drop-off and
+  // above the plane noise of a thin floor strip. The reference expires after
+  // max_reference_age_frames frames without any plane (10 s at 30 fps).
+  double max_height_change_from_reference_m = 0.08;
+  int max_reference_age_frames = 300;
+  // Weak support: when the floor inliers confirmed by their local normal
+  // span less than this ahead (5th to 95th percentile of their forward
+  // coordinate), the plane's tilt is set by a few depth quantisation steps
+  // (Kinect v1 at 1.3 m: ~5 mm per 1/8 px of disparity, so a 0.25 m strip
+  // tilts by up to ~4 deg, measured on the demo); the normal is then taken
+  // from the prior (the previous plane, else gravity) and only the offset
+  // fitted (median). 0 = off.
+  double weak_support_forward_extent_m = 1.0;
   // Without any prior: the camera-down assumption of a wheelchair mount,
   // the plane's implied pitch (negative = looking down) and roll ranges.
   double min_pitch_deg = -75.0;
@@ -120,6 +138,7 @@ struct GroundPlaneOptions {
 struct PlanePrior {
   std::optional<Eigen::Vector3d> up_from_gravity_in_cam;  // unit, pointing up
   std::optional<GroundPlane> previous;                    // the last frame's plane
+  std::optional<double> reference_height_m;               // last well-supported camera height
 };
 
 struct GroundPlaneResult {
@@ -128,6 +147,8 @@ struct GroundPlaneResult {
   int valid_points = 0;        // grid points with depth in range
   int iterations = 0;          // hypotheses drawn
   double inlier_rms_m = 0.0;   // rms distance of the final inliers
+  double forward_extent_m = 0.0;  // 5th-95th percentile span of the inliers ahead
+  bool normal_from_prior = false; // weak support: normal taken from the prior
   std::string failure;         // why no plane, when none
 };
 
