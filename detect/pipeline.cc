@@ -28,7 +28,7 @@ bool PipelineOptions::Check(std::string* why) const {
   }
   return disparity_cleanup.Check(why) && ground_plane.Check(why) && floor_points.Check(why) &&
          ground_classifier.Check(why) && obstacles.Check(why) && top_down_map.Check(why) && ego_motion.Check(why) &&
-         time_to_contact.Check(why);
+         time_to_contact.Check(why) && hazards.Check(why);
 }
 
 PipelineOptions PipelineOptions::ForSensor(const std::string& sensor) {
@@ -45,6 +45,7 @@ PipelineOptions PipelineOptions::ForSensor(const std::string& sensor) {
     options.ground_classifier.height_threshold_m = 0.05;
     options.ground_plane.inlier_threshold_m = 0.03;
   }
+  options.hazards = HazardOptions::ForSensor(sensor);
   return options;
 }
 
@@ -244,6 +245,20 @@ Detections Pipeline::Process(const core::Frame& frame) {
   detections.obstacles = last_.obstacles.obstacles;
   detections.nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
   detections.timing_ms["obstacles"] = MsSince(t);
+
+  // --- drop-offs, stairs up, open doors (issue 7) -----------------------------
+  {
+    HazardStageInput hazard_input;
+    hazard_input.frame = &frame;
+    hazard_input.depth_m = depth;
+    hazard_input.points_in_floor = last_.points_in_floor;
+    hazard_input.ground_mask = detections.ground_mask;
+    hazard_input.rays = &rays;
+    hazard_input.floor = &*last_.floor;
+    hazard_input.depth_noise_per_m = classifier_options.depth_noise_per_m;
+    if (!input.color_bgr.empty()) hazard_input.color_on_depth = input.color_bgr;
+    RunHazardStages(hazard_input, options_.hazards, &detections, &last_.hazards);
+  }
 
   // --- top-down map ---------------------------------------------------------
   if (options_.top_down) {

@@ -28,6 +28,7 @@
 #include "detect/floor_frame.h"
 #include "detect/ground_classifier.h"
 #include "detect/ground_plane.h"
+#include "detect/hazard_stages.h"
 #include "detect/obstacles.h"
 #include "detect/time_to_contact.h"
 
@@ -52,6 +53,10 @@ struct PipelineOptions {
   // the nearest corridor obstacle in ego_motion.time_to_contact_s.
   EgoMotionOptions ego_motion;
   TimeToContactOptions time_to_contact;
+  // Drop-offs, stairs up, open doors and the lines they use (issue 7,
+  // detect/hazard_stages.h), after the obstacles: [lines] [drop_off]
+  // [stairs_up] [doors].
+  HazardOptions hazards;
   bool Check(std::string* why) const;
 
   // Defaults per sensor name ("kinect_v1", "bumblebee2", "ideal", "tum", ...):
@@ -71,6 +76,7 @@ struct PipelineIntermediates {
   GroundClassifierResult ground;
   ObstacleResult obstacles;
   EgoMotionResult ego_motion;
+  HazardIntermediates hazards;
 };
 
 class Pipeline {
