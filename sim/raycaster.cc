@@ -21,6 +21,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace wheelsight::sim {
 namespace {
@@ -384,13 +385,9 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
   prepare(&out.ir_albedo, wanted & kBufferIrAlbedo, CV_32F);
   prepare(&out.material_flags, wanted & kBufferMaterialFlags, CV_8U);
   prepare(&out.color_bgr, options.compute_color, CV_8UC3);
-  const bool want_depth = wanted & kBufferDepth, want_range = wanted & kBufferRange;
-  const bool want_point = wanted & kBufferPoint, want_normal = wanted & kBufferNormal;
-  const bool want_class = wanted & kBufferClass, want_instance = wanted & kBufferInstance;
-  const bool want_mesh = wanted & kBufferMesh, want_albedo = wanted & kBufferAlbedo;
-  const bool want_ir = wanted & kBufferIrAlbedo, want_flags = wanted & kBufferMaterialFlags;
-  const bool need_normal = want_normal || options.compute_color;
-  const bool need_albedo = want_albedo || options.compute_color;
+  // The full render (every buffer) is compiled as its own specialisation
+  // (kFull), so it pays no per-pixel mask tests; other masks test per buffer.
+  const bool all_buffers = wanted == kAllBuffers;
 
   const std::shared_ptr<const RayGrid> grid = impl_->Grid(camera);
   const Eigen::Matrix3f rotation = world_from_cam.linear().cast<float>();
@@ -402,7 +399,16 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
   std::vector<Eigen::Vector3f> to_light(options.lights.size());
   for (size_t i = 0; i < options.lights.size(); ++i) to_light[i] = -options.lights[i].direction_in_world.normalized();
 
-  auto shade_pixel = [&](int u, int v, const RTCRayHit16& packet, int lane) {
+  auto shade_pixel = [&](auto full, int u, int v, const RTCRayHit16& packet, int lane) {
+    constexpr bool kFull = decltype(full)::value;
+    // Locals (not captures): byte stores below cannot alias them, so they stay in registers.
+    const bool want_depth = kFull || (wanted & kBufferDepth), want_range = kFull || (wanted & kBufferRange);
+    const bool want_point = kFull || (wanted & kBufferPoint), want_normal = kFull || (wanted & kBufferNormal);
+    const bool want_class = kFull || (wanted & kBufferClass), want_instance = kFull || (wanted & kBufferInstance);
+    const bool want_mesh = kFull || (wanted & kBufferMesh), want_albedo = kFull || (wanted & kBufferAlbedo);
+    const bool want_ir = kFull || (wanted & kBufferIrAlbedo), want_flags = kFull || (wanted & kBufferMaterialFlags);
+    const bool need_normal = want_normal || options.compute_color;
+    const bool need_albedo = want_albedo || options.compute_color;
     const float t = packet.ray.tfar[lane];
     const unsigned geom = packet.hit.geomID[lane];
     if (geom == RTC_INVALID_GEOMETRY_ID) {
@@ -503,7 +509,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     }
   };
 
-  auto render_tiles = [&](const tbb::blocked_range<int>& range) {
+  auto render_tiles = [&](auto full, const tbb::blocked_range<int>& range) {
     QueryContext context;
     InitContext(&context, true, options.skip_transparent);
     alignas(64) RTCRayHit16 packet;
@@ -541,12 +547,19 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
         }
         rtcIntersect16(valid, impl.rtc_scene, &context.base, &packet);
         for (int lane = 0; lane < kPacket; ++lane) {
-          if (valid[lane]) shade_pixel(u0 + lane % kTile, v0 + row + lane / kTile, packet, lane);
+          if (valid[lane]) shade_pixel(full, u0 + lane % kTile, v0 + row + lane / kTile, packet, lane);
         }
       }
     }
   };
-  InArena(options.threads, [&] { tbb::parallel_for(tbb::blocked_range<int>(0, tiling.count()), render_tiles); });
+  InArena(options.threads, [&] {
+    const tbb::blocked_range<int> tiles(0, tiling.count());
+    if (all_buffers) {
+      tbb::parallel_for(tiles, [&](const tbb::blocked_range<int>& r) { render_tiles(std::true_type{}, r); });
+    } else {
+      tbb::parallel_for(tiles, [&](const tbb::blocked_range<int>& r) { render_tiles(std::false_type{}, r); });
+    }
+  });
   impl_->Check("Render");
 }
 
