@@ -234,10 +234,12 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
   bool display_new = false;
   std::atomic<bool> detection_done{false};
 
-  auto set_fault = [&](const std::string& message) {
+  // A fault stops capture. A source fault lets the frames already captured
+  // through (they are good); a detection/writing fault skips the rest.
+  auto set_fault = [&](const std::string& message, bool skip_queued = true) {
     std::lock_guard<std::mutex> lock(stats_mutex);
     if (fault.empty()) fault = message;
-    faulted = true;
+    if (skip_queued) faulted = true;
     halt = true;
   };
 
@@ -316,7 +318,8 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
         break;
       }
       if (halt) {
-        end = faulted ? "fault" : "window closed";
+        std::lock_guard<std::mutex> lock(stats_mutex);
+        end = fault.empty() ? "window closed" : "fault";
         break;
       }
       if (options.max_frames >= 0 && captured >= options.max_frames) {
@@ -349,7 +352,7 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
           message = m.str();
         }
         if (captured == 0 && message.find("no frame") != std::string::npos) message += "; nothing was captured";
-        set_fault(message);
+        set_fault(message, false);
         end = "fault";
         break;
       }

@@ -1,6 +1,7 @@
 // wheelsight live: the detection pipeline on a camera (or a recording played
 // through the real driver), with a window, headless outputs and recording.
 #include <csignal>
+#include <ctime>
 #include <cstdio>
 
 #include "core/check.h"
@@ -14,10 +15,27 @@ namespace {
 // Set by SIGINT/SIGTERM; the runner polls it (a flag, not a parameter).
 std::atomic<bool> g_stop_requested{false};
 
-extern "C" void OnStopSignal(int) {
-  g_stop_requested = true;
-  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process at once
-  std::signal(SIGTERM, SIG_DFL);
+std::atomic<int64_t> g_first_signal_ns{0};
+
+int64_t MonotonicNs() {
+  timespec t{};
+  clock_gettime(CLOCK_MONOTONIC, &t);  // async-signal-safe
+  return static_cast<int64_t>(t.tv_sec) * 1000000000 + t.tv_nsec;
+}
+
+// The first SIGINT/SIGTERM asks for a clean stop. The same signal may arrive
+// twice at once (`timeout` signals the process and its group); a repeat more
+// than a second later (a second Ctrl-C) ends the process at once.
+extern "C" void OnStopSignal(int signal_number) {
+  const int64_t now = MonotonicNs();
+  if (!g_stop_requested.exchange(true)) {
+    g_first_signal_ns = now;
+    return;
+  }
+  if (now - g_first_signal_ns.load() > 1000000000) {
+    std::signal(signal_number, SIG_DFL);
+    std::raise(signal_number);
+  }
 }
 
 // Exit code for a camera or recording fault (docs/live.md).
