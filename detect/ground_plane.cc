@@ -251,10 +251,10 @@ void ApplyWeakSupportPrior(const Cloud& grid, PriorKind kind, const PlanePrior& 
   result->forward_extent_m = hi - lo;
   if (!(options.weak_support_forward_extent_m > 0.0) || result->forward_extent_m >= options.weak_support_forward_extent_m)
     return;
-  std::optional<Eigen::Vector3d> normal;
-  if (kind == PriorKind::kPrevious) normal = prior.previous->normal_in_cam.normalized();
-  else if (prior.up_from_gravity_in_cam) normal = prior.up_from_gravity_in_cam->normalized();
-  if (!normal) return;
+  // Only the previous plane: gravity is no floor normal on a ramp (up to
+  // 4.8 deg) and carries the accelerometer's own error.
+  if (kind != PriorKind::kPrevious) return;
+  const std::optional<Eigen::Vector3d> normal = prior.previous->normal_in_cam.normalized();
   Plane3 fixed;
   fixed.normal = *normal;
   fixed.offset = plane->offset;

@@ -94,8 +94,8 @@ struct GroundPlaneOptions {
   // coordinate), the plane's tilt is set by a few depth quantisation steps
   // (Kinect v1 at 1.3 m: ~5 mm per 1/8 px of disparity, so a 0.25 m strip
   // tilts by up to ~4 deg, measured on the demo); the normal is then taken
-  // from the prior (the previous plane, else gravity) and only the offset
-  // fitted (median). 0 = off.
+  // from the previous plane (not gravity: ramps, accelerometer error) and
+  // only the offset fitted (median). 0 = off.
   double weak_support_forward_extent_m = 1.0;
   // Without any prior: the camera-down assumption of a wheelchair mount,
   // the plane's implied pitch (negative = looking down) and roll ranges.
