@@ -32,9 +32,10 @@ struct LiveRunOptions {
   std::string out_dir;            // detections folder (required)
   std::string record_dir;         // "" = no recording
   int max_frames = -1;            // stop after this many captured frames; -1 = no limit
-  // Frames waiting for detection. 1 = always the newest; 2 lets detection
-  // start the next frame at once while keeping staleness below two frame times.
-  int queue_capacity = 2;
+  // Frames waiting for detection. 1 (default) = only the newest waits, so a
+  // frame is at most one pipeline time stale when detection picks it up;
+  // larger absorbs jitter at the cost of latency.
+  int queue_capacity = 1;
   // Capture waits for detection instead of dropping (replays, tests, bench).
   bool lossless = false;
   // No frame within this time: a fault ("unplugged or stalled").

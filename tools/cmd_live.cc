@@ -45,7 +45,7 @@ struct LiveFlags {
   std::string source, record, out, pipeline_sensor, overlay_dir;
   std::string left = "/dev/video0", right = "/dev/video1", side_by_side;
   bool no_window = false, lossless = false, fast = false, preload = false;
-  int frames = -1, queue = 2, kinect_device = 0;
+  int frames = -1, queue = 1, kinect_device = 0;
   double frame_timeout_s = 5.0;
 };
 
