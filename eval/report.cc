@@ -17,6 +17,7 @@
 #include "detect/detections_io.h"
 #include "detect/floor_frame.h"
 #include "detect/pipeline.h"
+#include "eval/ego_motion_diagnosis.h"
 #include "eval/ground_truth_reader.h"
 #include "eval/svg_plot.h"
 #include "eval/thesis_tables.h"
@@ -511,6 +512,22 @@ std::string RenderReportHtml(const ReportInput& input, const ReportOptions& opti
   h << kReportTimingBegin << "\n";
   if (timing != std::string::npos) h << MarkdownToHtml(markdown.substr(timing));
   h << kReportTimingEnd << "\n";
+
+  // Ego-motion: which estimator, and how much of the error is wrong depth.
+  if (options.ego_motion_diagnosis && sequence.manifest().has_ground_truth) {
+    bool any_motion = false;
+    for (int k = 0; k < detections.size() && !any_motion; ++k) any_motion = detections.frame(k).ego_motion.has_value();
+    if (any_motion) {
+      h << "<h2>Ego-motion diagnosis</h2>\n";
+      try {
+        const EgoMotionDiagnosis diagnosis =
+            DiagnoseEgoMotion(input.sequence_dir, input.detections_dir, EgoMotionDiagnosisOptions());
+        h << MarkdownToHtml(EgoMotionDiagnosisMarkdown(diagnosis));
+      } catch (const core::InputError& e) {
+        h << "<p class=\"note\">Not available: " << HtmlEscape(e.what()) << "</p>\n";
+      }
+    }
+  }
 
   // Figure 5.30: measured against true distance.
   h << "<h2>Distance to detected features (seed Figure 5.30)</h2>\n<div class=\"plots\">\n";

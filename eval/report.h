@@ -11,6 +11,8 @@
 //     ground (green) / obstacles (red) overlay with the hazard lines
 //     (detected: solid; truth: thin yellow), the top-down map when the
 //     detections folder has one;
+//   - the ego-motion diagnosis (estimators x depth sources, RPE; depth
+//     error at the tracked points; time to contact), when enabled;
 //   - a timeline per hazard type: truth visible, matched, missed, false
 //     detections, frame by frame (SVG).
 // Timings appear only in the thesis timing table (the only part of the page
@@ -38,6 +40,9 @@ struct ReportOptions {
   int thumbnail_width_px = 320;
   // Depth colour map range (m); <= 0 = the sensor's range_max_m (else 8 m).
   double depth_max_m = 0.0;
+  // The ego-motion diagnosis section (eval/ego_motion_diagnosis.h): re-runs
+  // the estimators with sensor and exact depth; needs the truth.
+  bool ego_motion_diagnosis = true;
   bool Check(std::string* why) const;
 };
 
