@@ -1,0 +1,91 @@
+#include "detect/door_detector.h"
+
+#include <gtest/gtest.h>
+
+#include "tests/detect/hazard_scene.h"
+
+namespace wheelsight::detect {
+namespace {
+
+using testing::HazardScene;
+
+// A wall at z = wall_z with an opening [x0, x1], a room behind it to far_z.
+HazardScene Doorway(double wall_z, double x0, double x1, double far_z) {
+  HazardScene s;
+  s.AddFloor(-1.0, 12.0, 0.0);
+  const cv::Vec3b wall(210, 210, 215);
+  s.boxes.push_back({Eigen::Vector3d(-4, 0, wall_z), Eigen::Vector3d(x0, 2.5, wall_z + 0.12), wall});
+  s.boxes.push_back({Eigen::Vector3d(x1, 0, wall_z), Eigen::Vector3d(4, 2.5, wall_z + 0.12), wall});
+  s.boxes.push_back({Eigen::Vector3d(-4, 2.0, wall_z), Eigen::Vector3d(4, 2.5, wall_z + 0.12), wall});  // lintel
+  s.boxes.push_back({Eigen::Vector3d(-4, 0, far_z), Eigen::Vector3d(4, 2.5, far_z + 0.1), cv::Vec3b(180, 200, 190)});
+  return s;
+}
+
+DoorResult Detect(const HazardScene& scene, const DoorOptions& options = DoorOptions()) {
+  const testing::HazardFrame hf = testing::RenderHazardScene(scene);
+  const FloorFrame floor(hf.plane);
+  DoorInput in;
+  in.depth_m = hf.frame.depth_m;
+  in.points_in_floor = hf.points_in_floor;
+  in.rays = &hf.rays;
+  in.floor = &floor;
+  const DepthDiscontinuityOptions d;
+  in.discontinuity_lines = HoughSegments(DepthDiscontinuityMap(hf.frame.depth_m, d), d.hough);
+  return DetectDoors(in, options);
+}
+
+TEST(DoorDetector, DefaultOptionsAreValid) {
+  std::string why;
+  EXPECT_TRUE(DoorOptions().Check(&why)) << why;
+  DoorOptions bad;
+  bad.max_step_m = 0.1;
+  EXPECT_FALSE(bad.Check(&why));
+}
+
+TEST(DoorDetector, WidthPositionAndPassable) {
+  struct Case {
+    double x0, x1, wall_z;
+    bool passable;
+  };
+  for (const Case& c : {Case{-0.45, 0.45, 2.5, true}, Case{-0.30, 0.60, 3.0, true}, Case{-0.35, 0.35, 2.2, false}}) {
+    const DoorResult r = Detect(Doorway(c.wall_z, c.x0, c.x1, c.wall_z + 1.5));
+    std::string jambs;
+    for (const auto& j : r.jambs) jambs += " T" + std::to_string(j.type) + "@" + std::to_string(j.edge_xz.x()) + "," + std::to_string(j.edge_xz.y()) + " h" + std::to_string(j.bottom_m) + "-" + std::to_string(j.top_m);
+    ASSERT_EQ(r.doors.size(), 1u) << c.x0 << ".." << c.x1 << jambs;
+    const Door& d = r.doors[0];
+    EXPECT_NEAR(d.width_m, c.x1 - c.x0, 0.02);
+    EXPECT_NEAR(d.segment.a_in_floor.x(), c.x0, 0.02);
+    EXPECT_NEAR(d.segment.b_in_floor.x(), c.x1, 0.02);
+    // The depth edge is the far end of the jamb's visible inner face: within the wall's 0.12 m.
+    EXPECT_GE(d.distance_m, c.wall_z - 0.02);
+    EXPECT_LE(d.distance_m, c.wall_z + 0.12 + 0.02);
+    EXPECT_EQ(d.passable, c.passable);
+  }
+}
+
+TEST(DoorDetector, DepthStepOutsideTheSeedRangeIsNoDoor) {
+  // Room behind only 0.3 m deep (a niche): below min_step_m.
+  EXPECT_TRUE(Detect(Doorway(2.5, -0.45, 0.45, 2.5 + 0.3)).doors.empty());
+  // A plain wall: no jambs at all.
+  HazardScene wall;
+  wall.AddFloor(-1.0, 9.0, 0.0);
+  wall.boxes.push_back({Eigen::Vector3d(-4, 0, 2.5), Eigen::Vector3d(4, 2.5, 2.6)});
+  EXPECT_TRUE(Detect(wall).doors.empty());
+}
+
+TEST(DoorDetector, MergesCloseParallelVerticalLines) {
+  DoorOptions o;
+  const std::vector<LineSegment2> lines = {
+      {cv::Point2f(100, 10), cv::Point2f(101, 200)},
+      {cv::Point2f(103, 180), cv::Point2f(104, 400)},   // continues the first, 3 px aside
+      {cv::Point2f(300, 10), cv::Point2f(300, 300)},    // another jamb
+      {cv::Point2f(10, 100), cv::Point2f(300, 110)}};   // horizontal: ignored
+  const std::vector<LineSegment2> merged = MergeVerticalLines(lines, o);
+  ASSERT_EQ(merged.size(), 2u);
+  double span = 0;
+  for (const auto& m : merged) span = std::max(span, static_cast<double>(std::abs(m.b.y - m.a.y)));
+  EXPECT_NEAR(span, 390.0, 1.0);
+}
+
+}  // namespace
+}  // namespace wheelsight::detect
