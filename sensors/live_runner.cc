@@ -11,6 +11,7 @@
 #include <opencv2/highgui.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
+#include <sys/resource.h>
 #include <thread>
 
 #include "core/check.h"
@@ -25,6 +26,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+double ProcessCpuMs() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return (u.ru_utime.tv_sec + u.ru_stime.tv_sec) * 1e3 + (u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-3;
+}
 
 // A bounded FIFO. Push either drops the oldest entry when full (returns how
 // many were dropped) or waits for room; Close() wakes everyone and makes Pop
@@ -110,6 +117,7 @@ nlohmann::json LiveRunResult::ToJson() const {
           {"fps", fps},
           {"latency_ms", {{"p50", latency_p50_ms}, {"p95", latency_p95_ms}, {"max", latency_max_ms}}},
           {"pipeline_ms", {{"p50", pipeline_p50_ms}, {"p95", pipeline_p95_ms}}},
+          {"cpu_ms_per_frame", cpu_ms_per_frame},
           {"end", end},
           {"fault", fault},
           {"pipeline_sensor", pipeline_sensor},
@@ -223,6 +231,7 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
   std::mutex stats_mutex;
   std::vector<double> latencies_ms, pipeline_ms;
   std::optional<Clock::time_point> first_capture, last_capture, first_done, last_done;
+  double cpu_at_first_capture_ms = 0.0;
   std::atomic<bool> halt{false};     // capture should stop (window closed, detection fault)
   std::atomic<bool> faulted{false};
   std::string fault, end;
@@ -359,7 +368,10 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
       const auto now = Clock::now();
       {
         std::lock_guard<std::mutex> lock(stats_mutex);
-        if (!first_capture) first_capture = now;
+        if (!first_capture) {
+          first_capture = now;
+          cpu_at_first_capture_ms = ProcessCpuMs();
+        }
         last_capture = now;
       }
       ++captured;
@@ -406,6 +418,7 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
   writer_thread.join();
   record_queue.Close();
   if (recorder_thread.joinable()) recorder_thread.join();
+  const double cpu_end_ms = ProcessCpuMs();
   result.source_status = source.StatusLine();
   source.Close();
 
@@ -421,6 +434,7 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
   // Detection rate: completions per second between the first and last.
   if (processed > 1 && first_done && last_done)
     result.fps = (processed - 1) / std::max(1e-9, std::chrono::duration<double>(*last_done - *first_done).count());
+  if (processed > 0 && first_capture) result.cpu_ms_per_frame = (cpu_end_ms - cpu_at_first_capture_ms) / processed;
   result.latency_p50_ms = Percentile(latencies_ms, 50);
   result.latency_p95_ms = Percentile(latencies_ms, 95);
   result.latency_max_ms = Percentile(latencies_ms, 100);

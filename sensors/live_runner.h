@@ -60,6 +60,11 @@ struct LiveRunResult {
   double fps = 0.0;       // processed frames per second
   double latency_p50_ms = 0.0, latency_p95_ms = 0.0, latency_max_ms = 0.0;  // capture -> detections
   double pipeline_p50_ms = 0.0, pipeline_p95_ms = 0.0;                      // Pipeline::Process alone
+  // Process CPU time (all threads: capture, detection, writing, recording)
+  // from the first frame to the end, per processed frame. On a shared
+  // machine this is the robust figure: cores / cpu_ms_per_frame bounds the
+  // frames/s an idle machine with that many cores sustains.
+  double cpu_ms_per_frame = 0.0;
   std::string end;        // "end of stream: ...", "frame limit", "stopped (signal)", "window closed", "fault"
   std::string fault;      // one line; empty when none
   std::string source_status;  // LiveSource::StatusLine() at the end

@@ -73,6 +73,9 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
                   "%.1f ms p95 %.1f ms\n",
                   full.processed, full.fps, full.pipeline_p50_ms, full.pipeline_p95_ms, full.latency_p50_ms,
                   full.latency_p95_ms);
+      std::printf("CPU %.1f ms per frame, all threads (%.0f%% of one core at 30 frames/s; 2 idle cores: up to %.0f "
+                  "frames/s)\n",
+                  full.cpu_ms_per_frame, full.cpu_ms_per_frame * 3.0, full.cpu_ms_per_frame > 0 ? 2000.0 / full.cpu_ms_per_frame : 0.0);
     }
     return 0;
   };
