@@ -29,6 +29,16 @@ HazardOptions HazardOptions::ForSensor(const std::string& sensor) {
     options.drop_off.frontier_options.floor_visible_max_depth_m = 3.3;
     options.drop_off.frontier_options.lip_extension_px = 4;
   }
+  if (sensor == "bumblebee2" || sensor.rfind("live:stereo", 0) == 0) {
+    // Off by default on stereo until tuned: on the reduced suite (8 frames,
+    // analytic) stairs fired on 87.5% of clutter frames and drop-offs on
+    // 37.5% of the untextured corridor's frames (hole filling over white
+    // walls), above the seed's own rates (tests/eval/suite_test.cc). Enable
+    // with options.drop_offs/stairs/doors = true (docs/hazards.md).
+    options.drop_offs = false;
+    options.stairs = false;
+    options.doors = false;
+  }
   return options;
 }
 
