@@ -273,4 +273,32 @@ std::string EgoMotionDiagnosisMarkdown(const EgoMotionDiagnosis& d) {
   return s.str();
 }
 
+nlohmann::json EgoMotionDiagnosisToJson(const EgoMotionDiagnosis& d) {
+  using nlohmann::json;
+  auto opt = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+  json rows = json::array();
+  for (const EgoMotionRpeRow& r : d.rows) {
+    rows.push_back({{"method", r.method}, {"depth", r.depth}, {"rpe_trans_m", opt(r.rpe_trans_m)},
+                    {"rpe_rot_deg", opt(r.rpe_rot_deg)}, {"pairs", r.pairs}, {"frames_with_motion", r.frames_with_motion}});
+  }
+  json depth = json::array();
+  for (const DepthErrorStats& e : d.depth_errors) {
+    depth.push_back({{"depth", e.depth}, {"points", e.points}, {"median_abs_m", e.median_abs_m}, {"p90_abs_m", e.p90_abs_m},
+                     {"mean_signed_m", e.mean_signed_m}, {"fraction_over_5cm", e.fraction_over_5cm},
+                     {"median_relative", e.median_relative}});
+  }
+  json out = {{"sensor", d.sensor}, {"frames", d.frames}, {"plane_source", d.plane_source}, {"rpe", rows},
+              {"depth_error", depth}, {"median_tracks", d.median_tracks},
+              {"median_points_with_depth", d.median_points_with_depth}};
+  if (d.ttc) {
+    out["time_to_contact"] = {{"frames", d.ttc->frames}, {"reported", d.ttc->reported},
+                              {"median_relative_error", opt(d.ttc->median_relative_error)},
+                              {"p90_relative_error", opt(d.ttc->p90_relative_error)},
+                              {"max_relative_error", opt(d.ttc->max_relative_error)}};
+  } else {
+    out["time_to_contact"] = nullptr;
+  }
+  return out;
+}
+
 }  // namespace wheelsight::eval

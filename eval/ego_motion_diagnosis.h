@@ -17,6 +17,7 @@
 // a detections folder, the time-to-contact error against the truth.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -82,5 +83,7 @@ EgoMotionDiagnosis DiagnoseEgoMotion(const std::string& sequence_dir, const std:
 // Markdown: the RPE table (methods x depth sources), the depth error at the
 // tracked points and the time-to-contact figures.
 std::string EgoMotionDiagnosisMarkdown(const EgoMotionDiagnosis& diagnosis);
+// The same figures as JSON (null where a figure is undefined).
+nlohmann::json EgoMotionDiagnosisToJson(const EgoMotionDiagnosis& diagnosis);
 
 }  // namespace wheelsight::eval
