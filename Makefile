@@ -78,6 +78,9 @@ fuzz: deps fuzz-deps
 # unsanitized in `make test`); tests/sanitizers/lsan.supp holds the only
 # suppressions (third-party leaks, each documented there).
 ASAN_BUILD_DIR ?= build-asan
+# Which test executables to build and run sanitized (default: all of them).
+# CI runs a reduced set to stay well inside its time limit (see .ci/run).
+ASAN_TARGETS ?= all
 ASAN_CTEST_EXCLUDE ?= ReportBrowser\.|Merge\.TwoShards|Study\.Sweeps|SceneBuilder\.(SameSpec|Trajectories|ShippedSuite|HazardsPerType|LoadsThrough|EveryType)|KinectWall\.|KinectRange\.|KinectMaterials\.|KinectV1\.Sunlight
 ASAN_ENV := ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:detect_stack_use_after_return=0:check_initialization_order=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
@@ -85,5 +88,5 @@ ASAN_ENV := ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:detect_stack_use_after_
 
 test-asan: deps
 	@cmake -S . -B $(ASAN_BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=Release -DWHEELSIGHT_SANITIZE=ON >/dev/null
-	@$(ASAN_ENV) cmake --build $(ASAN_BUILD_DIR) -j $(JOBS)
-	@cd $(ASAN_BUILD_DIR) && $(ASAN_ENV) ctest --output-on-failure -j $(JOBS) -E '$(ASAN_CTEST_EXCLUDE)'
+	@$(ASAN_ENV) cmake --build $(ASAN_BUILD_DIR) -j $(JOBS) --target $(ASAN_TARGETS)
+	@cd $(ASAN_BUILD_DIR) && $(ASAN_ENV) ctest --output-on-failure -j $(JOBS) -E '$(ASAN_CTEST_EXCLUDE)|_NOT_BUILT'
