@@ -296,6 +296,33 @@ TEST(EstimateSeedMotion, RecoversForwardMotionAndTurnSigns) {
   EXPECT_FALSE(EstimateSeedMotion(middle, up));
 }
 
+TEST(EgoMotionJson, AlternativesRoundTripAndAreOptional) {
+  Detections d;
+  d.timestamp_s = 1.5;
+  d.ego_motion = ToEgoMotion(Motion({0, 1, 0}, 2.0, {0.01, 0, 0.03}), 1.0 / 30, "planar_ransac");
+  d.ego_motion->time_to_contact_s = 2.5;
+  d.ego_motion_alternatives = {ToEgoMotion(Motion({0, 1, 0}, 2.1, {0.0, 0, 0.03}), 1.0 / 30, "seed_flow"),
+                               ToEgoMotion(Motion({0.1, 1, 0}, 1.9, {0.011, 0, 0.03}), 1.0 / 30, "rigid_ransac")};
+  nlohmann::json j = DetectionsToJson(d);
+  ASSERT_TRUE(j.contains("ego_motion_alternatives"));
+  const Detections back = DetectionsFromJson(j, "line 1");
+  ASSERT_EQ(back.ego_motion_alternatives.size(), 2u);
+  EXPECT_EQ(back.ego_motion_alternatives[1].method, "rigid_ransac");
+  EXPECT_LT((FromEgoMotion(back.ego_motion_alternatives[1]).matrix() -
+             FromEgoMotion(d.ego_motion_alternatives[1]).matrix()).norm(), 1e-9);
+  EXPECT_DOUBLE_EQ(*back.ego_motion->time_to_contact_s, 2.5);
+  // Omitted when empty; a malformed entry names itself.
+  d.ego_motion_alternatives.clear();
+  EXPECT_FALSE(DetectionsToJson(d).contains("ego_motion_alternatives"));
+  j["ego_motion_alternatives"][0]["rotation_xyzw"] = {0, 0, 0, 2};
+  try {
+    DetectionsFromJson(j, "line 7");
+    FAIL() << "accepted a non-unit quaternion";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ego_motion_alternatives[0].rotation_xyzw"), std::string::npos) << e.what();
+  }
+}
+
 TEST(EgoMotionConversion, RoundTrip) {
   const core::Rigid3d m = Motion({0.3, 1, 0.1}, 4.0, {0.1, 0.2, -0.3});
   const EgoMotion e = ToEgoMotion(m, 0.033, "planar_ransac");
