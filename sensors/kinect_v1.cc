@@ -1,6 +1,7 @@
 #include "sensors/kinect_v1.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <cmath>
 #include <limits>
@@ -89,9 +90,32 @@ std::vector<Field> Fields(KinectOptions& o) {
   };
 }
 
+// Adds the time since construction (or the last Lap) to *ms when ms is set.
+class StageTimer {
+ public:
+  StageTimer() : t0_(std::chrono::steady_clock::now()) {}
+  void Lap(double* ms) {
+    const auto t1 = std::chrono::steady_clock::now();
+    if (ms) *ms += std::chrono::duration<double, std::milli>(t1 - t0_).count();
+    t0_ = t1;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point t0_;
+};
+
 const char* ModeName(KinectMode mode) { return mode == KinectMode::kPhysical ? "physical" : "analytic"; }
 
 }  // namespace
+
+nlohmann::json KinectStageTimes::ToJson() const {
+  return {{"render_ir_geometry", render_ir_geometry_ms}, {"projector_shadows", projector_shadows_ms},
+          {"ir_image", ir_image_ms},                     {"block_matching", block_matching_ms},
+          {"subpixel", subpixel_ms},                     {"disparity_to_depth", disparity_to_depth_ms},
+          {"analytic_disparity", analytic_disparity_ms}, {"rgb_render", rgb_render_ms},
+          {"noise", noise_ms},                           {"registration", registration_ms},
+          {"total", total_ms}};
+}
 
 // ------------------------------------------------------------ calibration
 core::Rigid3d KinectCalibration::DepthFromColor() const {
@@ -158,7 +182,11 @@ KinectOptions ParseKinectOptions(const nlohmann::json& json, const std::string& 
   if (json.is_null()) return o;
   if (!json.is_object()) core::ThrowInputError(where, "options must be a JSON object");
   std::vector<Field> fields = Fields(o);
-  for (const auto& [key, value] : json.items()) {
+  for (const auto& item : json.items()) {
+    // Named copies, not a structured binding: clang (<= 15) cannot capture a
+    // structured binding in the lambda below.
+    const std::string key = item.key();
+    const nlohmann::json& value = item.value();
     if (key == "mode") {
       if (!value.is_string()) core::ThrowInputError(where, "mode: must be \"physical\" or \"analytic\"");
       const std::string mode = value.get<std::string>();
@@ -278,7 +306,9 @@ nlohmann::json KinectV1Sensor::Parameters() const {
   return j;
 }
 
-IrGeometry KinectV1Sensor::RenderGeometry(const sim::RayCaster& caster, const core::Rigid3d& world_from_rig) const {
+IrGeometry KinectV1Sensor::RenderGeometry(const sim::RayCaster& caster, const core::Rigid3d& world_from_rig,
+                                          KinectStageTimes* times) const {
+  StageTimer timer;
   const KinectCalibration& cal = options_.calibration;
   sim::RenderOptions ro;
   ro.skip_transparent = true;  // IR light passes through glass: the reading is of what lies behind it
@@ -316,25 +346,31 @@ IrGeometry KinectV1Sensor::RenderGeometry(const sim::RayCaster& caster, const co
       index.push_back(v * w + u);
     }
   }
+  timer.Lap(times ? &times->render_ir_geometry_ms : nullptr);
   // Projector shadows: the segment from the projector centre to the hit.
   const std::vector<Eigen::Vector3f> from(to.size(), projector_in_world);
   const std::vector<uint8_t> visible = caster.Visible(from, to, /*skip_transparent=*/true);
   for (size_t i = 0; i < index.size(); ++i) g.lit.data[index[i]] = visible[i] ? 1 : 0;
+  timer.Lap(times ? &times->projector_shadows_ms : nullptr);
   return g;
 }
 
-KinectV1Sensor::RawResult KinectV1Sensor::FromGeometry(const IrGeometry& geometry, uint64_t seed,
-                                                       int64_t frame_index) const {
-  return options_.mode == KinectMode::kPhysical ? Physical(geometry, seed, frame_index)
-                                                : Analytic(geometry, seed, frame_index);
+KinectV1Sensor::RawResult KinectV1Sensor::FromGeometry(const IrGeometry& geometry, uint64_t seed, int64_t frame_index,
+                                                       KinectStageTimes* times) const {
+  return options_.mode == KinectMode::kPhysical ? Physical(geometry, seed, frame_index, times)
+                                                : Analytic(geometry, seed, frame_index, times);
 }
 
-KinectV1Sensor::RawResult KinectV1Sensor::Physical(const IrGeometry& geometry, uint64_t seed, int64_t frame_index) const {
+KinectV1Sensor::RawResult KinectV1Sensor::Physical(const IrGeometry& geometry, uint64_t seed, int64_t frame_index,
+                                                   KinectStageTimes* times) const {
+  StageTimer timer;
   const KinectCalibration& cal = options_.calibration;
   RawResult out;
   out.ir = FormIrImage(geometry, *pattern_, cal.ir_camera, cal.ProjectorInRig(), options_.ir,
                        StreamKey(seed, frame_index, kTagIr));
+  timer.Lap(times ? &times->ir_image_ms : nullptr);
   const BlockMatchResult match = MatchBlocks(out.ir, *reference_, search_min_shift_px_, options_.matcher);
+  timer.Lap(times ? &times->block_matching_ms : nullptr);
   out.peak_score = match.peak_zncc;
   const int w = out.ir.cols, h = out.ir.rows;
   out.raw_disparity = cv::Mat(h, w, CV_16U, cv::Scalar(kNoReading));
@@ -369,10 +405,13 @@ KinectV1Sensor::RawResult KinectV1Sensor::Physical(const IrGeometry& geometry, u
       if (raw[u] != kNoReading) depth[u] = static_cast<float>(cal.RawToDepthM(raw[u]));
     }
   });
+  timer.Lap(times ? &times->disparity_to_depth_ms : nullptr);
   return out;
 }
 
-KinectV1Sensor::RawResult KinectV1Sensor::Analytic(const IrGeometry& g, uint64_t seed, int64_t frame_index) const {
+KinectV1Sensor::RawResult KinectV1Sensor::Analytic(const IrGeometry& g, uint64_t seed, int64_t frame_index,
+                                                   KinectStageTimes* times) const {
+  StageTimer timer;
   const KinectCalibration& cal = options_.calibration;
   const KinectOptions& o = options_;
   const int w = g.point_in_rig.cols, h = g.point_in_rig.rows;
@@ -434,6 +473,7 @@ KinectV1Sensor::RawResult KinectV1Sensor::Analytic(const IrGeometry& g, uint64_t
       depth[u] = static_cast<float>(z);
     }
   });
+  timer.Lap(times ? &times->analytic_disparity_ms : nullptr);
   return out;
 }
 
@@ -462,7 +502,11 @@ cv::Mat KinectV1Sensor::RegisterDepth(const cv::Mat& depth_m) const {
   return out;
 }
 
-core::Frame KinectV1Sensor::Capture(const CaptureContext& context) const {
+core::Frame KinectV1Sensor::Capture(const CaptureContext& context) const { return Capture(context, nullptr); }
+
+core::Frame KinectV1Sensor::Capture(const CaptureContext& context, KinectStageTimes* times) const {
+  StageTimer total;
+  if (times) *times = KinectStageTimes{};
   WS_CHECK(context.caster != nullptr, "CaptureContext without a ray-caster");
   const KinectCalibration& cal = options_.calibration;
   core::Frame frame;
@@ -470,19 +514,21 @@ core::Frame KinectV1Sensor::Capture(const CaptureContext& context) const {
   frame.index = context.frame_index;
   frame.sensor = Name();
   frame.depth_camera = cal.ir_camera;
-  const IrGeometry geometry = RenderGeometry(*context.caster, context.world_from_rig);
-  RawResult raw = FromGeometry(geometry, context.seed, context.frame_index);
+  const IrGeometry geometry = RenderGeometry(*context.caster, context.world_from_rig, times);
+  RawResult raw = FromGeometry(geometry, context.seed, context.frame_index, times);
   frame.depth_m = raw.depth_m;
   frame.raw_disparity = raw.raw_disparity;
   frame.ir = raw.ir;
   frame.color_camera = cal.rgb_camera;
   frame.depth_from_color = cal.DepthFromColor();
   if (options_.render_rgb) {
+    StageTimer timer;
     sim::RenderOptions ro;
     ro.skip_transparent = true;  // the colour camera sees through glass too
     ro.compute_color = true;
     const sim::RenderBuffers b = context.caster->Render(cal.rgb_camera, context.world_from_rig * cal.DepthFromColor(), ro);
     cv::Mat color = b.color_bgr.clone();
+    timer.Lap(times ? &times->rgb_render_ms : nullptr);
     const uint64_t key = StreamKey(context.seed, context.frame_index, kTagRgb);
     const float read2 = static_cast<float>(options_.rgb_read_noise_dn * options_.rgb_read_noise_dn);
     const float inv_e = static_cast<float>(1.0 / options_.rgb_electrons_per_dn);
@@ -501,10 +547,13 @@ core::Frame KinectV1Sensor::Capture(const CaptureContext& context) const {
       }
     });
     frame.color_bgr = color;
+    timer.Lap(times ? &times->noise_ms : nullptr);
     frame.registered_depth_m = RegisterDepth(frame.depth_m);
+    timer.Lap(times ? &times->registration_ms : nullptr);
   }
   const Eigen::Vector3d g = context.world_from_rig.rotation().transpose() * context.gravity_in_world;
   if (g.norm() > 0) frame.gravity_in_cam = g.normalized();
+  total.Lap(times ? &times->total_ms : nullptr);
   return frame;
 }
 

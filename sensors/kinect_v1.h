@@ -78,6 +78,23 @@ struct KinectCalibration {
 
 enum class KinectMode { kPhysical, kAnalytic };
 
+// Wall-clock time of each stage of one Capture (ms), for `wheelsight bench
+// sensor --json`. A stage the mode does not run stays 0.
+struct KinectStageTimes {
+  double render_ir_geometry_ms = 0;   // IR camera primary rays and per-pixel geometry
+  double projector_shadows_ms = 0;    // visibility of each hit from the projector
+  double ir_image_ms = 0;             // IR image formation (pattern, falloff, speckle/shot/read noise)
+  double block_matching_ms = 0;       // ZNCC integer search and validity test
+  double subpixel_ms = 0;             // shiftable-window choice and sub-pixel peak fit
+  double disparity_to_depth_ms = 0;   // 11-bit coding, range test, region filter, depth
+  double analytic_disparity_ms = 0;   // analytic mode: true disparity + Nguyen noise
+  double rgb_render_ms = 0;           // RGB camera render
+  double noise_ms = 0;                // RGB read/photon noise
+  double registration_ms = 0;         // depth registered onto the RGB grid
+  double total_ms = 0;                // the whole Capture
+  nlohmann::json ToJson() const;      // keys as the fields above
+};
+
 struct KinectOptions {
   KinectMode mode = KinectMode::kPhysical;
   KinectCalibration calibration;
@@ -147,6 +164,8 @@ class KinectV1Sensor : public Sensor {
   std::vector<core::StreamInfo> Streams() const override;
   nlohmann::json Parameters() const override;
   core::Frame Capture(const CaptureContext& context) const override;
+  // Same frame, with the time of each stage in *times (may be null).
+  core::Frame Capture(const CaptureContext& context, KinectStageTimes* times) const;
 
   const KinectOptions& options() const { return options_; }
   const DotPattern& pattern() const { return *pattern_; }
@@ -160,13 +179,15 @@ class KinectV1Sensor : public Sensor {
     cv::Mat ir;             // CV_16U 10-bit (physical mode; empty in analytic)
     cv::Mat peak_score;     // CV_32F ZNCC peak (physical mode)
   };
-  RawResult FromGeometry(const IrGeometry& geometry, uint64_t seed, int64_t frame_index) const;
+  RawResult FromGeometry(const IrGeometry& geometry, uint64_t seed, int64_t frame_index,
+                         KinectStageTimes* times = nullptr) const;
   // Geometry of the IR camera's view from the ray-caster (shadow rays included).
-  IrGeometry RenderGeometry(const sim::RayCaster& caster, const core::Rigid3d& world_from_rig) const;
+  IrGeometry RenderGeometry(const sim::RayCaster& caster, const core::Rigid3d& world_from_rig,
+                            KinectStageTimes* times = nullptr) const;
 
  private:
-  RawResult Physical(const IrGeometry& geometry, uint64_t seed, int64_t frame_index) const;
-  RawResult Analytic(const IrGeometry& geometry, uint64_t seed, int64_t frame_index) const;
+  RawResult Physical(const IrGeometry& geometry, uint64_t seed, int64_t frame_index, KinectStageTimes* times) const;
+  RawResult Analytic(const IrGeometry& geometry, uint64_t seed, int64_t frame_index, KinectStageTimes* times) const;
   // Registration of depth onto the RGB grid (forward mapping with a z-buffer, as OpenNI).
   cv::Mat RegisterDepth(const cv::Mat& depth_m) const;
 

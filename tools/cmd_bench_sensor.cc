@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +17,7 @@
 #include "core/check.h"
 #include "scenes/scene_builder.h"
 #include "scenes/scene_loader.h"
+#include "sensors/kinect_v1.h"
 #include "sensors/sensor.h"
 #include "sim/ground_truth.h"
 #include "sim/trajectory.h"
@@ -72,12 +74,17 @@ int Run(const BenchSensorFlags& flags, const GlobalFlags& global) {
     contexts.push_back(context);
   }
 
+  // The Kinect model also reports the time of each of its stages.
+  const auto* kinect = dynamic_cast<const sensors::KinectV1Sensor*>(sensor.get());
+  std::vector<nlohmann::json> stage_times;
   using Clock = std::chrono::steady_clock;
   std::vector<double> ms;
   for (int i = 0; i < total; ++i) {
+    sensors::KinectStageTimes stages;
     const auto t0 = Clock::now();
-    const core::Frame frame = sensor->Capture(contexts[i]);
+    const core::Frame frame = kinect ? kinect->Capture(contexts[i], &stages) : sensor->Capture(contexts[i]);
     const auto t1 = Clock::now();
+    if (kinect && i >= flags.warmup) stage_times.push_back(stages.ToJson());
     if (frame.depth_m.empty() && frame.disparity_px.empty()) {
       throw std::runtime_error("bench sensor: the sensor returned a frame without depth or disparity");
     }
@@ -88,13 +95,35 @@ int Run(const BenchSensorFlags& flags, const GlobalFlags& global) {
   std::vector<double> sorted = ms;
   std::sort(sorted.begin(), sorted.end());
   const size_t n = sorted.size();
-  const double median_ms = n % 2 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
+  auto median = [](std::vector<double> values) {
+    std::sort(values.begin(), values.end());
+    const size_t m = values.size();
+    return m % 2 ? values[m / 2] : 0.5 * (values[m / 2 - 1] + values[m / 2]);
+  };
+  const double median_ms = median(ms);
+  // Per-stage medians over the timed frames (ms; keys in alphabetical order).
+  nlohmann::json stages_median = nlohmann::json::object();
+  std::string stages_text;
+  if (!stage_times.empty()) {
+    for (const auto& item : stage_times.front().items()) {
+      const std::string key = item.key();
+      std::vector<double> values;
+      for (const nlohmann::json& st : stage_times) values.push_back(st.at(key).get<double>());
+      const double m = median(values);
+      stages_median[key] = m;
+      if (key != "total" && m > 0) {
+        char text[96];
+        std::snprintf(text, sizeof text, "%s%s %.1f", stages_text.empty() ? "" : ", ", key.c_str(), m);
+        stages_text += text;
+      }
+    }
+  }
   const double fps = 1000.0 * n / sum_ms;
   const core::PinholeCamera camera = sensor->DepthCamera();
   const std::string mode = sensor_options.value("mode", std::string("physical"));
   const int threads = tbb::this_task_arena::max_concurrency();
   if (flags.json) {
-    const nlohmann::json j = {{"sensor", sensor->Name()},
+    nlohmann::json j = {{"sensor", sensor->Name()},
                               {"mode", mode},
                               {"width", camera.width},
                               {"height", camera.height},
@@ -105,6 +134,9 @@ int Run(const BenchSensorFlags& flags, const GlobalFlags& global) {
                               {"ms_per_frame_min", sorted.front()},
                               {"ms_per_frame_max", sorted.back()},
                               {"threads", threads}};
+    if (kinect) j["stages_ms_median"] = stages_median;
+    double load[3] = {0, 0, 0};
+    if (getloadavg(load, 3) == 3) j["load_average_1min"] = load[0];
     std::printf("%s\n", j.dump().c_str());
   } else {
     if (!global.quiet) {
@@ -114,6 +146,7 @@ int Run(const BenchSensorFlags& flags, const GlobalFlags& global) {
     }
     std::printf("%.2f frames/s (mean), %.1f ms/frame median (min %.1f, max %.1f)\n", fps, median_ms, sorted.front(),
                 sorted.back());
+    if (!stages_text.empty()) std::printf("stages (median ms): %s\n", stages_text.c_str());
   }
   return 0;
 }
