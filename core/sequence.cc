@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "core/check.h"
+#include "core/file_io.h"
 #include "core/image_io.h"
 
 namespace wheelsight::core {
@@ -23,25 +24,6 @@ const char* const kListFiles[] = {"rgb.txt", "depth.txt", "groundtruth.txt", "ac
                                   "sequence.json"};
 
 constexpr double kStandardGravity = 9.80665;  // m/s^2
-
-void WriteTextAtomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) ThrowInputError(path, "cannot open for writing");
-    out << text;
-    if (!out) ThrowInputError(path, "write failed (disk full?)");
-  }
-  fs::rename(tmp, path);
-}
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) ThrowInputError(path, "cannot open for reading");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 cv::Mat DepthToPng(const cv::Mat& depth_m, double scale) {
   WS_CHECK(depth_m.type() == CV_32FC1, "depth must be CV_32FC1");
@@ -110,7 +92,7 @@ std::vector<ListEntry> ReadList(const std::string& path, bool required) {
     if (required) ThrowInputError(path, "missing");
     return entries;
   }
-  std::istringstream in(ReadText(path));
+  std::istringstream in(ReadTextFile(path));
   std::string line;
   int line_number = 0;
   while (std::getline(in, line)) {
@@ -319,17 +301,17 @@ void SequenceWriter::Finish() {
     for (const std::string& line : lines) text += line + "\n";
     return text;
   };
-  WriteTextAtomic((fs::path(dir_) / "rgb.txt").string(),
+  WriteTextFileAtomic((fs::path(dir_) / "rgb.txt").string(),
                   join("# color images\n# timestamp filename\n", rgb_lines_));
-  WriteTextAtomic((fs::path(dir_) / "depth.txt").string(),
+  WriteTextFileAtomic((fs::path(dir_) / "depth.txt").string(),
                   join("# depth maps\n# timestamp filename\n", depth_lines_));
   if (!pose_lines_.empty()) {
-    WriteTextAtomic((fs::path(dir_) / "groundtruth.txt").string(),
+    WriteTextFileAtomic((fs::path(dir_) / "groundtruth.txt").string(),
                     join("# ground truth trajectory (world from depth camera)\n# timestamp tx ty tz qx qy qz qw\n",
                          pose_lines_));
   }
   if (!accel_lines_.empty()) {
-    WriteTextAtomic((fs::path(dir_) / "accelerometer.txt").string(),
+    WriteTextFileAtomic((fs::path(dir_) / "accelerometer.txt").string(),
                     join("# gravity in the depth camera frame (m/s^2, pointing down)\n# timestamp ax ay az\n",
                          accel_lines_));
   }
@@ -338,7 +320,7 @@ void SequenceWriter::Finish() {
   std::vector<std::string> stamps;
   for (double t : timestamps_) stamps.push_back(FormatTimestamp(t));
   j["timestamps"] = stamps;
-  WriteTextAtomic((fs::path(dir_) / "sequence.json").string(), j.dump(2) + "\n");
+  WriteTextFileAtomic((fs::path(dir_) / "sequence.json").string(), j.dump(2) + "\n");
   finished_ = true;
 }
 
@@ -351,7 +333,7 @@ SequenceReader::SequenceReader(std::string dir, std::optional<PinholeCamera> tum
   if (fs::exists(manifest_path)) {
     nlohmann::json j;
     try {
-      j = nlohmann::json::parse(ReadText(manifest_path.string()));
+      j = nlohmann::json::parse(ReadTextFile(manifest_path.string()));
     } catch (const nlohmann::json::exception& e) {
       ThrowInputError(manifest_path.string(), std::string("invalid JSON: ") + e.what());
     }

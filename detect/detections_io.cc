@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/check.h"
+#include "core/file_io.h"
 #include "core/image_io.h"
 #include "core/sequence.h"
 
@@ -12,20 +13,6 @@ namespace wheelsight::detect {
 namespace fs = std::filesystem;
 
 namespace {
-
-void WriteTextAtomic(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) core::ThrowInputError(tmp.string(), "cannot open for writing");
-    out << text;
-    out.flush();
-    if (!out) core::ThrowInputError(tmp.string(), "write failed");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) core::ThrowInputError(path.string(), "cannot rename into place: " + ec.message());
-}
 
 // A relative image path from a line must stay inside the folder.
 void CheckRelative(const std::string& relative, const std::string& where) {
@@ -87,7 +74,7 @@ void DetectionsWriter::Finish(const nlohmann::json& summary) {
   std::vector<std::string> stages = stages_;
   std::sort(stages.begin(), stages.end());
   j["stages"] = stages;
-  WriteTextAtomic(fs::path(dir_) / "detections.json", j.dump(2) + "\n");
+  core::WriteTextFileAtomic((fs::path(dir_) / "detections.json").string(), j.dump(2) + "\n");
   finished_ = true;
 }
 
@@ -106,7 +93,7 @@ DetectionsReader::DetectionsReader(std::string dir) : dir_(std::move(dir)) {
     buffer << in.rdbuf();
     try {
       summary_ = nlohmann::json::parse(buffer.str());
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {  // parse errors and number overflow (out_of_range.406, e.g. 1e309)
       core::ThrowInputError(summary_path.string(), std::string("invalid JSON: ") + e.what());
     }
   }
@@ -124,7 +111,7 @@ DetectionsReader::DetectionsReader(std::string dir) : dir_(std::move(dir)) {
     nlohmann::json j;
     try {
       j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {  // parse errors and number overflow (out_of_range.406, e.g. 1e309)
       core::ThrowInputError(where, std::string("invalid JSON: ") + e.what());
     }
     Detections d = DetectionsFromJson(j, where);

@@ -10,6 +10,7 @@
 #include <unordered_map>
 
 #include "core/check.h"
+#include "core/file_io.h"
 #include "core/sequence.h"
 #include "detect/detections_io.h"
 
@@ -114,20 +115,6 @@ GroundMetrics Rates(int64_t true_ground, int64_t true_non_ground, int64_t tp, in
   }
   if (true_non_ground > 0) g.fp = static_cast<double>(fp) / static_cast<double>(true_non_ground);
   return g;
-}
-
-void WriteTextAtomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) core::ThrowInputError(path, "cannot open for writing");
-    out << text;
-    out.flush();
-    if (!out) core::ThrowInputError(path, "write failed");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) core::ThrowInputError(path, "cannot rename into place: " + ec.message());
 }
 
 }  // namespace
@@ -708,7 +695,7 @@ void WriteMetricsJson(const std::string& path, const Metrics& metrics, const Eva
   const fs::path parent = fs::path(path).parent_path();
   std::error_code ec;
   if (!parent.empty()) fs::create_directories(parent, ec);
-  WriteTextAtomic(path, MetricsToJson(metrics, options).dump(2) + "\n");
+  core::WriteTextFileAtomic(path, MetricsToJson(metrics, options).dump(2) + "\n");
 }
 
 }  // namespace wheelsight::eval

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/check.h"
+#include "core/file_io.h"
 #include "eval/svg_plot.h"
 #include "sensors/sensor.h"
 
@@ -49,14 +50,6 @@ std::string CsvCell(const json& v) {
     return q + "\"";
   }
   return s;
-}
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) core::ThrowInputError(path, "cannot open");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 }  // namespace
@@ -253,9 +246,9 @@ void WriteStudyOutputs(const std::string& out_dir, const json& config, const jso
                 {"jobs_total", config.at("jobs").size()}, {"rows", rows}};
   if (!shard.is_null()) study["shard"] = shard;
   const fs::path out(out_dir);
-  WriteFileAtomic((out / "study.csv").string(), StudyCsv(config, rows));
-  WriteFileAtomic((out / "study.html").string(), StudyHtml(config, rows));
-  WriteFileAtomic((out / "study.json").string(), study.dump(2) + "\n");  // last: marks a complete folder
+  core::WriteTextFileAtomic((out / "study.csv").string(), StudyCsv(config, rows));
+  core::WriteTextFileAtomic((out / "study.html").string(), StudyHtml(config, rows));
+  core::WriteTextFileAtomic((out / "study.json").string(), study.dump(2) + "\n");  // last: marks a complete folder
 }
 
 StudyResult RunStudy(const StudyOptions& options, const std::string& out_dir) {
@@ -304,7 +297,7 @@ StudyResult RunStudy(const StudyOptions& options, const std::string& out_dir) {
     run.progress = options.suite.job_progress;
     run.notice = options.suite.notice;
     RunJob(run);
-    const json metrics = json::parse(ReadText((fs::path(run.out_dir) / "metrics.json").string()));
+    const json metrics = json::parse(core::ReadTextFile((fs::path(run.out_dir) / "metrics.json").string()));
     json picked = json::object();
     for (const std::string& m : options.metrics) picked[m] = MetricAt(metrics, m);
     result.rows.push_back({{"id", job.id}, {"sensor", job.sensor}, {"scene", job.scene.name},

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/check.h"
+#include "core/file_io.h"
 #include "sensors/sensor.h"
 
 namespace wheelsight::eval {
@@ -60,31 +61,7 @@ json MaxBinError(const json& bins, double max_m) {
   return out;
 }
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) core::ThrowInputError(path, "cannot open");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 }  // namespace
-
-void WriteFileAtomic(const std::string& path, const std::string& text) {
-  const fs::path parent = fs::path(path).parent_path();
-  std::error_code ec;
-  if (!parent.empty()) fs::create_directories(parent, ec);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) core::ThrowInputError(path, "cannot open for writing");
-    out << text;
-    out.flush();
-    if (!out) core::ThrowInputError(path, "write failed");
-  }
-  fs::rename(tmp, path, ec);
-  if (ec) core::ThrowInputError(path, "cannot rename into place: " + ec.message());
-}
 
 Shard ParseShard(const std::string& text, const std::string& where) {
   const size_t slash = text.find('/');
@@ -256,8 +233,8 @@ void WriteSuiteSummary(const std::string& out_dir, const json& config, const jso
                   {"jobs_total", config.at("jobs").size()}, {"rows", rows}};
   if (!shard.is_null()) summary["shard"] = shard;
   // summary.md first: summary.json is the marker of a complete folder.
-  WriteFileAtomic((fs::path(out_dir) / "summary.md").string(), SuiteSummaryMarkdown(config, rows, shard));
-  WriteFileAtomic((fs::path(out_dir) / "summary.json").string(), summary.dump(2) + "\n");
+  core::WriteTextFileAtomic((fs::path(out_dir) / "summary.md").string(), SuiteSummaryMarkdown(config, rows, shard));
+  core::WriteTextFileAtomic((fs::path(out_dir) / "summary.json").string(), summary.dump(2) + "\n");
 }
 
 SuiteResult RunSuite(const SuiteOptions& options, const std::string& out_dir) {
@@ -297,7 +274,7 @@ SuiteResult RunSuite(const SuiteOptions& options, const std::string& out_dir) {
     run.notice = options.notice;
     RunJob(run);
     // The row comes from the written metrics.json, exactly as merge reads it.
-    const json metrics = json::parse(ReadText((fs::path(run.out_dir) / "metrics.json").string()));
+    const json metrics = json::parse(core::ReadTextFile((fs::path(run.out_dir) / "metrics.json").string()));
     result.rows.push_back(SuiteRow(job.id, job.scene.name, job.sensor, metrics));
     result.job_ids.push_back(job.id);
   }

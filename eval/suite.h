@@ -100,7 +100,4 @@ nlohmann::json MetricAt(const nlohmann::json& metrics, const std::string& path);
 const nlohmann::json* FindMetric(const nlohmann::json& metrics, const std::string& path);  // nullptr when absent
 bool ValidMetricPath(const std::string& path);
 
-// Writes text via a temporary file and rename; throws InputError naming the file.
-void WriteFileAtomic(const std::string& path, const std::string& text);
-
 }  // namespace wheelsight::eval
