@@ -107,8 +107,9 @@ cv::Mat FrameDepth(const core::Frame& frame) {
 }
 
 // Draws a floor-frame segment into the image through `floor` (clipped to z > 5 cm in front).
-void DrawFloorSegment(cv::Mat* image, const core::PinholeCamera& camera, const detect::FloorFrame& floor,
-                      const detect::Segment3& segment, const cv::Scalar& colour, int thickness) {
+// With `dashed`, every other piece is left out. Returns whether any piece was drawn.
+bool DrawFloorSegment(cv::Mat* image, const core::PinholeCamera& camera, const detect::FloorFrame& floor,
+                      const detect::Segment3& segment, const cv::Scalar& colour, int thickness, bool dashed = false) {
   const int pieces = 32;
   const double sx = image->cols / static_cast<double>(camera.width);
   const double sy = image->rows / static_cast<double>(camera.height);
@@ -116,15 +117,22 @@ void DrawFloorSegment(cv::Mat* image, const core::PinholeCamera& camera, const d
     const double t = static_cast<double>(i) / pieces;
     return floor.ToCam(segment.a_in_floor + t * (segment.b_in_floor - segment.a_in_floor));
   };
+  bool drawn = false;
+  const cv::Rect inside(0, 0, image->cols, image->rows);
   for (int i = 0; i < pieces; ++i) {
+    if (dashed && i % 2 == 1) continue;
     const Eigen::Vector3d p = at(i), q = at(i + 1);
     if (p.z() < 0.05 || q.z() < 0.05) continue;
     const Eigen::Vector2d a = camera.Project(p), b = camera.Project(q);
     if (!std::isfinite(a.x()) || !std::isfinite(b.x())) continue;
     if (std::abs(a.x()) > 1e5 || std::abs(a.y()) > 1e5 || std::abs(b.x()) > 1e5 || std::abs(b.y()) > 1e5) continue;
-    cv::line(*image, cv::Point2d(a.x() * sx, a.y() * sy), cv::Point2d(b.x() * sx, b.y() * sy), colour, thickness,
-             cv::LINE_AA);
+    cv::Point pa(static_cast<int>(std::lround(a.x() * sx)), static_cast<int>(std::lround(a.y() * sy)));
+    cv::Point pb(static_cast<int>(std::lround(b.x() * sx)), static_cast<int>(std::lround(b.y() * sy)));
+    if (!cv::clipLine(inside, pa, pb)) continue;
+    cv::line(*image, pa, pb, colour, thickness, cv::LINE_AA);
+    drawn = true;
   }
+  return drawn;
 }
 
 // Pixels whose floor-frame point lies inside a detected obstacle box (2 cm margin), not ground.
@@ -165,50 +173,96 @@ std::string Figure(const std::string& body, const std::string& caption) {
   return "<figure>" + body + "<figcaption>" + HtmlEscape(caption) + "</figcaption></figure>";
 }
 
+// Which timeline row a frame is on: 0 truth visible, 1 matched, 2 missed, 3 false detection.
+bool OnRow(const HazardFrameStatus& f, int row) {
+  switch (row) {
+    case 0: return f.visible;
+    case 1: return f.visible && f.matched;
+    case 2: return f.visible && !f.matched;
+    default: return f.false_detection;
+  }
+}
+
+// One row per status, one cell per frame index (x = frame index); the counts
+// ride along as data-* attributes so a reader (or a test) needs no pixel work.
 std::string TimelineSvg(const std::vector<HazardFrameStatus>& frames, const std::string& id) {
-  const int width = 760, label_w = 120, row_h = 16, rows = 4, top = 6;
-  const int height = top + rows * (row_h + 4) + 24;
+  const int width = 760, label_w = 150, row_h = 16, rows = 4, top = 6;
+  const int height = top + rows * (row_h + 4) + 30;
   const double pw = width - label_w - 10;
   const int n = static_cast<int>(frames.size());
+  const HazardTimelineCounts c = CountTimeline(frames);
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"timeline\" id=\"" << HtmlEscape(id) << "\" width=\"" << width
-    << "\" height=\"" << height << "\" viewBox=\"0 0 " << width << " " << height
-    << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
-  const char* labels[rows] = {"truth visible", "matched (TP)", "missed (FN)", "false detection"};
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"timeline\" id=\"" << HtmlEscape(id) << "\" data-frames=\""
+    << c.frames << "\" data-visible=\"" << c.visible << "\" data-matched=\"" << c.matched << "\" data-missed=\""
+    << c.missed << "\" data-false=\"" << c.false_detection << "\" width=\"" << width << "\" height=\"" << height
+    << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"sans-serif\" font-size=\"11\">\n";
+  const char* labels[rows] = {"truth visible", "detected, matched (TP)", "missed (FN)", "detected, unmatched (FP)"};
+  const char* classes[rows] = {"visible", "matched", "missed", "false"};
   const char* colours[rows] = {"#888888", "#009E73", "#E69F00", "#D55E00"};
+  const double cell = n > 0 ? pw / n : pw;
   for (int r = 0; r < rows; ++r) {
     const int y = top + r * (row_h + 4);
     s << "<text x=\"0\" y=\"" << y + 12 << "\">" << labels[r] << "</text>\n";
     s << "<rect x=\"" << label_w << "\" y=\"" << y << "\" width=\"" << FormatNumber(pw) << "\" height=\"" << row_h
       << "\" fill=\"#f4f4f4\"/>\n";
     for (int i = 0; i < n; ++i) {
-      const HazardFrameStatus& f = frames[i];
-      const bool on = r == 0 ? f.visible : r == 1 ? (f.visible && f.matched) : r == 2 ? (f.visible && !f.matched)
-                                                                                    : f.false_detection;
-      if (!on) continue;
-      // Runs of consecutive frames become one rectangle.
-      int j = i;
-      while (j + 1 < n) {
-        const HazardFrameStatus& g = frames[j + 1];
-        const bool next = r == 0 ? g.visible : r == 1 ? (g.visible && g.matched)
-                                           : r == 2 ? (g.visible && !g.matched) : g.false_detection;
-        if (!next) break;
-        ++j;
-      }
-      s << "<rect x=\"" << FormatNumber(label_w + pw * i / n) << "\" y=\"" << y << "\" width=\""
-        << FormatNumber(pw * (j - i + 1) / n) << "\" height=\"" << row_h << "\" fill=\"" << colours[r] << "\"/>\n";
-      i = j;
+      if (!OnRow(frames[i], r)) continue;
+      s << "<rect class=\"" << classes[r] << "\" x=\"" << FormatNumber(label_w + cell * i) << "\" y=\"" << y
+        << "\" width=\"" << FormatNumber(std::max(cell, 0.5)) << "\" height=\"" << row_h << "\" fill=\""
+        << colours[r] << "\"/>\n";
     }
   }
-  const int axis_y = top + rows * (row_h + 4) + 12;
+  const int axis_y = top + rows * (row_h + 4);
   if (n > 0) {
-    s << "<text x=\"" << label_w << "\" y=\"" << axis_y << "\">t = " << FormatNumber(frames.front().timestamp_s, 4)
-      << " s</text>\n";
-    s << "<text x=\"" << width - 10 << "\" y=\"" << axis_y << "\" text-anchor=\"end\">t = "
-      << FormatNumber(frames.back().timestamp_s, 4) << " s (" << n << " frames)</text>\n";
+    for (const double tick : NiceTicks(0.0, std::max(1.0, n - 1.0), 8)) {
+      if (tick < 0 || tick > n - 1) continue;
+      const double x = label_w + cell * (tick + 0.5);
+      s << "<line x1=\"" << FormatNumber(x) << "\" y1=\"" << axis_y << "\" x2=\"" << FormatNumber(x) << "\" y2=\""
+        << axis_y + 4 << "\" stroke=\"#444\"/>\n";
+      s << "<text x=\"" << FormatNumber(x) << "\" y=\"" << axis_y + 15 << "\" text-anchor=\"middle\">"
+        << FormatNumber(tick) << "</text>\n";
+    }
+    s << "<text x=\"0\" y=\"" << axis_y + 15 << "\">frame index</text>\n";
+    s << "<text x=\"" << width - 10 << "\" y=\"" << axis_y + 27 << "\" text-anchor=\"end\">t = "
+      << FormatNumber(frames.front().timestamp_s, 4) << " .. " << FormatNumber(frames.back().timestamp_s, 4) << " s ("
+      << n << " frames)</text>\n";
   }
   s << "</svg>\n";
   return s.str();
+}
+
+// True distance of the nearest visible hazard, the nearest detection and the
+// nearest matched detection, against the frame index (NaN = none: a gap).
+std::string DistanceTimeSvg(const std::vector<HazardFrameStatus>& frames, const std::string& id,
+                            const std::string& title) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  PlotSeries truth{"true (nearest visible)", {}, {}, true, true, false, "#444444"};
+  PlotSeries detected{"detected (nearest)", {}, {}, false, true, false, "#D55E00"};
+  PlotSeries matched{"detected, matched", {}, {}, false, true, false, "#009E73"};
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const HazardFrameStatus& f = frames[i];
+    for (PlotSeries* p : {&truth, &detected, &matched}) p->x.push_back(static_cast<double>(i));
+    truth.y.push_back(f.true_distance_m.value_or(nan));
+    detected.y.push_back(f.detected_distance_m.value_or(nan));
+    matched.y.push_back(f.matched_distance_m.value_or(nan));
+  }
+  PlotOptions po;
+  po.id = id;
+  po.title = title;
+  po.x_label = "frame index";
+  po.y_label = "horizontal distance (m)";
+  po.width_px = 760;
+  po.height_px = 260;
+  po.x_min = 0.0;
+  po.x_max = std::max(1.0, static_cast<double>(frames.size()) - 1.0);
+  po.y_min = 0.0;
+  return SvgLinePlot({truth, detected, matched}, po);
+}
+
+// Colour per hazard type in the overlays (BGR): drop-off magenta, stairs cyan, door blue.
+cv::Scalar HazardColour(int k) {
+  const cv::Scalar colours[3] = {cv::Scalar(255, 0, 255), cv::Scalar(255, 255, 0), cv::Scalar(255, 80, 0)};
+  return colours[k];
 }
 
 std::string InlineMarkdown(const std::string& text) { return HtmlEscape(text); }
@@ -245,6 +299,18 @@ bool ReportOptions::Check(std::string* why) const {
     return false;
   }
   return true;
+}
+
+HazardTimelineCounts CountTimeline(const std::vector<HazardFrameStatus>& frames) {
+  HazardTimelineCounts c;
+  c.frames = static_cast<int>(frames.size());
+  for (const HazardFrameStatus& f : frames) {
+    c.visible += OnRow(f, 0);
+    c.matched += OnRow(f, 1);
+    c.missed += OnRow(f, 2);
+    c.false_detection += OnRow(f, 3);
+  }
+  return c;
 }
 
 std::string Base64Encode(const std::string& bytes) {
@@ -442,23 +508,43 @@ ReportData CollectReportData(const std::string& sequence_dir, const std::string&
     }
     if (!truth) continue;
     // Distances of matched detections: each detection against the visible
-    // hazard of its type it matches with the nearest midpoint (the scorer's rule).
+    // hazard of its type it matches with the nearest midpoint (the scorer's
+    // rule); a detection matching no annotated hazard of its type (visible or
+    // not) is a false one (the scorer's rule too).
     for (int k = 0; k < 3; ++k) {
+      HazardFrameStatus& status = data.timeline[kHazardTypes[k]].back();
+      for (const GtHazard& h : truth->hazards) {
+        if (ScoredType(h.type) != kHazardTypes[k] || !HazardVisible(h, options)) continue;
+        if (!status.true_distance_m || h.distance_m < *status.true_distance_m) status.true_distance_m = h.distance_m;
+      }
       const std::vector<detect::Segment3> segments = DetectedSegments(det, kHazardTypes[k]);
       const std::vector<double> distances = DetectedDistances(det, kHazardTypes[k]);
       for (size_t d = 0; d < segments.size(); ++d) {
+        if (!status.detected_distance_m || distances[d] < *status.detected_distance_m) {
+          status.detected_distance_m = distances[d];
+        }
         const GtHazard* best = nullptr;
         double best_m = std::numeric_limits<double>::infinity();
+        bool matches_any = false;
         for (const GtHazard& h : truth->hazards) {
-          if (ScoredType(h.type) != kHazardTypes[k] || !HazardVisible(h, options)) continue;
+          if (ScoredType(h.type) != kHazardTypes[k]) continue;
           detect::Segment3 s;
           s.a_in_floor = h.a_in_floor;
           s.b_in_floor = h.b_in_floor;
           if (!SegmentsMatch(segments[d], s, options)) continue;
+          matches_any = true;
+          if (!HazardVisible(h, options)) continue;
           const double m = MidpointDistanceM(segments[d], s);
           if (m < best_m) best_m = m, best = &h;
         }
-        if (best) data.distances.push_back({kHazardTypes[k], t, best->distance_m, distances[d]});
+        if (best) {
+          data.distances.push_back({kHazardTypes[k], t, best->distance_m, distances[d]});
+          ++status.matched_detections;
+          if (!status.matched_distance_m || distances[d] < *status.matched_distance_m) {
+            status.matched_distance_m = distances[d];
+          }
+        }
+        if (!matches_any) ++status.unmatched_detections;
       }
     }
     if (truth->nearest_obstacle_m && det.nearest_obstacle_m) {
@@ -583,8 +669,21 @@ std::string RenderReportHtml(const ReportInput& input, const ReportOptions& opti
   }
   h << "</div>\n";
 
-  // Timeline per hazard type.
-  h << "<h2>Detections against truth over time</h2>\n";
+  // Timeline per hazard type: status per frame index, then distance over time.
+  h << "<h2>Detections against truth over time</h2>\n<p class=\"note\">One cell per frame index; by the scorer's "
+       "rules (a detection is matched when it matches a visible hazard of its type, unmatched (FP) when it matches no "
+       "annotated hazard of its type). The distance plot shows the nearest visible true hazard against the nearest "
+       "detection and the nearest matched one (gaps = none).</p>\n";
+  h << "<table id=\"timeline-counts\"><thead><tr><th>hazard</th><th>frames</th><th>truth visible</th>"
+       "<th>matched (TP)</th><th>missed (FN)</th><th>unmatched detection (FP)</th></tr></thead><tbody>\n";
+  for (int k = 0; k < 3; ++k) {
+    const auto it = data.timeline.find(kHazardTypes[k]);
+    const HazardTimelineCounts c = CountTimeline(it == data.timeline.end() ? std::vector<HazardFrameStatus>{} : it->second);
+    h << "<tr id=\"timeline-counts-" << kHazardTypes[k] << "\"><td>" << kHazardTitles[k] << "</td><td>" << c.frames
+      << "</td><td>" << c.visible << "</td><td>" << c.matched << "</td><td>" << c.missed << "</td><td>"
+      << c.false_detection << "</td></tr>\n";
+  }
+  h << "</tbody></table>\n";
   for (int k = 0; k < 3; ++k) {
     const auto it = data.timeline.find(kHazardTypes[k]);
     const std::vector<HazardFrameStatus> frames = it == data.timeline.end() ? std::vector<HazardFrameStatus>{} : it->second;
@@ -596,12 +695,18 @@ std::string RenderReportHtml(const ReportInput& input, const ReportOptions& opti
       continue;
     }
     h << TimelineSvg(frames, std::string("timeline-") + kHazardTypes[k]);
+    h << "<div class=\"plots\">"
+      << DistanceTimeSvg(frames, std::string("distance-time-") + kHazardTypes[k],
+                         std::string(kHazardTitles[k]) + ": distance over time")
+      << "</div>\n";
   }
 
   // Per-frame strips.
   h << "<h2>Frames</h2>\n<p class=\"note\">Colour; depth (TURBO colour map, black = no reading); ground (green) "
        "and obstacles (red) as detected, detected hazard lines (drop-off magenta, stairs cyan, door blue) and the "
-       "true hazard lines (thin yellow); the detections' top-down map.</p>\n";
+       "visible true hazard lines (thin yellow); the hazard overlay (detected segments solid and thick through the "
+       "detected floor frame, visible true ones dashed through the true floor frame; drop-off magenta, stairs cyan, "
+       "door blue; the caption gives detected/true segments in view); the detections' top-down map.</p>\n";
   std::unordered_map<std::string, int> detection_of;
   for (int k = 0; k < detections.size(); ++k) {
     detection_of[core::FormatTimestamp(detections.frame(k).timestamp_s)] = k;
@@ -636,6 +741,10 @@ std::string RenderReportHtml(const ReportInput& input, const ReportOptions& opti
       }
       cv::Mat overlay = detect::RenderOverlay(base, ground, obstacles);
       cv::Mat thumb = Thumbnail(overlay, options.thumbnail_width_px);
+      // The hazard overlay: the plain image, detected segments solid and
+      // thick, true ones dashed in the same colour per type.
+      cv::Mat hazards = Thumbnail(base, options.thumbnail_width_px).clone();
+      int true_drawn[3] = {0, 0, 0}, detected_drawn[3] = {0, 0, 0};
       const std::string gt_dir = sequence.GroundTruthDir(i);
       if (!gt_dir.empty()) {
         const GroundTruthFrame truth = ReadGroundTruthFrame(gt_dir, false);
@@ -646,23 +755,35 @@ std::string RenderReportHtml(const ReportInput& input, const ReportOptions& opti
         const detect::FloorFrame floor(plane);
         for (const GtHazard& hz : truth.hazards) {
           const std::string type = ScoredType(hz.type);
-          if (type != "drop_off" && type != "stairs_up" && type != "door_open") continue;
+          const int k = type == "drop_off" ? 0 : type == "stairs_up" ? 1 : type == "door_open" ? 2 : -1;
+          if (k < 0 || !HazardVisible(hz, input.evaluate)) continue;
           detect::Segment3 s;
           s.a_in_floor = hz.a_in_floor;
           s.b_in_floor = hz.b_in_floor;
           DrawFloorSegment(&thumb, frame.depth_camera, floor, s, cv::Scalar(0, 230, 255), 1);
+          true_drawn[k] += DrawFloorSegment(&hazards, frame.depth_camera, floor, s, HazardColour(k), 1, true);
         }
       }
       if (det && det->ground_plane) {
         const detect::FloorFrame floor(*det->ground_plane);
-        const cv::Scalar colours[3] = {cv::Scalar(255, 0, 255), cv::Scalar(255, 255, 0), cv::Scalar(255, 80, 0)};
         for (int k = 0; k < 3; ++k) {
           for (const auto& s : DetectedSegments(*det, kHazardTypes[k])) {
-            DrawFloorSegment(&thumb, frame.depth_camera, floor, s, colours[k], 2);
+            DrawFloorSegment(&thumb, frame.depth_camera, floor, s, HazardColour(k), 2);
+            detected_drawn[k] += DrawFloorSegment(&hazards, frame.depth_camera, floor, s, HazardColour(k), 3);
           }
         }
       }
       h << Figure(Img(thumb, "overlay " + ts), det ? "ground / obstacles / hazards" : "no detections for this frame");
+      std::ostringstream attributes, caption;
+      caption << "hazards: detected solid, truth dashed (";
+      for (int k = 0; k < 3; ++k) {
+        attributes << " data-detected-" << kHazardTypes[k] << "=\"" << detected_drawn[k] << "\" data-true-"
+                   << kHazardTypes[k] << "=\"" << true_drawn[k] << "\"";
+        caption << (k ? "; " : "") << kHazardTitles[k] << " " << detected_drawn[k] << "/" << true_drawn[k];
+      }
+      caption << ")";
+      h << "<figure class=\"hazard-overlay\"" << attributes.str() << ">" << Img(hazards, "hazards " + ts)
+        << "<figcaption>" << HtmlEscape(caption.str()) << "</figcaption></figure>";
     }
     const fs::path top_down = fs::path(input.detections_dir) / "top_down" / (ts + ".png");
     if (fs::exists(top_down)) {

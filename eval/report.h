@@ -14,7 +14,13 @@
 //   - the ego-motion diagnosis (estimators x depth sources, RPE; depth
 //     error at the tracked points; time to contact), when enabled;
 //   - a timeline per hazard type: truth visible, matched, missed, false
-//     detections, frame by frame (SVG).
+//     detections, one cell per frame index (SVG, counts as data-* attributes
+//     and a table), and the distance over time (true nearest visible hazard
+//     against the nearest detection and the matched one);
+//   - per sampled frame a hazard overlay: detected drop-off / stairs / door
+//     segments (solid, thick, through the detected floor frame) and the true
+//     ones (dashed, same colour per type, through the true floor frame),
+//     projected with the sequence's depth camera.
 // Timings appear only in the thesis timing table (the only part of the page
 // that differs between two runs of the same inputs; it sits between the
 // markers kReportTimingBegin and kReportTimingEnd).
@@ -64,7 +70,24 @@ struct HazardFrameStatus {
   bool matched = false;      // a detection matched a visible hazard (SegmentsMatch)
   bool false_detection = false;  // a detection matching no hazard of its type
   int detections = 0;
+  int matched_detections = 0;    // detections matching a visible hazard of the type
+  int unmatched_detections = 0;  // detections matching none (each one a false detection)
+  // Nearest visible true hazard of the type (its horizontal distance), when any.
+  std::optional<double> true_distance_m;
+  // Nearest detection of the type, and the nearest one that matched, when any.
+  std::optional<double> detected_distance_m;
+  std::optional<double> matched_distance_m;
 };
+
+// Frame counts of one hazard type's timeline (what the report's timeline shows).
+struct HazardTimelineCounts {
+  int frames = 0;
+  int visible = 0;          // truth visible
+  int matched = 0;          // truth visible and matched
+  int missed = 0;           // truth visible, not matched
+  int false_detection = 0;  // >= 1 detection matching no hazard
+};
+HazardTimelineCounts CountTimeline(const std::vector<HazardFrameStatus>& frames);
 
 // One matched detection: true and measured distance.
 struct DistanceSample {
