@@ -13,7 +13,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config \
   libfreenect-dev libfreenect-bin libopenni2-dev \
   chromium
 
-.PHONY: deps build demo test clean fuzz-deps fuzz test-asan
+.PHONY: deps build demo test clean fuzz-deps fuzz test-asan bench-deps
 
 # Idempotent: installs only what is missing; no network use when all is there.
 deps:
@@ -53,6 +53,19 @@ FUZZ_LIVE ?= 0
 ifeq ($(FUZZ_LIVE),1)
 FUZZ_TARGETS += fuzz_stereo_calib fuzz_fakenect_index
 endif
+
+# Optional, never part of deps/test: Open3D for the plane-fit comparison
+# (tools/bench_plane_open3d.py, docs/detect.md "RANSAC plane fit against Open3D").
+BENCH_PACKAGES := python3-open3d python3-numpy
+bench-deps:
+	@missing=$$(for p in $(BENCH_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q "install ok installed" || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "make bench-deps: installing:" $$missing; \
+	  SUDO=$$( [ "$$(id -u)" -eq 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
+	else echo "make bench-deps: all Debian packages present"; fi
 
 # Same idempotent mechanism as deps, for the clang toolchain.
 fuzz-deps:
