@@ -34,12 +34,29 @@ struct Frame {
   double Sigma(int v, int u) const {
     return HeightSigma(in.depth_noise_per_m, in.depth_m.at<float>(v, u), UpDotRay(v, u));
   }
-  // Where the ray of (u, v) would meet the floor plane, floor frame; nullopt when it points up.
-  std::optional<Eigen::Vector3d> FloorHit(int v, int u) const {
+  // Where the ray of (u, v) would meet the floor plane, camera / floor frame; nullopt when it points up.
+  std::optional<Eigen::Vector3d> FloorHitCam(int v, int u) const {
     const double d = UpDotRay(v, u);
     if (d >= -1e-6) return std::nullopt;
-    const double t = -height_m / d;
-    return in.floor->ToFloor(in.rays->Point(u, v, t));
+    return in.rays->Point(u, v, -height_m / d);
+  }
+  std::optional<Eigen::Vector3d> FloorHit(int v, int u) const {
+    const std::optional<Eigen::Vector3d> c = FloorHitCam(v, u);
+    if (!c) return std::nullopt;
+    return in.floor->ToFloor(*c);
+  }
+  // Mean colour of a short horizontal run of the colour image around the
+  // projection of a depth-camera point; nullopt outside the image.
+  std::optional<Eigen::Vector3d> ColourAt(const Eigen::Vector3d& point_in_depth_cam, int half_width) const {
+    const Eigen::Vector3d p = in.color_from_depth * point_in_depth_cam;
+    if (p.z() <= 1e-6) return std::nullopt;
+    const Eigen::Vector2d px = in.color_camera.Project(p);
+    const int cu = static_cast<int>(std::lround(px.x())), cv_ = static_cast<int>(std::lround(px.y()));
+    if (cv_ < 0 || cv_ >= in.color_bgr.rows || cu - half_width < 0 || cu + half_width >= in.color_bgr.cols) return std::nullopt;
+    const cv::Vec3b* row = in.color_bgr.ptr<cv::Vec3b>(cv_);
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int x = cu - half_width; x <= cu + half_width; ++x) sum += Eigen::Vector3d(row[x][0], row[x][1], row[x][2]);
+    return sum / (2.0 * half_width + 1.0);
   }
 };
 
@@ -63,28 +80,109 @@ struct Lip {
   cv::Point px;
 };
 
+// Would the floor plane, had it continued, be seen at row v of column u
+// (its ray meets the plane within the sensor's floor range)?
+bool FloorVisibleAt(const Frame& f, const FrontierOptions& o, int v, int u) {
+  const std::optional<Eigen::Vector3d> hit = f.FloorHit(v, u);
+  return hit && f.in.floor->ToCam(*hit).z() <= o.floor_visible_max_depth_m;
+}
+
+// The appearance lip of column u above the last floor pixel vg: the last row
+// before first_reading (exclusive) whose floor-plane point still looks like
+// the floor below; -1 when the floor's look does not end there.
+int AppearanceLipRow(const Frame& f, const FrontierOptions& o, int u, int vg, int first_reading) {
+  std::vector<Eigen::Vector3d> model;
+  for (int v = vg; v < f.size.height && static_cast<int>(model.size()) < o.appearance_model_rows; ++v) {
+    const float z = f.in.depth_m.at<float>(v, u);
+    if (!(z > 0.0f) || !f.Valid(v, u) || std::abs(f.P(v, u)[1]) > o.ground_tolerance_m + 0.05) continue;
+    if (const auto c = f.ColourAt(f.in.rays->Point(u, v, z), o.appearance_half_width_px)) model.push_back(*c);
+  }
+  if (static_cast<int>(model.size()) < o.appearance_model_rows / 2) return -1;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& c : model) mean += c;
+  mean /= static_cast<double>(model.size());
+  double spread = 0.0;
+  for (const auto& c : model) spread += (c - mean).squaredNorm();
+  spread = std::sqrt(spread / static_cast<double>(model.size()));
+  const double threshold = std::max(o.appearance_min_delta, o.appearance_sigmas * spread);
+  int differing = 0;
+  for (int v = vg - 1; v > first_reading; --v) {
+    const std::optional<Eigen::Vector3d> hit = f.FloorHitCam(v, u);
+    if (!hit) return -1;
+    const std::optional<Eigen::Vector3d> c = f.ColourAt(*hit, o.appearance_half_width_px);
+    if (!c) return -1;
+    if ((*c - mean).norm() > threshold) {
+      if (++differing >= o.appearance_rows) return v + o.appearance_rows;
+    } else {
+      differing = 0;
+    }
+  }
+  return -1;
+}
+
+// The column above the last floor pixel vg (or, truncated, the bottom of the
+// image when vg == rows): readings below the floor, or rows where the floor
+// would be seen and nothing returns, make vg a lip.
 void EvaluateLip(const Frame& f, const FrontierOptions& o, int u, int vg, std::vector<Lip>* lips) {
-  const cv::Vec3f& g = f.P(vg, u);
-  const double dist = std::hypot(g[0], g[2]);
+  const int rows = f.size.height;
+  const bool truncated = vg >= rows;  // no floor pixel: the floor ends at or before the image's bottom row
+  Lip lip;
+  double dist = 0.0;
+  if (truncated) {
+    const std::optional<Eigen::Vector3d> hit = f.FloorHit(rows - 1, u);
+    if (!hit) return;
+    lip.p = {hit->x(), hit->z(), u};
+    dist = std::hypot(hit->x(), hit->z());
+  } else {
+    const cv::Vec3f& g = f.P(vg, u);
+    lip.p = {g[0], g[2], u};
+    dist = std::hypot(g[0], g[2]);
+  }
+  lip.px = cv::Point(u, std::min(vg, rows - 1));
   if (dist > o.max_distance_m) return;
   std::vector<double> heights;
   double beyond_z = -1.0, beyond_sigma = 0.0;
   int first_reading = -1;
-  const int v_end = std::max(0, vg - o.max_gap_px);
-  for (int v = vg - 1; v >= v_end && static_cast<int>(heights.size()) < o.beyond_samples; --v) {
-    if (!f.Valid(v, u)) continue;
+  // Rows without a reading before the first one: where the floor would have
+  // been seen (silent), and whether any lies beyond the floor's range.
+  int silent_visible = 0;
+  bool gap_beyond_range = false;
+  const int v_start = truncated ? rows - 1 : vg - 1;
+  const int v_end = std::max(0, v_start + 1 - o.max_gap_px);
+  for (int v = v_start; v >= v_end && static_cast<int>(heights.size()) < o.beyond_samples; --v) {
+    if (!f.Valid(v, u)) {
+      if (first_reading < 0) {
+        if (FloorVisibleAt(f, o, v, u)) ++silent_visible;
+        else gap_beyond_range = true;
+      }
+      continue;
+    }
     heights.push_back(f.P(v, u)[1]);
     if (beyond_z < 0) beyond_z = std::hypot(f.P(v, u)[0], f.P(v, u)[2]), beyond_sigma = f.Sigma(v, u), first_reading = v;
   }
-  Lip lip;
-  lip.p = {g[0], g[2], u};
-  lip.px = cv::Point(u, vg);
-  const int gap_rows = first_reading >= 0 ? vg - 1 - first_reading : vg;
-  if (o.lip_extension_px > 0 && gap_rows >= o.lip_extension_px && vg - o.lip_extension_px >= 0) {
+  const int gap_rows = first_reading >= 0 ? v_start - first_reading : v_start + 1 - v_end;
+  if (!truncated && o.lip_extension_px > 0 && gap_rows >= o.lip_extension_px && vg - o.lip_extension_px >= 0) {
     if (const auto hit = f.FloorHit(vg - o.lip_extension_px, u)) lip.p = {hit->x(), hit->z(), u};
   }
+  // The floor ended here (not merely out of the sensor's range) when the
+  // rows before the next reading would all have shown it, or enough of them.
+  const bool floor_ended = gap_rows <= o.max_hole_px || !gap_beyond_range || silent_visible >= o.no_return_min_rows;
   if (static_cast<int>(heights.size()) >= o.beyond_samples) {
     const double med = Median(&heights);
+    if (!floor_ended) {
+      // The floor may have left the sensor's range: its colour tells where it ended.
+      if (!o.appearance || truncated || f.in.color_bgr.empty()) return;
+      if (!(med < -std::max(o.appearance_min_drop_m, o.noise_sigmas * beyond_sigma))) return;
+      const int v_lip = AppearanceLipRow(f, o, u, vg, first_reading);
+      if (v_lip < 0) return;
+      const std::optional<Eigen::Vector3d> hit = f.FloorHit(v_lip, u);
+      if (!hit || std::hypot(hit->x(), hit->z()) + o.appearance_min_beyond_m > beyond_z) return;
+      if (std::hypot(hit->x(), hit->z()) > o.max_distance_m) return;
+      lip.p = {hit->x(), hit->z(), u};
+      lip.px = cv::Point(u, v_lip);
+      lips->push_back(lip);  // drop height unknown: the readings beyond are a far wall, not the floor below
+      return;
+    }
     const double thr = std::max(o.min_drop_m, o.noise_sigmas * beyond_sigma);
     if (med < -thr && beyond_z > dist) {
       lip.drop = -med;
@@ -92,20 +190,12 @@ void EvaluateLip(const Frame& f, const FrontierOptions& o, int u, int vg, std::v
     }
     return;
   }
-  if (!o.no_return) return;
-  // (Almost) nothing returned beyond: would the floor have been seen?
+  if (!o.no_return || truncated) return;
+  // (Almost) nothing returned beyond: was the floor's absence seen?
   for (double h : heights) {
     if (h > -o.min_drop_m) return;  // a reading on or above the floor level: not a drop
   }
-  const std::optional<Eigen::Vector3d> first = f.FloorHit(vg - 1 >= 0 ? vg - 1 : vg, u);
-  if (!first) return;
-  const double first_depth = f.in.floor->ToCam(*first).z();
-  if (first_depth > o.floor_visible_max_depth_m) return;
-  double far_dist = std::numeric_limits<double>::infinity();
-  if (const auto last = f.FloorHit(v_end, u)) far_dist = std::hypot(last->x(), last->z());
-  // The farthest floor the sensor would still have seen along this column.
-  const double visible_dist = dist * o.floor_visible_max_depth_m / std::max(1e-6, first_depth);
-  if (std::min(far_dist, visible_dist) - dist < o.no_return_min_floor_m) return;
+  if (silent_visible < o.no_return_min_rows) return;
   lips->push_back(lip);
 }
 
@@ -113,22 +203,35 @@ std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vec
   std::vector<Lip> lips;
   const int rows = f.size.height, cols = f.size.width;
   for (int u = o.column_stride_px / 2; u < cols; u += o.column_stride_px) {
-    int run = 0, last_ground = -1;
+    int run = 0, last_ground = -1, run_start = -1;
+    bool any_reading = false, run_is_first = false;
+    // The column's first run, starting within a run's length of the image's
+    // bottom, is cut by the border: shorter ones count.
+    auto long_enough = [&]() {
+      return run >= o.min_ground_run_px ||
+             (o.truncated_lips && run_is_first && run_start >= rows - 1 - o.min_ground_run_px - o.max_hole_px);
+    };
     for (int v = rows - 1; v >= 0; --v) {
       if (f.Valid(v, u)) {
         const double h = f.P(v, u)[1];
         const double tol = std::max(o.ground_tolerance_m, o.noise_sigmas * f.Sigma(v, u));
         if (std::abs(h) <= tol) {
           if (last_ground >= 0 && last_ground - v > o.max_hole_px + 1) run = 0;
+          if (run == 0) run_start = v, run_is_first = !any_reading;
           ++run;
           last_ground = v;
+          any_reading = true;
           continue;
         }
-        if (run >= o.min_ground_run_px) EvaluateLip(f, o, u, last_ground, &lips);
+        // The first reading of the column lies off the floor: the floor may end
+        // at or before the bottom row (the chair stands at the lip).
+        if (!any_reading && o.truncated_lips && h < 0.0) EvaluateLip(f, o, u, rows, &lips);
+        any_reading = true;
+        if (run > 0 && long_enough()) EvaluateLip(f, o, u, last_ground, &lips);
         run = 0;
         last_ground = -1;
       } else if (last_ground >= 0 && last_ground - v > o.max_hole_px) {
-        if (run >= o.min_ground_run_px) EvaluateLip(f, o, u, last_ground, &lips);
+        if (long_enough()) EvaluateLip(f, o, u, last_ground, &lips);
         run = 0;
         last_ground = -1;
       }
@@ -311,7 +414,10 @@ bool FrontierOptions::Check(std::string* why) const {
   if (min_ground_run_px < 1 || max_hole_px < 0 || beyond_samples < 1 || max_gap_px < 1)
     return Fail(why, "drop_off.frontier pixel counts must be >= 1 (max_hole_px >= 0)");
   if (lip_extension_px < 0) return Fail(why, "drop_off.frontier.lip_extension_px must be >= 0");
-  if (!(floor_visible_max_depth_m > 0 && no_return_min_floor_m >= 0 && max_distance_m > 0))
+  if (!(appearance_min_drop_m > 0 && appearance_min_beyond_m >= 0 && appearance_rows >= 1 &&
+        appearance_half_width_px >= 0 && appearance_model_rows >= 2 && appearance_min_delta > 0 && appearance_sigmas >= 0))
+    return Fail(why, "drop_off.frontier appearance options out of range");
+  if (!(floor_visible_max_depth_m > 0 && no_return_min_rows >= 1 && max_distance_m > 0))
     return Fail(why, "drop_off.frontier distances must be > 0");
   if (!(fit_inlier_m > 0 && fit_inlier_per_m >= 0 && min_support >= 2 && min_length_m >= 0 && max_lines >= 1 &&
         ransac_iterations >= 1 && min_column_density >= 0 && min_column_density <= 1))

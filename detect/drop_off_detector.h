@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include "core/camera.h"
+#include "core/pose.h"
 #include "detect/depth_geometry.h"
 #include "detect/detections.h"
 #include "detect/floor_frame.h"
@@ -50,12 +52,38 @@ struct FrontierOptions {
   // beyond_samples readings within max_gap_px rows above it.
   int beyond_samples = 3;
   int max_gap_px = 60;
-  // No return: accept a lip with (almost) no reading beyond when the floor
-  // plane, had it continued, would be seen within floor_visible_max_depth_m
-  // over at least no_return_min_floor_m of floor.
+  // The floor ended at the last floor pixel (rather than leaving the
+  // sensor's range) when, before the next reading, every row would have
+  // shown the floor plane within floor_visible_max_depth_m of depth, or at
+  // least no_return_min_rows of them did and returned nothing. A lip with no
+  // reading beyond (no_return) needs the latter. 8 rows = the Kinect's 4-row
+  // half window lost at an edge (lip_extension_px) plus 4 rows of evidence.
   bool no_return = true;
   double floor_visible_max_depth_m = 4.0;
-  double no_return_min_floor_m = 0.5;
+  int no_return_min_rows = 8;
+  // A floor run that starts at the image's bottom row may be shorter than
+  // min_ground_run_px, and a column whose first reading lies below the floor
+  // gives a lip at the bottom row's floor point (the chair stands at the
+  // edge and the floor before it has left the view).
+  bool truncated_lips = true;
+  // Appearance lip: when the readings beyond lie well below the floor
+  // (median < -max(appearance_min_drop_m, noise_sigmas * sigma_h)) and far
+  // beyond (>= appearance_min_beyond_m past the lip), but the floor may have
+  // left the sensor's range before them (the simulated Kinect sees no floor
+  // beyond ~3.45 m of depth), the lip is where the floor's colour ends: along
+  // the column, the first of appearance_rows consecutive rows (sampled where
+  // their rays meet the floor plane, a appearance_half_width_px * 2 + 1 wide
+  // mean) whose colour differs from the mean of the appearance_model_rows
+  // floor pixels below by more than max(appearance_min_delta,
+  // appearance_sigmas * their spread). Needs DropOffInput::color_bgr.
+  bool appearance = true;
+  double appearance_min_drop_m = 0.10;
+  double appearance_min_beyond_m = 0.5;
+  int appearance_rows = 4;
+  int appearance_half_width_px = 3;
+  int appearance_model_rows = 12;
+  double appearance_min_delta = 30.0;   // BGR distance, 8-bit units
+  double appearance_sigmas = 3.0;
   // A depth sensor that loses readings next to a depth edge (the Kinect's
   // 9x9 correlation window: about half a window) ends the floor run early;
   // when no reading follows the last floor pixel for this many rows, the lip
@@ -138,6 +166,11 @@ struct DropOffInput {
   const FloorFrame* floor = nullptr;
   // Depth noise sigma_z = depth_noise_per_m * z^2 (Kinect 1.425e-3; stereo sigma_d / (f B)).
   double depth_noise_per_m = 1.425e-3;
+  // Colour for the frontier's appearance lip (may be empty): BGR image on
+  // color_camera's grid and the depth camera's pose in it.
+  cv::Mat color_bgr;
+  core::PinholeCamera color_camera;
+  core::Rigid3d color_from_depth = core::Rigid3d::Identity();
   std::vector<LineSegment2> ridge_lines;          // for "lines" (may be empty)
   std::vector<LineSegment2> discontinuity_lines;  // for "mask" (may be empty)
 };

@@ -1,6 +1,7 @@
 #include "detect/hazard_stages.h"
 
 #include <chrono>
+#include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
 #include "detect/pipeline.h"
@@ -17,6 +18,10 @@ double MsSince(Clock::time_point start) {
 }  // namespace
 
 bool HazardOptions::Check(std::string* why) const {
+  if (held_floor_max_frames < 0) {
+    if (why) *why = "hazards.held_floor_max_frames must be >= 0";
+    return false;
+  }
   return lines.Check(why) && depth_discontinuity.Check(why) && drop_off.Check(why) && stairs_up.Check(why) &&
          door.Check(why);
 }
@@ -78,6 +83,17 @@ void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, D
     input.depth_noise_per_m = in.depth_noise_per_m;
     input.ridge_lines = last->ridge.segments;
     input.discontinuity_lines = last->discontinuity_lines;
+    // Colour for the frontier's appearance lip: the Kinect's RGB camera, or
+    // the stereo left image (on the depth grid).
+    if (!in.frame->color_bgr.empty() && in.frame->color_bgr.type() == CV_8UC3) {
+      input.color_bgr = in.frame->color_bgr;
+      input.color_camera = in.frame->color_camera;
+      input.color_from_depth = in.frame->depth_from_color.inverse();
+    } else if (!in.frame->left.empty() && in.frame->left.size() == in.depth_m.size()) {
+      if (in.frame->left.type() == CV_8UC3) input.color_bgr = in.frame->left;
+      else if (in.frame->left.type() == CV_8U) cv::cvtColor(in.frame->left, input.color_bgr, cv::COLOR_GRAY2BGR);
+      input.color_camera = in.frame->depth_camera;
+    }
     last->drop_off = DetectDropOffs(input, options.drop_off);
     detections->drop_offs = last->drop_off.drop_offs;
     detections->timing_ms["drop_off"] = MsSince(t);

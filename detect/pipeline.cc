@@ -214,6 +214,22 @@ Detections Pipeline::Process(const core::Frame& frame) {
   if (!detections.ground_plane) {
     // No floor in view: no ground, no floor frame, no obstacles in it.
     detections.ground_mask = cv::Mat::zeros(depth.size(), CV_8U);
+    // Drop-offs on the last plane found (HazardOptions::held_floor_max_frames).
+    if (previous_plane_ && options_.hazards.drop_offs && frame.index > previous_index_ &&
+        frame.index - previous_index_ <= options_.hazards.held_floor_max_frames) {
+      const FloorFrame held(*previous_plane_);
+      HazardStageInput hazard_input;
+      hazard_input.frame = &frame;
+      hazard_input.depth_m = depth;
+      hazard_input.points_in_floor = ComputeFloorPoints(depth, rays, held, options_.floor_points);
+      hazard_input.ground_mask = detections.ground_mask;
+      hazard_input.rays = &rays;
+      hazard_input.floor = &held;
+      hazard_input.depth_noise_per_m = classifier_options.depth_noise_per_m;
+      HazardOptions drop_offs_only = options_.hazards;
+      drop_offs_only.stairs = drop_offs_only.doors = false;
+      RunHazardStages(hazard_input, drop_offs_only, &detections, &last_.hazards);
+    }
     RunEgoMotion(frame, &detections);
     detections.timing_ms["total"] = MsSince(start);
     return detections;
