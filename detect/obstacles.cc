@@ -17,7 +17,8 @@ bool Fail(std::string* why, const std::string& message) {
 struct Region {
   int pixels = 0;
   Eigen::Vector3d min = Eigen::Vector3d::Constant(1e30), max = Eigen::Vector3d::Constant(-1e30);
-  std::vector<std::pair<float, cv::Vec3f>> corridor, all;  // (horizontal distance, point)
+  // (z ahead, point) inside the corridor; (horizontal distance, point) for all.
+  std::vector<std::pair<float, cv::Vec3f>> corridor, all;
   std::vector<cv::Point2f> footprint_points;
   int u0 = 1 << 30, v0 = 1 << 30, u1 = -1, v1 = -1;  // bounding box on the grid
 };
@@ -43,6 +44,7 @@ bool ObstacleOptions::Check(std::string* why) const {
   if (!(region_tolerance_m > 0.0 && region_tolerance_per_m >= 0.0))
     return Fail(why, "obstacles region tolerances must be > 0 and >= 0");
   if (min_region_pixels < 1) return Fail(why, "obstacles.min_region_pixels must be >= 1");
+  if (!(min_region_growth_per_m >= 0.0)) return Fail(why, "obstacles.min_region_growth_per_m must be >= 0");
   if (nearest_rank < 1) return Fail(why, "obstacles.nearest_rank must be >= 1");
   if (min_points_per_cell < 1) return Fail(why, "obstacles.min_points_per_cell must be >= 1");
   return true;
@@ -133,7 +135,7 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
       r.max = r.max.cwiseMax(e);
       const float distance = std::hypot(q[0], q[2]);
       r.all.emplace_back(distance, q);
-      if (std::abs(q[0]) <= corridor_half && q[2] > 0.0f && q[2] <= corridor_ahead) r.corridor.emplace_back(distance, q);
+      if (std::abs(q[0]) <= corridor_half && q[2] > 0.0f && q[2] <= corridor_ahead) r.corridor.emplace_back(q[2], q);
       r.footprint_points.emplace_back(q[0], q[2]);
     }
   }
@@ -145,6 +147,12 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
   for (size_t i = 0; i < regions.size(); ++i) {
     Region& r = regions[i];
     if (region_size[i] < o.min_region_pixels) continue;
+    if (o.min_region_growth_per_m > 0.0) {
+      // The minimum size grows with the region's median distance.
+      std::vector<std::pair<float, cv::Vec3f>> by_distance = r.all;
+      const float median = KthNearest(&by_distance, static_cast<int>(by_distance.size() / 2) + 1).first;
+      if (region_size[i] < o.min_region_pixels * (1.0 + o.min_region_growth_per_m * median)) continue;
+    }
     Obstacle obstacle;
     obstacle.min_in_floor = r.min;
     obstacle.max_in_floor = r.max;
@@ -177,6 +185,13 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
     uint8_t* k = kept_grid.ptr<uint8_t>(gv);
     for (int gu = 0; gu < gw; ++gu) k[gu] = (l[gu] >= 0 && kept_index[l[gu]] >= 0) ? 255 : 0;
   }
+  result.stride_px = s;
+  result.labels = cv::Mat(gh, gw, CV_32S, cv::Scalar(-1));
+  for (int gv = 0; gv < gh; ++gv) {
+    const int* l = labels.ptr<int>(gv);
+    int* out = result.labels.ptr<int>(gv);
+    for (int gu = 0; gu < gw; ++gu) out[gu] = l[gu] >= 0 ? kept_index[l[gu]] : -1;
+  }
   if (s == 1) {
     result.obstacle_mask = kept_grid;
   } else {
@@ -204,6 +219,272 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
     }
   }
   return result;
+}
+
+bool ObstacleTemporalOptions::Check(std::string* why) const {
+  if (confirm_history_frames < 1) return Fail(why, "obstacle_temporal.confirm_history_frames must be >= 1");
+  if (!(confirm_tolerance_m >= 0.0 && confirm_tolerance_per_m2 >= 0.0 && confirm_tolerance_px > 0.0))
+    return Fail(why, "obstacle_temporal tolerances must be >= 0 (tolerance_px > 0)");
+  if (!(confirm_min_fraction >= 0.0 && confirm_min_fraction <= 1.0))
+    return Fail(why, "obstacle_temporal.confirm_min_fraction must be in [0, 1]");
+  if (confirm_min_points < 1) return Fail(why, "obstacle_temporal.confirm_min_points must be >= 1");
+  if (memory_max_age_frames < 0) return Fail(why, "obstacle_temporal.memory_max_age_frames must be >= 0");
+  if (memory_stride_px < 1) return Fail(why, "obstacle_temporal.memory_stride_px must be >= 1");
+  if (memory_view_margin_px < 0) return Fail(why, "obstacle_temporal.memory_view_margin_px must be >= 0");
+  return true;
+}
+
+void ObstacleTracker::Reset() {
+  history_.clear();
+  memory_.clear();
+}
+
+namespace {
+
+// Whether the depth image has a reading in the 3x3 neighbourhood of (u, v).
+bool HasDepthNear(const cv::Mat& depth, int u, int v) {
+  for (int dv = -1; dv <= 1; ++dv) {
+    const int y = v + dv;
+    if (y < 0 || y >= depth.rows) continue;
+    const float* row = depth.ptr<float>(y);
+    for (int du = -1; du <= 1; ++du) {
+      const int x = u + du;
+      if (x >= 0 && x < depth.cols && row[x] > 0.0f) return true;
+    }
+  }
+  return false;
+}
+
+bool InCorridor(const Eigen::Vector3d& q, const ObstacleOptions& o) {
+  return std::abs(q.x()) <= o.corridor_half_width_m && q.z() > 0.0 && q.z() <= o.corridor_ahead_m;
+}
+
+}  // namespace
+
+void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOptions& o, ObstacleResult* result) {
+  WS_CHECK(in.rays && in.floor && result, "obstacle tracker input incomplete");
+  WS_CHECK(in.depth_m.type() == CV_32F && in.points_in_floor.type() == CV_32FC3, "obstacle tracker inputs have wrong types");
+  const RayTable& rays = *in.rays;
+  const core::PinholeCamera& camera = rays.camera();
+  // Move the history and the memory into this frame's camera.
+  if (!in.prev_cam_from_cam) {
+    Reset();
+  } else {
+    const core::Rigid3d cam_from_prev = in.prev_cam_from_cam->inverse();
+    for (HistoryFrame& h : history_) h.cam_from_current = h.cam_from_current * *in.prev_cam_from_cam;
+    const Eigen::Matrix3f r = cam_from_prev.linear().cast<float>();
+    const Eigen::Vector3f t = cam_from_prev.translation().cast<float>();
+    for (MemoryPoint& m : memory_) {
+      m.in_cam = r * m.in_cam + t;
+      ++m.age;
+    }
+  }
+  const int s = result->stride_px;
+  const cv::Mat& labels = result->labels;
+  const int n = static_cast<int>(result->obstacles.size());
+  auto point_at = [&](int gu, int gv) -> std::optional<Eigen::Vector3d> {
+    const float z = in.depth_m.at<float>(gv * s, gu * s);
+    if (!(z > 0.0f)) return std::nullopt;
+    return rays.Point(gu * s, gv * s, z);
+  };
+
+  // --- confirmation against the earlier depth images -------------------------
+  cv::Mat disagree = cv::Mat::zeros(labels.size(), CV_8U);
+  std::vector<char> keep(n, 1);
+  if (options_.confirm && history_.empty()) {
+    // Nothing to confirm against (first frame, or the ego-motion was lost):
+    // no obstacle is reported until the next frame confirms it.
+    std::fill(keep.begin(), keep.end(), 0);
+  } else if (options_.confirm && !labels.empty()) {
+    std::vector<int> region_points(n, 0), checked(n, 0), agreed(n, 0);
+    for (int gv = 0; gv < labels.rows; ++gv) {
+      const int* l = labels.ptr<int>(gv);
+      for (int gu = 0; gu < labels.cols; ++gu) {
+        if (l[gu] < 0) continue;
+        ++region_points[l[gu]];
+        const std::optional<Eigen::Vector3d> p = point_at(gu, gv);
+        if (!p) continue;
+        int seen = 0, agreeing = 0;
+        for (const HistoryFrame& h : history_) {
+          const Eigen::Vector3d q = h.cam_from_current * *p;
+          if (!(q.z() > 0.05)) continue;
+          const Eigen::Vector2d px = camera.Project(q);
+          const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+          if (u < 0 || v < 0 || u >= h.depth_m.cols || v >= h.depth_m.rows) continue;
+          double best = 1e30;
+          for (int dv = -1; dv <= 1; ++dv) {
+            for (int du = -1; du <= 1; ++du) {
+              const int x = u + du, y = v + dv;
+              if (x < 0 || y < 0 || x >= h.depth_m.cols || y >= h.depth_m.rows) continue;
+              const float d = h.depth_m.at<float>(y, x);
+              if (!(d > 0.0f)) continue;
+              const double diff = in.disparity_scale > 0.0
+                                      ? std::abs(in.disparity_scale / d - in.disparity_scale / q.z())
+                                      : std::abs(d - q.z());
+              best = std::min(best, diff);
+            }
+          }
+          if (best >= 1e30) continue;
+          ++seen;
+          const double tolerance = in.disparity_scale > 0.0
+                                       ? options_.confirm_tolerance_px
+                                       : options_.confirm_tolerance_m + options_.confirm_tolerance_per_m2 * q.z() * q.z();
+          if (best <= tolerance) ++agreeing;
+        }
+        if (seen == 0) continue;
+        ++checked[l[gu]];
+        // The point agrees when at least half of the frames that saw it measured it
+        // (one frame with a poor ego-motion estimate or a mismatch of its own does not decide).
+        if (2 * agreeing < seen) disagree.at<uint8_t>(gv, gu) = 1;
+        else ++agreed[l[gu]];
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      const int needed = std::min(options_.confirm_min_points, std::max(1, region_points[i] / 2));
+      keep[i] = checked[i] >= needed && agreed[i] >= options_.confirm_min_fraction * checked[i];
+    }
+  }
+
+  // --- the kept regions: new indices, distances without disagreeing points ---
+  std::vector<int> new_index(n, -1);
+  ObstacleResult out;
+  out.stride_px = s;
+  for (int i = 0; i < n; ++i) {
+    if (!keep[i]) continue;
+    new_index[i] = static_cast<int>(out.obstacles.size());
+    out.obstacles.push_back(result->obstacles[i]);
+    out.footprints.push_back(result->footprints[i]);
+    if (i < static_cast<int>(result->contours.size())) out.contours.push_back(result->contours[i]);
+  }
+  const int rows = static_cast<int>(std::ceil(o.grid_ahead_m / o.cell_size_m));
+  const int cols = static_cast<int>(std::ceil(2.0 * o.grid_half_width_m / o.cell_size_m));
+  cv::Mat counts = cv::Mat::zeros(rows, cols, CV_32S);
+  auto count_cell = [&](double x, double z) {
+    const int row = static_cast<int>((o.grid_ahead_m - z) / o.cell_size_m);
+    const int col = static_cast<int>((x + o.grid_half_width_m) / o.cell_size_m);
+    if (row >= 0 && row < rows && col >= 0 && col < cols) ++counts.at<int>(row, col);
+  };
+  std::vector<std::vector<std::pair<float, cv::Vec3f>>> corridor(out.obstacles.size()), all(out.obstacles.size());
+  out.labels = cv::Mat(labels.size(), CV_32S, cv::Scalar(-1));
+  for (int gv = 0; gv < labels.rows; ++gv) {
+    const int* l = labels.ptr<int>(gv);
+    int* nl = out.labels.ptr<int>(gv);
+    const cv::Vec3f* pf = in.points_in_floor.ptr<cv::Vec3f>(gv * s);
+    for (int gu = 0; gu < labels.cols; ++gu) {
+      if (l[gu] < 0 || new_index[l[gu]] < 0) continue;
+      const int k = new_index[l[gu]];
+      nl[gu] = k;
+      if (disagree.at<uint8_t>(gv, gu)) continue;
+      const cv::Vec3f& q = pf[gu * s];
+      count_cell(q[0], q[2]);
+      all[k].emplace_back(std::hypot(q[0], q[2]), q);
+      if (InCorridor(Eigen::Vector3d(q[0], q[1], q[2]), o)) corridor[k].emplace_back(q[2], q);
+    }
+  }
+  for (size_t k = 0; k < out.obstacles.size(); ++k) {
+    Obstacle& obstacle = out.obstacles[k];
+    if (all[k].empty()) continue;  // every point disagreed: keep the stage's own figures
+    obstacle.in_corridor = static_cast<int>(corridor[k].size()) >= std::min<int>(o.nearest_rank, all[k].size());
+    const auto nearest = KthNearest(obstacle.in_corridor ? &corridor[k] : &all[k], o.nearest_rank);
+    obstacle.distance_m = nearest.first;
+    obstacle.nearest_in_floor = Eigen::Vector3d(nearest.second[0], nearest.second[1], nearest.second[2]);
+  }
+
+  // --- memory: earlier obstacle points where the sensor has no depth now ------
+  std::vector<MemoryPoint> kept_memory;
+  if (options_.memory) {
+    for (const MemoryPoint& m : memory_) {
+      if (m.age > options_.memory_max_age_frames || !(m.in_cam.z() > 0.05f)) continue;
+      const Eigen::Vector2d px = camera.Project(m.in_cam.cast<double>());
+      const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+      const int margin = options_.memory_view_margin_px;
+      if (u < -margin || v < -margin || u >= camera.width + margin || v >= camera.height + margin) continue;  // out of view
+      if (HasDepthNear(in.depth_m, u, v)) continue;  // seen now: this frame decides
+      kept_memory.push_back(m);
+    }
+    // One remembered obstacle per source.
+    std::sort(kept_memory.begin(), kept_memory.end(),
+              [](const MemoryPoint& a, const MemoryPoint& b) { return a.source < b.source; });
+    for (size_t a = 0; a < kept_memory.size();) {
+      size_t b = a;
+      Obstacle obstacle;
+      obstacle.min_in_floor = Eigen::Vector3d::Constant(1e30);
+      obstacle.max_in_floor = Eigen::Vector3d::Constant(-1e30);
+      std::vector<std::pair<float, cv::Vec3f>> in_corridor, any;
+      std::vector<cv::Point2f> footprint;
+      for (; b < kept_memory.size() && kept_memory[b].source == kept_memory[a].source; ++b) {
+        const Eigen::Vector3d q = in.floor->ToFloor(kept_memory[b].in_cam.cast<double>());
+        if (!(q.y() >= o.min_height_m && q.y() <= o.max_height_m)) continue;
+        if (!(q.z() > 0.0 && q.z() <= o.grid_ahead_m && std::abs(q.x()) <= o.grid_half_width_m)) continue;
+        const cv::Vec3f qf(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()));
+        obstacle.min_in_floor = obstacle.min_in_floor.cwiseMin(q);
+        obstacle.max_in_floor = obstacle.max_in_floor.cwiseMax(q);
+        any.emplace_back(std::hypot(qf[0], qf[2]), qf);
+        if (InCorridor(q, o)) in_corridor.emplace_back(qf[2], qf);
+        footprint.emplace_back(qf[0], qf[2]);
+        count_cell(q.x(), q.z());
+      }
+      a = b;
+      if (any.empty()) continue;
+      obstacle.pixels = static_cast<int>(any.size());
+      obstacle.in_corridor = !in_corridor.empty();
+      const auto nearest = KthNearest(obstacle.in_corridor ? &in_corridor : &any, 1);
+      obstacle.distance_m = nearest.first;
+      obstacle.nearest_in_floor = Eigen::Vector3d(nearest.second[0], nearest.second[1], nearest.second[2]);
+      std::vector<cv::Point2f> hull;
+      cv::convexHull(footprint, hull);
+      out.obstacles.push_back(obstacle);
+      out.footprints.push_back(std::move(hull));
+      if (!out.contours.empty() || !result->contours.empty()) out.contours.emplace_back();
+    }
+  }
+  for (const Obstacle& obstacle : out.obstacles) {
+    if (obstacle.in_corridor && (!out.nearest_in_corridor_m || obstacle.distance_m < *out.nearest_in_corridor_m)) {
+      out.nearest_in_corridor_m = obstacle.distance_m;
+    }
+  }
+  out.occupancy = counts >= o.min_points_per_cell;
+  // The depth-grid mask of the kept regions.
+  out.obstacle_mask = result->obstacle_mask.clone();
+  if (!out.obstacle_mask.empty()) {
+    for (int v = 0; v < out.obstacle_mask.rows; ++v) {
+      uint8_t* mrow = out.obstacle_mask.ptr<uint8_t>(v);
+      const int* l = labels.ptr<int>(std::min(v / s, labels.rows - 1));
+      for (int u = 0; u < out.obstacle_mask.cols; ++u) {
+        const int label = l[std::min(u / s, labels.cols - 1)];
+        if (mrow[u] && (label < 0 || new_index[label] < 0)) mrow[u] = 0;
+      }
+    }
+  }
+
+  // --- remember this frame -----------------------------------------------------
+  memory_ = std::move(kept_memory);
+  if (options_.memory) {
+    const int step = std::max(1, options_.memory_stride_px / s);
+    std::vector<int64_t> source_of(out.obstacles.size(), 0);
+    for (size_t k = 0; k < out.obstacles.size(); ++k) source_of[k] = next_source_++;
+    for (int gv = 0; gv < out.labels.rows; gv += step) {
+      const int* l = out.labels.ptr<int>(gv);
+      for (int gu = 0; gu < out.labels.cols; gu += step) {
+        if (l[gu] < 0 || disagree.at<uint8_t>(gv, gu)) continue;
+        const std::optional<Eigen::Vector3d> p = point_at(gu, gv);
+        if (!p) continue;
+        MemoryPoint m;
+        m.in_cam = p->cast<float>();
+        m.source = source_of[l[gu]];
+        memory_.push_back(m);
+      }
+    }
+  }
+  if (options_.confirm) {
+    HistoryFrame frame;
+    frame.depth_m = in.depth_m.clone();
+    history_.insert(history_.begin(), std::move(frame));
+    if (static_cast<int>(history_.size()) > options_.confirm_history_frames) {
+      history_.resize(options_.confirm_history_frames);
+    }
+  }
+  *result = std::move(out);
 }
 
 cv::Matx33d TopDownHomography(const FloorFrame& floor, const core::PinholeCamera& image_camera,

@@ -13,6 +13,7 @@
 
 #include "core/camera.h"
 #include "core/pose.h"
+#include "detect/depth_geometry.h"
 #include "detect/detections.h"
 #include "detect/floor_frame.h"
 
@@ -38,7 +39,15 @@ struct ObstacleOptions {
   double region_tolerance_per_m = 0.03;
   // Regions smaller than this many grid pixels are noise ("contours with small area are removed").
   int min_region_pixels = 12;
+  // Regions smaller than min_region_pixels * (1 + min_region_growth_per_m * d)
+  // at their median distance d are noise. 0 keeps the fixed minimum (the Kinect,
+  // whose stray blobs shrink with range like real objects). Stereo: mismatch
+  // blobs keep their pixel size with range while an object's image shrinks
+  // as 1/d^2, so a fixed minimum lets far blobs through.
+  double min_region_growth_per_m = 0.0;
   // An obstacle's distance is its k-th nearest point (robust to k-1 stray pixels).
+  // In the corridor: the k-th smallest z (ahead along the floor), as the
+  // scoring contract's truth; outside: the k-th smallest horizontal distance.
   int nearest_rank = 3;
   // A grid cell is occupied with at least this many points.
   int min_points_per_cell = 1;
@@ -56,11 +65,88 @@ struct ObstacleResult {
   std::vector<std::vector<cv::Point>> contours;
   cv::Mat occupancy;      // CV_8U grid, 255 = occupied; row 0 = farthest, column 0 = leftmost
   cv::Mat obstacle_mask;  // CV_8U on the depth grid, 255 = pixel of a kept obstacle
+  // CV_32S on the region-growing grid (every stride_px-th depth pixel): index
+  // into `obstacles`, -1 = none.
+  cv::Mat labels;
+  int stride_px = 1;
 };
 
 // `points_in_floor`: CV_32FC3 from ComputeFloorPoints; `ground_mask`: CV_8U, 255 = ground.
 ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_floor,
                                const cv::Mat& ground_mask, const ObstacleOptions& options);
+
+// Temporal consistency of the obstacles across frames, moved by the ego-motion
+// (Detections::ego_motion, prev_cam_from_cam):
+// - confirmation: a region's points are re-projected into the last
+//   `confirm_history_frames` depth images; a point agrees with a frame when
+//   that frame measured it within the tolerance (3x3 neighbourhood); the
+//   point agrees when at least half of the frames that measured its
+//   direction agree. A region is kept when at least `confirm_min_fraction`
+//   of its checked points agree; a region no earlier frame saw is dropped, and
+//   so is everything on a frame without history (the first one, or after the
+//   ego-motion was lost: one frame of latency). Its disagreeing points take
+//   no part in its distance. Stereo mismatch blobs (wrong matches on far, weakly
+//   textured walls, then spread by hole filling) appear and vanish from frame
+//   to frame at near-constant disparity, so under motion they disagree with
+//   the prediction; a real object agrees.
+// - memory: obstacle points of earlier frames stay where the sensor returns
+//   no depth now (the Kinect's invalid right band and bottom rows, closer
+//   than its minimum range; the stereo pair's left band) while they project
+//   inside the image, for at most `memory_max_age_frames`. A pixel with
+//   depth now (3x3) means the sensor sees that direction: the point goes.
+struct ObstacleTemporalOptions {
+  bool confirm = false;
+  int confirm_history_frames = 5;          // 1/6 s at 30 fps
+  double confirm_tolerance_m = 0.03;       // depth agreement: tol_m + tol_per_m2 * z^2
+  double confirm_tolerance_per_m2 = 0.01;  // ~Kinect quantisation at 1/8 px (Khoshelham & Elberink 2012)
+  // Stereo (disparity_scale = f B > 0): agreement in disparity instead, |d_pred - d| <= tol_px.
+  // Measured on clutter (bumblebee2, physical): true obstacle points 0.1 px median, 0.3-0.6 px p90.
+  double confirm_tolerance_px = 0.8;
+  double confirm_min_fraction = 0.5;
+  int confirm_min_points = 8;              // fewer checked points: not decided by that frame
+  bool memory = true;
+  int memory_max_age_frames = 45;          // 1.5 s at 30 fps
+  int memory_stride_px = 4;                // memory keeps every n-th obstacle pixel
+  // A remembered point up to this far outside the image still counts as in
+  // view: the border pixel sees the same surface (rounding at the border).
+  int memory_view_margin_px = 2;
+  bool Check(std::string* why) const;
+};
+
+struct ObstacleTemporalInput {
+  cv::Mat depth_m;                          // CV_32F, the depth the obstacle stage used
+  cv::Mat points_in_floor;                  // CV_32FC3, the obstacle stage's input
+  const RayTable* rays = nullptr;           // of the depth camera
+  const FloorFrame* floor = nullptr;        // this frame's floor
+  std::optional<core::Rigid3d> prev_cam_from_cam;  // ego-motion since the previous processed frame
+  double disparity_scale = 0.0;             // f B for stereo, 0 otherwise
+};
+
+// Keeps the history; one per pipeline. Process() edits the obstacle result
+// of the current frame in place (dropped regions, remembered obstacles
+// appended with pixels = number of remembered points, nearest, occupancy).
+class ObstacleTracker {
+ public:
+  explicit ObstacleTracker(ObstacleTemporalOptions options = {}) : options_(options) {}
+  void Reset();
+  void Process(const ObstacleTemporalInput& input, const ObstacleOptions& obstacle_options, ObstacleResult* result);
+  int remembered_points() const { return static_cast<int>(memory_.size()); }
+
+ private:
+  struct HistoryFrame {
+    cv::Mat depth_m;
+    core::Rigid3d cam_from_current = core::Rigid3d::Identity();
+  };
+  struct MemoryPoint {
+    Eigen::Vector3f in_cam;
+    int age = 0;
+    int64_t source = 0;  // the obstacle it was seen on (one remembered obstacle per source)
+  };
+  ObstacleTemporalOptions options_;
+  std::vector<HistoryFrame> history_;  // most recent first
+  std::vector<MemoryPoint> memory_;
+  int64_t next_source_ = 0;
+};
 
 struct TopDownOptions {
   // Map extent and resolution (one map pixel per cell, like the occupancy grid).

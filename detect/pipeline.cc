@@ -27,7 +27,7 @@ bool PipelineOptions::Check(std::string* why) const {
     return false;
   }
   return disparity_cleanup.Check(why) && ground_plane.Check(why) && floor_points.Check(why) &&
-         ground_classifier.Check(why) && obstacles.Check(why) && top_down_map.Check(why) && ego_motion.Check(why) &&
+         ground_classifier.Check(why) && obstacles.Check(why) && obstacle_tracking.Check(why) && top_down_map.Check(why) && ego_motion.Check(why) &&
          time_to_contact.Check(why) && hazards.Check(why);
 }
 
@@ -37,6 +37,9 @@ PipelineOptions PipelineOptions::ForSensor(const std::string& sensor) {
     // Stereo: noisier depth, a wider inlier band for the plane fit.
     options.ground_plane.inlier_threshold_m = 0.03;
     options.ground_classifier.height_threshold_m = 0.025;
+    // Stereo mismatch blobs flicker at near-constant disparity: confirm the
+    // obstacles against the earlier frames (ObstacleTemporalOptions).
+    options.obstacle_tracking.confirm = true;
   } else if (sensor == "tum" || sensor.rfind("live", 0) == 0) {
     // Real, uncalibrated Kinect depth (TUM RGB-D at the default intrinsics, a
     // live device): its systematic depth distortion bends the floor by
@@ -54,6 +57,7 @@ Pipeline::Pipeline(PipelineOptions options) : options_(std::move(options)) {
   if (!options_.Check(&why)) core::ThrowInputError("pipeline options", why);
   ego_motion_.emplace(options_.ego_motion);
   time_to_contact_.emplace(options_.time_to_contact);
+  obstacle_tracker_ = ObstacleTracker(options_.obstacle_tracking);
 }
 
 void Pipeline::Reset() {
@@ -61,10 +65,11 @@ void Pipeline::Reset() {
   reference_height_m_.reset();
   ego_motion_->Reset();
   time_to_contact_->Reset();
+  obstacle_tracker_.Reset();
 }
 
-void Pipeline::RunEgoMotion(const core::Frame& frame, Detections* detections) {
-  if (!options_.ego_motion.enabled) return;
+bool Pipeline::RunEgoMotion(const core::Frame& frame, Detections* detections) {
+  if (!options_.ego_motion.enabled) return false;
   const auto t = Clock::now();
   const bool stereo = !frame.disparity_px.empty() && frame.baseline_m > 0.0;
   const cv::Mat depth_override = stereo && !options_.ego_motion.stereo_raw_disparity ? last_.depth_m : cv::Mat();
@@ -75,7 +80,7 @@ void Pipeline::RunEgoMotion(const core::Frame& frame, Detections* detections) {
     ego_motion_->Reset();
     time_to_contact_->Reset();
     detections->timing_ms["ego_motion"] = MsSince(t);
-    return;
+    return false;
   }
   last_.ego_motion = ego_motion_->Process(*input);
   const int primary = static_cast<int>(options_.ego_motion.primary);
@@ -88,6 +93,12 @@ void Pipeline::RunEgoMotion(const core::Frame& frame, Detections* detections) {
       detections->ego_motion_alternatives.push_back(*last_.ego_motion.by_method[m]);
     }
   }
+  detections->timing_ms["ego_motion"] = MsSince(t);
+  return true;
+}
+
+void Pipeline::RunTimeToContact(Detections* detections) {
+  const auto t = Clock::now();
   // Time to contact (eq. 3.1) with the nearest corridor obstacle.
   if (last_.floor) {
     std::optional<Eigen::Vector3d> nearest_point;
@@ -102,7 +113,7 @@ void Pipeline::RunEgoMotion(const core::Frame& frame, Detections* detections) {
   } else {
     time_to_contact_->Reset();
   }
-  detections->timing_ms["ego_motion"] = MsSince(t);
+  detections->timing_ms["ego_motion"] += MsSince(t);
 }
 
 const RayTable& Pipeline::Rays(const core::PinholeCamera& camera) {
@@ -214,6 +225,7 @@ Detections Pipeline::Process(const core::Frame& frame) {
   if (!detections.ground_plane) {
     // No floor in view: no ground, no floor frame, no obstacles in it.
     detections.ground_mask = cv::Mat::zeros(depth.size(), CV_8U);
+    obstacle_tracker_.Reset();  // no floor frame to keep the obstacles in
     // Drop-offs on the last plane found (HazardOptions::held_floor_max_frames).
     if (previous_plane_ && options_.hazards.drop_offs && frame.index > previous_index_ &&
         frame.index - previous_index_ <= options_.hazards.held_floor_max_frames) {
@@ -230,7 +242,7 @@ Detections Pipeline::Process(const core::Frame& frame) {
       drop_offs_only.stairs = drop_offs_only.doors = false;
       RunHazardStages(hazard_input, drop_offs_only, &detections, &last_.hazards);
     }
-    RunEgoMotion(frame, &detections);
+    if (RunEgoMotion(frame, &detections)) RunTimeToContact(&detections);
     detections.timing_ms["total"] = MsSince(start);
     return detections;
   }
@@ -276,6 +288,34 @@ Detections Pipeline::Process(const core::Frame& frame) {
     RunHazardStages(hazard_input, options_.hazards, &detections, &last_.hazards);
   }
 
+  const bool ego_motion_ran = RunEgoMotion(frame, &detections);
+
+  // --- obstacles across frames (needs this frame's ego-motion) ---------------
+  if (options_.obstacle_temporal) {
+    t = Clock::now();
+    ObstacleTemporalInput temporal;
+    temporal.depth_m = depth;
+    temporal.points_in_floor = last_.points_in_floor;
+    temporal.rays = &rays;
+    temporal.floor = &*last_.floor;
+    if (detections.ego_motion) {
+      const EgoMotion& e = *detections.ego_motion;
+      core::Rigid3d prev_cam_from_cam = core::Rigid3d::Identity();
+      prev_cam_from_cam.linear() =
+          Eigen::Quaterniond(e.rotation_xyzw[3], e.rotation_xyzw[0], e.rotation_xyzw[1], e.rotation_xyzw[2])
+              .normalized()
+              .toRotationMatrix();
+      prev_cam_from_cam.translation() = e.translation_m;
+      temporal.prev_cam_from_cam = prev_cam_from_cam;
+    }
+    if (stereo) temporal.disparity_scale = camera.fx * frame.baseline_m;
+    obstacle_tracker_.Process(temporal, options_.obstacles, &last_.obstacles);
+    detections.obstacles = last_.obstacles.obstacles;
+    detections.nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
+    detections.timing_ms["obstacle_temporal"] = MsSince(t);
+  }
+  if (ego_motion_ran) RunTimeToContact(&detections);
+
   // --- top-down map ---------------------------------------------------------
   if (options_.top_down) {
     t = Clock::now();
@@ -291,7 +331,6 @@ Detections Pipeline::Process(const core::Frame& frame) {
     }
     detections.timing_ms["top_down"] = MsSince(t);
   }
-  RunEgoMotion(frame, &detections);
   detections.timing_ms["total"] = MsSince(start);
   return detections;
 }

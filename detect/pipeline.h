@@ -45,6 +45,11 @@ struct PipelineOptions {
   FloorPointsOptions floor_points;
   GroundClassifierOptions ground_classifier;
   ObstacleOptions obstacles;
+  // Obstacles across frames (confirmation against the earlier depth images,
+  // memory where the sensor has no depth now), moved by the ego-motion; runs
+  // after the ego-motion stage, before time to contact [obstacle_temporal].
+  bool obstacle_temporal = true;
+  ObstacleTemporalOptions obstacle_tracking;
   bool top_down = true;
   TopDownOptions top_down_map;
   // Ego-motion: the primary estimator goes to Detections::ego_motion (the
@@ -94,8 +99,12 @@ class Pipeline {
 
  private:
   const RayTable& Rays(const core::PinholeCamera& camera);
-  // The ego-motion stage (also on frames without a floor).
-  void RunEgoMotion(const core::Frame& frame, Detections* detections);
+  // The ego-motion stage (also on frames without a floor); false when it did
+  // not run (disabled, or nothing to track on: tracking restarted).
+  bool RunEgoMotion(const core::Frame& frame, Detections* detections);
+  // Time to contact with the nearest corridor obstacle (after the obstacles are
+  // final); only after RunEgoMotion returned true.
+  void RunTimeToContact(Detections* detections);
 
   PipelineOptions options_;
   RayTable rays_;
@@ -107,6 +116,7 @@ class Pipeline {
   PipelineIntermediates last_;
   std::optional<EgoMotionEstimator> ego_motion_;
   std::optional<TimeToContactEstimator> time_to_contact_;
+  ObstacleTracker obstacle_tracker_;
 };
 
 // The colour image resampled onto the depth grid (nearest neighbour through

@@ -1,0 +1,248 @@
+// Nearest obstacle in the drive corridor against the exact truth of
+// synthetic frames (a layout unlike the suite's scenes), an empty noisy floor,
+// and the obstacle tracker: memory where the sensor has no depth, and the
+// confirmation that drops a flickering stereo-mismatch blob.
+#include <gtest/gtest.h>
+
+#include <optional>
+
+#include "core/check.h"
+#include "detect/depth_geometry.h"
+#include "detect/floor_frame.h"
+#include "detect/obstacles.h"
+#include "detect/pipeline.h"
+#include "tests/detect/synthetic_scene.h"
+
+namespace wheelsight::detect {
+namespace {
+
+using testing::RenderSynthetic;
+using testing::SyntheticBox;
+using testing::SyntheticFrame;
+using testing::SyntheticScene;
+
+// The contract's truth: over exact obstacle pixels, points 0.02..1.5 m above
+// the floor with |x| <= 0.40 m and 0 < z <= 5 m; distance = z.
+std::optional<double> TrueNearest(const SyntheticFrame& exact) {
+  std::optional<double> best;
+  const core::PinholeCamera& cam = exact.frame.depth_camera;
+  for (int v = 0; v < cam.height; ++v) {
+    for (int u = 0; u < cam.width; ++u) {
+      const float z = exact.frame.depth_m.at<float>(v, u);
+      if (!(z > 0) || exact.truth_class.at<uint8_t>(v, u) != testing::kObstacle) continue;
+      const Eigen::Vector3d ray((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+      const Eigen::Vector3d q = exact.ToWorld(ray * z);
+      if (q.y() <= 0.02 || q.y() >= 1.5 || std::abs(q.x()) > 0.40 || q.z() <= 0.0 || q.z() > 5.0) continue;
+      if (!best || q.z() < *best) best = q.z();
+    }
+  }
+  return best;
+}
+
+// A layout unlike the suite: a box straddling the corridor's right edge, a
+// low box (10 cm) in the middle, a table top (no legs: an overhang) nearest.
+SyntheticScene Layout(uint64_t seed, double noise_per_m) {
+  SyntheticScene s;
+  s.camera_height_m = 0.85;
+  s.pitch_deg = -18.0;
+  s.side_wall_m = 1.8;
+  s.wall_ahead_m = 6.0;
+  s.noise_per_m = noise_per_m;
+  s.seed = seed;
+  s.boxes.push_back({Eigen::Vector3d(0.30, 0.0, 1.9), Eigen::Vector3d(0.75, 0.25, 2.3)});
+  s.boxes.push_back({Eigen::Vector3d(-0.20, 0.0, 2.8), Eigen::Vector3d(0.10, 0.10, 3.1)});
+  s.boxes.push_back({Eigen::Vector3d(-0.35, 0.68, 1.35), Eigen::Vector3d(0.30, 0.72, 1.9)});
+  return s;
+}
+
+// Kinect-like axial noise sigma = 1.425e-3 z^2 (Khoshelham & Elberink 2012).
+constexpr double kKinectNoise = 1.425e-3;
+
+TEST(ObstacleNearest, LayoutWithinTheKinectToleranceAndTableTopAtItsFootprint) {
+  SyntheticScene exact_scene = Layout(1, 0.0);
+  const SyntheticFrame exact = RenderSynthetic(exact_scene);
+  const std::optional<double> truth = TrueNearest(exact);
+  ASSERT_TRUE(truth);
+  EXPECT_NEAR(*truth, 1.35, 0.05);  // the table top's front edge
+  Pipeline pipeline(PipelineOptions::ForSensor("kinect_v1"));
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    const SyntheticFrame noisy = RenderSynthetic(Layout(seed, kKinectNoise));
+    const Detections d = pipeline.Process(noisy.frame);
+    ASSERT_TRUE(d.ground_plane);
+    ASSERT_TRUE(d.nearest_obstacle_m) << "seed " << seed;
+    EXPECT_NEAR(*d.nearest_obstacle_m, *truth, 0.10) << "seed " << seed;
+    // The table top is marked on the floor under it (row 0 = 5 m ahead, 2 cm cells).
+    const cv::Mat& occupancy = pipeline.last().obstacles.occupancy;
+    const int row = static_cast<int>((5.0 - 1.6) / 0.02), col = static_cast<int>((0.0 + 2.5) / 0.02);
+    int occupied = 0;
+    for (int r = row - 3; r <= row + 3; ++r)
+      for (int c = col - 3; c <= col + 3; ++c) occupied += occupancy.at<uint8_t>(r, c) > 0;
+    EXPECT_GT(occupied, 10) << "seed " << seed << ": the overhang's footprint is not in the grid";
+  }
+}
+
+TEST(ObstacleNearest, EmptyNoisyFloorHasNoObstacle) {
+  Pipeline pipeline(PipelineOptions::ForSensor("kinect_v1"));
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    SyntheticScene s;
+    s.camera_height_m = 0.9;
+    s.pitch_deg = -20.0;
+    s.roll_deg = 1.5;
+    s.noise_per_m = 2.0 * kKinectNoise;  // twice the Kinect's noise
+    s.seed = seed;
+    s.max_range_m = 5.0;
+    const Detections d = pipeline.Process(RenderSynthetic(s).frame);
+    ASSERT_TRUE(d.ground_plane);
+    EXPECT_FALSE(d.nearest_obstacle_m) << "seed " << seed << ": false obstacle at " << *d.nearest_obstacle_m;
+  }
+}
+
+// Runs the obstacle stage on an exact frame with the exact floor.
+struct Stage {
+  RayTable rays;
+  std::optional<FloorFrame> floor;
+  cv::Mat points;
+  ObstacleResult result;
+};
+
+Stage RunStage(const SyntheticFrame& f, double height, double pitch_deg, const ObstacleOptions& options) {
+  Stage s;
+  s.rays = RayTable(f.frame.depth_camera);
+  GroundPlane plane;
+  // Floor normal (up) in the camera frame: the world's y axis seen from the camera.
+  plane.normal_in_cam = f.world_from_cam_linear.transpose() * Eigen::Vector3d(0, 1, 0);
+  plane.offset_m = height;
+  plane.camera_height_m = height;
+  plane.pitch_deg = pitch_deg;
+  s.floor.emplace(plane);
+  s.points = ComputeFloorPoints(f.frame.depth_m, s.rays, *s.floor, FloorPointsOptions());
+  s.result = DetectObstacles(f.frame.depth_m, s.points, cv::Mat(), options);
+  return s;
+}
+
+ObstacleTemporalInput TemporalInput(const SyntheticFrame& f, const Stage& s) {
+  ObstacleTemporalInput in;
+  in.depth_m = f.frame.depth_m;
+  in.points_in_floor = s.points;
+  in.rays = &s.rays;
+  in.floor = &*s.floor;
+  return in;
+}
+
+// The camera moved `ahead_m` forward along the floor: prev_cam_from_cam.
+core::Rigid3d ForwardMotion(const SyntheticFrame& f, double ahead_m) {
+  core::Rigid3d m = core::Rigid3d::Identity();
+  m.translation() = f.world_from_cam_linear.transpose() * Eigen::Vector3d(0, 0, ahead_m);
+  return m;
+}
+
+SyntheticScene BoxAhead(double shift_m) {
+  SyntheticScene s;
+  s.camera_height_m = 0.9;
+  s.pitch_deg = -20.0;
+  s.wall_ahead_m = 5.0 - shift_m;
+  s.boxes.push_back({Eigen::Vector3d(-0.2, 0.0, 1.0 - shift_m), Eigen::Vector3d(0.2, 0.3, 1.4 - shift_m)});
+  return s;
+}
+
+// A box straddling the corridor's right edge, its front at 1.0 - shift_m.
+SyntheticScene BoxAtTheEdge(double shift_m) {
+  SyntheticScene s;
+  s.camera_height_m = 0.9;
+  s.pitch_deg = -20.0;
+  s.boxes.push_back({Eigen::Vector3d(0.25, 0.0, 1.0 - shift_m), Eigen::Vector3d(0.6, 0.3, 1.4 - shift_m)});
+  return s;
+}
+
+TEST(ObstacleTracker, RemembersTheNearPartTheSensorNoLongerMeasures) {
+  const ObstacleOptions options;
+  ObstacleTemporalOptions temporal;
+  ObstacleTracker tracker(temporal);
+  // Frame 1: the box front at z = 1.0, all measured.
+  SyntheticFrame f1 = RenderSynthetic(BoxAtTheEdge(0.0));
+  Stage s1 = RunStage(f1, 0.9, -20.0, options);
+  tracker.Process(TemporalInput(f1, s1), options, &s1.result);
+  ASSERT_TRUE(s1.result.nearest_in_corridor_m);
+  EXPECT_NEAR(*s1.result.nearest_in_corridor_m, 1.0, 0.03);
+  // Frame 2: 0.3 m closer; the columns u >= 440 have no depth (a border band
+  // like the Kinect's right or the stereo pair's left), which now hold the
+  // box's corridor part up to z ~ 0.94.
+  SyntheticFrame f2 = RenderSynthetic(BoxAtTheEdge(0.3));
+  const std::optional<double> truth = TrueNearest(f2);
+  ASSERT_TRUE(truth);
+  EXPECT_NEAR(*truth, 0.7, 0.02);
+  f2.frame.depth_m = f2.frame.depth_m.clone();
+  f2.frame.depth_m.colRange(440, f2.frame.depth_m.cols).setTo(0.0f);
+  Stage s2 = RunStage(f2, 0.9, -20.0, options);
+  ASSERT_TRUE(s2.result.nearest_in_corridor_m);
+  EXPECT_GT(*s2.result.nearest_in_corridor_m - *truth, 0.15) << "the frame alone should miss the near part";
+  ObstacleTemporalInput in2 = TemporalInput(f2, s2);
+  in2.prev_cam_from_cam = ForwardMotion(f2, 0.3);
+  tracker.Process(in2, options, &s2.result);
+  ASSERT_TRUE(s2.result.nearest_in_corridor_m);
+  EXPECT_NEAR(*s2.result.nearest_in_corridor_m, *truth, 0.03);
+  EXPECT_GT(tracker.remembered_points(), 0);
+  // Without ego-motion nothing is carried over.
+  Stage s3 = RunStage(f2, 0.9, -20.0, options);
+  tracker.Process(TemporalInput(f2, s3), options, &s3.result);
+  ASSERT_TRUE(s3.result.nearest_in_corridor_m);
+  EXPECT_GT(*s3.result.nearest_in_corridor_m - *truth, 0.08);
+}
+
+TEST(ObstacleTracker, ConfirmationDropsAMismatchBlobOfConstantDisparity) {
+  const ObstacleOptions options;
+  ObstacleTemporalOptions temporal;
+  temporal.confirm = true;
+  temporal.memory = false;
+  const double disparity_scale = 60.0;  // f B of a Bumblebee2-like pair (px m)
+  // A blob of wrong depth 0.6 m at the same pixels in both frames (a
+  // mismatch on the far wall's texture), the box 2 m ahead, 0.1 m of motion.
+  auto render = [](double shift) {
+    SyntheticScene s = BoxAhead(shift - 1.0);  // box front at 2.0 - shift
+    SyntheticFrame f = RenderSynthetic(s);
+    f.frame.depth_m(cv::Rect(300, 20, 40, 30)).setTo(0.6f);
+    return f;
+  };
+  for (bool confirm : {false, true}) {
+    temporal.confirm = confirm;
+    ObstacleTracker tracker(temporal);
+    SyntheticFrame f1 = render(0.0);
+    Stage s1 = RunStage(f1, 0.9, -20.0, options);
+    ObstacleTemporalInput in1 = TemporalInput(f1, s1);
+    in1.disparity_scale = disparity_scale;
+    tracker.Process(in1, options, &s1.result);
+    if (confirm) {
+      EXPECT_FALSE(s1.result.nearest_in_corridor_m) << "nothing to confirm against on the first frame";
+    }
+    SyntheticFrame f2 = render(0.1);
+    Stage s2 = RunStage(f2, 0.9, -20.0, options);
+    ObstacleTemporalInput in2 = TemporalInput(f2, s2);
+    in2.disparity_scale = disparity_scale;
+    in2.prev_cam_from_cam = ForwardMotion(f2, 0.1);
+    tracker.Process(in2, options, &s2.result);
+    ASSERT_TRUE(s2.result.nearest_in_corridor_m);
+    if (confirm) {
+      EXPECT_NEAR(*s2.result.nearest_in_corridor_m, 1.9, 0.03);  // the box, confirmed
+    } else {
+      EXPECT_LT(*s2.result.nearest_in_corridor_m, 0.8);  // the blob wins without confirmation
+    }
+  }
+}
+
+TEST(ObstacleTracker, OptionsAreChecked) {
+  std::string why;
+  EXPECT_TRUE(ObstacleTemporalOptions().Check(&why)) << why;
+  ObstacleTemporalOptions bad;
+  bad.confirm_history_frames = 0;
+  EXPECT_FALSE(bad.Check(&why));
+  EXPECT_NE(why.find("confirm_history_frames"), std::string::npos);
+  bad = ObstacleTemporalOptions();
+  bad.confirm_min_fraction = 1.5;
+  EXPECT_FALSE(bad.Check(&why));
+  PipelineOptions pipeline;
+  pipeline.obstacle_tracking.memory_stride_px = 0;
+  EXPECT_THROW(Pipeline{pipeline}, core::InputError);
+}
+
+}  // namespace
+}  // namespace wheelsight::detect
