@@ -215,7 +215,7 @@ std::string TimelineSvg(const std::vector<HazardFrameStatus>& frames, const std:
   const int axis_y = top + rows * (row_h + 4);
   if (n > 0) {
     for (const double tick : NiceTicks(0.0, std::max(1.0, n - 1.0), 8)) {
-      if (tick < 0 || tick > n - 1) continue;
+      if (tick < 0 || tick > n - 1 || tick != std::floor(tick)) continue;  // frame indices are integers
       const double x = label_w + cell * (tick + 0.5);
       s << "<line x1=\"" << FormatNumber(x) << "\" y1=\"" << axis_y << "\" x2=\"" << FormatNumber(x) << "\" y2=\""
         << axis_y + 4 << "\" stroke=\"#444\"/>\n";
@@ -705,7 +705,7 @@ std::string RenderReportHtml(const ReportInput& input, const ReportOptions& opti
   h << "<h2>Frames</h2>\n<p class=\"note\">Colour; depth (TURBO colour map, black = no reading); ground (green) "
        "and obstacles (red) as detected, detected hazard lines (drop-off magenta, stairs cyan, door blue) and the "
        "visible true hazard lines (thin yellow); the hazard overlay (detected segments solid and thick through the "
-       "detected floor frame, visible true ones dashed through the true floor frame; drop-off magenta, stairs cyan, "
+       "detected floor frame, visible true ones dashed with black edges through the true floor frame; drop-off magenta, stairs cyan, "
        "door blue; the caption gives detected/true segments in view); the detections' top-down map.</p>\n";
   std::unordered_map<std::string, int> detection_of;
   for (int k = 0; k < detections.size(); ++k) {
@@ -742,9 +742,19 @@ std::string RenderReportHtml(const ReportInput& input, const ReportOptions& opti
       cv::Mat overlay = detect::RenderOverlay(base, ground, obstacles);
       cv::Mat thumb = Thumbnail(overlay, options.thumbnail_width_px);
       // The hazard overlay: the plain image, detected segments solid and
-      // thick, true ones dashed in the same colour per type.
+      // thick, the visible true ones dashed on top (type colour with a black
+      // edge, so a matched pair shows both).
       cv::Mat hazards = Thumbnail(base, options.thumbnail_width_px).clone();
       int true_drawn[3] = {0, 0, 0}, detected_drawn[3] = {0, 0, 0};
+      if (det && det->ground_plane) {
+        const detect::FloorFrame floor(*det->ground_plane);
+        for (int k = 0; k < 3; ++k) {
+          for (const auto& s : DetectedSegments(*det, kHazardTypes[k])) {
+            DrawFloorSegment(&thumb, frame.depth_camera, floor, s, HazardColour(k), 2);
+            detected_drawn[k] += DrawFloorSegment(&hazards, frame.depth_camera, floor, s, HazardColour(k), 3);
+          }
+        }
+      }
       const std::string gt_dir = sequence.GroundTruthDir(i);
       if (!gt_dir.empty()) {
         const GroundTruthFrame truth = ReadGroundTruthFrame(gt_dir, false);
@@ -761,21 +771,13 @@ std::string RenderReportHtml(const ReportInput& input, const ReportOptions& opti
           s.a_in_floor = hz.a_in_floor;
           s.b_in_floor = hz.b_in_floor;
           DrawFloorSegment(&thumb, frame.depth_camera, floor, s, cv::Scalar(0, 230, 255), 1);
-          true_drawn[k] += DrawFloorSegment(&hazards, frame.depth_camera, floor, s, HazardColour(k), 1, true);
-        }
-      }
-      if (det && det->ground_plane) {
-        const detect::FloorFrame floor(*det->ground_plane);
-        for (int k = 0; k < 3; ++k) {
-          for (const auto& s : DetectedSegments(*det, kHazardTypes[k])) {
-            DrawFloorSegment(&thumb, frame.depth_camera, floor, s, HazardColour(k), 2);
-            detected_drawn[k] += DrawFloorSegment(&hazards, frame.depth_camera, floor, s, HazardColour(k), 3);
-          }
+          DrawFloorSegment(&hazards, frame.depth_camera, floor, s, cv::Scalar(0, 0, 0), 5, true);
+          true_drawn[k] += DrawFloorSegment(&hazards, frame.depth_camera, floor, s, HazardColour(k), 2, true);
         }
       }
       h << Figure(Img(thumb, "overlay " + ts), det ? "ground / obstacles / hazards" : "no detections for this frame");
       std::ostringstream attributes, caption;
-      caption << "hazards: detected solid, truth dashed (";
+      caption << "hazards: detected solid, truth dashed with black edges (";
       for (int k = 0; k < 3; ++k) {
         attributes << " data-detected-" << kHazardTypes[k] << "=\"" << detected_drawn[k] << "\" data-true-"
                    << kHazardTypes[k] << "=\"" << true_drawn[k] << "\"";
