@@ -24,8 +24,11 @@ struct BlockMatchOptions {
   // ... exceeds every correlation at least 2 px away by this margin ...
   double min_peak_margin = 0.1;
   // ... and the IR window is not flat (standard deviation in DN), which
-  // rejects saturated, shadowed and unlit windows.
-  double min_window_stddev_dn = 2.0;
+  // rejects saturated (exactly flat) windows; shadowed and unlit ones fail
+  // the correlation tests. Just above the read noise (0.4 DN): a faint
+  // pattern at grazing incidence (far floor) is still matched, as by the
+  // real device (was 2 DN: the binding limit of the floor range).
+  double min_window_stddev_dn = 0.5;
   // Shiftable windows (Fusiello, Roberto & Trucco 1997; Bobick & Intille
   // 1999): a pixel takes the best valid window centred up to this many px
   // away along the row, so a window straddling a depth edge or a shadow
@@ -48,9 +51,16 @@ class ReferenceImage {
   // (row, column index into image()).
   const cv::Mat& box_sum() const { return box_sum_; }     // CV_32S
   const cv::Mat& inv_stddev() const { return inv_sd_; }   // CV_32F, 1/sqrt(sum (R - mean)^2); 0 for flat windows
+  // The same three with every row reversed (column j holds column
+  // cols - 1 - j): the fast matcher reads the shifts of one IR column as a
+  // contiguous run.
+  const cv::Mat& image_reversed() const { return image_rev_; }        // CV_16U
+  const cv::Mat& box_sum_reversed() const { return box_sum_rev_; }    // CV_32F (exact: sums < 2^24)
+  const cv::Mat& inv_stddev_reversed() const { return inv_sd_rev_; }  // CV_32F
 
  private:
   cv::Mat image_, box_sum_, inv_sd_;
+  cv::Mat image_rev_, box_sum_rev_, inv_sd_rev_;
   int x_begin_ = 0;
   int window_px_ = 9;
 };
@@ -65,12 +75,26 @@ struct BlockMatchResult {
 // every pixel whose window fits the image. Deterministic (integer running
 // sums) whatever the thread count. The reference must cover the columns
 // x - s +/- window/2 for every x and searched s (checked).
+// Wall-clock split of MatchBlocks (ms): the integer search with the
+// validity test, then the shiftable-window choice and sub-pixel fit.
+struct BlockMatchTiming {
+  double search_ms = 0;
+  double subpixel_ms = 0;
+};
 BlockMatchResult MatchBlocks(const cv::Mat& ir, const ReferenceImage& reference, int min_shift_px,
-                             const BlockMatchOptions& options);
+                             const BlockMatchOptions& options, BlockMatchTiming* timing = nullptr);
+// The same result (bit for bit) from the plain formulation: one pass per
+// shift over the row, then the peak search. Kept as the specification the
+// fast MatchBlocks (all shifts of a column at once, vectorised) is tested
+// against; several times slower.
+BlockMatchResult MatchBlocksPlain(const cv::Mat& ir, const ReferenceImage& reference, int min_shift_px,
+                                  const BlockMatchOptions& options);
 
 // Sub-pixel offset (-0.5..0.5) of a peak from three correlation samples:
 // Gaussian (log-parabola) fit when all are positive (exact for the Gaussian
 // peaks of a Gaussian-dot pattern, no pixel locking), parabola otherwise.
 double SubpixelPeakOffset(double c_minus, double c_zero, double c_plus);
+// The same in single precision (two logs), as the matchers use it.
+float SubpixelPeakOffsetF(float c_minus, float c_zero, float c_plus);
 
 }  // namespace wheelsight::sensors

@@ -82,6 +82,8 @@ cv::Mat FormIrImage(const IrGeometry& g, const DotPattern& pattern, const core::
   const Eigen::Vector3f proj = projector_in_rig.cast<float>();
   const float sat = static_cast<float>(o.saturation_dn);
   const float inv_e = static_cast<float>(1.0 / o.electrons_per_dn);
+  const float speckle = static_cast<float>(o.speckle_contrast), read_noise = static_cast<float>(o.read_noise_dn);
+  const NormalTable& normals = NormalTable::Get();
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 16), [&](const tbb::blocked_range<int>& rows) {
     for (int v = rows.begin(); v < rows.end(); ++v) {
       const cv::Vec3f* P = g.point_in_rig.ptr<cv::Vec3f>(v);
@@ -95,13 +97,11 @@ cv::Mat FormIrImage(const IrGeometry& g, const DotPattern& pattern, const core::
         PixelLight(P[u], N[u], A[u], F[u], L[u] != 0, pattern, cam, proj, o, &dot, &ambient);
         float value;
         if (noise) {
-          float n0, n1, n2, n3;
-          const uint64_t index = static_cast<uint64_t>(v) * w + u;
-          GaussianPair(noise_key, 2 * index, &n0, &n1);
-          GaussianPair(noise_key, 2 * index + 1, &n2, &n3);
-          const float speckled = dot * std::max(0.0f, 1.0f + static_cast<float>(o.speckle_contrast) * n0);
+          float z[4];
+          normals.Four(noise_key, static_cast<uint64_t>(v) * w + u, z);
+          const float speckled = dot * std::max(0.0f, 1.0f + speckle * z[0]);
           const float signal = speckled + ambient;
-          value = signal + std::sqrt(signal * inv_e) * n1 + static_cast<float>(o.read_noise_dn) * n2;
+          value = signal + std::sqrt(signal * inv_e) * z[1] + read_noise * z[2];
         } else {
           value = dot + ambient;
         }

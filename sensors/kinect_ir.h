@@ -43,10 +43,16 @@ struct IrFormationOptions {
   // developed speckle). Fitted so the flat-wall raw-disparity spread matches
   // the real frames (~0.6 raw units, docs/sensors/kinect.md).
   double speckle_contrast = 0.28;
-  // Read noise (DN) and conversion gain (electrons per DN) of the IR sensor
-  // (Aptina MT9M001-class CMOS, 10-bit; assumed typical values).
-  double read_noise_dn = 1.5;
-  double electrons_per_dn = 10.0;
+  // Read noise (DN) and conversion gain (electrons per DN) of the IR sensor,
+  // from the Aptina/Micron MT9M001 data sheet (the Kinect's IR imager,
+  // 10-bit): dynamic range 68.2 dB -> read noise = 1023 / 10^(68.2/20) =
+  // 0.4 DN; maximum SNR 45 dB -> full well 10^(45/10) = 31.6 ke-, i.e. ~31
+  // e-/DN. (Were 1.5 DN and 10 e-/DN, assumed: with them and the 2 DN
+  // texture test the simulated floor vanished at ~3.5 m at the suite mount,
+  // where a real Kinect reads a floor to ~6.7 m at a similar grazing angle;
+  // docs/sensors/kinect.md "Floor range".)
+  double read_noise_dn = 0.4;
+  double electrons_per_dn = 31.0;
   // 10-bit full scale.
   double saturation_dn = 1023.0;
   // Fraction of the dot light a specular (mirror-like) surface returns to the

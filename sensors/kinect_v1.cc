@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <tbb/blocked_range.h>
@@ -282,6 +283,14 @@ KinectV1Sensor::KinectV1Sensor(const KinectOptions& options) : options_(options)
                                            std::to_string(options_.matcher.search_range_px) + " px of disparity");
   }
   pattern_ = std::make_shared<DotPattern>(w, h, options_.pattern);
+  ir_ray_xy_.resize(static_cast<size_t>(w) * h * 2);
+  tbb::parallel_for(0, h, [&](int v) {
+    for (int u = 0; u < w; ++u) {
+      const Eigen::Vector3d ray = cal.ir_camera.Unproject(u, v);
+      ir_ray_xy_[(static_cast<size_t>(v) * w + u) * 2] = static_cast<float>(ray.x());
+      ir_ray_xy_[(static_cast<size_t>(v) * w + u) * 2 + 1] = static_cast<float>(ray.y());
+    }
+  });
   const int x_begin = -max_shift - r - 1, x_end = w - search_min_shift_px_ + r + 1;
   cv::Mat ref = pattern_->RenderPlane(h, d0, x_begin, x_end, 700.0);
   reference_ = std::make_shared<ReferenceImage>(ref, x_begin, options_.matcher.window_px);
@@ -313,45 +322,22 @@ IrGeometry KinectV1Sensor::RenderGeometry(const sim::RayCaster& caster, const co
   sim::RenderOptions ro;
   ro.skip_transparent = true;  // IR light passes through glass: the reading is of what lies behind it
   ro.compute_color = false;
-  const sim::RenderBuffers b = caster.Render(cal.ir_camera, world_from_rig, ro);
-  const int w = cal.ir_camera.width, h = cal.ir_camera.height;
+  // Only what the IR model reads, in the rig (= IR camera) frame; the
+  // projector shadows are tested in the same pass, one rtcOccluded16 packet
+  // from the projector centre per primary packet (segments to the hits,
+  // glass skipped), so their time is part of render_ir_geometry.
+  ro.buffers = sim::kBufferPointInCamera | sim::kBufferNormalInCamera | sim::kBufferIrAlbedo |
+               sim::kBufferMaterialFlags | sim::kBufferVisible;
+  ro.visibility_origin_in_world = (world_from_rig * cal.ProjectorInRig()).cast<float>();
+  sim::RenderBuffers b;
+  caster.Render(cal.ir_camera, world_from_rig, ro, &b);
   IrGeometry g;
-  g.point_in_rig = cv::Mat::zeros(h, w, CV_32FC3);
-  g.normal_in_rig = cv::Mat::zeros(h, w, CV_32FC3);
-  g.ir_albedo = b.ir_albedo.clone();
-  g.material_flags = b.material_flags.clone();
-  g.lit = cv::Mat::zeros(h, w, CV_8U);
-  const Eigen::Matrix3f rig_from_world_r = world_from_rig.rotation().transpose().cast<float>();
-  const Eigen::Vector3f world_t = world_from_rig.translation().cast<float>();
-  const Eigen::Vector3f projector_in_world = (world_from_rig * cal.ProjectorInRig()).cast<float>();
-  std::vector<Eigen::Vector3f> to;
-  std::vector<int> index;
-  to.reserve(static_cast<size_t>(w) * h);
-  index.reserve(static_cast<size_t>(w) * h);
-  for (int v = 0; v < h; ++v) {
-    const float* depth = b.depth_m.ptr<float>(v);
-    const cv::Vec3f* pw = b.point_in_world.ptr<cv::Vec3f>(v);
-    const cv::Vec3f* nw = b.normal_in_world.ptr<cv::Vec3f>(v);
-    cv::Vec3f* pr = g.point_in_rig.ptr<cv::Vec3f>(v);
-    cv::Vec3f* nr = g.normal_in_rig.ptr<cv::Vec3f>(v);
-    for (int u = 0; u < w; ++u) {
-      if (!(depth[u] > 0)) continue;
-      const Eigen::Vector3f p(pw[u][0], pw[u][1], pw[u][2]);
-      const Eigen::Vector3f n(nw[u][0], nw[u][1], nw[u][2]);
-      const Eigen::Vector3f p_rig = rig_from_world_r * (p - world_t);
-      const Eigen::Vector3f n_rig = (rig_from_world_r * n).normalized();
-      pr[u] = cv::Vec3f(p_rig.x(), p_rig.y(), p_rig.z());
-      nr[u] = cv::Vec3f(n_rig.x(), n_rig.y(), n_rig.z());
-      to.push_back(p);
-      index.push_back(v * w + u);
-    }
-  }
+  g.point_in_rig = b.point_in_camera;
+  g.normal_in_rig = b.normal_in_camera;
+  g.ir_albedo = b.ir_albedo;
+  g.material_flags = b.material_flags;
+  g.lit = b.visible;
   timer.Lap(times ? &times->render_ir_geometry_ms : nullptr);
-  // Projector shadows: the segment from the projector centre to the hit.
-  const std::vector<Eigen::Vector3f> from(to.size(), projector_in_world);
-  const std::vector<uint8_t> visible = caster.Visible(from, to, /*skip_transparent=*/true);
-  for (size_t i = 0; i < index.size(); ++i) g.lit.data[index[i]] = visible[i] ? 1 : 0;
-  timer.Lap(times ? &times->projector_shadows_ms : nullptr);
   return g;
 }
 
@@ -369,8 +355,13 @@ KinectV1Sensor::RawResult KinectV1Sensor::Physical(const IrGeometry& geometry, u
   out.ir = FormIrImage(geometry, *pattern_, cal.ir_camera, cal.ProjectorInRig(), options_.ir,
                        StreamKey(seed, frame_index, kTagIr));
   timer.Lap(times ? &times->ir_image_ms : nullptr);
-  const BlockMatchResult match = MatchBlocks(out.ir, *reference_, search_min_shift_px_, options_.matcher);
-  timer.Lap(times ? &times->block_matching_ms : nullptr);
+  BlockMatchTiming match_timing;
+  const BlockMatchResult match = MatchBlocks(out.ir, *reference_, search_min_shift_px_, options_.matcher, &match_timing);
+  if (times) {
+    times->block_matching_ms += match_timing.search_ms;
+    times->subpixel_ms += match_timing.subpixel_ms;
+  }
+  timer.Lap(nullptr);
   out.peak_score = match.peak_zncc;
   const int w = out.ir.cols, h = out.ir.rows;
   out.raw_disparity = cv::Mat(h, w, CV_16U, cv::Scalar(kNoReading));
@@ -380,7 +371,6 @@ KinectV1Sensor::RawResult KinectV1Sensor::Physical(const IrGeometry& geometry, u
   tbb::parallel_for(0, h, [&](int v) {
     const float* shift = match.shift_px.ptr<float>(v);
     uint16_t* raw = out.raw_disparity.ptr<uint16_t>(v);
-    float* depth = out.depth_m.ptr<float>(v);
     for (int u = 0; u < x_end; ++u) {
       if (std::isnan(shift[u])) continue;
       const double code = std::round(cal.raw_at_infinity - cal.raw_per_px * (shift[u] + d0));
@@ -420,6 +410,7 @@ KinectV1Sensor::RawResult KinectV1Sensor::Analytic(const IrGeometry& g, uint64_t
   out.raw_disparity = cv::Mat(h, w, CV_16U, cv::Scalar(kNoReading));
   out.depth_m = cv::Mat::zeros(h, w, CV_32F);
   const uint64_t key = StreamKey(seed, frame_index, kTagAnalytic);
+  const NormalTable& normals = NormalTable::Get();
   const Eigen::Vector3f proj = cal.ProjectorInRig().cast<float>();
   const double fb = cal.FocalBaseline();
   const double max_theta = o.analytic_max_incidence_deg * M_PI / 180.0;
@@ -439,24 +430,35 @@ KinectV1Sensor::RawResult KinectV1Sensor::Analytic(const IrGeometry& g, uint64_t
     if (flags & 1u) s.dot_dn *= static_cast<float>(o.ir.specular_return);
     return !s.saturated && s.dot_dn >= o.analytic_min_snr * s.noise_dn;
   };
+  // Each pixel's readability and incidence once (the lateral noise below
+  // reads a neighbour's): theta, or -1 where no reading is possible.
+  cv::Mat theta_map(h, w, CV_64F);
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& rows) {
+    for (int v = rows.begin(); v < rows.end(); ++v) {
+      double* row = theta_map.ptr<double>(v);
+      for (int u = 0; u < w; ++u) {
+        double theta = 0;
+        row[u] = readable(u, v, &theta) ? theta : -1.0;
+      }
+    }
+  });
   tbb::parallel_for(r, h - r, [&](int v) {
     uint16_t* raw = out.raw_disparity.ptr<uint16_t>(v);
     float* depth = out.depth_m.ptr<float>(v);
     for (int u = r; u < x_end; ++u) {
-      double theta = 0;
-      if (!readable(u, v, &theta)) continue;
-      float n0, n1, n2, n3;
-      const uint64_t index = static_cast<uint64_t>(v) * w + u;
-      GaussianPair(key, 2 * index, &n0, &n1);
-      GaussianPair(key, 2 * index + 1, &n2, &n3);
+      const double theta = theta_map.at<double>(v, u);
+      if (theta < 0) continue;
+      float z4[4];
+      normals.Four(key, static_cast<uint64_t>(v) * w + u, z4);
+      const float n0 = z4[0], n1 = z4[1], n2 = z4[2];
       const double half_pi = 0.5 * M_PI;
       // Lateral noise (Nguyen et al. 2012): the reading comes from a pixel
       // displaced by sigma_L; nearest neighbour, so edges fray.
       const double sigma_l = o.analytic_noise_scale * (o.nguyen_lateral_e_px + o.nguyen_lateral_g_px * theta / (half_pi - theta));
       const int us = std::min(w - 1, std::max(0, static_cast<int>(std::lround(u + sigma_l * n0))));
       const int vs = std::min(h - 1, std::max(0, static_cast<int>(std::lround(v + sigma_l * n1))));
-      double theta_s = theta;
-      if ((us != u || vs != v) && !readable(us, vs, &theta_s)) continue;
+      const double theta_s = theta_map.at<double>(vs, us);
+      if (theta_s < 0) continue;
       const double z_true = g.point_in_rig.at<cv::Vec3f>(vs, us)[2];
       // Axial noise, converted to raw units; the 1/8-px rounding below adds
       // 1/12 raw^2 of variance, deducted so the total matches Nguyen's.
@@ -481,24 +483,39 @@ cv::Mat KinectV1Sensor::RegisterDepth(const cv::Mat& depth_m) const {
   const KinectCalibration& cal = options_.calibration;
   const core::PinholeCamera& ir = cal.ir_camera;
   const core::PinholeCamera& rgb = cal.rgb_camera;
+  WS_CHECK(depth_m.rows == ir.height && depth_m.cols == ir.width && depth_m.type() == CV_32F, "RegisterDepth input");
   const core::Rigid3d color_from_depth = cal.DepthFromColor().inverse();
+  const Eigen::Matrix3d rotation = color_from_depth.linear();
+  const Eigen::Vector3d translation = color_from_depth.translation();
   cv::Mat out = cv::Mat::zeros(rgb.height, rgb.width, CV_32F);
   // Forward mapping with a z-buffer (nearest surface wins), as OpenNI's
   // registration: each depth pixel lands on the RGB pixel it projects to.
-  for (int v = 0; v < depth_m.rows; ++v) {
-    const float* d = depth_m.ptr<float>(v);
-    for (int u = 0; u < depth_m.cols; ++u) {
-      if (!(d[u] > 0)) continue;
-      const Eigen::Vector3d p = color_from_depth * (ir.Unproject(u, v) * d[u]);
-      if (p.z() <= 0) continue;
-      const Eigen::Vector2d px = rgb.Project(p);
-      const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
-      if (x < 0 || y < 0 || x >= rgb.width || y >= rgb.height) continue;
-      float& cell = out.at<float>(y, x);
-      const float z = static_cast<float>(p.z());
-      if (cell == 0 || z < cell) cell = z;
+  // Rows in parallel; the z-buffer keeps the minimum by an atomic
+  // compare-and-swap on the float's bits (positive floats order as their
+  // bits), so the result is the same whatever the order or thread count.
+  uint32_t* cells = reinterpret_cast<uint32_t*>(out.data);
+  tbb::parallel_for(tbb::blocked_range<int>(0, depth_m.rows, 8), [&](const tbb::blocked_range<int>& rows) {
+    for (int v = rows.begin(); v < rows.end(); ++v) {
+      const float* d = depth_m.ptr<float>(v);
+      const float* ray = &ir_ray_xy_[static_cast<size_t>(v) * depth_m.cols * 2];
+      for (int u = 0; u < depth_m.cols; ++u) {
+        if (!(d[u] > 0)) continue;
+        const Eigen::Vector3d p = rotation * (Eigen::Vector3d(ray[2 * u], ray[2 * u + 1], 1.0) * d[u]) + translation;
+        if (p.z() <= 0) continue;
+        const Eigen::Vector2d px = rgb.Project(p);
+        const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
+        if (x < 0 || y < 0 || x >= rgb.width || y >= rgb.height) continue;
+        const float z = static_cast<float>(p.z());
+        uint32_t bits;
+        std::memcpy(&bits, &z, sizeof bits);
+        uint32_t* cell = cells + static_cast<size_t>(y) * rgb.width + x;
+        uint32_t current = __atomic_load_n(cell, __ATOMIC_RELAXED);
+        while ((current == 0 || bits < current) &&
+               !__atomic_compare_exchange_n(cell, &current, bits, true, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) {
+        }
+      }
     }
-  }
+  });
   return out;
 }
 
@@ -526,19 +543,20 @@ core::Frame KinectV1Sensor::Capture(const CaptureContext& context, KinectStageTi
     sim::RenderOptions ro;
     ro.skip_transparent = true;  // the colour camera sees through glass too
     ro.compute_color = true;
-    const sim::RenderBuffers b = context.caster->Render(cal.rgb_camera, context.world_from_rig * cal.DepthFromColor(), ro);
-    cv::Mat color = b.color_bgr.clone();
+    ro.buffers = 0;  // the colour image only
+    sim::RenderBuffers b;
+    context.caster->Render(cal.rgb_camera, context.world_from_rig * cal.DepthFromColor(), ro, &b);
+    cv::Mat color = b.color_bgr;
     timer.Lap(times ? &times->rgb_render_ms : nullptr);
     const uint64_t key = StreamKey(context.seed, context.frame_index, kTagRgb);
+    const NormalTable& normals = NormalTable::Get();
     const float read2 = static_cast<float>(options_.rgb_read_noise_dn * options_.rgb_read_noise_dn);
     const float inv_e = static_cast<float>(1.0 / options_.rgb_electrons_per_dn);
     tbb::parallel_for(0, color.rows, [&](int v) {
       uint8_t* row = color.ptr<uint8_t>(v);
       for (int i = 0; i < color.cols * 3; i += 3) {
         float n[4];
-        const uint64_t index = static_cast<uint64_t>(v) * color.cols + i / 3;
-        GaussianPair(key, 2 * index, &n[0], &n[1]);
-        GaussianPair(key, 2 * index + 1, &n[2], &n[3]);
+        normals.Four(key, static_cast<uint64_t>(v) * color.cols + i / 3, n);
         for (int c = 0; c < 3; ++c) {
           const float value = row[i + c];
           const float noisy = value + std::sqrt(read2 + value * inv_e) * n[c];

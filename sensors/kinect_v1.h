@@ -15,6 +15,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "core/camera.h"
 #include "core/pose.h"
@@ -126,7 +127,10 @@ struct KinectOptions {
   // within speckle_filter_raw_diff raw units) smaller than speckle_filter_px
   // pixels are removed, as the PS1080's output shows no isolated readings
   // (spurious correlation peaks). 0 disables.
-  int speckle_filter_px = 50;
+  // 150 px: with 50, 8 of 48 frames of a white wall at 0.4-0.65 m (nearer
+  // than the search reaches; dots saturated) kept one spurious 52-127 px
+  // region of chance peaks (ZNCC 0.60-0.64); with 150 none did.
+  int speckle_filter_px = 150;
   int speckle_filter_raw_diff = 8;
 
   // Render the RGB camera and registered depth (costs one more render).
@@ -195,6 +199,7 @@ class KinectV1Sensor : public Sensor {
   std::shared_ptr<const DotPattern> pattern_;
   std::shared_ptr<const ReferenceImage> reference_;
   int search_min_shift_px_ = 0;  // integer shift range searched vs the reference
+  std::vector<float> ir_ray_xy_;  // (x, y) of the IR camera's ray (x, y, 1) per pixel, row-major
 };
 
 std::unique_ptr<Sensor> MakeKinectV1Sensor(const nlohmann::json& options);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/check.h"
+#include "sensors/kinect_random.h"
 
 namespace wheelsight::sensors {
 namespace {
@@ -105,6 +106,65 @@ PlaneResidual DepthPlaneResidual(const cv::Mat& depth_m, const cv::Rect& roi) {
   double sum = 0;
   for (const Sample& s : samples) sum += 1.0 / s.value;
   out.mean = samples.empty() ? 0.0 : sum / samples.size();
+  return out;
+}
+
+FloorRange MeasureFloorRange(const cv::Mat& depth_m, const core::PinholeCamera& camera, int min_row, uint64_t seed) {
+  WS_CHECK(depth_m.type() == CV_32F && depth_m.rows == camera.height && depth_m.cols == camera.width,
+           "MeasureFloorRange: depth must be CV_32F on the camera grid");
+  struct Point {
+    Eigen::Vector3d p;
+    int v;
+  };
+  std::vector<Point> points, low;
+  for (int v = 0; v < depth_m.rows; ++v)
+    for (int u = 0; u < depth_m.cols; ++u) {
+      const float z = depth_m.at<float>(v, u);
+      if (!(z > 0)) continue;
+      points.push_back({camera.Unproject(u, v) * z, v});
+      if (v >= min_row) low.push_back(points.back());
+    }
+  FloorRange out;
+  if (low.size() < 100) return out;
+  CounterRng rng(Mix64(seed ^ 0x464C4F4FULL));
+  auto pick = [&]() -> const Point& { return low[static_cast<size_t>(rng.Uniform() * low.size()) % low.size()]; };
+  int best_count = -1;
+  Eigen::Vector3d best_n = Eigen::Vector3d::Zero();
+  double best_d = 0;
+  for (int it = 0; it < 2000; ++it) {
+    const Eigen::Vector3d a = pick().p, b = pick().p, c = pick().p;
+    Eigen::Vector3d n = (b - a).cross(c - a);
+    if (n.norm() < 1e-9) continue;
+    n.normalize();
+    if (n.y() > 0) n = -n;  // towards the camera (up = -y in OpenCV axes)
+    if (std::abs(n.y()) < 0.6) continue;
+    const double d = -n.dot(a);
+    int count = 0;
+    for (size_t i = 0; i < low.size(); i += 4) count += std::abs(n.dot(low[i].p) + d) < 0.03;
+    if (count > best_count) {
+      best_count = count;
+      best_n = n;
+      best_d = d;
+    }
+  }
+  if (best_count <= 0) return out;
+  std::vector<double> depths;
+  for (const Point& q : points) {
+    const double z = q.p.z();
+    if (q.v >= 150 && std::abs(best_n.dot(q.p) + best_d) < 0.03 + 0.005 * z * z) depths.push_back(z);
+  }
+  if (depths.empty()) return out;
+  std::sort(depths.begin(), depths.end());
+  out.normal_in_cam = best_n;
+  out.height_m = std::abs(best_d);
+  out.axis_below_horizon_deg = std::asin(std::min(1.0, std::abs(best_n.z()))) * 180.0 / M_PI;
+  out.inliers = static_cast<int>(depths.size());
+  out.depth_p50_m = depths[depths.size() / 2];
+  out.depth_p99_m = depths[depths.size() * 99 / 100];
+  out.depth_max_m = depths.back();
+  // Range to the floor at depth z along the axis ~ z / cos(axis tilt); sin(grazing) = height / range.
+  const double range = out.depth_p99_m / std::cos(out.axis_below_horizon_deg * M_PI / 180.0);
+  out.grazing_deg_at_p99 = std::asin(std::min(1.0, out.height_m / range)) * 180.0 / M_PI;
   return out;
 }
 

@@ -3,7 +3,11 @@
 // The same code measures real (fakenect) and simulated frames.
 #pragma once
 
+#include <Eigen/Core>
+#include <cstdint>
 #include <opencv2/core.hpp>
+
+#include "core/camera.h"
 
 namespace wheelsight::sensors {
 
@@ -25,6 +29,22 @@ PlaneResidual RawDisparityPlaneResidual(const cv::Mat& raw, const cv::Rect& roi)
 // Depth (CV_32F metres, 0 = none): fits 1/z = a + b u + c v (exact for any
 // plane) the same way and reports the RMS of z - 1/fit in metres.
 PlaneResidual DepthPlaneResidual(const cv::Mat& depth_m, const cv::Rect& roi);
+
+// How far a depth image reads the floor: RANSAC plane (deterministic in
+// `seed`) among the points of rows >= min_row whose normal is within ~53 deg
+// of the image's down axis, inliers over the whole image below row 150
+// within 0.03 + 0.005 z^2 m (the Kinect's quantisation step at z is
+// ~z^2 / 348 m), and the depth reached by the floor's readings.
+struct FloorRange {
+  Eigen::Vector3d normal_in_cam = Eigen::Vector3d::Zero();  // unit, towards the camera
+  double height_m = 0;            // camera centre above the floor
+  double axis_below_horizon_deg = 0;
+  int inliers = 0;
+  double depth_p50_m = 0, depth_p99_m = 0, depth_max_m = 0;  // of the floor inliers
+  double grazing_deg_at_p99 = 0;  // angle between the ray and the floor at depth_p99_m (approximate)
+};
+FloorRange MeasureFloorRange(const cv::Mat& depth_m, const core::PinholeCamera& camera, int min_row = 300,
+                             uint64_t seed = 1);
 
 // Centred square region of side `size` px.
 cv::Rect CentralRoi(const cv::Size& image, int size);

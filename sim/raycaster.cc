@@ -385,6 +385,12 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
   prepare(&out.ir_albedo, wanted & kBufferIrAlbedo, CV_32F);
   prepare(&out.material_flags, wanted & kBufferMaterialFlags, CV_8U);
   prepare(&out.color_bgr, options.compute_color, CV_8UC3);
+  prepare(&out.point_in_camera, wanted & kBufferPointInCamera, CV_32FC3);
+  prepare(&out.normal_in_camera, wanted & kBufferNormalInCamera, CV_32FC3);
+  prepare(&out.visible, wanted & kBufferVisible, CV_8U);
+  const bool want_visible = wanted & kBufferVisible;
+  const Eigen::Vector3f visibility_origin = options.visibility_origin_in_world;
+  const float visibility_t_far = 1.0f - options.visibility_epsilon;
   // The full render (every buffer) is compiled as its own specialisation
   // (kFull), so it pays no per-pixel mask tests; other masks test per buffer.
   const bool all_buffers = wanted == kAllBuffers;
@@ -407,7 +413,9 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     const bool want_class = kFull || (wanted & kBufferClass), want_instance = kFull || (wanted & kBufferInstance);
     const bool want_mesh = kFull || (wanted & kBufferMesh), want_albedo = kFull || (wanted & kBufferAlbedo);
     const bool want_ir = kFull || (wanted & kBufferIrAlbedo), want_flags = kFull || (wanted & kBufferMaterialFlags);
-    const bool need_normal = want_normal || options.compute_color;
+    const bool want_point_cam = !kFull && (wanted & kBufferPointInCamera);
+    const bool want_normal_cam = !kFull && (wanted & kBufferNormalInCamera);
+    const bool need_normal = want_normal || want_normal_cam || options.compute_color;
     const bool need_albedo = want_albedo || options.compute_color;
     const float t = packet.ray.tfar[lane];
     const unsigned geom = packet.hit.geomID[lane];
@@ -423,6 +431,8 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       if (want_ir) out.ir_albedo.ptr<float>(v)[u] = 0.0f;
       if (want_flags) out.material_flags.ptr<uint8_t>(v)[u] = 0;
       if (options.compute_color) std::fill_n(out.color_bgr.ptr<uint8_t>(v) + 3 * u, 3, uint8_t{0});
+      if (want_point_cam) std::fill_n(out.point_in_camera.ptr<float>(v) + 3 * u, 3, 0.0f);
+      if (want_normal_cam) std::fill_n(out.normal_in_camera.ptr<float>(v) + 3 * u, 3, 0.0f);
       return;
     }
     const scenes::Mesh& mesh = scene_.meshes[geom];
@@ -443,6 +453,10 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     if (want_mesh) out.mesh_id.ptr<int32_t>(v)[u] = static_cast<int32_t>(geom);
     if (want_ir) out.ir_albedo.ptr<float>(v)[u] = info.ir_albedo;
     if (want_flags) out.material_flags.ptr<uint8_t>(v)[u] = info.flags;
+    if (want_point_cam) {
+      float* point = out.point_in_camera.ptr<float>(v) + 3 * u;
+      point[0] = t * d[0]; point[1] = t * d[1]; point[2] = t;
+    }
     if (!need_normal && !need_albedo) return;
 
     Eigen::Vector3f n = Eigen::Vector3f::Zero();
@@ -460,6 +474,11 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       if (want_normal) {
         float* normal = out.normal_in_world.ptr<float>(v) + 3 * u;
         normal[0] = n.x(); normal[1] = n.y(); normal[2] = n.z();
+      }
+      if (want_normal_cam) {
+        const Eigen::Vector3f nc = rotation.transpose() * n;
+        float* normal = out.normal_in_camera.ptr<float>(v) + 3 * u;
+        normal[0] = nc.x(); normal[1] = nc.y(); normal[2] = nc.z();
       }
     }
     if (!need_albedo) return;
@@ -514,6 +533,11 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     InitContext(&context, true, options.skip_transparent);
     alignas(64) RTCRayHit16 packet;
     alignas(64) int valid[kPacket];
+    QueryContext shadow_context;
+    InitContext(&shadow_context, true, options.skip_transparent);
+    alignas(64) RTCRay16 shadow;
+    alignas(64) int shadow_valid[kPacket];
+    uint8_t lane_state[kPacket];
     for (int tile = range.begin(); tile < range.end(); ++tile) {
       const int u0 = (tile % tiling.tiles_x) * kTile;
       const int v0 = (tile / tiling.tiles_x) * kTile;
@@ -548,6 +572,47 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
         rtcIntersect16(valid, impl.rtc_scene, &context.base, &packet);
         for (int lane = 0; lane < kPacket; ++lane) {
           if (valid[lane]) shade_pixel(full, u0 + lane % kTile, v0 + row + lane / kTile, packet, lane);
+        }
+        if (want_visible) {
+          // Segments from the visibility origin to this packet's hits (the
+          // same hit point p = origin + t dir as the point buffer).
+          for (int lane = 0; lane < kPacket; ++lane) {
+            shadow_valid[lane] = 0;
+            shadow.tnear[lane] = 0.0f;
+            shadow.time[lane] = 0.0f;
+            shadow.mask[lane] = 0xFFFFFFFFu;
+            shadow.id[lane] = lane;
+            shadow.flags[lane] = 0;
+            shadow.org_x[lane] = visibility_origin.x();
+            shadow.org_y[lane] = visibility_origin.y();
+            shadow.org_z[lane] = visibility_origin.z();
+            shadow.dir_x[lane] = 0.0f;
+            shadow.dir_y[lane] = 0.0f;
+            shadow.dir_z[lane] = 1.0f;
+            shadow.tfar[lane] = -kInf;
+            lane_state[lane] = 0;  // 0 = no hit or not a pixel, 1 = to test, 2 = visible (zero-length segment)
+            if (!valid[lane] || packet.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) continue;
+            const float t = packet.ray.tfar[lane];
+            const Eigen::Vector3f dir(packet.ray.dir_x[lane], packet.ray.dir_y[lane], packet.ray.dir_z[lane]);
+            const Eigen::Vector3f d = (origin + t * dir) - visibility_origin;
+            if (d.squaredNorm() == 0.0f) {
+              lane_state[lane] = 2;
+              continue;
+            }
+            shadow.dir_x[lane] = d.x();
+            shadow.dir_y[lane] = d.y();
+            shadow.dir_z[lane] = d.z();
+            shadow.tfar[lane] = visibility_t_far;
+            shadow_valid[lane] = -1;
+            lane_state[lane] = 1;
+          }
+          rtcOccluded16(shadow_valid, impl.rtc_scene, &shadow_context.base, &shadow);
+          for (int lane = 0; lane < kPacket; ++lane) {
+            const int u = u0 + lane % kTile, v = v0 + row + lane / kTile;
+            if (!valid[lane]) continue;
+            out.visible.ptr<uint8_t>(v)[u] =
+                lane_state[lane] == 2 || (lane_state[lane] == 1 && shadow.tfar[lane] != -kInf) ? 1 : 0;
+          }
         }
       }
     }

@@ -35,6 +35,11 @@ enum RenderBuffer : uint32_t {
   kBufferIrAlbedo = 1u << 8,       // ir_albedo
   kBufferMaterialFlags = 1u << 9,  // material_flags
   kAllBuffers = (1u << 10) - 1,    // every buffer above (colour is RenderOptions::compute_color)
+  // Only on request (not in kAllBuffers): the hit point and normal in the
+  // camera frame, and visibility from a point (RenderOptions::visibility_*).
+  kBufferPointInCamera = 1u << 10,   // point_in_camera
+  kBufferNormalInCamera = 1u << 11,  // normal_in_camera
+  kBufferVisible = 1u << 12,         // visible
   // What ComputeGroundTruth reads.
   kGroundTruthBuffers = kBufferDepth | kBufferPoint | kBufferNormal | kBufferClass | kBufferInstance | kBufferMesh,
 };
@@ -49,6 +54,12 @@ struct RenderOptions {
   std::vector<Light> lights = {Light{}};
   bool cast_shadows = false;          // shadow rays towards lights
   float max_distance_m = 1e4f;
+  // kBufferVisible: visible = 1 where the segment from this point to the hit
+  // is unobstructed (tested up to (1 - visibility_epsilon) of its length,
+  // as Visible() does), one rtcOccluded16 packet per primary packet; glass is
+  // skipped when skip_transparent is. E.g. a structured-light projector.
+  Eigen::Vector3f visibility_origin_in_world = Eigen::Vector3f::Zero();
+  float visibility_epsilon = 1e-4f;
   int threads = 0;                    // 0 = all (TBB default)
 };
 
@@ -65,6 +76,9 @@ struct RenderBuffers {
   cv::Mat ir_albedo;      // CV_32F reflectance at 830 nm
   cv::Mat material_flags; // CV_8U bit 0 specular, bit 1 transparent
   cv::Mat color_bgr;      // CV_8UC3 lit colour (sRGB-encoded), if compute_color
+  cv::Mat point_in_camera;  // CV_32FC3 t * (x, y, 1) in the camera frame, 0 = nothing hit
+  cv::Mat normal_in_camera; // CV_32FC3 unit normal facing the camera, camera frame, 0 = nothing
+  cv::Mat visible;          // CV_8U 1 = hit seen from visibility_origin_in_world, 0 = not or nothing hit
 };
 
 struct Ray {

@@ -70,5 +70,60 @@ TEST(KinectRealData, PlaneResidualOfRealAndSimulatedFramesAgreeWithinFactorTwo) 
   EXPECT_LT(sim_rms, real_rms * 2);
 }
 
+// How far the floor is read at grazing incidence: the real NYU basement
+// frame (concrete floor through a doorway) against the simulated sensor on
+// a floor plane at the same height and tilt, and at the suite's mount
+// (0.9 m high, pitched 20 deg down), measured by the same code.
+TEST(KinectRealData, FloorRangeOfRealFrameAndOfSimulatedFloorAtTheSameMount) {
+  const std::string dir = std::string(WS_REALDATA_DIR) + "/nyu_basement_kinect";
+  if (!std::filesystem::exists(dir + "/INDEX.txt")) GTEST_SKIP() << "realdata absent: " << dir;
+  const std::vector<std::string> frames = DepthFrames(dir);
+  ASSERT_EQ(frames.size(), 1u);
+  const cv::Mat raw = core::ReadFakenectPgm(frames.front());
+  cv::Mat depth(raw.size(), CV_32F);
+  for (int v = 0; v < raw.rows; ++v)
+    for (int u = 0; u < raw.cols; ++u)  // that device's own fit, not our calibration
+      depth.at<float>(v, u) = static_cast<float>(OpenKinectRawToDepthM(raw.at<uint16_t>(v, u)));
+  const KinectCalibration cal;
+  const FloorRange real = MeasureFloorRange(depth, cal.ir_camera);
+  std::printf("[kinect] floor range, real NYU frame: camera %.2f m high, axis %.1f deg below the horizon, "
+              "floor read to p99 %.2f m (max %.2f m, %d px), grazing %.1f deg there\n",
+              real.height_m, real.axis_below_horizon_deg, real.depth_p99_m, real.depth_max_m, real.inliers,
+              real.grazing_deg_at_p99);
+  EXPECT_GT(real.inliers, 50000);
+  EXPECT_NEAR(real.height_m, 1.35, 0.1);
+  EXPECT_GT(real.depth_p99_m, 6.0);  // the floor of the second room, ~6.7 m away
+
+  const Eigen::Vector3d suite_normal(0, -std::cos(20 * M_PI / 180), -std::sin(20 * M_PI / 180));
+  for (const char* mode : {"physical", "analytic"}) {
+    const KinectV1Sensor sensor(ParseKinectOptions({{"mode", mode}}));
+    struct Mount {
+      const char* name;
+      Eigen::Vector3d normal;
+      double height_m;
+    };
+    for (const Mount& mount : {Mount{"NYU mount", real.normal_in_cam, real.height_m},
+                               Mount{"suite mount", suite_normal, 0.9}}) {
+      // Floor tiles of the scene builder: ir_albedo 0.507.
+      const IrGeometry floor = IrGeometry::Plane(cal.ir_camera, mount.normal, -mount.height_m, 0.507f);
+      const FloorRange sim = MeasureFloorRange(sensor.FromGeometry(floor, 3, 0).depth_m, cal.ir_camera);
+      std::printf("[kinect] floor range, simulated %s, %s (%.2f m, %.1f deg): p99 %.2f m, max %.2f m, grazing %.1f deg\n",
+                  mode, mount.name, sim.height_m, sim.axis_below_horizon_deg, sim.depth_p99_m, sim.depth_max_m,
+                  sim.grazing_deg_at_p99);
+      EXPECT_NEAR(sim.height_m, mount.height_m, 0.05) << mode << " " << mount.name;
+      // The real sensor reads the floor to ~6.7 m (where the second room
+      // ends: a lower bound of its reach); the model must not fall short of
+      // it by more than 20% at the same mount (it fell to 4.1 m before the
+      // IR noise took the MT9M001 data-sheet figures), nor lose the floor
+      // before 4 m at the suite mount (3.5 m before).
+      if (std::string(mount.name) == "NYU mount") {
+        EXPECT_GT(sim.depth_p99_m, 0.8 * real.depth_p99_m) << mode;
+      } else {
+        EXPECT_GT(sim.depth_p99_m, 4.0) << mode;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace wheelsight::sensors

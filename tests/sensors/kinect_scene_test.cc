@@ -90,6 +90,64 @@ TEST_P(KinectShadow, BoxLeavesBandOfPredictedWidthOnTheProjectorsFarSide) {
 
 INSTANTIATE_TEST_SUITE_P(Modes, KinectShadow, ::testing::Values("physical", "analytic"));
 
+TEST(KinectV1, FusedProjectorVisibilityEqualsVisibleAndRigBuffersMatchTheWorldOnes) {
+  // Box on a wall, glass pane in front: RenderGeometry's one-pass
+  // visibility (rtcOccluded16 from the projector) must equal
+  // RayCaster::Visible on the same segments, and the camera-frame buffers
+  // the world ones moved into the rig frame.
+  scenes::Scene scene;
+  const int white = AddMaterial(&scene, 0.8f);
+  const int glass = AddMaterial(&scene, 0.1f, false, /*transparent=*/true);
+  AddPlane(&scene, Eigen::Vector3f(0, 0, -2.5f), Eigen::Vector3f(0, 0, 1), 20.0f, scenes::SemanticClass::kWall, 1, white);
+  AddBox(&scene, Eigen::Vector3f(-0.2f, -0.3f, -1.8f), Eigen::Vector3f(0.3f, 0.3f, -1.5f),
+         scenes::SemanticClass::kObstacle, 2, white);
+  AddPlane(&scene, Eigen::Vector3f(0, 0, -1.0f), Eigen::Vector3f(0, 0, 1), 0.4f, scenes::SemanticClass::kGlass, 3, glass);
+  const sim::RayCaster caster(scene);
+  const core::Rigid3d world_from_rig = CameraPose(Eigen::Vector3d(0.05, 0.1, 0.2));
+  const KinectV1Sensor sensor = Sensor("physical");
+  const KinectCalibration& cal = sensor.options().calibration;
+  const IrGeometry g = sensor.RenderGeometry(caster, world_from_rig);
+
+  sim::RenderOptions ro;
+  ro.skip_transparent = true;
+  ro.compute_color = false;
+  const sim::RenderBuffers b = caster.Render(cal.ir_camera, world_from_rig, ro);
+  std::vector<Eigen::Vector3f> from, to;
+  std::vector<int> index;
+  const Eigen::Vector3f projector = (world_from_rig * cal.ProjectorInRig()).cast<float>();
+  int worst_point = 0, worst_normal = 0, missing = 0;
+  for (int v = 0; v < 480; ++v)
+    for (int u = 0; u < 640; ++u) {
+      const float z = b.depth_m.at<float>(v, u);
+      const cv::Vec3f pr = g.point_in_rig.at<cv::Vec3f>(v, u);
+      if (!(z > 0)) {
+        missing += pr[2] != 0 || g.lit.at<uint8_t>(v, u) != 0;
+        continue;
+      }
+      const cv::Vec3f pw = b.point_in_world.at<cv::Vec3f>(v, u), nw = b.normal_in_world.at<cv::Vec3f>(v, u);
+      const Eigen::Vector3d p_rig = world_from_rig.inverse() * Eigen::Vector3d(pw[0], pw[1], pw[2]);
+      const Eigen::Vector3d n_rig = world_from_rig.linear().transpose() * Eigen::Vector3d(nw[0], nw[1], nw[2]);
+      const cv::Vec3f nr = g.normal_in_rig.at<cv::Vec3f>(v, u);
+      worst_point += (p_rig - Eigen::Vector3d(pr[0], pr[1], pr[2])).norm() > 1e-5;
+      worst_normal += (n_rig - Eigen::Vector3d(nr[0], nr[1], nr[2])).norm() > 1e-5;
+      from.push_back(projector);
+      to.emplace_back(pw[0], pw[1], pw[2]);
+      index.push_back(v * 640 + u);
+    }
+  EXPECT_EQ(missing, 0);
+  EXPECT_EQ(worst_point, 0);
+  EXPECT_EQ(worst_normal, 0);
+  const std::vector<uint8_t> visible = caster.Visible(from, to, /*skip_transparent=*/true);
+  int differing = 0, shadowed = 0;
+  for (size_t i = 0; i < index.size(); ++i) {
+    differing += (g.lit.data[index[i]] != 0) != (visible[i] != 0);
+    shadowed += visible[i] == 0;
+  }
+  EXPECT_EQ(differing, 0);
+  EXPECT_GT(shadowed, 1000);  // the box's shadow on the wall is there (and the glass casts none)
+  EXPECT_LT(shadowed, 20000);
+}
+
 class KinectMaterials : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(KinectMaterials, SpecularAndDarkGiveNoReadingGlassReadsWhatIsBehind) {

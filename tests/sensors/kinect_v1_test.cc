@@ -9,6 +9,7 @@
 #include <tbb/global_control.h>
 
 #include "core/check.h"
+#include "sensors/kinect_random.h"
 #include "sensors/kinect_v1.h"
 #include "sensors/kinect_validation.h"
 
@@ -152,6 +153,64 @@ TEST(KinectBlockMatcher, SubpixelShiftOfNoiseFreePlaneIsExact) {
     EXPECT_LT(bad, n / 1000) << "z " << z;
     EXPECT_LT(std::abs(sum / (n - bad)), 0.3) << "mean raw bias at z " << z;
   }
+}
+
+// Same bits (NaN = NaN) in two CV_32F images; counts the differing pixels.
+int DifferingFloats(const cv::Mat& a, const cv::Mat& b) {
+  int differing = 0;
+  for (int v = 0; v < a.rows; ++v)
+    for (int u = 0; u < a.cols; ++u) {
+      const float x = a.at<float>(v, u), y = b.at<float>(v, u);
+      differing += !(x == y || (std::isnan(x) && std::isnan(y)));
+    }
+  return differing;
+}
+
+TEST(KinectBlockMatcher, FastMatcherEqualsThePlainFormulationBitForBit) {
+  // Slanted, noisy plane with a dark patch (untextured windows) and a
+  // shadowed band (no dots): every branch of the validity test is hit.
+  const KinectV1Sensor sensor(Options());
+  const KinectCalibration& cal = sensor.options().calibration;
+  IrGeometry g = IrGeometry::Plane(cal.ir_camera, Eigen::Vector3d(0.3, -0.2, 1), 2.2);
+  g.ir_albedo(cv::Rect(100, 100, 60, 40)).setTo(0.0f);
+  g.lit(cv::Rect(300, 0, 15, 480)).setTo(0);
+  const cv::Mat ir = FormIrImage(g, sensor.pattern(), cal.ir_camera, cal.ProjectorInRig(), sensor.options().ir, 99);
+  const int min_shift = sensor.Parameters().at("search_min_shift_px").get<int>();
+  for (int window_shift : {0, 1}) {
+    BlockMatchOptions mo = sensor.options().matcher;
+    mo.window_shift_px = window_shift;
+    const BlockMatchResult fast = MatchBlocks(ir, sensor.reference(), min_shift, mo);
+    const BlockMatchResult plain = MatchBlocksPlain(ir, sensor.reference(), min_shift, mo);
+    EXPECT_EQ(DifferingFloats(fast.shift_px, plain.shift_px), 0) << window_shift;
+    EXPECT_EQ(DifferingFloats(fast.peak_zncc, plain.peak_zncc), 0) << window_shift;
+    const int matched = cv::countNonZero(fast.shift_px == fast.shift_px);  // not NaN
+    EXPECT_GT(matched, 0.8 * 640 * 480) << window_shift;
+    EXPECT_LT(matched, 0.97 * 640 * 480) << window_shift;  // the dark patch and the shadow are refused
+  }
+}
+
+TEST(KinectNoise, TableNormalsHaveUnitVarianceAndAreIndependent) {
+  const NormalTable& table = NormalTable::Get();
+  double sum = 0, sum2 = 0, sum4 = 0, cross = 0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    float z[4];
+    table.Four(StreamKey(7, 3, 1), i, z);
+    for (float x : z) {
+      sum += x;
+      sum2 += x * x;
+      sum4 += double(x) * x * x * x;
+    }
+    cross += z[0] * z[1] + z[2] * z[3];
+  }
+  const double m = sum / (4.0 * n), var = sum2 / (4.0 * n) - m * m;
+  EXPECT_NEAR(m, 0.0, 0.005);
+  EXPECT_NEAR(var, 1.0, 0.01);
+  EXPECT_NEAR(sum4 / (4.0 * n), 3.0, 0.05);   // Gaussian kurtosis
+  EXPECT_NEAR(cross / (2.0 * n), 0.0, 0.01);  // quarters of one hash are uncorrelated
+  EXPECT_FLOAT_EQ(table[0], -table[NormalTable::kSize - 1]);
+  EXPECT_NEAR(table[NormalTable::kSize / 2], 0.0, 1e-4);
+  EXPECT_NEAR(table[0], -4.33, 0.02);
 }
 
 struct WallFigures {
