@@ -78,7 +78,7 @@ GroundTruthFrame ReadGroundTruthFrame(const std::string& dir, bool load_images) 
   json j;
   try {
     j = json::parse(buffer.str());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse errors and number overflow (out_of_range.406, e.g. 1e309)
     core::ThrowInputError(where, std::string("invalid JSON: ") + e.what());
   }
   if (!j.is_object()) core::ThrowInputError(where, "expected a JSON object");
