@@ -251,6 +251,18 @@ LiveResult FreenectSource::Next(double timeout_s) {
   return r;
 }
 
+int FreenectSource::Resync(bool discard_buffered) {
+  if (!discard_buffered) return 0;
+  std::lock_guard<std::mutex> lock(mutex_);
+  int discarded = 0;
+  while (!queue_.empty() && queue_.front().kind == LiveResult::Kind::kFrame) {
+    queue_.pop_front();
+    ++discarded;
+  }
+  cv_.notify_all();
+  return discarded;
+}
+
 void FreenectSource::Close() {
   {
     std::lock_guard<std::mutex> lock(mutex_);

@@ -65,6 +65,9 @@ class FreenectSource : public LiveSource {
   void Close() override;
   core::SequenceManifest RecordingManifest() const override;
   std::string StatusLine() const override;
+  // discard_buffered: the depth frames queued while the consumer was busy are
+  // dropped (an end or fault already queued stays).
+  int Resync(bool discard_buffered) override;
 
   // libfreenect callbacks (public for the C trampolines).
   void OnDepth(const void* data, uint32_t timestamp);

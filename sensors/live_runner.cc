@@ -40,12 +40,13 @@ template <typename T>
 class BoundedQueue {
  public:
   explicit BoundedQueue(int capacity) : capacity_(std::max(1, capacity)) {}
-  int PushDropOldest(T item) {
+  // Returns the entries dropped to make room (oldest first).
+  std::vector<T> PushDropOldest(T item) {
+    std::vector<T> dropped;
     std::lock_guard<std::mutex> lock(mutex_);
-    int dropped = 0;
     while (static_cast<int>(items_.size()) >= capacity_) {
+      dropped.push_back(std::move(items_.front()));
       items_.pop_front();
-      ++dropped;
     }
     items_.push_back(std::move(item));
     cv_.notify_all();
@@ -112,6 +113,9 @@ nlohmann::json LiveRunResult::ToJson() const {
           {"processed", processed},
           {"dropped", dropped},
           {"recorded", recorded},
+          {"dropped_indices", dropped_indices},
+          {"warm_up_ms", warm_up_ms},
+          {"warm_up_discarded", warm_up_discarded},
           {"wall_s", wall_s},
           {"capture_fps", capture_fps},
           {"fps", fps},
@@ -236,6 +240,7 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
   std::atomic<bool> faulted{false};
   std::string fault, end;
   std::atomic<int> dropped{0}, captured{0}, processed{0}, recorded{0};
+  std::vector<int64_t> dropped_indices;  // capture thread only until joined
 
   // Display slot: the newest processed frame.
   std::mutex display_mutex;
@@ -365,6 +370,19 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
         end = "fault";
         break;
       }
+      if (options.warm_up && captured == 0) {
+        // Warm-up (LiveRunOptions::warm_up): the detection thread is idle
+        // (nothing queued yet), so the pipeline is ours for this call.
+        const auto w0 = Clock::now();
+        try {
+          (void)pipeline.Process(r.frame);
+        } catch (const std::exception&) {
+          // The frame's own turn below reports it as a detection fault.
+        }
+        pipeline.Reset();
+        result.warm_up_ms = Ms(Clock::now() - w0);
+        result.warm_up_discarded = source.Resync(!options.lossless);
+      }
       const auto now = Clock::now();
       {
         std::lock_guard<std::mutex> lock(stats_mutex);
@@ -380,7 +398,10 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
       if (options.lossless) {
         detect_queue.PushWait(std::move(item));
       } else {
-        dropped += detect_queue.PushDropOldest(std::move(item));
+        for (const Captured& stale : detect_queue.PushDropOldest(std::move(item))) {
+          ++dropped;
+          if (dropped_indices.size() < 1000) dropped_indices.push_back(stale.frame.index);
+        }
       }
     }
     detect_queue.Close();
@@ -426,6 +447,7 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
   result.processed = processed;
   result.dropped = dropped;
   result.recorded = recorded;
+  result.dropped_indices = dropped_indices;
   result.fault = fault;
   result.end = fault.empty() ? end : "fault";
   if (first_capture && last_done) result.wall_s = std::chrono::duration<double>(*last_done - *first_capture).count();

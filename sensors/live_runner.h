@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "detect/pipeline.h"
 #include "sensors/live_source.h"
@@ -32,12 +33,28 @@ struct LiveRunOptions {
   std::string out_dir;            // detections folder (required)
   std::string record_dir;         // "" = no recording
   int max_frames = -1;            // stop after this many captured frames; -1 = no limit
-  // Frames waiting for detection. 1 (default) = only the newest waits, so a
-  // frame is at most one pipeline time stale when detection picks it up;
-  // larger absorbs jitter at the cost of latency.
-  int queue_capacity = 1;
+  // Frames waiting for detection; when full, the oldest waiting frame is
+  // dropped (stale), so detection never lags by more than this many frames.
+  // 2 (default): a single frame costing up to ~3 frame periods (the first
+  // frame of a stream or after tracking restarts: feature detection, no
+  // plane prior, obstacle tracker start; 4-5x a steady frame) is absorbed
+  // without a drop, where 1 dropped a frame as soon as one took over 2
+  // periods (docs/live.md, "Latency figures"). When detection is steadily
+  // faster than the camera the queue is empty at each arrival, so the usual
+  // latency is the same as with 1; 1 = only the newest frame waits.
+  int queue_capacity = 2;
   // Capture waits for detection instead of dropping (replays, tests, bench).
   bool lossless = false;
+  // Before the run's clock starts, the pipeline processes the first captured
+  // frame once and is Reset() (result discarded), so the once-per-process
+  // costs of a cold pipeline (ray table for the calibration, first-touch of
+  // its buffers, OpenCV/TBB worker pools) are not paid while camera frames
+  // queue behind it. The source is then resynchronised (LiveSource::Resync:
+  // a paced replay re-anchors its clock; a device drops what it buffered
+  // meanwhile unless lossless) and the frame goes through as frame 0 like
+  // any other; detections are unchanged (Reset() restores a fresh pipeline's
+  // temporal state). The per-stream start cost stays (see queue_capacity).
+  bool warm_up = true;
   // No frame within this time: a fault ("unplugged or stalled").
   double frame_timeout_s = 5.0;
   // Recorder queue bound (frames); beyond it capture waits for the disk.
@@ -55,6 +72,9 @@ struct LiveRunResult {
   int processed = 0;      // frames detection ran on
   int dropped = 0;        // stale frames removed from the queue unprocessed
   int recorded = 0;       // frames written by --record
+  std::vector<int64_t> dropped_indices;  // Frame::index of each dropped frame (first 1000)
+  double warm_up_ms = 0.0;   // LiveRunOptions::warm_up: the first frame's cold Process(); 0 when off
+  int warm_up_discarded = 0; // device frames buffered during the warm-up and discarded (LiveSource::Resync)
   double wall_s = 0.0;    // first capture to last detection
   double capture_fps = 0.0;
   double fps = 0.0;       // processed frames per second

@@ -80,6 +80,18 @@ LiveResult SequenceSource::Next(double timeout_s) {
   return LiveResult::Frame(std::move(frame));
 }
 
+int SequenceSource::Resync(bool /*discard_buffered*/) {
+  // A replay buffers nothing: it only moves its clock, so that the frame after
+  // the one delivered last is due as long after now as after that frame.
+  if (options_.realtime && reader_ && next_ > 0) {
+    const double delivered_offset_s = reader_->Timestamp(next_ - 1) - reader_->Timestamp(0);
+    start_ = std::chrono::steady_clock::now() -
+             std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                 std::chrono::duration<double>(delivered_offset_s));
+  }
+  return 0;
+}
+
 core::SequenceManifest SequenceSource::RecordingManifest() const {
   WS_CHECK(reader_ != nullptr, "RecordingManifest before Open");
   core::SequenceManifest m = reader_->manifest();

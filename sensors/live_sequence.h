@@ -24,6 +24,8 @@ class SequenceSource : public LiveSource {
   void Open() override;
   LiveResult Next(double timeout_s) override;
   core::SequenceManifest RecordingManifest() const override;
+  // Realtime replay: the next frame is due its own frame period after now.
+  int Resync(bool discard_buffered) override;
   int size() const { return reader_ ? reader_->size() : 0; }
 
  private:

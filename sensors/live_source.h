@@ -63,6 +63,17 @@ class LiveSource {
   virtual core::SequenceManifest RecordingManifest() const = 0;
   // Device state to report (e.g. the Kinect's tilt angle); empty when none.
   virtual std::string StatusLine() const { return ""; }
+  // The consumer was busy since the last Next() (the runner's warm-up on the
+  // first frame, LiveRunOptions::warm_up) and is ready now. A replay paced at
+  // its own timestamps re-anchors its clock so the next frame is due one
+  // frame period from now; a streaming device with discard_buffered drops the
+  // frames it buffered meanwhile (stale before the run started). Returns how
+  // many frames were discarded. Default: nothing to do (sources that read the
+  // device synchronously in Next()).
+  virtual int Resync(bool discard_buffered) {
+    (void)discard_buffered;
+    return 0;
+  }
 };
 
 struct LiveSourceOptions {

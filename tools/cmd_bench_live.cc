@@ -18,9 +18,10 @@ namespace {
 
 struct BenchLiveFlags {
   std::string sequence, out, pipeline_sensor;
-  int frames = -1;
+  int frames = -1, queue = 2;
   bool json = false;
   bool preload = true;
+  bool warm_up = true;
 };
 
 sensors::LiveRunResult RunOnce(const BenchLiveFlags& f, bool realtime, const std::string& out) {
@@ -33,6 +34,8 @@ sensors::LiveRunResult RunOnce(const BenchLiveFlags& f, bool realtime, const std
   options.max_frames = f.frames;
   options.lossless = !realtime;
   options.pipeline_sensor = f.pipeline_sensor;
+  options.queue_capacity = f.queue;
+  options.warm_up = f.warm_up;
   return sensors::RunLive(source, options);
 }
 
@@ -42,6 +45,10 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
   app->add_option("--frames", f->frames, "Use at most N frames");
   app->add_option("--out", f->out, "Scratch folder for the detections (default: a temporary folder, removed)");
   app->add_option("--pipeline-sensor", f->pipeline_sensor, "Detection defaults (default: the sequence's sensor)");
+  app->add_option("--queue", f->queue, "Detection queue of the paced run (frames; older ones are dropped)")
+      ->capture_default_str();
+  app->add_flag("--warm-up,!--no-warm-up", f->warm_up,
+                "Process the first frame once before the clock starts (default, as `live`)");
   app->add_flag("--json", f->json, "Print JSON");
   app->add_flag("--preload,!--no-preload", f->preload,
                 "Decode the frames into memory first, as a camera delivers them (default); --no-preload decodes "
@@ -60,15 +67,20 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
       std::printf("%s\n", nlohmann::json{{"sequence", f->sequence},
                                          {"hardware_threads", std::thread::hardware_concurrency()},
                                          {"preload", f->preload},
+                                         {"queue", f->queue},
+                                         {"warm_up", f->warm_up},
                                          {"paced", paced.ToJson()},
                                          {"full_speed", full.ToJson()}}
                               .dump()
                               .c_str());
     } else {
-      std::printf("paced at the sequence's rate (%.1f frames/s delivered): %d frames, %d dropped, %.1f frames/s, "
-                  "latency p50 %.1f ms p95 %.1f ms\n",
-                  paced.capture_fps, paced.captured, paced.dropped, paced.fps, paced.latency_p50_ms,
-                  paced.latency_p95_ms);
+      std::string which;
+      for (const int64_t i : paced.dropped_indices) which += (which.empty() ? " (frames " : ", ") + std::to_string(i);
+      if (!which.empty()) which += ")";
+      std::printf("paced at the sequence's rate (%.1f frames/s delivered, queue %d): %d frames, %d dropped%s, "
+                  "%.1f frames/s, latency p50 %.1f ms p95 %.1f ms max %.1f ms; warm-up %.1f ms\n",
+                  paced.capture_fps, f->queue, paced.captured, paced.dropped, which.c_str(), paced.fps,
+                  paced.latency_p50_ms, paced.latency_p95_ms, paced.latency_max_ms, paced.warm_up_ms);
       std::printf("full speed (lossless): %d frames, %.1f frames/s, pipeline p50 %.1f ms p95 %.1f ms, latency p50 "
                   "%.1f ms p95 %.1f ms\n",
                   full.processed, full.fps, full.pipeline_p50_ms, full.pipeline_p95_ms, full.latency_p50_ms,

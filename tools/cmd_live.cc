@@ -44,8 +44,8 @@ constexpr int kExitSourceFault = 4;
 struct LiveFlags {
   std::string source, record, out, pipeline_sensor, overlay_dir;
   std::string left = "/dev/video0", right = "/dev/video1", side_by_side;
-  bool no_window = false, lossless = false, fast = false, preload = false;
-  int frames = -1, queue = 1, kinect_device = 0;
+  bool no_window = false, lossless = false, fast = false, preload = false, no_warm_up = false;
+  int frames = -1, queue = 2, kinect_device = 0;
   double frame_timeout_s = 5.0;
 };
 
@@ -60,6 +60,9 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
   app->add_flag("--lossless", f->lossless, "Capture waits for detection instead of dropping stale frames");
   app->add_flag("--fast", f->fast, "sequence / .oni: replay as fast as detection takes frames (implies --lossless)");
   app->add_flag("--preload", f->preload, "sequence: decode every frame into memory before the replay starts");
+  app->add_flag("--no-warm-up", f->no_warm_up,
+                "Do not process the first frame once before the clock starts (its cold-pipeline cost then delays "
+                "the next frames; docs/live.md)");
   app->add_option("--frame-timeout", f->frame_timeout_s, "Seconds without a frame before it is a fault")
       ->capture_default_str();
   app->add_option("--pipeline-sensor", f->pipeline_sensor,
@@ -86,6 +89,7 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
     options.max_frames = f->frames;
     options.queue_capacity = f->queue;
     options.lossless = f->lossless || f->fast;
+    options.warm_up = !f->no_warm_up;
     options.frame_timeout_s = f->frame_timeout_s;
     options.pipeline_sensor = f->pipeline_sensor;
     options.window = !f->no_window;

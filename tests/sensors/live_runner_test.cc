@@ -1,0 +1,149 @@
+// The live runner in process: the warm-up on the first frame leaves the
+// detections bit-identical, a paced replay re-anchors its clock after it
+// (LiveSource::Resync), and the drop bookkeeping (dropped_indices) agrees
+// with the counts whatever the timing.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "core/sequence.h"
+#include "detect/detections_io.h"
+#include "sensors/live_runner.h"
+#include "sensors/live_sequence.h"
+#include "tests/sensors/live_test_util.h"
+
+namespace wheelsight {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::CliResult;
+using testing::RunWheelsight;
+using testing::TempDir;
+
+std::string Q(const std::string& s) { return "'" + s + "'"; }
+
+std::string Simulate(const TempDir& dir, int frames) {
+  const std::string out = dir / "seq";
+  const CliResult sim = RunWheelsight("-q simulate --trajectory " +
+                                      Q(std::string(WS_SOURCE_DIR) + "/scenes/suite/dropoff_40cm.traj.json") +
+                                      " --sensor ideal --frames " + std::to_string(frames) + " --out " + Q(out));
+  EXPECT_EQ(sim.exit_code, 0) << sim.err;
+  return out;
+}
+
+// frames.jsonl without the per-stage timings (a measurement, not a result).
+std::vector<nlohmann::json> Results(const std::string& det_dir) {
+  std::vector<nlohmann::json> rows;
+  std::ifstream in(fs::path(det_dir) / "frames.jsonl");
+  for (std::string line; std::getline(in, line);) {
+    nlohmann::json j = nlohmann::json::parse(line);
+    j.erase("timing_ms");
+    rows.push_back(j);
+  }
+  return rows;
+}
+
+sensors::LiveRunResult Replay(const std::string& seq, const std::string& out, bool warm_up, bool lossless,
+                              int queue) {
+  sensors::LiveSourceOptions source_options;
+  source_options.realtime = false;
+  source_options.preload = true;
+  sensors::SequenceSource source(seq, source_options);
+  sensors::LiveRunOptions options;
+  options.out_dir = out;
+  options.warm_up = warm_up;
+  options.lossless = lossless;
+  options.queue_capacity = queue;
+  return sensors::RunLive(source, options);
+}
+
+TEST(LiveRunner, WarmUpLeavesTheDetectionsBitIdentical) {
+  TempDir dir("live_runner_warm");
+  const std::string seq = Simulate(dir, 5);
+  const sensors::LiveRunResult cold = Replay(seq, dir / "cold", false, true, 2);
+  const sensors::LiveRunResult warm = Replay(seq, dir / "warm", true, true, 2);
+  EXPECT_EQ(cold.warm_up_ms, 0.0);
+  EXPECT_GT(warm.warm_up_ms, 0.0);
+  for (const auto* r : {&cold, &warm}) {
+    EXPECT_TRUE(r->fault.empty()) << r->fault;
+    EXPECT_EQ(r->captured, 5);
+    EXPECT_EQ(r->processed, 5);
+    EXPECT_EQ(r->dropped, 0);
+    EXPECT_TRUE(r->dropped_indices.empty());
+    EXPECT_EQ(r->warm_up_discarded, 0);
+  }
+  const auto a = Results(dir / "cold"), b = Results(dir / "warm");
+  ASSERT_EQ(a.size(), 5u);
+  ASSERT_EQ(b.size(), 5u);
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]) << "frame " << i;
+  // The ground masks (PNG) too, byte for byte.
+  for (const auto& e : fs::directory_iterator(fs::path(dir / "cold") / "ground")) {
+    EXPECT_EQ(testing::ReadFile(e.path()), testing::ReadFile(fs::path(dir / "warm") / "ground" / e.path().filename()))
+        << e.path().filename();
+  }
+  // The summary records the warm-up.
+  const detect::DetectionsReader d(dir / "warm");
+  EXPECT_GT(d.summary().at("live").at("warm_up_ms").get<double>(), 0.0);
+  EXPECT_TRUE(d.summary().at("live").at("dropped_indices").empty());
+}
+
+TEST(LiveRunner, DroppedIndicesMatchTheCountsWhateverTheTiming) {
+  // Frames delivered as fast as the source reads them, the drop policy on:
+  // how many drop depends on the machine; the bookkeeping must not.
+  TempDir dir("live_runner_drops");
+  const std::string seq = Simulate(dir, 12);
+  for (const int queue : {1, 2}) {
+    const sensors::LiveRunResult r = Replay(seq, dir / ("q" + std::to_string(queue)), true, false, queue);
+    EXPECT_TRUE(r.fault.empty()) << r.fault;
+    EXPECT_EQ(r.captured, 12);
+    EXPECT_EQ(r.processed + r.dropped, r.captured) << "queue " << queue;
+    ASSERT_EQ(static_cast<int>(r.dropped_indices.size()), r.dropped);
+    for (size_t i = 1; i < r.dropped_indices.size(); ++i) EXPECT_LT(r.dropped_indices[i - 1], r.dropped_indices[i]);
+    // The newest frame is never stale: the last one is always processed, and
+    // the processed frames are exactly the ones not dropped.
+    const core::SequenceReader reader(seq);
+    const auto rows = Results(dir / ("q" + std::to_string(queue)));
+    ASSERT_EQ(static_cast<int>(rows.size()), r.processed);
+    size_t next_drop = 0;
+    size_t row = 0;
+    for (int i = 0; i < 12; ++i) {
+      if (next_drop < r.dropped_indices.size() && r.dropped_indices[next_drop] == i) {
+        ++next_drop;
+        continue;
+      }
+      ASSERT_LT(row, rows.size());
+      EXPECT_NEAR(rows[row++].at("timestamp").get<double>(), reader.Timestamp(i), 1e-6) << "frame " << i;
+    }
+    EXPECT_EQ(row, rows.size());
+    EXPECT_TRUE(r.dropped_indices.empty() || r.dropped_indices.back() < 11);
+  }
+}
+
+TEST(LiveSequence, ResyncReanchorsThePacedClockAfterTheWarmUp) {
+  TempDir dir("live_runner_resync");
+  const std::string seq = Simulate(dir, 3);
+  sensors::LiveSourceOptions source_options;
+  source_options.realtime = true;
+  source_options.preload = true;
+  sensors::SequenceSource source(seq, source_options);
+  source.Open();
+  ASSERT_EQ(source.Next(1.0).kind, sensors::LiveResult::Kind::kFrame);
+  // The consumer is busy for 4 frame periods (a warm-up) ...
+  std::this_thread::sleep_for(std::chrono::milliseconds(140));
+  EXPECT_EQ(source.Resync(false), 0);
+  // ... and frame 1 is then due one frame period (1/30 s) later, not at once
+  // (sleep_until never returns early, so this bound holds on any machine).
+  const auto t0 = std::chrono::steady_clock::now();
+  const sensors::LiveResult r = source.Next(1.0);
+  const double waited_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_EQ(r.kind, sensors::LiveResult::Kind::kFrame);
+  EXPECT_EQ(r.frame.index, 1);
+  EXPECT_GE(waited_s, 1.0 / 30.0 - 0.002);
+}
+
+}  // namespace
+}  // namespace wheelsight
