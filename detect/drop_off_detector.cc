@@ -145,15 +145,25 @@ void EvaluateLip(const Frame& f, const FrontierOptions& o, int u, int vg, std::v
   int first_reading = -1;
   // Rows without a reading before the first one: where the floor would have
   // been seen (silent), and whether any lies beyond the floor's range.
-  int silent_visible = 0;
+  int silent_visible = 0, silent_ramp_visible = 0;
   bool gap_beyond_range = false;
+  // A surface sloping down by no_return_ramp_deg would be seen where the
+  // ray meets the floor at least that much steeper than at the floor's range.
+  const double h_cam = f.height_m;
+  const double min_grazing_rad = std::asin(std::min(1.0, h_cam / o.floor_visible_max_depth_m)) + o.no_return_ramp_deg * M_PI / 180.0;
   const int v_start = truncated ? rows - 1 : vg - 1;
   const int v_end = std::max(0, v_start + 1 - o.max_gap_px);
   for (int v = v_start; v >= v_end && static_cast<int>(heights.size()) < o.beyond_samples; --v) {
     if (!f.Valid(v, u)) {
       if (first_reading < 0) {
-        if (FloorVisibleAt(f, o, v, u)) ++silent_visible;
-        else gap_beyond_range = true;
+        if (FloorVisibleAt(f, o, v, u)) {
+          ++silent_visible;
+          const double up_dot = -f.UpDotRay(v, u);
+          const double norm = std::sqrt(f.in.rays->RayX(v)[u] * f.in.rays->RayX(v)[u] + f.in.rays->RayY(v)[u] * f.in.rays->RayY(v)[u] + 1.0);
+          if (std::asin(std::clamp(up_dot / norm, -1.0, 1.0)) >= min_grazing_rad) ++silent_ramp_visible;
+        } else {
+          gap_beyond_range = true;
+        }
       }
       continue;
     }
@@ -195,7 +205,18 @@ void EvaluateLip(const Frame& f, const FrontierOptions& o, int u, int vg, std::v
   for (double h : heights) {
     if (h > -o.min_drop_m) return;  // a reading on or above the floor level: not a drop
   }
-  if (silent_visible < o.no_return_min_rows) return;
+  if (silent_ramp_visible < o.no_return_min_rows) return;
+  // The first reading farther up the column must lie below the floor too (a
+  // far wall's base seen past the lip), or there must be none: a surface the
+  // sensor lost at grazing incidence (a ramp down) hides the far wall's base,
+  // whose first visible reading is then above the floor.
+  if (o.no_return_first_reading_below) {
+    for (int v = v_end - 1; v >= 0; --v) {
+      if (!f.Valid(v, u)) continue;
+      if (f.P(v, u)[1] > -std::max(o.min_drop_m, o.noise_sigmas * f.Sigma(v, u))) return;
+      break;
+    }
+  }
   lips->push_back(lip);
 }
 
@@ -417,7 +438,7 @@ bool FrontierOptions::Check(std::string* why) const {
   if (!(appearance_min_drop_m > 0 && appearance_min_beyond_m >= 0 && appearance_rows >= 1 &&
         appearance_half_width_px >= 0 && appearance_model_rows >= 2 && appearance_min_delta > 0 && appearance_sigmas >= 0))
     return Fail(why, "drop_off.frontier appearance options out of range");
-  if (!(floor_visible_max_depth_m > 0 && no_return_min_rows >= 1 && max_distance_m > 0))
+  if (!(floor_visible_max_depth_m > 0 && no_return_min_rows >= 1 && no_return_ramp_deg >= 0 && no_return_ramp_deg < 90 && max_distance_m > 0))
     return Fail(why, "drop_off.frontier distances must be > 0");
   if (!(fit_inlier_m > 0 && fit_inlier_per_m >= 0 && min_support >= 2 && min_length_m >= 0 && max_lines >= 1 &&
         ransac_iterations >= 1 && min_column_density >= 0 && min_column_density <= 1))

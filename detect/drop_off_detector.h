@@ -61,6 +61,18 @@ struct FrontierOptions {
   bool no_return = true;
   double floor_visible_max_depth_m = 4.0;
   int no_return_min_rows = 8;
+  // ... and, for a lip with no reading beyond, rows where even a surface
+  // sloping down by no_return_ramp_deg would have been seen: the ray meets
+  // the floor at least this much steeper than at the floor's range
+  // (asin(camera height / floor_visible_max_depth_m)). 0 = off (default: the
+  // first-reading rule below keeps the suite's ramp out; 9 deg did too but
+  // cost the curb's lips beyond 2 m).
+  double no_return_ramp_deg = 0.0;
+  // A lip with no reading beyond also needs the first reading farther up its
+  // column (if any) below the floor: past a drop one sees a far wall's base
+  // below the floor level; past a ramp down that the sensor loses at grazing
+  // incidence, the wall's first visible reading is above it.
+  bool no_return_first_reading_below = true;
   // A floor run that starts at the image's bottom row may be shorter than
   // min_ground_run_px, and a column whose first reading lies below the floor
   // gives a lip at the bottom row's floor point (the chair stands at the
