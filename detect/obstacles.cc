@@ -280,7 +280,8 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
     }
   }
   const int s = result->stride_px;
-  const cv::Mat& labels = result->labels;
+  const cv::Mat labels = result->labels;
+  const cv::Mat candidates_now = result->obstacle_mask;  // before confirmation
   const int n = static_cast<int>(result->obstacles.size());
   auto point_at = [&](int gu, int gv) -> std::optional<Eigen::Vector3d> {
     const float z = in.depth_m.at<float>(gv * s, gu * s);
@@ -292,9 +293,9 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
   cv::Mat disagree = cv::Mat::zeros(labels.size(), CV_8U);
   std::vector<char> keep(n, 1);
   if (options_.confirm && history_.empty()) {
-    // Nothing to confirm against (first frame, or the ego-motion was lost):
-    // no obstacle is reported until the next frame confirms it.
-    std::fill(keep.begin(), keep.end(), 0);
+    // Nothing to confirm against (first frame, no ego-motion): unconfirmed,
+    // or nothing until the next frame confirms it.
+    if (options_.confirm_drop_without_history) std::fill(keep.begin(), keep.end(), 0);
   } else if (options_.confirm && !labels.empty()) {
     std::vector<int> region_points(n, 0), checked(n, 0), agreed(n, 0);
     for (int gv = 0; gv < labels.rows; ++gv) {
@@ -312,10 +313,12 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
           const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
           if (u < 0 || v < 0 || u >= h.depth_m.cols || v >= h.depth_m.rows) continue;
           double best = 1e30;
+          bool candidate = !options_.confirm_persistence || h.candidates.empty();
           for (int dv = -1; dv <= 1; ++dv) {
             for (int du = -1; du <= 1; ++du) {
               const int x = u + du, y = v + dv;
               if (x < 0 || y < 0 || x >= h.depth_m.cols || y >= h.depth_m.rows) continue;
+              if (!candidate && h.candidates.at<uint8_t>(y, x)) candidate = true;
               const float d = h.depth_m.at<float>(y, x);
               if (!(d > 0.0f)) continue;
               const double diff = in.disparity_scale > 0.0
@@ -329,7 +332,7 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
           const double tolerance = in.disparity_scale > 0.0
                                        ? options_.confirm_tolerance_px
                                        : options_.confirm_tolerance_m + options_.confirm_tolerance_per_m2 * q.z() * q.z();
-          if (best <= tolerance) ++agreeing;
+          if (best <= tolerance && candidate) ++agreeing;
         }
         if (seen == 0) continue;
         ++checked[l[gu]];
@@ -479,6 +482,7 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
   if (options_.confirm) {
     HistoryFrame frame;
     frame.depth_m = in.depth_m.clone();
+    if (options_.confirm_persistence) frame.candidates = candidates_now;
     history_.insert(history_.begin(), std::move(frame));
     if (static_cast<int>(history_.size()) > options_.confirm_history_frames) {
       history_.resize(options_.confirm_history_frames);

@@ -82,10 +82,11 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
 //   that frame measured it within the tolerance (3x3 neighbourhood); the
 //   point agrees when at least half of the frames that measured its
 //   direction agree. A region is kept when at least `confirm_min_fraction`
-//   of its checked points agree; a region no earlier frame saw is dropped, and
-//   so is everything on a frame without history (the first one, or after the
-//   ego-motion was lost: one frame of latency). Its disagreeing points take
-//   no part in its distance. Stereo mismatch blobs (wrong matches on far, weakly
+//   of its checked points agree; a region no earlier frame saw is dropped.
+//   On a frame without history (the first one, a source without ego-motion)
+//   the regions are reported unconfirmed, or dropped with
+//   `confirm_drop_without_history` (stereo: one frame of latency after the
+//   ego-motion is lost). Its disagreeing points take no part in its distance. Stereo mismatch blobs (wrong matches on far, weakly
 //   textured walls, then spread by hole filling) appear and vanish from frame
 //   to frame at near-constant disparity, so under motion they disagree with
 //   the prediction; a real object agrees.
@@ -95,7 +96,8 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
 //   inside the image, for at most `memory_max_age_frames`. A pixel with
 //   depth now (3x3) means the sensor sees that direction: the point goes.
 struct ObstacleTemporalOptions {
-  bool confirm = false;
+  bool confirm = true;
+  bool confirm_drop_without_history = false;
   int confirm_history_frames = 5;          // 1/6 s at 30 fps
   double confirm_tolerance_m = 0.03;       // depth agreement: tol_m + tol_per_m2 * z^2
   double confirm_tolerance_per_m2 = 0.01;  // ~Kinect quantisation at 1/8 px (Khoshelham & Elberink 2012)
@@ -104,6 +106,12 @@ struct ObstacleTemporalOptions {
   double confirm_tolerance_px = 0.8;
   double confirm_min_fraction = 0.5;
   int confirm_min_points = 8;              // fewer checked points: not decided by that frame
+  // Persistence: a point agrees with an earlier frame only where that frame
+  // also had an obstacle candidate (3x3; before its own confirmation). Floor
+  // noise blobs just above the height band (Kinect quantisation at 3-4 m)
+  // measure the right depth but come and go from frame to frame.
+  // On the suite (kinect_v1, corridor): false alarm frames 13 -> 0, the 3-4 m bin 0.67 -> 0.11 m.
+  bool confirm_persistence = true;
   bool memory = true;
   int memory_max_age_frames = 45;          // 1.5 s at 30 fps
   int memory_stride_px = 4;                // memory keeps every n-th obstacle pixel
@@ -135,6 +143,7 @@ class ObstacleTracker {
  private:
   struct HistoryFrame {
     cv::Mat depth_m;
+    cv::Mat candidates;  // the obstacle stage's mask before confirmation (persistence)
     core::Rigid3d cam_from_current = core::Rigid3d::Identity();
   };
   struct MemoryPoint {

@@ -37,9 +37,9 @@ PipelineOptions PipelineOptions::ForSensor(const std::string& sensor) {
     // Stereo: noisier depth, a wider inlier band for the plane fit.
     options.ground_plane.inlier_threshold_m = 0.03;
     options.ground_classifier.height_threshold_m = 0.025;
-    // Stereo mismatch blobs flicker at near-constant disparity: confirm the
-    // obstacles against the earlier frames (ObstacleTemporalOptions).
-    options.obstacle_tracking.confirm = true;
+    // Stereo mismatch blobs flicker at near-constant disparity: nothing
+    // unconfirmed is reported (ObstacleTemporalOptions).
+    options.obstacle_tracking.confirm_drop_without_history = true;
   } else if (sensor == "tum" || sensor.rfind("live", 0) == 0) {
     // Real, uncalibrated Kinect depth (TUM RGB-D at the default intrinsics, a
     // live device): its systematic depth distortion bends the floor by

@@ -18,6 +18,20 @@ cv::Mat ReadMatrix(const cv::FileStorage& fs, const std::string& path, const std
                    int cols_max) {
   const cv::FileNode node = fs[key];
   if (node.empty()) core::ThrowInputError(path, "missing key '" + key + "'");
+  // The header first: OpenCV allocates rows x cols before reading the data,
+  // so a huge or garbled size (fuzz_stereo_calib, crash-e7ca1c27: "rows:
+  // ZZZ...3" asked for 51 GB) must be refused before `node >> m`.
+  if (!node.isMap()) core::ThrowInputError(path, "key '" + key + "' is not a matrix (!!opencv-matrix)");
+  for (const char* field : {"rows", "cols"}) {
+    const cv::FileNode n = node[field];
+    if (!n.isInt() || static_cast<int>(n) < 1 || static_cast<int>(n) > 16) {
+      core::ThrowInputError(path, "key '" + key + "': " + field + " must be an integer in 1..16");
+    }
+  }
+  const cv::FileNode data = node["data"];
+  if (!data.isSeq() || data.size() != static_cast<size_t>(static_cast<int>(node["rows"]) * static_cast<int>(node["cols"]))) {
+    core::ThrowInputError(path, "key '" + key + "': data must be a list of rows x cols numbers");
+  }
   cv::Mat m;
   try {
     node >> m;

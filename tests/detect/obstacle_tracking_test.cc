@@ -157,6 +157,7 @@ SyntheticScene BoxAtTheEdge(double shift_m) {
 TEST(ObstacleTracker, RemembersTheNearPartTheSensorNoLongerMeasures) {
   const ObstacleOptions options;
   ObstacleTemporalOptions temporal;
+  temporal.confirm = false;  // the memory alone
   ObstacleTracker tracker(temporal);
   // Frame 1: the box front at z = 1.0, all measured.
   SyntheticFrame f1 = RenderSynthetic(BoxAtTheEdge(0.0));
@@ -193,6 +194,8 @@ TEST(ObstacleTracker, ConfirmationDropsAMismatchBlobOfConstantDisparity) {
   const ObstacleOptions options;
   ObstacleTemporalOptions temporal;
   temporal.confirm = true;
+  temporal.confirm_drop_without_history = true;  // the stereo default
+  temporal.confirm_persistence = false;          // depth agreement alone
   temporal.memory = false;
   const double disparity_scale = 60.0;  // f B of a Bumblebee2-like pair (px m)
   // A blob of wrong depth 0.6 m at the same pixels in both frames (a

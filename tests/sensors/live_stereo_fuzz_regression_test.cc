@@ -1,0 +1,56 @@
+// Regression cases found by fuzzing the stereo calibration reader
+// (fuzz/fuzz_stereo_calib, docs/hardening.md); each input is also a seed in
+// fuzz/corpus/fuzz_stereo_calib/regress_*.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "core/check.h"
+#include "sensors/live_stereo.h"
+#include "tests/tools/cli_runner.h"
+
+namespace wheelsight {
+namespace {
+
+std::string Calibration(const std::string& r_rows) {
+  auto matrix = [](const std::string& rows, const std::string& cols, const std::string& data) {
+    return "!!opencv-matrix\n   rows: " + rows + "\n   cols: " + cols + "\n   dt: d\n   data: [ " + data + " ]\n";
+  };
+  const std::string k = matrix("3", "3", "500.0, 0.0, 320.0, 0.0, 500.0, 240.0, 0.0, 0.0, 1.0");
+  const std::string d = matrix("1", "5", "0.0, 0.0, 0.0, 0.0, 0.0");
+  return "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\nK1: " + k + "D1: " + d + "K2: " + k + "D2: " + d +
+         "R: " + matrix(r_rows, "3", "1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0") +
+         "T: " + matrix("3", "1", "-0.12, 0.0, 0.0");
+}
+
+// crash-e7ca1c27: "rows: ZZZ...3" in a matrix header made OpenCV allocate
+// 51 GB (cv::Mat::create in `node >> m`) before any check; ASan reported
+// out-of-memory. The header is now checked first.
+TEST(LiveStereoFuzzRegression, GarbledOrHugeMatrixHeaderIsRefusedBeforeAllocating) {
+  testing::TempDir dir("live_stereo_fuzz");
+  {
+    std::ofstream(dir / "ok.yml") << Calibration("3");
+    EXPECT_EQ(sensors::ReadStereoCalibration(dir / "ok.yml").image_size, cv::Size(640, 480));
+  }
+  for (const std::string rows : {std::string(117, 'Z') + "3", std::string("2147483650"), std::string("100000"),
+                                 std::string("0"), std::string("-3")}) {
+    std::ofstream(dir / "bad.yml") << Calibration(rows);
+    try {
+      (void)sensors::ReadStereoCalibration(dir / "bad.yml");
+      ADD_FAILURE() << "accepted rows: " << rows;
+    } catch (const core::InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("bad.yml"), std::string::npos) << what;
+      EXPECT_NE(what.find("'R'"), std::string::npos) << what;
+      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    }
+  }
+  // The fuzzer's input itself, from the seed corpus.
+  const std::string seed = std::string(WS_SOURCE_DIR) + "/fuzz/corpus/fuzz_stereo_calib/regress_huge_rows.yml";
+  EXPECT_THROW((void)sensors::ReadStereoCalibration(seed), core::InputError);
+}
+
+}  // namespace
+}  // namespace wheelsight
