@@ -27,6 +27,7 @@ cv::Mat LabelCandidates(const GroundClassifierInput& in, const GroundClassifierO
   const float tan_max = static_cast<float>(std::tan(o.max_slope_deg * kRadPerDeg));
   const float min_rise = static_cast<float>(o.slope_min_rise_m);
   const float probe_px_m = static_cast<float>(o.slope_probe_m * in.fy);
+  const float keep_height = static_cast<float>(o.slope_keep_height_m);
   cv::parallel_for_(cv::Range(0, pts.rows), [&](const cv::Range& range) {
     for (int v = range.start; v < range.end; ++v) {
       const cv::Vec3f* p = pts.ptr<cv::Vec3f>(v);
@@ -37,9 +38,12 @@ cv::Mat LabelCandidates(const GroundClassifierInput& in, const GroundClassifierO
         if (!(h == h)) continue;  // NaN: no depth
         const float z = d[u];
         // |dh/dz| = |h - H| / z: a depth error moves the point along its ray.
-        const float threshold = std::max(base, noise * z * std::abs(h - camera_height));
+        const float noise_band = noise * z * std::abs(h - camera_height);
+        const float threshold = std::max(base, noise_band);
         if (std::abs(h) > threshold) continue;
-        if (o.slope_test) {
+        // Near the floor itself the slope test does not apply (the floor in
+        // front of a wall base has the wall above it).
+        if (o.slope_test && (!(keep_height > 0.0f) || std::abs(h) > std::max(keep_height, noise_band))) {
           const int step = std::clamp(static_cast<int>(std::lround(probe_px_m / z)), 1, 32);
           if (v - step >= 0) {
             const cv::Vec3f& q = pts.ptr<cv::Vec3f>(v - step)[u];
@@ -162,8 +166,13 @@ bool GroundClassifierOptions::Check(std::string* why) const {
   if (!(slope_probe_m > 0.0)) return Fail(why, "ground_classifier.slope_probe_m must be > 0");
   if (!(max_slope_deg > 0.0 && max_slope_deg < 90.0)) return Fail(why, "ground_classifier.max_slope_deg must be in (0, 90)");
   if (!(slope_min_rise_m >= 0.0)) return Fail(why, "ground_classifier.slope_min_rise_m must be >= 0");
+  if (!(slope_keep_height_m >= 0.0)) return Fail(why, "ground_classifier.slope_keep_height_m must be >= 0");
   if (open_size_px < 1 || close_size_px < 1 || open_size_px % 2 == 0 || close_size_px % 2 == 0)
     return Fail(why, "ground_classifier morphology sizes must be odd and >= 1");
+  if (fattening_px < 0) return Fail(why, "ground_classifier.fattening_px must be >= 0");
+  if (texture_window_px < 1 || texture_window_px % 2 == 0)
+    return Fail(why, "ground_classifier.texture_window_px must be odd and >= 1");
+  if (!(min_texture_std >= 0.0)) return Fail(why, "ground_classifier.min_texture_std must be >= 0");
   if (!(region_ground_fraction > 0.0 && region_ground_fraction < 1.0))
     return Fail(why, "ground_classifier.region_ground_fraction must be in (0, 1)");
   return watershed.Check(why) && kmeans.Check(why) && manduchi_options.Check(why);
@@ -328,6 +337,23 @@ cv::Mat HsvKMeansSegments(const cv::Mat& color_bgr, const KMeansOptions& o, int*
   return segments;
 }
 
+cv::Mat UntexturedEdgeMask(const cv::Mat& grey, const cv::Mat& measured, const GroundClassifierOptions& o) {
+  WS_CHECK(grey.type() == CV_8U && measured.type() == CV_8U && grey.size() == measured.size(),
+           "untextured edge test needs CV_8U grey and measured images of one size");
+  cv::Mat g, mean, mean_sq;
+  grey.convertTo(g, CV_32F);
+  const cv::Size window(o.texture_window_px, o.texture_window_px);
+  cv::boxFilter(g, mean, CV_32F, window);
+  cv::boxFilter(g.mul(g), mean_sq, CV_32F, window);
+  // variance < t^2 <=> std < t
+  const cv::Mat flat = (mean_sq - mean.mul(mean)) < o.min_texture_std * o.min_texture_std;
+  // Distance (px) to the nearest unmeasured pixel.
+  cv::Mat distance;
+  cv::distanceTransform(measured != 0, distance, cv::DIST_L2, 3);
+  const cv::Mat near_hole = distance <= o.fattening_px;
+  return flat & near_hole;
+}
+
 cv::Mat ApplyRegionRule(const cv::Mat& segments, int count, const cv::Mat& mask, double fraction) {
   std::vector<int> total(count, 0), ground(count, 0);
   for (int v = 0; v < segments.rows; ++v) {
@@ -356,8 +382,22 @@ GroundClassifierResult ClassifyGround(const GroundClassifierInput& in, const Gro
   result.candidates = LabelCandidates(in, o);
   cv::Mat mask = result.candidates.clone();
   if (o.morphology) {
-    cv::morphologyEx(mask, mask, cv::MORPH_OPEN,
-                     cv::getStructuringElement(cv::MORPH_RECT, cv::Size(o.open_size_px, o.open_size_px)));
+    const cv::Mat open_kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(o.open_size_px, o.open_size_px));
+    if (o.opening_ignores_holes) {
+      // Erode candidates-or-holes, dilate, keep the candidates.
+      cv::Mat holes = cv::Mat::zeros(mask.size(), CV_8U);
+      for (int v = 0; v < mask.rows; ++v) {
+        const float* d = in.depth_m.ptr<float>(v);
+        uint8_t* h = holes.ptr<uint8_t>(v);
+        for (int u = 0; u < mask.cols; ++u) h[u] = d[u] > 0.0f ? 0 : 255;
+      }
+      cv::Mat eroded;
+      cv::erode(mask | holes, eroded, open_kernel);
+      cv::dilate(eroded, eroded, open_kernel);
+      mask &= eroded;
+    } else {
+      cv::morphologyEx(mask, mask, cv::MORPH_OPEN, open_kernel);
+    }
     cv::morphologyEx(mask, mask, cv::MORPH_CLOSE,
                      cv::getStructuringElement(cv::MORPH_RECT, cv::Size(o.close_size_px, o.close_size_px)));
   }
@@ -371,6 +411,12 @@ GroundClassifierResult ClassifyGround(const GroundClassifierInput& in, const Gro
     if (count > 0) mask = ApplyRegionRule(segments, count, mask, o.region_ground_fraction);
   }
   if (o.manduchi) result.manduchi_removed = ManduchiBoundaryTest(in, o.manduchi_options, &mask);
+  if (o.untextured_edge_test && !in.grey.empty() && !in.measured.empty()) {
+    WS_CHECK(in.grey.size() == mask.size() && in.measured.size() == mask.size(), "grey/measured must be on the depth grid");
+    const cv::Mat reject = UntexturedEdgeMask(in.grey, in.measured, o) & mask;
+    result.untextured_edge_removed = cv::countNonZero(reject);
+    mask.setTo(0, reject);
+  }
   result.mask = mask;
   return result;
 }

@@ -69,10 +69,40 @@ struct GroundClassifierOptions {
   double slope_probe_m = 0.03;
   double max_slope_deg = 40.0;        // Manduchi's theta_max
   double slope_min_rise_m = 0.008;
+  // ... except for pixels within max(slope_keep_height_m, the noise band's
+  // noise_sigmas sigma_h) of the plane: the floor in front of a wall or a
+  // door has the wall above it, and rejecting it removed a band 3 cm deep
+  // (in the image's metric scale) before every wall base (door_closed,
+  // Kinect: 1.6 % of the floor). 0 = off (every candidate is tested; the
+  // stereo default: its median-smoothed wall bases read as floor to within
+  // a few mm, ground FP rose from 0.26 % to 1.26 % on clutter).
+  double slope_keep_height_m = 0.004;
   // Morphology: opening then closing (the seed's Kinect variant, 5x5 and 3x3).
   bool morphology = true;
   int open_size_px = 5;
   int close_size_px = 3;
+  // The opening's erosion treats pixels without depth as "don't know" (not
+  // as non-ground): where the floor's readings thin out (the simulated
+  // Kinect's floor fades out at 3-4 m in scattered dots) a plain opening
+  // erased every dot, 1.3-1.9 % of the floor the sensor did read (clutter,
+  // drive_turn). Islands of candidates bordered only by holes survive;
+  // islands bordered by depth that failed the height test still go.
+  bool opening_ignores_holes = true;
+  // Stereo edge fattening: a window matcher gives the untextured pixels next
+  // to a textured surface that surface's disparity (foreground fattening,
+  // Scharstein & Szeliski 2002), so the base of a white wall reads as floor.
+  // On corridor_white (bumblebee2, physical) these were all the false ground
+  // the thesis protocol counts (~1000 px a frame, 80 % of the non-ground
+  // pixels with a disparity). A ground pixel is dropped when its own
+  // texture_window_px window of the grey image has a standard deviation
+  // below min_texture_std (grey levels; the sensor's noise on a blank wall is
+  // 1-2 DN) and it lies within fattening_px of a pixel without a disparity
+  // (half the Triclops 11 px stereo mask, + 1). Needs
+  // GroundClassifierInput::grey and ::measured; off when either is empty.
+  bool untextured_edge_test = false;
+  int fattening_px = 6;
+  int texture_window_px = 5;
+  double min_texture_std = 2.0;
   // Region refinement on the colour image with the seed's rule: a region
   // with more than region_ground_fraction ground pixels becomes ground.
   RegionRefinement refinement = RegionRefinement::kNone;
@@ -89,6 +119,8 @@ struct GroundClassifierInput {
   cv::Mat depth_m;          // CV_32F, the depth grid
   cv::Mat points_in_floor;  // CV_32FC3 from ComputeFloorPoints, NaN = none
   cv::Mat color_bgr;        // CV_8UC3 on the depth grid (for refinement); may be empty
+  cv::Mat grey;             // CV_8U on the depth grid (stereo: the left image); may be empty
+  cv::Mat measured;         // CV_8U, != 0 where the sensor measured depth (stereo: raw disparity > 0); may be empty
   double fx = 525.0, fy = 525.0;  // depth camera focal lengths (px)
   double cx = 319.5;
   GroundPlane plane;
@@ -99,6 +131,7 @@ struct GroundClassifierResult {
   cv::Mat candidates;      // after labelling and the slope test, before morphology
   int regions = 0;         // segments used by the refinement (0 when none)
   int manduchi_removed = 0;
+  int untextured_edge_removed = 0;  // dropped by the edge-fattening test
 };
 
 GroundClassifierResult ClassifyGround(const GroundClassifierInput& input, const GroundClassifierOptions& options);
@@ -107,6 +140,9 @@ GroundClassifierResult ClassifyGround(const GroundClassifierInput& input, const 
 // 0..count-1 (watershed boundaries merged into a neighbour).
 cv::Mat WatershedSegments(const cv::Mat& color_bgr, const WatershedOptions& options, int* count);
 cv::Mat HsvKMeansSegments(const cv::Mat& color_bgr, const KMeansOptions& options, int* clusters, int* count);
+// The edge-fattening test's rejection mask (CV_8U 255 = untextured pixel
+// within fattening_px of an unmeasured pixel).
+cv::Mat UntexturedEdgeMask(const cv::Mat& grey, const cv::Mat& measured, const GroundClassifierOptions& options);
 // Regions with more than `fraction` of their pixels in `mask` become ground.
 cv::Mat ApplyRegionRule(const cv::Mat& segments, int count, const cv::Mat& mask, double fraction);
 

@@ -49,6 +49,9 @@ bool Admissible(const Plane3& plane, PriorKind kind, const PlanePrior& prior,
     return false;
   }
   const Eigen::Vector3d& n = plane.normal;
+  if (prior.reference_normal_in_cam && AngleDeg(n, *prior.reference_normal_in_cam) > options.max_tilt_from_reference_deg) {
+    return false;
+  }
   switch (kind) {
     case PriorKind::kPrevious:
       return AngleDeg(n, prior.previous->normal_in_cam) <= options.max_tilt_from_previous_deg &&
@@ -207,6 +210,15 @@ std::optional<int> Refine(const Cloud& grid, PriorKind kind, const PlanePrior& p
   return count;
 }
 
+// The reference plane (height and normal), when the prior has both.
+std::optional<Plane3> ReferencePlane(const PlanePrior& prior) {
+  if (!prior.reference_height_m || !prior.reference_normal_in_cam) return std::nullopt;
+  Plane3 plane;
+  plane.normal = prior.reference_normal_in_cam->normalized();
+  plane.offset = *prior.reference_height_m;
+  return plane;
+}
+
 // Weak support (see GroundPlaneOptions::weak_support_forward_extent_m): the
 // forward span of the plane's inliers; below the threshold, the prior's
 // normal with the offset re-fitted (median) on the inliers.
@@ -251,7 +263,20 @@ void ApplyWeakSupportPrior(const Cloud& grid, PriorKind kind, const PlanePrior& 
   result->forward_extent_m = hi - lo;
   if (!(options.weak_support_forward_extent_m > 0.0) || result->forward_extent_m >= options.weak_support_forward_extent_m)
     return;
-  // Only the previous plane: gravity is no floor normal on a ramp (up to
+  // With a reference plane: the floor under the chair, as it is (the rigid
+  // mount; a thin strip's own fit is worse than the reference).
+  if (ReferencePlane(prior)) {
+    const Plane3 reference = *ReferencePlane(prior);
+    const int reference_count = static_cast<int>(inliers_of(reference).size());
+    if (Admissible(reference, kind, prior, options) && reference_count >= 3) {
+      *plane = reference;
+      *count = reference_count;
+      result->normal_from_prior = true;
+      result->reference_kept = true;
+    }
+    return;
+  }
+  // Else only the previous plane: gravity is no floor normal on a ramp (up to
   // 4.8 deg) and carries the accelerometer's own error.
   if (kind != PriorKind::kPrevious) return;
   const std::optional<Eigen::Vector3d> normal = prior.previous->normal_in_cam.normalized();
@@ -281,6 +306,27 @@ GroundPlane ToGroundPlane(const Plane3& plane, int inliers) {
   ground.inliers = inliers;
   SetPlaneAngles(&ground);
   return ground;
+}
+
+// keep_reference_plane: `hypothesis` is the reference plane, its refinement
+// failed; report it as it is when enough points support it.
+bool KeepReference(const Cloud& grid, const Plane3& hypothesis, const PlanePrior& prior,
+                   const GroundPlaneOptions& options, int min_support, GroundPlaneResult* result) {
+  if (!options.keep_reference_plane) return false;
+  const std::optional<Plane3> reference = ReferencePlane(prior);
+  if (!reference || (reference->normal - hypothesis.normal).norm() > 1e-12 ||
+      std::abs(reference->offset - hypothesis.offset) > 1e-12) {
+    return false;
+  }
+  const int count = CountInliers(grid, *reference, static_cast<float>(options.inlier_threshold_m), MinCos(options));
+  if (count < min_support) return false;
+  result->failure.clear();
+  result->prior_used = "reference";
+  result->normal_from_prior = true;
+  result->reference_kept = true;
+  result->inlier_rms_m = 0.0;
+  result->plane = ToGroundPlane(*reference, count);
+  return true;
 }
 
 GroundPlaneResult RansacWithPrior(const Cloud& grid, const GridIndex& grid_index,
@@ -323,6 +369,26 @@ GroundPlaneResult RansacWithPrior(const Cloud& grid, const GridIndex& grid_index
   auto distinct = [](const Plane3& a, const Plane3& b) {
     return AngleDeg(a.normal, b.normal) > 2.0 || std::abs(a.offset - b.offset) > 0.05;
   };
+  // The reference and previous planes are hypotheses too (scored first).
+  std::optional<Plane3> reference = ReferencePlane(prior);
+  std::vector<Plane3> prior_planes;
+  if (reference) prior_planes.push_back(*reference);
+  if (prior.previous) {
+    Plane3 previous;
+    previous.normal = prior.previous->normal_in_cam.normalized();
+    previous.offset = prior.previous->offset_m;
+    prior_planes.push_back(previous);
+  }
+  for (const Plane3& plane : prior_planes) {
+    if (!Admissible(plane, kind, prior, options)) continue;
+    const int count = CountInliers(sample, plane, threshold, MinCos(options));
+    auto similar = std::find_if(top.begin(), top.end(), [&](const Hypothesis& h) { return !distinct(h.plane, plane); });
+    if (similar != top.end()) continue;
+    top.insert(std::upper_bound(top.begin(), top.end(), count,
+                                [](int c, const Hypothesis& h) { return c > h.count; }),
+               Hypothesis{count, plane});
+    if (top.size() > keep) top.pop_back();
+  }
   int best_count = 0;
   int needed = options.ransac.max_iterations;
   const int early_exit = static_cast<int>(std::ceil(options.ransac.early_exit_inlier_fraction * sample.size()));
@@ -402,7 +468,10 @@ GroundPlaneResult RansacWithPrior(const Cloud& grid, const GridIndex& grid_index
     Plane3 plane = h.plane;
     double rms = 0.0;
     std::optional<int> count = Refine(grid, kind, prior, options, &plane, &rms);
-    if (!count) continue;
+    if (!count) {
+      if (KeepReference(grid, h.plane, prior, options, min_support, &result)) return result;
+      continue;
+    }
     ApplyWeakSupportPrior(grid, kind, prior, options, &plane, &*count, &result);
     if (*count < min_support) {
       result.failure = "best admissible plane has " + std::to_string(*count) + " inliers, below " +
@@ -412,6 +481,11 @@ GroundPlaneResult RansacWithPrior(const Cloud& grid, const GridIndex& grid_index
     result.inlier_rms_m = rms;
     result.failure.clear();
     result.plane = ToGroundPlane(plane, *count);
+    return result;
+  }
+  // The reference plane, even when stronger hypotheses pushed it off the list.
+  if (reference && Admissible(*reference, kind, prior, options) &&
+      KeepReference(grid, *reference, prior, options, min_support, &result)) {
     return result;
   }
   return result;
@@ -476,6 +550,12 @@ bool GroundPlaneOptions::Check(std::string* why) const {
   if (!(max_height_change_from_reference_m > 0.0))
     return Fail(why, "ground_plane.max_height_change_from_reference_m must be > 0");
   if (max_reference_age_frames < 0) return Fail(why, "ground_plane.max_reference_age_frames must be >= 0");
+  if (!(max_tilt_from_reference_deg > 0.0 && max_tilt_from_reference_deg < 90.0))
+    return Fail(why, "ground_plane.max_tilt_from_reference_deg must be in (0, 90)");
+  if (!(reference_update_rate >= 0.0 && reference_update_rate <= 1.0))
+    return Fail(why, "ground_plane.reference_update_rate must be in [0, 1]");
+  if (!(reference_update_max_tilt_deg >= 0.0) || !(reference_update_max_height_m >= 0.0))
+    return Fail(why, "ground_plane.reference_update_max_tilt_deg and reference_update_max_height_m must be >= 0");
   if (!(weak_support_forward_extent_m >= 0.0))
     return Fail(why, "ground_plane.weak_support_forward_extent_m must be >= 0");
   if (!(min_pitch_deg >= -90.0 && max_pitch_deg <= 90.0 && min_pitch_deg < max_pitch_deg))
@@ -497,6 +577,35 @@ bool GroundPlaneOptions::Check(std::string* why) const {
   if (!(min_inlier_threshold_m > 0.0 && min_inlier_threshold_m <= inlier_threshold_m))
     return Fail(why, "ground_plane.min_inlier_threshold_m must be in (0, inlier_threshold_m]");
   return ransac.Check(why) && v_disparity.Check(why);
+}
+
+bool UpdatePlaneReference(const GroundPlaneResult& result, const GroundPlaneOptions& options,
+                          std::optional<double>* reference_height_m,
+                          std::optional<Eigen::Vector3d>* reference_normal_in_cam) {
+  if (!result.plane) return false;
+  const Eigen::Vector3d n = result.plane->normal_in_cam.normalized();
+  const double h = result.plane->camera_height_m;
+  const bool well_supported =
+      !result.normal_from_prior && !result.reference_kept &&
+      !(options.weak_support_forward_extent_m > 0.0 && result.forward_extent_m < options.weak_support_forward_extent_m);
+  if (!well_supported) {
+    // Before any well-supported plane, the first plane's height gates the next ones.
+    if (!*reference_height_m) *reference_height_m = h;
+    return false;
+  }
+  if (!*reference_height_m || !*reference_normal_in_cam) {
+    *reference_height_m = h;
+    *reference_normal_in_cam = n;
+    return true;
+  }
+  if (AngleDeg(n, **reference_normal_in_cam) > options.reference_update_max_tilt_deg ||
+      std::abs(h - **reference_height_m) > options.reference_update_max_height_m) {
+    return false;
+  }
+  const double a = options.reference_update_rate;
+  *reference_height_m = (1.0 - a) * **reference_height_m + a * h;
+  *reference_normal_in_cam = ((1.0 - a) * **reference_normal_in_cam + a * n).normalized();
+  return true;
 }
 
 void SetPlaneAngles(GroundPlane* plane) {
@@ -627,6 +736,9 @@ GroundPlaneResult EstimateGroundPlaneVDisparity(const cv::Mat& disparity_px, con
       result.plane = ToGroundPlane(refined, *count);
       return result;
     }
+  }
+  if (const std::optional<Plane3> reference = ReferencePlane(prior)) {
+    if (KeepReference(grid, *reference, prior, options, min_support, &result)) return result;
   }
   result.failure = "v-disparity floor line gives no admissible plane";
   return result;

@@ -87,8 +87,36 @@ struct GroundPlaneOptions {
   // the reference height; 0.08 m is below the suite's smallest drop-off and
   // above the plane noise of a thin floor strip. The reference expires after
   // max_reference_age_frames frames without any plane (10 s at 30 fps).
-  double max_height_change_from_reference_m = 0.08;
+  double max_height_change_from_reference_m = 0.05;
   int max_reference_age_frames = 300;
+  // The reference is a whole plane (normal and height of the floor under
+  // the chair in the camera frame, fixed by the rigid mount; on a ramp the
+  // chair tilts with the floor it stands on, so it stays the same): a plane
+  // whose normal is more than this from the reference's is not admissible.
+  // Without it the previous-plane prior let the plane walk, a few degrees a
+  // frame, onto a tilted plane bridging the near floor and the lower floor
+  // beyond a curb, then onto the lower floor itself (dropoff_curb_12cm:
+  // camera height 1.02 m instead of 0.90 on both sensors). 2 deg: above the
+  // plane noise of a 1 m floor strip (< 0.1 deg on the suite), below the
+  // bridging planes (3-12 deg measured).
+  double max_tilt_from_reference_deg = 2.0;
+  // The reference follows well-supported planes (inliers spanning at least
+  // weak_support_forward_extent_m ahead) that lie within
+  // reference_update_max_tilt_deg and reference_update_max_height_m of it,
+  // slowly: exponential average with this weight per frame (0: fixed at the
+  // first well-supported plane), so no sequence of small steps can walk it
+  // onto another plane (a 0.05 rate with the full gates walked 4.6 deg onto
+  // a bridging plane on the stereo curb).
+  double reference_update_rate = 0.02;
+  double reference_update_max_tilt_deg = 0.5;
+  double reference_update_max_height_m = 0.01;
+  // The reference plane itself is scored as a hypothesis in every frame
+  // (with the previous plane), and where its refinement fails (a 5 deg ramp
+  // filling the view: the least-squares plane of the band is the ramp's)
+  // it is kept as it is when at least min_inliers points support it: the
+  // floor under the chair has not moved, and the pixels within the band
+  // (the ramp's foot) are ground.
+  bool keep_reference_plane = true;
   // Weak support: when the floor inliers confirmed by their local normal
   // span less than this ahead (5th to 95th percentile of their forward
   // coordinate), the plane's tilt is set by a few depth quantisation steps
@@ -139,18 +167,30 @@ struct PlanePrior {
   std::optional<Eigen::Vector3d> up_from_gravity_in_cam;  // unit, pointing up
   std::optional<GroundPlane> previous;                    // the last frame's plane
   std::optional<double> reference_height_m;               // last well-supported camera height
+  std::optional<Eigen::Vector3d> reference_normal_in_cam; // and floor normal (unit, up)
 };
+
 
 struct GroundPlaneResult {
   std::optional<GroundPlane> plane;
-  std::string prior_used;      // "previous", "gravity", "mount"
+  std::string prior_used;      // "previous", "gravity", "mount" ("reference" when the reference plane was kept as is)
   int valid_points = 0;        // grid points with depth in range
   int iterations = 0;          // hypotheses drawn
   double inlier_rms_m = 0.0;   // rms distance of the final inliers
   double forward_extent_m = 0.0;  // 5th-95th percentile span of the inliers ahead
   bool normal_from_prior = false; // weak support: normal taken from the prior
+  bool reference_kept = false;    // the reference plane reported as it is (keep_reference_plane)
   std::string failure;         // why no plane, when none
 };
+
+// Updates the reference (PlanePrior::reference_height_m / reference_normal_in_cam)
+// with a frame's result: set by the first well-supported plane (before it,
+// the height of the first plane of any support), then an exponential average
+// (GroundPlaneOptions::reference_update_rate) of the well-supported planes.
+// Returns true when the result was well supported.
+bool UpdatePlaneReference(const GroundPlaneResult& result, const GroundPlaneOptions& options,
+                          std::optional<double>* reference_height_m,
+                          std::optional<Eigen::Vector3d>* reference_normal_in_cam);
 
 // Fills camera height, pitch and roll of a plane from its normal and offset
 // (normal pointing up towards the camera, offset = camera height).

@@ -36,10 +36,16 @@ PipelineOptions PipelineOptions::ForSensor(const std::string& sensor) {
   if (sensor == "bumblebee2" || sensor.rfind("stereo", 0) == 0) {
     // Stereo: noisier depth, a wider inlier band for the plane fit.
     options.ground_plane.inlier_threshold_m = 0.03;
-    options.ground_classifier.height_threshold_m = 0.025;
-    // Stereo mismatch blobs flicker at near-constant disparity: nothing
-    // unconfirmed is reported (ObstacleTemporalOptions).
-    options.obstacle_tracking.confirm_drop_without_history = true;
+    // The truth's ground band is 2 cm (a 5 deg ramp's foot); the stereo
+    // height noise is below 1 cm within 3 m, the noise term widens it beyond:
+    // 2.5 cm labelled 2-5 mm more of the ramp (FP 1.7 % on ramp, 0.3 % at 2 cm).
+    options.ground_classifier.height_threshold_m = 0.02;
+    // Window matching puts the floor's disparity on the untextured wall base.
+    options.ground_classifier.untextured_edge_test = true;
+    options.ground_classifier.slope_keep_height_m = 0.0;
+    // Stereo mismatch blobs flicker at near-constant disparity: confirm the
+    // obstacles against the earlier frames (ObstacleTemporalOptions).
+    options.obstacle_tracking.confirm = true;
   } else if (sensor == "tum" || sensor.rfind("live", 0) == 0) {
     // Real, uncalibrated Kinect depth (TUM RGB-D at the default intrinsics, a
     // live device): its systematic depth distortion bends the floor by
@@ -63,6 +69,7 @@ Pipeline::Pipeline(PipelineOptions options) : options_(std::move(options)) {
 void Pipeline::Reset() {
   previous_plane_.reset();
   reference_height_m_.reset();
+  reference_normal_in_cam_.reset();
   ego_motion_->Reset();
   time_to_contact_->Reset();
   obstacle_tracker_.Reset();
@@ -204,6 +211,7 @@ Detections Pipeline::Process(const core::Frame& frame) {
   if (reference_height_m_ && frame.index > reference_index_ &&
       frame.index - reference_index_ <= options_.ground_plane.max_reference_age_frames) {
     prior.reference_height_m = reference_height_m_;
+    prior.reference_normal_in_cam = reference_normal_in_cam_;
   }
   if (stereo && options_.ground_plane.method == GroundPlaneMethod::kVDisparity) {
     last_.ground_plane = EstimateGroundPlaneVDisparity(last_.disparity_px, depth, rays, prior, options_.ground_plane);
@@ -215,10 +223,8 @@ Detections Pipeline::Process(const core::Frame& frame) {
   if (detections.ground_plane) {
     previous_plane_ = detections.ground_plane;
     previous_index_ = frame.index;
-    // The reference height follows well-supported planes only; any plane keeps it alive.
-    if (!last_.ground_plane.normal_from_prior || !reference_height_m_) {
-      reference_height_m_ = detections.ground_plane->camera_height_m;
-    }
+    // The reference plane follows well-supported planes only, slowly; any plane keeps it alive.
+    UpdatePlaneReference(last_.ground_plane, options_.ground_plane, &reference_height_m_, &reference_normal_in_cam_);
     reference_index_ = frame.index;
   }
 
@@ -263,6 +269,12 @@ Detections Pipeline::Process(const core::Frame& frame) {
   input.cx = camera.cx;
   input.plane = *detections.ground_plane;
   if (classifier_options.refinement != RegionRefinement::kNone) input.color_bgr = ColorOnDepthGrid(frame, depth, rays);
+  if (stereo && classifier_options.untextured_edge_test && frame.left.size() == depth.size()) {
+    // The edge-fattening test: the left image and where the matcher itself found a disparity.
+    if (frame.left.type() == CV_8UC3) cv::cvtColor(frame.left, input.grey, cv::COLOR_BGR2GRAY);
+    else if (frame.left.type() == CV_8U) input.grey = frame.left;
+    input.measured = frame.disparity_px > 0.0f;
+  }
   last_.ground = ClassifyGround(input, classifier_options);
   detections.ground_mask = last_.ground.mask;
   detections.timing_ms["ground_classification"] = MsSince(t);

@@ -112,6 +112,7 @@ class Pipeline {
   int64_t previous_index_ = 0;
   // Camera height of the last well-supported floor (PlanePrior::reference_height_m).
   std::optional<double> reference_height_m_;
+  std::optional<Eigen::Vector3d> reference_normal_in_cam_;
   int64_t reference_index_ = 0;
   PipelineIntermediates last_;
   std::optional<EgoMotionEstimator> ego_motion_;
