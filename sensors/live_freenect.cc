@@ -74,17 +74,23 @@ void FreenectSource::CheckFakenectRecording(const std::string& dir) {
     if (line.empty()) continue;
     ++lines;
     const fs::path file = fs::path(dir) / line;
-    if (!fs::exists(file)) throw LiveFault("kinect: " + index.string() + " line " + std::to_string(lines) +
-                                           " lists " + line + ", which does not exist");
+    // error_code overloads: a listed name the OS refuses (e.g. ENAMETOOLONG,
+    // fuzz_fakenect_index crash-42fbed6a) is a fault, not a filesystem_error.
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) {
+      throw LiveFault("kinect: " + index.string() + " line " + std::to_string(lines) + " lists " + line +
+                      (ec ? ", which cannot be read (" + ec.message() + ")" : ", which does not exist"));
+    }
     if (line[0] == 'd') {
       CheckHeader(file, "P5", 65535);
       ++depth_frames;
     } else if (line[0] == 'r') {
       CheckHeader(file, "P6", 255);
     } else if (line[0] == 'a') {
-      if (fs::file_size(file) != sizeof(freenect_raw_tilt_state)) {
+      const uintmax_t bytes = fs::file_size(file, ec);
+      if (ec || bytes != sizeof(freenect_raw_tilt_state)) {
         throw LiveFault("kinect: accelerometer record " + file.string() + " has " +
-                        std::to_string(fs::file_size(file)) + " bytes, expected " +
+                        (ec ? "no readable size (" + ec.message() + ")" : std::to_string(bytes) + " bytes") + ", expected " +
                         std::to_string(sizeof(freenect_raw_tilt_state)));
       }
     } else {
