@@ -43,9 +43,9 @@ PipelineOptions PipelineOptions::ForSensor(const std::string& sensor) {
     // Window matching puts the floor's disparity on the untextured wall base.
     options.ground_classifier.untextured_edge_test = true;
     options.ground_classifier.slope_keep_height_m = 0.0;
-    // Stereo mismatch blobs flicker at near-constant disparity: confirm the
-    // obstacles against the earlier frames (ObstacleTemporalOptions).
-    options.obstacle_tracking.confirm = true;
+    // Stereo mismatch blobs flicker at near-constant disparity: nothing
+    // unconfirmed is reported (ObstacleTemporalOptions).
+    options.obstacle_tracking.confirm_drop_without_history = true;
   } else if (sensor == "tum" || sensor.rfind("live", 0) == 0) {
     // Real, uncalibrated Kinect depth (TUM RGB-D at the default intrinsics, a
     // live device): its systematic depth distortion bends the floor by
