@@ -107,9 +107,159 @@ DoorJamb AnalyseJamb(const DoorInput& in, const LineSegment2& line, const DoorOp
   return jamb;
 }
 
+struct DoorColumn {
+  int u = 0;
+  bool valid = false;
+  Eigen::Vector2d xz = Eigen::Vector2d::Zero();
+  double range = 0.0;
+  double surface_top_m = 0.0;  // highest band point on the column's median surface
+  double view_top_m = 0.0;     // highest point the column sees at all
+};
+
+std::vector<DoorColumn> BandColumns(const cv::Mat& pts, const DoorOptions& o) {
+  std::vector<DoorColumn> columns;
+  std::vector<double> xs, zs, rs;
+  for (int u = o.column_step_px / 2; u < pts.cols; u += o.column_step_px) {
+    DoorColumn c;
+    c.u = u;
+    xs.clear(), zs.clear(), rs.clear();
+    double view_top = -1e9;
+    for (int v = 0; v < pts.rows; ++v) {
+      const cv::Vec3f& q = pts.at<cv::Vec3f>(v, u);
+      if (std::isnan(q[1])) continue;
+      view_top = std::max<double>(view_top, q[1]);
+      if (q[1] < o.band_min_height_m || q[1] > o.band_max_height_m) continue;
+      const double r = std::hypot(q[0], q[2]);
+      if (r > o.max_distance_m) continue;
+      xs.push_back(q[0]), zs.push_back(q[2]), rs.push_back(r);
+    }
+    c.view_top_m = view_top;
+    if (static_cast<int>(xs.size()) >= o.min_band_points) {
+      c.valid = true;
+      c.range = Median(&rs);
+      c.xz = Eigen::Vector2d(Median(&xs), Median(&zs));
+      const double tol = o.wall_inlier_m + o.wall_inlier_per_m * c.range;
+      double top = -1e9;
+      for (int v = 0; v < pts.rows; ++v) {
+        const cv::Vec3f& q = pts.at<cv::Vec3f>(v, u);
+        if (std::isnan(q[1]) || q[1] < o.band_min_height_m) continue;
+        if (std::abs(std::hypot(q[0], q[2]) - c.range) <= tol + 0.05) top = std::max<double>(top, q[1]);
+      }
+      c.surface_top_m = top;
+    }
+    columns.push_back(c);
+  }
+  return columns;
+}
+
+// Gaps in the walls facing the camera (see DoorOptions).
+std::vector<Door> WallGaps(const DoorInput& in, const DoorOptions& o) {
+  const std::vector<DoorColumn> columns = BandColumns(in.points_in_floor, o);
+  std::vector<FloorPoint2> points;
+  std::vector<int> column_of;
+  for (size_t i = 0; i < columns.size(); ++i) {
+    if (!columns[i].valid) continue;
+    points.push_back({columns[i].xz.x(), columns[i].xz.y(), columns[i].u});
+    column_of.push_back(static_cast<int>(i));
+  }
+  const std::vector<FloorLineFit> walls = FitFloorLines(points, o.wall_inlier_m, o.wall_inlier_per_m,
+                                                        o.min_wall_columns, 0.3, o.max_walls, 120, 17);
+  std::vector<Door> doors;
+  enum Kind { kNone, kWall, kDeeper, kOther };
+  for (const FloorLineFit& wall : walls) {
+    const Eigen::Vector2d dir = (wall.b - wall.a).normalized();
+    Eigen::Vector2d nrm(-dir.y(), dir.x());
+    const Eigen::Vector2d mid = 0.5 * (wall.a + wall.b);
+    if (nrm.dot(mid) < 0) nrm = -nrm;
+    if (nrm.dot(mid.normalized()) < std::cos(o.max_wall_view_angle_deg * M_PI / 180.0)) continue;
+    const int n = static_cast<int>(columns.size());
+    std::vector<Kind> kind(n, kNone);
+    std::vector<double> off(n, 0.0), along(n, 0.0);
+    for (int i = 0; i < n; ++i) {
+      const DoorColumn& c = columns[i];
+      if (!c.valid) continue;
+      off[i] = nrm.dot(c.xz - wall.a);
+      along[i] = dir.dot(c.xz - wall.a);
+      const double tol = o.wall_inlier_m + o.wall_inlier_per_m * c.range;
+      if (std::abs(off[i]) <= tol) kind[i] = kWall;
+      else if (off[i] >= o.min_gap_depth_m) kind[i] = kDeeper;
+      else kind[i] = kOther;
+    }
+    // Wall columns on a side: count walls among the valid columns next to i.
+    // Wall columns among the 2 * min_side_columns valid columns from i on.
+    auto side_support = [&](int i, int step) {
+      int count = 0, seen = 0;
+      for (int k = i; k >= 0 && k < n && seen < 2 * o.min_side_columns; k += step) {
+        if (kind[k] == kNone) continue;
+        ++seen;
+        if (kind[k] == kWall) ++count;
+      }
+      return count;
+    };
+    int last_wall = -1;
+    for (int i = 0; i < n; ++i) {
+      if (kind[i] != kWall) continue;
+      if (last_wall >= 0 && i > last_wall + 1) {
+        int deeper = 0, other = 0, first_deeper = -1, last_deeper = -1;
+        for (int k = last_wall + 1; k < i; ++k) {
+          if (kind[k] == kDeeper) {
+            ++deeper;
+            if (first_deeper < 0) first_deeper = k;
+            last_deeper = k;
+          } else if (kind[k] == kOther) {
+            ++other;
+          }
+        }
+        if (deeper >= 2 && deeper >= o.min_deeper_fraction * (deeper + other) &&
+            side_support(last_wall, -1) >= o.min_side_columns && side_support(i, +1) >= o.min_side_columns) {
+          // Edges: the last column in front of the gap's depth before it, the first after it.
+          int left = first_deeper - 1, right = last_deeper + 1;
+          while (left > last_wall && kind[left] == kNone) --left;
+          while (right < i && kind[right] == kNone) ++right;
+          const double t0 = along[left], t1 = along[right];
+          const double width = t1 - t0;
+          // The wall beside the gap is tall: its highest point over the side's
+          // wall columns (or the view ends lower there).
+          auto jamb_ok = [&](int k0) {
+            const int step = k0 == last_wall ? -1 : +1;
+            double top = -1e9, view = -1e9;
+            int seen = 0;
+            for (int k = k0; k >= 0 && k < n && seen < 2 * o.min_side_columns; k += step) {
+              if (kind[k] == kNone) continue;
+              ++seen;
+              view = std::max(view, columns[k].view_top_m);
+              if (kind[k] == kWall) top = std::max(top, columns[k].surface_top_m);
+            }
+            return view < o.min_jamb_top_m + 0.05 || top >= o.min_jamb_top_m;
+          };
+          if (width >= o.min_width_m && width <= o.max_width_m && jamb_ok(last_wall) && jamb_ok(i)) {
+            Door door;
+            const Eigen::Vector2d pa = wall.a + t0 * dir, pb = wall.a + t1 * dir;
+            door.segment.a_in_floor = Eigen::Vector3d(pa.x(), 0.0, pa.y());
+            door.segment.b_in_floor = Eigen::Vector3d(pb.x(), 0.0, pb.y());
+            door.distance_m = HorizontalDistanceToSegment(door.segment);
+            door.width_m = width;
+            door.passable = width >= o.passable_width_m;
+            if (door.distance_m <= o.max_distance_m) doors.push_back(door);
+          }
+        }
+      }
+      last_wall = i;
+    }
+  }
+  return doors;
+}
+
 }  // namespace
 
 bool DoorOptions::Check(std::string* why) const {
+  if (column_step_px < 1 || min_band_points < 1 || !(band_max_height_m > band_min_height_m))
+    return Fail(why, "doors column step, band points and height band out of range");
+  if (!(wall_inlier_m > 0 && wall_inlier_per_m >= 0 && min_wall_columns >= 2 && max_walls >= 1 &&
+        max_wall_view_angle_deg > 0 && max_wall_view_angle_deg <= 90))
+    return Fail(why, "doors wall fit options out of range");
+  if (!(min_gap_depth_m > 0 && min_deeper_fraction > 0 && min_deeper_fraction <= 1 && min_side_columns >= 1))
+    return Fail(why, "doors gap options out of range");
   if (!(max_tilt_deg > 0 && max_tilt_deg <= 90)) return Fail(why, "doors.max_tilt_deg must lie in (0, 90]");
   if (!(merge_angle_deg >= 0 && merge_distance_px >= 0 && merge_gap_px >= 0)) return Fail(why, "doors merge options must be >= 0");
   if (side_offset_px < 1 || side_band_px < 1 || sample_step_px < 1 || side_reach_px < side_band_px) return Fail(why, "doors side bands must be >= 1 px");
@@ -188,6 +338,12 @@ DoorResult DetectDoors(const DoorInput& input, const DoorOptions& options) {
     if (!reaches_bottom && j.bottom_m > options.max_jamb_bottom_m) return false;
     return j.top_m - j.bottom_m >= options.min_jamb_height_m || (reaches_top && reaches_bottom);
   };
+  if (options.geometric) {
+    WS_CHECK(input.points_in_floor.type() == CV_32FC3 && input.points_in_floor.size() == input.depth_m.size(),
+             "door input points_in_floor must be CV_32FC3 on the depth grid");
+    result.doors = WallGaps(input, options);
+    return result;
+  }
   const int n = static_cast<int>(result.jambs.size());
   for (int i = 0; i < n; ++i) {
     const DoorJamb& left = result.jambs[i];

@@ -24,6 +24,38 @@
 namespace wheelsight::detect {
 
 struct DoorOptions {
+  // true: the wall-gap method (below, default); false: the seed's pairing of
+  // Type 1 / Type 2 discontinuity lines only.
+  bool geometric = true;
+  // Wall-gap method: every column_step_px-th image column gives one point,
+  // the median (x, z) of its floor-frame points between band_min_height_m and
+  // band_max_height_m (above skirting boards and low furniture; the camera at
+  // 0.9 m pitched down 20 deg sees little above 1 m far away).
+  int column_step_px = 2;
+  int min_band_points = 4;
+  double band_min_height_m = 0.25;
+  double band_max_height_m = 1.9;
+  // Walls: sequential RANSAC lines through the column points (inlier
+  // wall_inlier_m + wall_inlier_per_m * range), facing the camera (normal
+  // within max_wall_view_angle_deg of the line of sight; a doorway in a side
+  // wall seen at grazing incidence is left alone).
+  double wall_inlier_m = 0.04;
+  double wall_inlier_per_m = 0.01;
+  int min_wall_columns = 12;
+  int max_walls = 3;
+  double max_wall_view_angle_deg = 65.0;
+  // A gap: columns at least min_gap_depth_m behind the wall line (or with no
+  // reading in the band), between wall columns on both sides; at least
+  // min_deeper_fraction of its columns seen behind the wall, at least
+  // min_side_columns on the wall on each side next to it.
+  double min_gap_depth_m = 0.4;
+  double min_deeper_fraction = 0.5;
+  int min_side_columns = 3;
+  // The wall columns on either side of the gap reach at least this high (a
+  // wall beside a doorway does; furniture tops end lower) unless the
+  // column's view ends below it.
+  double min_jamb_top_m = 0.85;
+  // Line method (geometric = false):
   // Nearly vertical: within this angle of the image columns.
   double max_tilt_deg = 20.0;
   // Merging (Fig. 4.26): parallel within merge_angle_deg, perpendicular

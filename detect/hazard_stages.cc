@@ -38,14 +38,13 @@ HazardOptions HazardOptions::ForSensor(const std::string& sensor) {
     // Stereo returns nothing on texture-less surfaces (the white corridor's
     // walls): no reading beyond a floor edge is no evidence of a drop there.
     options.drop_off.frontier_options.no_return = false;
-    // Off by default on stereo until tuned: on the reduced suite (8 frames,
-    // analytic) stairs fired on 87.5% of clutter frames and drop-offs on
-    // 37.5% of the untextured corridor's frames (hole filling over white
-    // walls), above the seed's own rates (tests/eval/suite_test.cc). Enable
-    // with options.drop_offs/stairs/doors = true (docs/hazards.md).
+    // Drop-offs off by default on stereo until tuned: on the reduced suite
+    // (8 frames, analytic) they fired on 37.5% of the untextured corridor's
+    // frames (hole filling over white walls), above the seed's own rates
+    // (tests/eval/suite_test.cc). Enable with options.drop_offs = true
+    // (docs/hazards.md). Stairs (riser/tread chain) and doors (wall gaps) are
+    // on: <= 3.1% of frames fire on any suite scene without them.
     options.drop_offs = false;
-    options.stairs = false;
-    options.doors = false;
   }
   return options;
 }
@@ -55,7 +54,7 @@ void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, D
   WS_CHECK(in.frame && in.rays && in.floor && detections && last, "hazard stages need frame, rays, floor, outputs");
   const bool need_ridge = (options.drop_offs && options.drop_off.lines) ||
                           (options.stairs && options.stairs_up.method != StairsMethod::kGeometric);
-  const bool need_discontinuity = options.doors || (options.drop_offs && options.drop_off.mask);
+  const bool need_discontinuity = (options.doors && !options.door.geometric) || (options.drop_offs && options.drop_off.mask);
 
   // --- lines --------------------------------------------------------------------
   auto t = Clock::now();

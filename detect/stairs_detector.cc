@@ -49,7 +49,8 @@ std::vector<StairsUp> Geometric(const StairsInput& in, const GeometricStairsOpti
       if (!PointAt(pts, v, u - p, &l) || !PointAt(pts, v, u + p, &r) || !PointAt(pts, v - p, u, &t) ||
           !PointAt(pts, v + p, u, &b))
         continue;
-      const double gap = o.max_neighbour_gap_m;
+      const double z = in.depth_m.at<float>(v, u);
+      const double gap = o.max_neighbour_gap_m + o.neighbour_gap_per_m * z;
       if ((l - c).norm() > gap || (r - c).norm() > gap || (t - c).norm() > gap || (b - c).norm() > gap) continue;
       const Eigen::Vector3d n = (r - l).cross(b - t);
       const double len = n.norm();
@@ -77,7 +78,8 @@ std::vector<StairsUp> Geometric(const StairsInput& in, const GeometricStairsOpti
     if (n >= o.min_level_samples) levels.push_back(sum / n);
   }
   if (levels_out) *levels_out = levels;
-  // The longest chain k * rise.
+  // The longest chain of tread levels k * rise (may be empty: far away the
+  // Kinect resolves the risers facing it but hardly any tread).
   std::vector<double> best;
   for (double first : levels) {
     if (first < o.min_rise_m || first > o.max_rise_m) continue;
@@ -93,76 +95,116 @@ std::vector<StairsUp> Geometric(const StairsInput& in, const GeometricStairsOpti
     }
     if (chain.size() > best.size()) best = chain;
   }
-  if (best.empty()) return {};
-  // The first riser: vertical samples between the floor and the first tread.
-  std::vector<FloorPoint2> riser;
+  // First-riser candidates: lines of the vertical samples in the band just
+  // above the floor that any first riser covers (below min_rise_m).
+  std::vector<FloorPoint2> low;
   for (const Sample& s : vertical) {
-    if (s.h > 0.02 && s.h < best[0] - 0.02) riser.push_back({s.x, s.z, 0});
+    if (s.h > 0.02 && s.h < o.min_rise_m - 0.02) low.push_back({s.x, s.z, 0});
   }
-  const std::vector<FloorLineFit> fits = FitFloorLines(riser, o.riser_inlier_m, 0.005, o.min_riser_support,
-                                                       o.min_riser_length_m, 1, o.ransac_iterations, o.seed);
-  if (fits.empty()) return {};
-  const FloorLineFit& fit = fits[0];
-  const Eigen::Vector2d dir = (fit.b - fit.a).normalized();
-  Eigen::Vector2d nrm(-dir.y(), dir.x());
-  if (nrm.dot(0.5 * (fit.a + fit.b)) < 0) nrm = -nrm;  // pointing away from the camera
-  const double lo = -0.2, hi = (fit.b - fit.a).norm() + 0.2;
-  auto offset = [&](const Sample& s, double* along) {
-    const Eigen::Vector2d r = Eigen::Vector2d(s.x, s.z) - fit.a;
-    *along = dir.dot(r);
-    return nrm.dot(r);
-  };
-  // Treads beyond the riser, each farther than the last.
-  std::vector<double> tread_offsets;
-  for (size_t k = 0; k < best.size(); ++k) {
-    std::vector<double> offs;
-    for (const Sample& s : horizontal) {
-      double along = 0;
-      const double off = offset(s, &along);
-      if (std::abs(s.h - best[k]) <= o.level_tolerance_m && along >= lo && along <= hi) offs.push_back(off);
-    }
-    if (static_cast<int>(offs.size()) < o.min_level_samples / 2) break;
-    const double m = Median(&offs);
-    const double prev = tread_offsets.empty() ? 0.0 : tread_offsets.back();
-    const double step = m - prev;
-    if (step < (tread_offsets.empty() ? 0.0 : o.min_run_m) || step > o.max_run_m) break;
-    tread_offsets.push_back(m);
+  // RANSAC cost grows with the points: keep at most max_riser_points, evenly.
+  if (static_cast<int>(low.size()) > o.max_riser_points) {
+    std::vector<FloorPoint2> kept;
+    const double every = static_cast<double>(low.size()) / o.max_riser_points;
+    for (int i = 0; i < o.max_riser_points; ++i) kept.push_back(low[static_cast<size_t>(i * every)]);
+    low.swap(kept);
   }
-  if (tread_offsets.empty()) return {};
-  best.resize(tread_offsets.size());
-  // Risers k >= 2 for the run.
-  std::vector<double> riser_offsets{0.0};
-  // Risers above the treads found (the next riser rises from the last tread
-  // found, whose own tread may be out of the sensor's reach: the Kinect loses
-  // distant treads at grazing incidence long before the risers facing it).
-  const double rise_estimate = FitRise(best);
-  for (size_t k = 1; k <= best.size(); ++k) {
-    const double bottom = best[k - 1], top = k < best.size() ? best[k] : best[k - 1] + rise_estimate;
-    const double min_off = riser_offsets.back() + o.min_run_m, max_off = riser_offsets.back() + o.max_run_m;
-    std::vector<double> offs;
+  const std::vector<FloorLineFit> fits = FitFloorLines(low, o.riser_inlier_m, 0.005, o.min_riser_support,
+                                                       o.min_riser_length_m, o.max_riser_candidates,
+                                                       o.ransac_iterations, o.seed);
+  for (const FloorLineFit& fit : fits) {
+    const Eigen::Vector2d dir = (fit.b - fit.a).normalized();
+    Eigen::Vector2d nrm(-dir.y(), dir.x());
+    const Eigen::Vector2d mid = 0.5 * (fit.a + fit.b);
+    if (nrm.dot(mid) < 0) nrm = -nrm;  // pointing away from the camera
+    // A riser faces the camera; a side wall is seen at grazing incidence.
+    if (nrm.dot(mid.normalized()) < std::cos(o.max_riser_view_angle_deg * M_PI / 180.0)) continue;
+    const double lo = -0.1, hi = (fit.b - fit.a).norm() + 0.1;
+    // (offset beyond the line, height) of the samples in front of the line's extent.
+    std::vector<std::pair<double, double>> vert, hori;
     for (const Sample& s : vertical) {
-      double along = 0;
-      const double off = offset(s, &along);
-      if (s.h > bottom + 0.02 && s.h < top - 0.02 && along >= lo && along <= hi && off > min_off && off < max_off)
-        offs.push_back(off);
+      const Eigen::Vector2d r = Eigen::Vector2d(s.x, s.z) - fit.a;
+      const double along = dir.dot(r);
+      if (along >= lo && along <= hi) vert.emplace_back(nrm.dot(r), s.h);
     }
-    if (static_cast<int>(offs.size()) < o.min_riser_support / 2) break;
-    riser_offsets.push_back(Median(&offs));
+    for (const Sample& s : horizontal) {
+      const Eigen::Vector2d r = Eigen::Vector2d(s.x, s.z) - fit.a;
+      const double along = dir.dot(r);
+      if (along >= lo && along <= hi) hori.emplace_back(nrm.dot(r), s.h);
+    }
+    // Risers: riser k stands at offset o_k, from the top of riser k-1 to its
+    // own top t_k; it must END there (a wall or box face goes on up).
+    std::vector<double> riser_offsets, riser_tops;
+    double bottom = 0.0, prev_offset = 0.0;
+    for (int k = 0; k < 30; ++k) {
+      double offset_k = 0.0;
+      if (k > 0) {
+        std::vector<double> offs;
+        for (const auto& [off, h] : vert) {
+          if (h > bottom + 0.02 && h < bottom + o.min_rise_m - 0.02 && off > prev_offset + o.min_run_m &&
+              off < prev_offset + o.max_run_m)
+            offs.push_back(off);
+        }
+        if (static_cast<int>(offs.size()) < o.min_riser_support / 2) break;
+        offset_k = Median(&offs);
+      }
+      std::vector<double> hs;
+      int above = 0;
+      for (const auto& [off, h] : vert) {
+        if (std::abs(off - offset_k) > o.riser_inlier_m + 0.01 * std::abs(offset_k)) continue;
+        if (h > bottom + 0.02 && h < bottom + o.max_rise_m + o.level_tolerance_m) hs.push_back(h);
+        else if (h >= bottom + o.max_rise_m + o.level_tolerance_m && h < bottom + o.max_rise_m + 0.3) ++above;
+      }
+      if (static_cast<int>(hs.size()) < o.min_riser_support / 2) break;
+      std::sort(hs.begin(), hs.end());
+      const double top = hs[hs.size() - 1 - hs.size() / 20];
+      const double rise = top - bottom;
+      if (rise < o.min_rise_m - o.level_tolerance_m || rise > o.max_rise_m + o.level_tolerance_m) break;
+      if (above > o.max_riser_overrun_fraction * hs.size()) break;
+      // The first riser's top is measured low (no normals within probe_px of
+      // the nosing); differences of tops from the second riser on are not.
+      if (riser_tops.size() == 1 && std::abs(rise - riser_tops[0]) > 2.0 * o.level_tolerance_m) break;
+      if (riser_tops.size() >= 2 && std::abs(rise - (riser_tops[1] - riser_tops[0])) > o.level_tolerance_m) break;
+      riser_offsets.push_back(offset_k);
+      riser_tops.push_back(top);
+      bottom = top, prev_offset = offset_k;
+    }
+    if (riser_offsets.empty()) continue;
+    // Treads beyond the riser line at the levels, each farther than the last.
+    std::vector<double> tread_offsets;
+    for (size_t k = 0; k < best.size(); ++k) {
+      std::vector<double> offs;
+      for (const auto& [off, h] : hori) {
+        if (std::abs(h - best[k]) <= o.level_tolerance_m) offs.push_back(off);
+      }
+      if (static_cast<int>(offs.size()) < o.min_level_samples / 2) break;
+      const double m = Median(&offs);
+      const double prev = tread_offsets.empty() ? 0.0 : tread_offsets.back();
+      const double step = m - prev;
+      if (step < (tread_offsets.empty() ? 0.0 : o.min_run_m) || step > o.max_run_m) break;
+      tread_offsets.push_back(m);
+    }
+    std::vector<double> levels_used(best.begin(), best.begin() + tread_offsets.size());
+    // The first tread must agree with the first riser's top.
+    if (!levels_used.empty() && std::abs(levels_used[0] - riser_tops[0]) > o.level_tolerance_m) levels_used.clear();
+    const int steps = std::max(static_cast<int>(levels_used.size()), static_cast<int>(riser_offsets.size()));
+    if (steps < o.min_levels) continue;
+    StairsUp stairs;
+    stairs.segment.a_in_floor = Eigen::Vector3d(fit.a.x(), 0.0, fit.a.y());
+    stairs.segment.b_in_floor = Eigen::Vector3d(fit.b.x(), 0.0, fit.b.y());
+    stairs.distance_m = HorizontalDistanceToSegment(stairs.segment);
+    stairs.steps = steps;
+    if (levels_used.size() >= 2 || riser_tops.size() < 2) {
+      stairs.rise_m = levels_used.empty() ? riser_tops[0] : FitRise(levels_used);
+    } else {
+      stairs.rise_m = (riser_tops.back() - riser_tops[0]) / (riser_tops.size() - 1);
+    }
+    const std::vector<double>& offs = riser_offsets.size() >= 2 ? riser_offsets : tread_offsets;
+    double num = 0, den = 0;
+    for (size_t k = 0; k < offs.size(); ++k) num += k * (offs[k] - offs[0]), den += k * k;
+    if (den > 0) stairs.run_m = num / den;
+    return {stairs};
   }
-  // Two treads, or one tread with the riser above it: at least two steps seen.
-  const int seen_steps = std::max(static_cast<int>(best.size()), static_cast<int>(riser_offsets.size()));
-  if (seen_steps < o.min_levels) return {};
-  StairsUp stairs;
-  stairs.segment.a_in_floor = Eigen::Vector3d(fit.a.x(), 0.0, fit.a.y());
-  stairs.segment.b_in_floor = Eigen::Vector3d(fit.b.x(), 0.0, fit.b.y());
-  stairs.distance_m = HorizontalDistanceToSegment(stairs.segment);
-  stairs.steps = seen_steps;
-  stairs.rise_m = FitRise(best);
-  const std::vector<double>& offs = riser_offsets.size() >= 2 ? riser_offsets : tread_offsets;
-  double num = 0, den = 0;
-  for (size_t k = 0; k < offs.size(); ++k) num += k * (offs[k] - offs[0]), den += k * k;
-  if (den > 0) stairs.run_m = num / den;
-  return {stairs};
+  return {};
 }
 
 // ---- the seed's parallel-line algorithm ------------------------------------------
@@ -303,7 +345,9 @@ bool GeometricStairsOptions::Check(std::string* why) const {
   if (!(level_tolerance_m > 0 && level_bin_m > 0 && min_level_samples >= 1 && min_levels >= 1))
     return Fail(why, "stairs_up.geometric level options out of range");
   if (!(min_run_m >= 0 && max_run_m > min_run_m)) return Fail(why, "stairs_up.geometric needs 0 <= min_run_m < max_run_m");
-  if (!(riser_inlier_m > 0 && min_riser_support >= 2 && min_riser_length_m >= 0 && ransac_iterations >= 1))
+  if (!(riser_inlier_m > 0 && min_riser_support >= 2 && min_riser_length_m >= 0 && ransac_iterations >= 1 &&
+        max_riser_candidates >= 1 && max_riser_points >= min_riser_support && max_riser_view_angle_deg > 0 && max_riser_view_angle_deg <= 90 &&
+        max_riser_overrun_fraction >= 0))
     return Fail(why, "stairs_up.geometric riser fit options out of range");
   if (!(max_distance_m > 0 && max_height_m > max_rise_m)) return Fail(why, "stairs_up.geometric extent out of range");
   return true;

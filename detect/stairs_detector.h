@@ -37,8 +37,12 @@ struct GeometricStairsOptions {
   // Normals from neighbours probe_px away, on every stride_px-th pixel.
   int stride_px = 2;
   int probe_px = 3;
-  // Neighbours farther apart than this (3D) are across an edge: no normal.
+  // Neighbours farther apart than max_neighbour_gap_m + neighbour_gap_per_m *
+  // depth (3D) are across an edge: no normal. The depth term keeps treads
+  // seen at grazing incidence far away (probe_px pixels span ~0.2 m of a
+  // tread at 4 m from 0.9 m high).
   double max_neighbour_gap_m = 0.12;
+  double neighbour_gap_per_m = 0.04;
   // Horizontal: normal within this of up; vertical: within this of level.
   double horizontal_max_tilt_deg = 12.0;
   double vertical_max_tilt_deg = 20.0;
@@ -50,16 +54,26 @@ struct GeometricStairsOptions {
   // Histogram of tread heights: bin width and the samples a level needs.
   double level_bin_m = 0.01;
   int min_level_samples = 25;
-  // Two steps at least (one step up is a curb, an obstacle): two treads, or
-  // one tread and the riser above it.
+  // Two steps at least (one step up is a curb, an obstacle): two treads or
+  // two risers (each riser_tops k * rise, offset by a run from the last).
   int min_levels = 2;
   // Each tread's median offset beyond the first riser grows by at least this.
   double min_run_m = 0.12;
   double max_run_m = 0.60;
-  // Riser line fit (floor x, z) of the vertical samples below the first tread.
+  // Riser line fit (floor x, z) of the vertical samples in the band from
+  // 0.02 m to min_rise_m - 0.02 m (every first riser covers it): up to
+  // max_riser_candidates lines, each tried in turn; a riser faces the camera
+  // (its normal within max_riser_view_angle_deg of the line of sight: side
+  // walls are seen at grazing incidence).
   double riser_inlier_m = 0.04;
   int min_riser_support = 15;
   double min_riser_length_m = 0.30;
+  int max_riser_candidates = 3;
+  int max_riser_points = 800;
+  double max_riser_view_angle_deg = 65.0;
+  // A riser ends at its top (a tread follows): vertical samples at its offset
+  // up to 0.3 m above the largest rise may number at most this share of its own.
+  double max_riser_overrun_fraction = 0.25;
   int ransac_iterations = 150;
   uint64_t seed = 11;
   // Only this close (horizontal) and this high.
