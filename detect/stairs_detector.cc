@@ -151,12 +151,15 @@ std::vector<StairsUp> Geometric(const StairsInput& in, const GeometricStairsOpti
       int above = 0;
       for (const auto& [off, h] : vert) {
         if (std::abs(off - offset_k) > o.riser_inlier_m + 0.01 * std::abs(offset_k)) continue;
-        if (h > bottom + 0.02 && h < bottom + o.max_rise_m + o.level_tolerance_m) hs.push_back(h);
-        else if (h >= bottom + o.max_rise_m + o.level_tolerance_m && h < bottom + o.max_rise_m + 0.3) ++above;
+        if (h > bottom + 0.02 && h < bottom + o.max_rise_m + 0.1) hs.push_back(h);
       }
       if (static_cast<int>(hs.size()) < o.min_riser_support / 2) break;
       std::sort(hs.begin(), hs.end());
       const double top = hs[hs.size() - 1 - hs.size() / 20];
+      for (const auto& [off, h] : vert) {
+        if (std::abs(off - offset_k) <= o.riser_inlier_m + 0.01 * std::abs(offset_k) && h > top + 0.03 && h < top + 0.3)
+          ++above;
+      }
       const double rise = top - bottom;
       if (rise < o.min_rise_m - o.level_tolerance_m || rise > o.max_rise_m + o.level_tolerance_m) break;
       if (above > o.max_riser_overrun_fraction * hs.size()) break;
