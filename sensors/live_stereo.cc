@@ -64,7 +64,9 @@ StereoCalibration ReadStereoCalibration(const std::string& path) {
   cv::FileStorage fs;
   try {
     fs.open(path, cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception&) {
+    // cv::Exception, and std::length_error from inside OpenCV's YAML parser on
+    // a malformed key (fuzz_stereo_calib crash-a4482a21: "   : 1").
     core::ThrowInputError(path, "not an OpenCV YAML/XML file");
   }
   if (!fs.isOpened()) core::ThrowInputError(path, "not an OpenCV YAML/XML file");

@@ -50,6 +50,11 @@ TEST(LiveStereoFuzzRegression, GarbledOrHugeMatrixHeaderIsRefusedBeforeAllocatin
   // The fuzzer's input itself, from the seed corpus.
   const std::string seed = std::string(WS_SOURCE_DIR) + "/fuzz/corpus/fuzz_stereo_calib/regress_huge_rows.yml";
   EXPECT_THROW((void)sensors::ReadStereoCalibration(seed), core::InputError);
+  // crash-a4482a21: a malformed key ("   : 1") made OpenCV's YAML parser
+  // throw std::length_error out of FileStorage::open.
+  EXPECT_THROW((void)sensors::ReadStereoCalibration(std::string(WS_SOURCE_DIR) +
+                                                    "/fuzz/corpus/fuzz_stereo_calib/regress_empty_key.yml"),
+               core::InputError);
 }
 
 }  // namespace
