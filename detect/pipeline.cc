@@ -53,6 +53,14 @@ PipelineOptions PipelineOptions::ForSensor(const std::string& sensor) {
     // 2012), beyond the simulated sensor's random noise.
     options.ground_classifier.height_threshold_m = 0.05;
     options.ground_plane.inlier_threshold_m = 0.03;
+    // With a 5 cm band the slope test is what keeps furniture feet off the
+    // floor: test every candidate (with the exemption near the plane, TUM's
+    // desk and chairs took 0.3-0.4 % ground, NYU's box and table 4-5 %).
+    options.ground_classifier.slope_keep_height_m = 0.0;
+    // The hole-tolerant opening keeps the simulated Kinect's far-floor dots;
+    // on real frames the holes sit at object edges, and keeping the islands
+    // there left slivers on TUM's desk (0.19 % of it ground; plain opening 0).
+    options.ground_classifier.opening_ignores_holes = false;
   }
   options.hazards = HazardOptions::ForSensor(sensor);
   return options;

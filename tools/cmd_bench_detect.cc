@@ -2,8 +2,10 @@
 // per-stage median milliseconds of the detection pipeline on a recorded
 // sequence (frames read into memory first: no I/O in the figures), in frame
 // order so the temporal prior works as in a run. The Detection I path is
-// ground plane + floor frame + ground classification + obstacles + top-down
-// map (+ disparity cleanup on stereo), summed per frame, median reported.
+// ground plane + floor frame + ground classification + obstacles (and their
+// temporal memory) + top-down map (+ disparity cleanup on stereo); the
+// Detection II path is lines + the three hazard detectors. Each is summed per
+// frame, median reported.
 #include <tbb/global_control.h>
 
 #include <algorithm>
@@ -55,32 +57,38 @@ int Run(const BenchDetectFlags& flags, const GlobalFlags& global) {
   cv::setNumThreads(flags.threads);
   detect::PipelineOptions options = detect::PipelineOptions::ForSensor(sensor);
   std::map<std::string, std::vector<double>> stage_ms;
-  std::vector<double> path_ms;
+  std::vector<double> path_ms, hazard_ms;
   bool stereo = false;
   for (int repeat = 0; repeat < flags.repeats; ++repeat) {
     detect::Pipeline pipeline(options);
     for (const core::Frame& frame : frames) {
       const detect::Detections d = pipeline.Process(frame);
-      double path = 0.0;
+      double path = 0.0, hazards = 0.0;
       for (const auto& [stage, ms] : d.timing_ms) {
         stage_ms[stage].push_back(ms);
         if (stage == "disparity_cleanup" || stage == "ground_plane" || stage == "floor_frame" ||
-            stage == "ground_classification" || stage == "obstacles" || stage == "top_down") {
+            stage == "ground_classification" || stage == "obstacles" || stage == "obstacle_temporal" ||
+            stage == "top_down") {
           path += ms;
         }
+        if (stage == "lines" || stage == "drop_off" || stage == "stairs_up" || stage == "doors") hazards += ms;
         if (stage == "disparity_cleanup") stereo = true;
       }
       path_ms.push_back(path);
+      hazard_ms.push_back(hazards);
     }
   }
   const int width = frames.front().depth_camera.width, height = frames.front().depth_camera.height;
   const double budget_ms = stereo ? 30.0 : 15.0;
   const double path_median = Median(path_ms);
+  const double hazard_median = Median(hazard_ms);
+  constexpr double kHazardBudgetMs = 20.0;  // issue 7: lines + the three hazard detectors
   if (flags.json) {
     nlohmann::json j = {{"sequence", flags.sequence}, {"sensor", sensor}, {"frames", frames.size()},
                         {"repeats", flags.repeats}, {"threads", flags.threads}, {"width", width},
                         {"height", height}, {"stereo", stereo}, {"detection_i_path_median_ms", path_median},
-                        {"detection_i_budget_ms", budget_ms}};
+                        {"detection_i_budget_ms", budget_ms},
+                        {"detection_ii_path_median_ms", hazard_median}, {"detection_ii_budget_ms", kHazardBudgetMs}};
     for (const auto& [stage, values] : stage_ms) j["stages_median_ms"][stage] = Median(values);
     std::printf("%s\n", j.dump().c_str());
   } else {
@@ -90,9 +98,11 @@ int Run(const BenchDetectFlags& flags, const GlobalFlags& global) {
       for (const auto& [stage, values] : stage_ms) std::printf("  %-22s %8.2f ms (median)\n", stage.c_str(), Median(values));
     }
     std::printf("Detection I path (%s) median %.2f ms per frame (budget %.0f ms)\n",
-                stereo ? "cleanup + plane + frame + classification + obstacles + top-down"
-                       : "plane + frame + classification + obstacles + top-down",
+                stereo ? "cleanup + plane + frame + classification + obstacles + obstacle memory + top-down"
+                       : "plane + frame + classification + obstacles + obstacle memory + top-down",
                 path_median, budget_ms);
+    std::printf("Detection II path (lines + drop-offs + stairs + doors) median %.2f ms per frame (budget %.0f ms)\n",
+                hazard_median, kHazardBudgetMs);
   }
   return 0;
 }

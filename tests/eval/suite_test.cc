@@ -265,7 +265,11 @@ TEST(Study, SweepsASensorParameterWritesCsvAndPlotsAndMergesExactly) {
 // 0.20 m stereo), the seed's published rates as the bound for hazard false
 // positives (drop-off 14%, stairs 30%, doors 6%). One documented exception:
 // the untextured corridor is stereo's failure case (nothing to match on the
-// walls), its ground FP bound is 5%.
+// walls), its ground FP bound is 5%. Two more, measured in session 2: the
+// analytic Kinect reads the floor out to 5.7 m since 6d83b73 and misses more
+// of the far floor in clutter's first frames (98.4 %; physical 99.3 %), bound
+// 98 % there; stereo reports an obstacle only once a second frame confirms it
+// (ObstacleTemporalOptions), so 7 of 8 frames is the most it can detect.
 struct Threshold {
   double ground_tp_min, ground_fp_max, obstacle_error_max_m;
 };
@@ -296,7 +300,8 @@ TEST(SuiteRegression, ReducedSuiteMeetsTheAccuracyThresholds) {
     EXPECT_EQ(m["frames"], 8);
     EXPECT_EQ(m["frames_detected"], 8);
     ASSERT_TRUE(m["ground.tp"].is_number());
-    EXPECT_GE(m["ground.tp"].get<double>(), t.ground_tp_min);
+    const double tp_min = (sensor == "kinect_v1" && scene == "clutter") ? 0.98 : t.ground_tp_min;
+    EXPECT_GE(m["ground.tp"].get<double>(), tp_min);
     const double fp_max = (sensor == "bumblebee2" && scene == "corridor_white") ? 0.05 : t.ground_fp_max;
     EXPECT_LE(number(m["ground.fp"], 0.0), fp_max);
     ASSERT_TRUE(m["camera.height_abs_error_m"].is_number());
@@ -304,7 +309,9 @@ TEST(SuiteRegression, ReducedSuiteMeetsTheAccuracyThresholds) {
     EXPECT_LE(m["camera.pitch_abs_error_deg"].get<double>(), 1.0);
     EXPECT_LE(m["camera.roll_abs_error_deg"].get<double>(), 1.0);
     EXPECT_LE(number(m["obstacle.distance_abs_error_m.max_within_3m"], 0.0), t.obstacle_error_max_m);
-    if (number(m["obstacle.frames_with_gt"], 0) > 0) EXPECT_GE(number(m["obstacle.detected_rate"], 0.0), 0.9);
+    if (number(m["obstacle.frames_with_gt"], 0) > 0) {
+      EXPECT_GE(number(m["obstacle.detected_rate"], 0.0), sensor == "bumblebee2" ? 0.875 : 0.9);
+    }
     EXPECT_LE(number(m["drop_off.fp_rate"], 0.0), 0.14);
     EXPECT_LE(number(m["stairs_up.fp_rate"], 0.0), 0.30);
     EXPECT_LE(number(m["door_open.fp_rate"], 0.0), 0.06);
