@@ -90,9 +90,15 @@ StereoCalibration ReadStereoCalibration(const std::string& path) {
   if (!root["image_size"].empty()) {
     if (!root["image_width"].empty() || !root["image_height"].empty())
       core::ThrowInputError(path, "give either image_size or image_width/image_height, not both");
+    const cv::FileNode node = root["image_size"];
+    if (!node.isSeq() || node.size() != 2) core::ThrowInputError(path, "key 'image_size' must be [width, height]");
     std::vector<int> size;
-    root["image_size"] >> size;
-    if (size.size() != 2) core::ThrowInputError(path, "key 'image_size' must be [width, height]");
+    for (const cv::FileNode& element : node) {
+      // Checked one by one: OpenCV's vector reader throws cv::Exception on a
+      // sequence that is not plain numbers (fuzz_stereo_calib crash-f98a2ccb).
+      if (!element.isInt()) core::ThrowInputError(path, "key 'image_size' must be [width, height] in whole pixels");
+      size.push_back(static_cast<int>(element));
+    }
     c.image_size = cv::Size(size[0], size[1]);
   } else {
     if (root["image_width"].empty()) core::ThrowInputError(path, "missing key 'image_width' (or image_size)");

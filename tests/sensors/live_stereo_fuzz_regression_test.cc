@@ -55,6 +55,15 @@ TEST(LiveStereoFuzzRegression, GarbledOrHugeMatrixHeaderIsRefusedBeforeAllocatin
   EXPECT_THROW((void)sensors::ReadStereoCalibration(std::string(WS_SOURCE_DIR) +
                                                     "/fuzz/corpus/fuzz_stereo_calib/regress_empty_key.yml"),
                core::InputError);
+  // crash-f98a2ccb: "image_size: [image_width 320, 240]" (a string in the
+  // sequence) made OpenCV's vector reader throw cv::Exception out of the reader.
+  try {
+    (void)sensors::ReadStereoCalibration(std::string(WS_SOURCE_DIR) +
+                                         "/fuzz/corpus/fuzz_stereo_calib/regress_image_size_not_numbers.yml");
+    ADD_FAILURE() << "accepted a non-numeric image_size";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("image_size"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
