@@ -14,6 +14,32 @@ namespace wheelsight::sensors {
 
 namespace {
 
+// A calibration whose rectification is degenerate (zero baseline, a
+// non-positive focal length, or one stereoRectify turns into NaN or 0) is
+// refused, naming `where` (fuzz_stereo_calib crash-9a36891d: R and D1 with
+// misspelt type tags gave a rectified fx that was not a positive number).
+void CheckRectifiable(const StereoCalibration& c, const std::string& where) {
+  const double baseline = cv::norm(c.t);
+  if (!(baseline > 0.0) || !std::isfinite(baseline)) core::ThrowInputError(where, "key 'T': the baseline must be non-zero");
+  for (const auto& [key, k] : {std::pair<const char*, const cv::Mat*>{"K1", &c.k1}, {"K2", &c.k2}}) {
+    if (!(k->at<double>(0, 0) > 0.0) || !(k->at<double>(1, 1) > 0.0))
+      core::ThrowInputError(where, std::string("key '") + key + "': fx and fy must be > 0");
+  }
+  cv::Mat r1, r2, p1, p2, q;
+  try {
+    cv::stereoRectify(c.k1, c.d1, c.k2, c.d2, c.image_size, c.r, c.t, r1, r2, p1, p2, q, cv::CALIB_ZERO_DISPARITY,
+                      0.0, c.image_size);
+  } catch (const cv::Exception&) {
+    core::ThrowInputError(where, "the calibration cannot be rectified (check R, T and the intrinsics)");
+  }
+  const double fx = p1.at<double>(0, 0), fy = p1.at<double>(1, 1);
+  if (!(fx > 0.0) || !(fy > 0.0) || !std::isfinite(fx) || !std::isfinite(fy) || !cv::checkRange(p1) ||
+      !cv::checkRange(p2)) {
+    core::ThrowInputError(where, "the calibration gives a degenerate rectification (rectified fx " + std::to_string(fx) +
+                                     ", fy " + std::to_string(fy) + "; check R, T and the intrinsics)");
+  }
+}
+
 cv::Mat ReadMatrix(const cv::FileStorage& fs, const std::string& path, const std::string& key, int rows, int cols_min,
                    int cols_max) {
   const cv::FileNode node = fs[key];
@@ -126,10 +152,12 @@ StereoCalibration ReadStereoCalibration(const std::string& path) {
     core::ThrowInputError(path, "key 'T' has length " + std::to_string(baseline) +
                                     "; it must be the baseline in metres (0.005..5)");
   }
+  CheckRectifiable(c, path);
   return c;
 }
 
 StereoRectification ComputeRectification(const StereoCalibration& c) {
+  CheckRectifiable(c, "stereo calibration");
   cv::Mat r1, r2, p1, p2, q;
   cv::stereoRectify(c.k1, c.d1, c.k2, c.d2, c.image_size, c.r, c.t, r1, r2, p1, p2, q, cv::CALIB_ZERO_DISPARITY, 0.0,
                     c.image_size);

@@ -3,6 +3,7 @@
 // fuzz/corpus/fuzz_stereo_calib/regress_*.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -63,6 +64,20 @@ TEST(LiveStereoFuzzRegression, GarbledOrHugeMatrixHeaderIsRefusedBeforeAllocatin
     ADD_FAILURE() << "accepted a non-numeric image_size";
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("image_size"), std::string::npos) << e.what();
+  }
+  // crash-9a36891d: misspelt type tags on D1 and R were accepted and gave a
+  // rectification whose focal length was not a positive number; refused now,
+  // naming the file, before any camera is opened.
+  const std::string degenerate =
+      std::string(WS_SOURCE_DIR) + "/fuzz/corpus/fuzz_stereo_calib/regress_degenerate_rectification.yml";
+  try {
+    const sensors::StereoCalibration c = sensors::ReadStereoCalibration(degenerate);
+    const sensors::StereoRectification rect = sensors::ComputeRectification(c);
+    EXPECT_GT(rect.baseline_m, 0.0);
+    EXPECT_GT(rect.rectified.fx, 0.0);
+    EXPECT_TRUE(std::isfinite(rect.rectified.fx));
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("regress_degenerate_rectification.yml"), std::string::npos) << e.what();
   }
 }
 
