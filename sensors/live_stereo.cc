@@ -8,6 +8,7 @@
 #include <set>
 
 #include "core/check.h"
+#include "core/file_io.h"
 #include "core/image_io.h"
 
 namespace wheelsight::sensors {
@@ -87,6 +88,21 @@ bool IsDigits(const std::string& s) {
 
 StereoCalibration ReadStereoCalibration(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) core::ThrowInputError(path, "stereo calibration file not found");
+  {
+    // A calibration is a small plain-text file. OpenCV 4.6's YAML parser
+    // never returns on some binary input (fuzz_stereo_calib
+    // timeout-a0aa663a: 38 bytes with 0xD1/0xFF after the header), so only
+    // printable ASCII and whitespace reach it, and at most 1 MB.
+    const std::string text = core::ReadTextFile(path);
+    if (text.size() > (1u << 20)) core::ThrowInputError(path, "larger than 1 MB: not a stereo calibration");
+    for (size_t i = 0; i < text.size(); ++i) {
+      const unsigned char ch = static_cast<unsigned char>(text[i]);
+      if ((ch < 0x20 && ch != '\n' && ch != '\r' && ch != '\t') || ch > 0x7e) {
+        core::ThrowInputError(path, "not an OpenCV YAML/XML file (byte " + std::to_string(ch) + " at offset " +
+                                        std::to_string(i) + "; expected plain ASCII text)");
+      }
+    }
+  }
   cv::FileStorage fs;
   try {
     fs.open(path, cv::FileStorage::READ);

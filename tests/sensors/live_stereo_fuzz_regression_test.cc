@@ -65,6 +65,15 @@ TEST(LiveStereoFuzzRegression, GarbledOrHugeMatrixHeaderIsRefusedBeforeAllocatin
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("image_size"), std::string::npos) << e.what();
   }
+  // timeout-a0aa663a: 38 bytes with 0xD1/0xFF after the YAML header hung
+  // OpenCV's parser; non-text bytes are refused before it, naming the offset.
+  try {
+    (void)sensors::ReadStereoCalibration(std::string(WS_SOURCE_DIR) +
+                                         "/fuzz/corpus/fuzz_stereo_calib/regress_parser_hang.yml");
+    ADD_FAILURE() << "accepted binary input";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("offset"), std::string::npos) << e.what();
+  }
   // crash-9a36891d: misspelt type tags on D1 and R were accepted and gave a
   // rectification whose focal length was not a positive number; refused now,
   // naming the file, before any camera is opened.

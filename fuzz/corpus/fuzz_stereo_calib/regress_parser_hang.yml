@@ -1,0 +1,3 @@
+%YAML:1.
+---Ñimage_width: ÿ_0
+Ke.-_: 
