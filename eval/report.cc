@@ -11,6 +11,7 @@
 #include <unordered_map>
 
 #include "core/check.h"
+#include "core/file_io.h"
 #include "core/image_io.h"
 #include "core/sequence.h"
 #include "detect/depth_geometry.h"
@@ -266,22 +267,6 @@ cv::Scalar HazardColour(int k) {
 }
 
 std::string InlineMarkdown(const std::string& text) { return HtmlEscape(text); }
-
-void WriteTextAtomic(const std::string& path, const std::string& text) {
-  const fs::path parent = fs::path(path).parent_path();
-  std::error_code ec;
-  if (!parent.empty()) fs::create_directories(parent, ec);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) core::ThrowInputError(path, "cannot open for writing");
-    out << text;
-    out.flush();
-    if (!out) core::ThrowInputError(path, "write failed");
-  }
-  fs::rename(tmp, path, ec);
-  if (ec) core::ThrowInputError(path, "cannot rename into place: " + ec.message());
-}
 
 }  // namespace
 
@@ -800,7 +785,7 @@ std::string RenderReportHtml(const ReportInput& input, const ReportOptions& opti
 }
 
 void WriteReport(const ReportInput& input, const ReportOptions& options, const std::string& path) {
-  WriteTextAtomic(path, RenderReportHtml(input, options));
+  core::WriteTextFileAtomic(path, RenderReportHtml(input, options));
 }
 
 }  // namespace wheelsight::eval

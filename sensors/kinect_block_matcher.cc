@@ -200,6 +200,29 @@ WS_KINECT_SIMD void ScoreRow(const uint32_t* __restrict col, int w, int K, int r
   }
 }
 
+// Window statistics of the IR image along one row from its column sums
+// (col_i, col_i2 over the window's rows): the texture test, the mean and the
+// inverse standard deviation of every full window, x in [r, w - r). Shared by
+// MatchBlocks and MatchBlocksPlain so both stay bit-identical.
+void RowWindowStats(const uint32_t* col_i, const uint32_t* col_i2, int w, int r, float n, double min_var,
+                    uint8_t* textured, float* mean_i, float* inv_sd_i) {
+  uint32_t s = 0, s2 = 0;
+  for (int x = 0; x < 2 * r; ++x) {
+    s += col_i[x];
+    s2 += col_i2[x];
+  }
+  for (int x = r; x < w - r; ++x) {
+    s += col_i[x + r];
+    s2 += col_i2[x + r];
+    const double var = static_cast<double>(s2) - static_cast<double>(s) * s / n;
+    textured[x] = var >= min_var && var > 0;
+    mean_i[x] = static_cast<float>(s) / n;
+    inv_sd_i[x] = var > 0 ? static_cast<float>(1.0 / std::sqrt(var)) : 0.0f;
+    s -= col_i[x - r];
+    s2 -= col_i2[x - r];
+  }
+}
+
 }  // namespace
 
 BlockMatchResult MatchBlocks(const cv::Mat& ir, const ReferenceImage& reference, int min_shift_px,
@@ -266,24 +289,7 @@ BlockMatchResult MatchBlocks(const cv::Mat& ir, const ReferenceImage& reference,
           SlideColumns(col.data(), inew, iold, ref_rev.ptr<uint16_t>(y + r), ref_rev.ptr<uint16_t>(y - r - 1), w, K,
                        base);
         }
-        // Window statistics of the IR image along the row (as MatchBlocksPlain).
-        {
-          uint32_t s = 0, s2 = 0;
-          for (int x = 0; x < 2 * r; ++x) {
-            s += col_i[x];
-            s2 += col_i2[x];
-          }
-          for (int x = r; x < w - r; ++x) {
-            s += col_i[x + r];
-            s2 += col_i2[x + r];
-            const double var = static_cast<double>(s2) - static_cast<double>(s) * s / n;
-            textured[x] = var >= min_var && var > 0;
-            mean_i[x] = static_cast<float>(s) / n;
-            inv_sd_i[x] = var > 0 ? static_cast<float>(1.0 / std::sqrt(var)) : 0.0f;
-            s -= col_i[x - r];
-            s2 -= col_i2[x - r];
-          }
-        }
+        RowWindowStats(col_i.data(), col_i2.data(), w, r, n, min_var, textured.data(), mean_i.data(), inv_sd_i.data());
         const RowPeaks peaks{best_k.ptr<uint8_t>(y), c0.ptr<float>(y), cm.ptr<float>(y), cp.ptr<float>(y),
                              passes.ptr<uint8_t>(y)};
         ScoreRow(col.data(), w, K, r, base, reference.box_sum_reversed().ptr<float>(y),
@@ -408,24 +414,7 @@ BlockMatchResult MatchBlocksPlain(const cv::Mat& ir, const ReferenceImage& refer
             }
           }
         }
-        // Window statistics of the IR image along the row.
-        {
-          uint32_t s = 0, s2 = 0;
-          for (int x = 0; x < 2 * r; ++x) {
-            s += col_i[x];
-            s2 += col_i2[x];
-          }
-          for (int x = r; x < w - r; ++x) {
-            s += col_i[x + r];
-            s2 += col_i2[x + r];
-            const double var = static_cast<double>(s2) - static_cast<double>(s) * s / n;
-            textured[x] = var >= min_var && var > 0;
-            mean_i[x] = static_cast<float>(s) / n;
-            inv_sd_i[x] = var > 0 ? static_cast<float>(1.0 / std::sqrt(var)) : 0.0f;
-            s -= col_i[x - r];
-            s2 -= col_i2[x - r];
-          }
-        }
+        RowWindowStats(col_i.data(), col_i2.data(), w, r, n, min_var, textured.data(), mean_i.data(), inv_sd_i.data());
         const int32_t* rbox = reference.box_sum().ptr<int32_t>(y);
         const float* rinv = reference.inv_stddev().ptr<float>(y);
         for (int k = 0; k < n_shifts; ++k) {
