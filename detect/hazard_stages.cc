@@ -1,5 +1,7 @@
 #include "detect/hazard_stages.h"
 
+#include <tbb/parallel_invoke.h>
+
 #include <chrono>
 #include <opencv2/imgproc.hpp>
 
@@ -73,9 +75,11 @@ void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, D
   }
   detections->timing_ms["lines"] = MsSince(t);
 
-  // --- drop-offs ------------------------------------------------------------------
-  if (options.drop_offs) {
-    t = Clock::now();
+  // --- drop-offs, stairs up, doors: each on the lines only -------------------------
+  double drop_off_ms = 0.0, stairs_ms = 0.0, doors_ms = 0.0;
+  auto drop_offs = [&] {
+    if (!options.drop_offs) return;
+    const auto t0 = Clock::now();
     DropOffInput input;
     input.depth_m = in.depth_m;
     input.points_in_floor = in.points_in_floor;
@@ -97,13 +101,11 @@ void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, D
       input.color_camera = in.frame->depth_camera;
     }
     last->drop_off = DetectDropOffs(input, options.drop_off);
-    detections->drop_offs = last->drop_off.drop_offs;
-    detections->timing_ms["drop_off"] = MsSince(t);
-  }
-
-  // --- stairs up ----------------------------------------------------------------
-  if (options.stairs) {
-    t = Clock::now();
+    drop_off_ms = MsSince(t0);
+  };
+  auto stairs = [&] {
+    if (!options.stairs) return;
+    const auto t0 = Clock::now();
     StairsInput input;
     input.depth_m = in.depth_m;
     input.points_in_floor = in.points_in_floor;
@@ -111,13 +113,11 @@ void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, D
     input.floor = in.floor;
     input.ridge_lines = last->ridge.segments;
     last->stairs = DetectStairsUp(input, options.stairs_up);
-    detections->stairs_up = last->stairs.stairs;
-    detections->timing_ms["stairs_up"] = MsSince(t);
-  }
-
-  // --- doors --------------------------------------------------------------------
-  if (options.doors) {
-    t = Clock::now();
+    stairs_ms = MsSince(t0);
+  };
+  auto doors = [&] {
+    if (!options.doors) return;
+    const auto t0 = Clock::now();
     DoorInput input;
     input.depth_m = in.depth_m;
     input.points_in_floor = in.points_in_floor;
@@ -125,8 +125,26 @@ void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, D
     input.floor = in.floor;
     input.discontinuity_lines = last->discontinuity_lines;
     last->doors = DetectDoors(input, options.door);
+    doors_ms = MsSince(t0);
+  };
+  if (in.concurrent) {
+    tbb::parallel_invoke(drop_offs, stairs, doors);
+  } else {
+    drop_offs();
+    stairs();
+    doors();
+  }
+  if (options.drop_offs) {
+    detections->drop_offs = last->drop_off.drop_offs;
+    detections->timing_ms["drop_off"] = drop_off_ms;
+  }
+  if (options.stairs) {
+    detections->stairs_up = last->stairs.stairs;
+    detections->timing_ms["stairs_up"] = stairs_ms;
+  }
+  if (options.doors) {
     detections->doors = last->doors.doors;
-    detections->timing_ms["doors"] = MsSince(t);
+    detections->timing_ms["doors"] = doors_ms;
   }
 }
 

@@ -59,6 +59,10 @@ struct HazardStageInput {
   const FloorFrame* floor = nullptr;
   double depth_noise_per_m = 1.425e-3;  // sigma_z = k z^2
   cv::Mat color_on_depth;     // CV_8UC3 on the depth grid; empty = computed here when needed
+  // After the lines, drop-offs, stairs and doors run side by side on the TBB
+  // pool (they share only the lines); the results are the same as one after
+  // the other (PipelineOptions::concurrent_stages).
+  bool concurrent = false;
 };
 
 struct HazardIntermediates {

@@ -87,29 +87,43 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
   cv::Mat labels(gh, gw, CV_32S, cv::Scalar(-1));
   std::vector<Region> regions;
   std::vector<int> region_size;
-  std::vector<cv::Point> stack;
   const float tol0 = static_cast<float>(o.region_tolerance_m), tol1 = static_cast<float>(o.region_tolerance_per_m);
+  // Depth at the grid pixels, contiguous (the flood fill reads it per neighbour).
+  std::vector<float> grid_depth(static_cast<size_t>(gw) * gh);
+  for (int gv = 0; gv < gh; ++gv) {
+    const float* d = depth_m.ptr<float>(gv * s);
+    for (int gu = 0; gu < gw; ++gu) grid_depth[static_cast<size_t>(gv) * gw + gu] = d[gu * s];
+  }
+  CV_Assert(candidate.isContinuous() && labels.isContinuous());
+  const uint8_t* cand = candidate.ptr<uint8_t>(0);
+  int* lab = labels.ptr<int>(0);
+  std::vector<int> open;  // grid indices, the same order as a stack of points
   for (int gv = 0; gv < gh; ++gv) {
     for (int gu = 0; gu < gw; ++gu) {
-      if (!candidate.at<uint8_t>(gv, gu) || labels.at<int>(gv, gu) >= 0) continue;
+      const int start = gv * gw + gu;
+      if (!cand[start] || lab[start] >= 0) continue;
       const int id = static_cast<int>(regions.size());
       regions.emplace_back();
-      labels.at<int>(gv, gu) = id;
-      stack.assign(1, cv::Point(gu, gv));
+      lab[start] = id;
+      open.assign(1, start);
       int size = 0;
-      while (!stack.empty()) {
-        const cv::Point a = stack.back();
-        stack.pop_back();
+      while (!open.empty()) {
+        const int a = open.back();
+        open.pop_back();
         ++size;
-        const float za = depth_m.at<float>(a.y * s, a.x * s);
-        const cv::Point neighbours[4] = {{a.x + 1, a.y}, {a.x - 1, a.y}, {a.x, a.y + 1}, {a.x, a.y - 1}};
-        for (const cv::Point& b : neighbours) {
-          if (b.x < 0 || b.y < 0 || b.x >= gw || b.y >= gh) continue;
-          if (!candidate.at<uint8_t>(b) || labels.at<int>(b) >= 0) continue;
-          const float zb = depth_m.at<float>(b.y * s, b.x * s);
+        const int ax = a % gw, ay = a / gw;
+        const float za = grid_depth[a];
+        // Right, left, down, up (as before).
+        const bool inside[4] = {ax + 1 < gw, ax > 0, ay + 1 < gh, ay > 0};
+        const int next[4] = {a + 1, a - 1, a + gw, a - gw};
+        for (int k = 0; k < 4; ++k) {
+          if (!inside[k]) continue;
+          const int b = next[k];
+          if (!cand[b] || lab[b] >= 0) continue;
+          const float zb = grid_depth[b];
           if (std::abs(za - zb) > tol0 + tol1 * std::min(za, zb)) continue;
-          labels.at<int>(b) = id;
-          stack.push_back(b);
+          lab[b] = id;
+          open.push_back(b);
         }
       }
       region_size.push_back(size);
@@ -255,6 +269,16 @@ bool HasDepthNear(const cv::Mat& depth, int u, int v) {
   return false;
 }
 
+// std::lround for |x| < 2^52 without the libm call: x - trunc(x) is exact.
+inline long RoundHalfAway(double x) {
+  if (!(std::abs(x) < 4.0e15)) return std::lround(x);
+  long r = static_cast<long>(x);
+  const double f = x - static_cast<double>(r);
+  if (f >= 0.5) ++r;
+  else if (f <= -0.5) --r;
+  return r;
+}
+
 bool InCorridor(const Eigen::Vector3d& q, const ObstacleOptions& o) {
   return std::abs(q.x()) <= o.corridor_half_width_m && q.z() > 0.0 && q.z() <= o.corridor_ahead_m;
 }
@@ -290,6 +314,9 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
   };
 
   // --- confirmation against the earlier depth images -------------------------
+  // Per region pixel: 0 = not checked (no depth now, or no earlier frame measured
+  // it), 1 = agrees, 2 = disagrees. Rows are independent (parallel); the counts
+  // per region are summed afterwards in raster order, as a serial loop would.
   cv::Mat disagree = cv::Mat::zeros(labels.size(), CV_8U);
   std::vector<char> keep(n, 1);
   if (options_.confirm && history_.empty()) {
@@ -297,48 +324,102 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
     // or nothing until the next frame confirms it.
     if (options_.confirm_drop_without_history) std::fill(keep.begin(), keep.end(), 0);
   } else if (options_.confirm && !labels.empty()) {
+    cv::Mat verdict = cv::Mat::zeros(labels.size(), CV_8U);
+    const bool stereo = in.disparity_scale > 0.0;
+    const double scale = in.disparity_scale;
+    const bool persistence = options_.confirm_persistence;
+    const double tol_m = options_.confirm_tolerance_m, tol_m2 = options_.confirm_tolerance_per_m2;
+    const double tol_px = options_.confirm_tolerance_px;
+    const bool distorted = camera.HasDistortion();
+    const double fx = camera.fx, fy = camera.fy, cx = camera.cx, cy = camera.cy;
+    cv::parallel_for_(cv::Range(0, labels.rows), [&](const cv::Range& range) {
+      for (int gv = range.start; gv < range.end; ++gv) {
+        const int* l = labels.ptr<int>(gv);
+        const int v_now = gv * s;
+        const float* depth_row = in.depth_m.ptr<float>(v_now);
+        const float* ray_x = rays.RayX(v_now);
+        const float* ray_y = rays.RayY(v_now);
+        uint8_t* out_row = verdict.ptr<uint8_t>(gv);
+        for (int gu = 0; gu < labels.cols; ++gu) {
+          if (l[gu] < 0) continue;
+          const int u_now = gu * s;
+          const float z = depth_row[u_now];
+          if (!(z > 0.0f)) continue;
+          // rays.Point(u, v, z): (x, y, 1) * z in double.
+          const double zd = z;
+          const Eigen::Vector3d p(static_cast<double>(ray_x[u_now]) * zd, static_cast<double>(ray_y[u_now]) * zd, zd);
+          int seen = 0, agreeing = 0;
+          for (const HistoryFrame& h : history_) {
+            const Eigen::Vector3d q = h.cam_from_current * p;
+            if (!(q.z() > 0.05)) continue;
+            double px_x, px_y;
+            if (distorted) {
+              const Eigen::Vector2d px = camera.Project(q);
+              px_x = px.x();
+              px_y = px.y();
+            } else {
+              // PinholeCamera::Project without distortion, the same operations.
+              px_x = fx * (q.x() / q.z()) + cx;
+              px_y = fy * (q.y() / q.z()) + cy;
+            }
+            const int u = static_cast<int>(RoundHalfAway(px_x)), v = static_cast<int>(RoundHalfAway(px_y));
+            const int cols = h.depth_m.cols, rows = h.depth_m.rows;
+            if (u < 0 || v < 0 || u >= cols || v >= rows) continue;
+            // Seen: some reading in the 3x3 neighbourhood (precomputed per
+            // earlier frame); agrees: some reading within the tolerance there,
+            // and (persistence) an obstacle candidate there.
+            if (!h.valid_near.ptr<uint8_t>(v)[u]) continue;
+            ++seen;
+            if (persistence && !h.candidates_near.empty() && !h.candidates_near.ptr<uint8_t>(v)[u]) continue;
+            const int x0 = std::max(u - 1, 0), x1 = std::min(u + 1, cols - 1);
+            const int y0 = std::max(v - 1, 0), y1 = std::min(v + 1, rows - 1);
+            const double qz = q.z();
+            bool within = false;
+            if (stereo) {
+              const double disparity_q = scale / qz;
+              for (int y = y0; y <= y1 && !within; ++y) {
+                const float* drow = h.depth_m.ptr<float>(y);
+                for (int x = x0; x <= x1; ++x) {
+                  const float d = drow[x];
+                  if (d > 0.0f && std::abs(scale / d - disparity_q) <= tol_px) {
+                    within = true;
+                    break;
+                  }
+                }
+              }
+            } else {
+              const double tolerance = tol_m + tol_m2 * qz * qz;
+              for (int y = y0; y <= y1 && !within; ++y) {
+                const float* drow = h.depth_m.ptr<float>(y);
+                for (int x = x0; x <= x1; ++x) {
+                  const float d = drow[x];
+                  if (d > 0.0f && std::abs(d - qz) <= tolerance) {
+                    within = true;
+                    break;
+                  }
+                }
+              }
+            }
+            if (within) ++agreeing;
+          }
+          if (seen == 0) continue;
+          // The point agrees when at least half of the frames that saw it measured it
+          // (one frame with a poor ego-motion estimate or a mismatch of its own does not decide).
+          out_row[gu] = 2 * agreeing < seen ? 2 : 1;
+        }
+      }
+    });
     std::vector<int> region_points(n, 0), checked(n, 0), agreed(n, 0);
     for (int gv = 0; gv < labels.rows; ++gv) {
       const int* l = labels.ptr<int>(gv);
+      const uint8_t* verdict_row = verdict.ptr<uint8_t>(gv);
+      uint8_t* disagree_row = disagree.ptr<uint8_t>(gv);
       for (int gu = 0; gu < labels.cols; ++gu) {
         if (l[gu] < 0) continue;
         ++region_points[l[gu]];
-        const std::optional<Eigen::Vector3d> p = point_at(gu, gv);
-        if (!p) continue;
-        int seen = 0, agreeing = 0;
-        for (const HistoryFrame& h : history_) {
-          const Eigen::Vector3d q = h.cam_from_current * *p;
-          if (!(q.z() > 0.05)) continue;
-          const Eigen::Vector2d px = camera.Project(q);
-          const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
-          if (u < 0 || v < 0 || u >= h.depth_m.cols || v >= h.depth_m.rows) continue;
-          double best = 1e30;
-          bool candidate = !options_.confirm_persistence || h.candidates.empty();
-          for (int dv = -1; dv <= 1; ++dv) {
-            for (int du = -1; du <= 1; ++du) {
-              const int x = u + du, y = v + dv;
-              if (x < 0 || y < 0 || x >= h.depth_m.cols || y >= h.depth_m.rows) continue;
-              if (!candidate && h.candidates.at<uint8_t>(y, x)) candidate = true;
-              const float d = h.depth_m.at<float>(y, x);
-              if (!(d > 0.0f)) continue;
-              const double diff = in.disparity_scale > 0.0
-                                      ? std::abs(in.disparity_scale / d - in.disparity_scale / q.z())
-                                      : std::abs(d - q.z());
-              best = std::min(best, diff);
-            }
-          }
-          if (best >= 1e30) continue;
-          ++seen;
-          const double tolerance = in.disparity_scale > 0.0
-                                       ? options_.confirm_tolerance_px
-                                       : options_.confirm_tolerance_m + options_.confirm_tolerance_per_m2 * q.z() * q.z();
-          if (best <= tolerance && candidate) ++agreeing;
-        }
-        if (seen == 0) continue;
+        if (verdict_row[gu] == 0) continue;
         ++checked[l[gu]];
-        // The point agrees when at least half of the frames that saw it measured it
-        // (one frame with a poor ego-motion estimate or a mismatch of its own does not decide).
-        if (2 * agreeing < seen) disagree.at<uint8_t>(gv, gu) = 1;
+        if (verdict_row[gu] == 2) disagree_row[gu] = 1;
         else ++agreed[l[gu]];
       }
     }
@@ -449,13 +530,17 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
   out.occupancy = counts >= o.min_points_per_cell;
   // The depth-grid mask of the kept regions.
   out.obstacle_mask = result->obstacle_mask.clone();
-  if (!out.obstacle_mask.empty()) {
+  if (!out.obstacle_mask.empty() && !labels.empty()) {
+    // Label of depth pixel u: column min(u / s, cols - 1) of the label grid.
+    std::vector<int> label_col(out.obstacle_mask.cols);
+    for (int u = 0; u < out.obstacle_mask.cols; ++u) label_col[u] = std::min(u / s, labels.cols - 1);
     for (int v = 0; v < out.obstacle_mask.rows; ++v) {
       uint8_t* mrow = out.obstacle_mask.ptr<uint8_t>(v);
       const int* l = labels.ptr<int>(std::min(v / s, labels.rows - 1));
       for (int u = 0; u < out.obstacle_mask.cols; ++u) {
-        const int label = l[std::min(u / s, labels.cols - 1)];
-        if (mrow[u] && (label < 0 || new_index[label] < 0)) mrow[u] = 0;
+        if (!mrow[u]) continue;
+        const int label = l[label_col[u]];
+        if (label < 0 || new_index[label] < 0) mrow[u] = 0;
       }
     }
   }
@@ -481,8 +566,16 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
   }
   if (options_.confirm) {
     HistoryFrame frame;
-    frame.depth_m = in.depth_m.clone();
-    if (options_.confirm_persistence) frame.candidates = candidates_now;
+    if (static_cast<int>(history_.size()) >= options_.confirm_history_frames) {
+      // Reuse the buffer of the frame that drops out (private to the history).
+      frame.depth_m = history_.back().depth_m;
+      history_.pop_back();
+    }
+    in.depth_m.copyTo(frame.depth_m);
+    // Whether each pixel's 3x3 neighbourhood has a reading / a candidate
+    // (dilation: pixels outside the image take no part).
+    cv::dilate(frame.depth_m > 0.0f, frame.valid_near, cv::Mat());
+    if (options_.confirm_persistence && !candidates_now.empty()) cv::dilate(candidates_now, frame.candidates_near, cv::Mat());
     history_.insert(history_.begin(), std::move(frame));
     if (static_cast<int>(history_.size()) > options_.confirm_history_frames) {
       history_.resize(options_.confirm_history_frames);

@@ -143,7 +143,11 @@ class ObstacleTracker {
  private:
   struct HistoryFrame {
     cv::Mat depth_m;
-    cv::Mat candidates;  // the obstacle stage's mask before confirmation (persistence)
+    // CV_8U, non-zero where the 3x3 neighbourhood has a reading (depth > 0) /
+    // an obstacle candidate (the obstacle stage's mask before confirmation,
+    // for persistence; empty without).
+    cv::Mat valid_near;
+    cv::Mat candidates_near;
     core::Rigid3d cam_from_current = core::Rigid3d::Identity();
   };
   struct MemoryPoint {

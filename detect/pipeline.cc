@@ -1,5 +1,7 @@
 #include "detect/pipeline.h"
 
+#include <tbb/parallel_invoke.h>
+
 #include <chrono>
 #include <opencv2/imgproc.hpp>
 
@@ -261,96 +263,126 @@ Detections Pipeline::Process(const core::Frame& frame) {
     return detections;
   }
 
-  // --- floor frame ----------------------------------------------------------
-  t = Clock::now();
-  last_.floor.emplace(*detections.ground_plane);
-  last_.points_in_floor = ComputeFloorPoints(depth, rays, *last_.floor, options_.floor_points);
-  detections.timing_ms["floor_frame"] = MsSince(t);
-
-  // --- ground classification -----------------------------------------------
-  t = Clock::now();
-  GroundClassifierInput input;
-  input.depth_m = depth;
-  input.points_in_floor = last_.points_in_floor;
-  input.fx = camera.fx;
-  input.fy = camera.fy;
-  input.cx = camera.cx;
-  input.plane = *detections.ground_plane;
-  if (classifier_options.refinement != RegionRefinement::kNone) input.color_bgr = ColorOnDepthGrid(frame, depth, rays);
-  if (stereo && classifier_options.untextured_edge_test && frame.left.size() == depth.size()) {
-    // The edge-fattening test: the left image and where the matcher itself found a disparity.
-    if (frame.left.type() == CV_8UC3) cv::cvtColor(frame.left, input.grey, cv::COLOR_BGR2GRAY);
-    else if (frame.left.type() == CV_8U) input.grey = frame.left;
-    input.measured = frame.disparity_px > 0.0f;
-  }
-  last_.ground = ClassifyGround(input, classifier_options);
-  detections.ground_mask = last_.ground.mask;
-  detections.timing_ms["ground_classification"] = MsSince(t);
-
-  // --- obstacles ------------------------------------------------------------
-  t = Clock::now();
-  last_.obstacles = DetectObstacles(depth, last_.points_in_floor, detections.ground_mask, options_.obstacles);
-  detections.obstacles = last_.obstacles.obstacles;
-  detections.nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
-  detections.timing_ms["obstacles"] = MsSince(t);
-
-  // --- drop-offs, stairs up, open doors (issue 7) -----------------------------
-  {
-    HazardStageInput hazard_input;
-    hazard_input.frame = &frame;
-    hazard_input.depth_m = depth;
-    hazard_input.points_in_floor = last_.points_in_floor;
-    hazard_input.ground_mask = detections.ground_mask;
-    hazard_input.rays = &rays;
-    hazard_input.floor = &*last_.floor;
-    hazard_input.depth_noise_per_m = classifier_options.depth_noise_per_m;
-    if (!input.color_bgr.empty()) hazard_input.color_on_depth = input.color_bgr;
-    RunHazardStages(hazard_input, options_.hazards, &detections, &last_.hazards);
-  }
-
-  const bool ego_motion_ran = RunEgoMotion(frame, &detections);
-
-  // --- obstacles across frames (needs this frame's ego-motion) ---------------
-  if (options_.obstacle_temporal) {
-    t = Clock::now();
-    ObstacleTemporalInput temporal;
-    temporal.depth_m = depth;
-    temporal.points_in_floor = last_.points_in_floor;
-    temporal.rays = &rays;
-    temporal.floor = &*last_.floor;
-    if (detections.ego_motion) {
-      const EgoMotion& e = *detections.ego_motion;
-      core::Rigid3d prev_cam_from_cam = core::Rigid3d::Identity();
-      prev_cam_from_cam.linear() =
-          Eigen::Quaterniond(e.rotation_xyzw[3], e.rotation_xyzw[0], e.rotation_xyzw[1], e.rotation_xyzw[2])
-              .normalized()
-              .toRotationMatrix();
-      prev_cam_from_cam.translation() = e.translation_m;
-      temporal.prev_cam_from_cam = prev_cam_from_cam;
-    }
-    if (stereo) temporal.disparity_scale = camera.fx * frame.baseline_m;
-    obstacle_tracker_.Process(temporal, options_.obstacles, &last_.obstacles);
-    detections.obstacles = last_.obstacles.obstacles;
-    detections.nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
-    detections.timing_ms["obstacle_temporal"] = MsSince(t);
-  }
-  if (ego_motion_ran) RunTimeToContact(&detections);
-
-  // --- top-down map ---------------------------------------------------------
-  if (options_.top_down) {
-    t = Clock::now();
-    if (!frame.color_bgr.empty() && frame.color_bgr.type() == CV_8UC3) {
-      detections.top_down = RenderTopDown(frame.color_bgr, frame.color_camera, frame.depth_from_color.inverse(),
-                                          *last_.floor, last_.obstacles.occupancy, options_.top_down_map);
-    } else if (!frame.left.empty()) {
-      detections.top_down = RenderTopDown(frame.left, camera, core::Rigid3d::Identity(), *last_.floor,
-                                          last_.obstacles.occupancy, options_.top_down_map);
+  // Two branches at a time on the TBB pool (PipelineOptions::concurrent_stages):
+  // [floor frame, ground classification, obstacles] beside [ego-motion], then
+  // [lines, drop-offs, stairs, doors] beside [obstacles across frames, time to
+  // contact, top-down map]. Each branch writes its own Detections (merged
+  // below) and its own members of last_; the results do not depend on the order.
+  auto run_both = [&](const auto& a, const auto& b) {
+    if (options_.concurrent_stages) {
+      tbb::parallel_invoke(a, b);
     } else {
-      detections.top_down = RenderTopDown(cv::Mat(), camera, core::Rigid3d::Identity(), *last_.floor,
-                                          last_.obstacles.occupancy, options_.top_down_map);
+      a();
+      b();
     }
-    detections.timing_ms["top_down"] = MsSince(t);
-  }
+  };
+  GroundClassifierInput input;
+  Detections ego_out;  // RunEgoMotion reads the ground plane from it
+  ego_out.ground_plane = detections.ground_plane;
+  bool ego_motion_ran = false;
+  run_both(
+      [&] {
+        // --- floor frame ----------------------------------------------------------
+        auto t = Clock::now();
+        last_.floor.emplace(*detections.ground_plane);
+        last_.points_in_floor = ComputeFloorPoints(depth, rays, *last_.floor, options_.floor_points);
+        detections.timing_ms["floor_frame"] = MsSince(t);
+
+        // --- ground classification -----------------------------------------------
+        t = Clock::now();
+        input.depth_m = depth;
+        input.points_in_floor = last_.points_in_floor;
+        input.fx = camera.fx;
+        input.fy = camera.fy;
+        input.cx = camera.cx;
+        input.plane = *detections.ground_plane;
+        if (classifier_options.refinement != RegionRefinement::kNone) input.color_bgr = ColorOnDepthGrid(frame, depth, rays);
+        if (stereo && classifier_options.untextured_edge_test && frame.left.size() == depth.size()) {
+          // The edge-fattening test: the left image and where the matcher itself found a disparity.
+          if (frame.left.type() == CV_8UC3) cv::cvtColor(frame.left, input.grey, cv::COLOR_BGR2GRAY);
+          else if (frame.left.type() == CV_8U) input.grey = frame.left;
+          input.measured = frame.disparity_px > 0.0f;
+        }
+        last_.ground = ClassifyGround(input, classifier_options);
+        detections.ground_mask = last_.ground.mask;
+        detections.timing_ms["ground_classification"] = MsSince(t);
+
+        // --- obstacles ------------------------------------------------------------
+        t = Clock::now();
+        last_.obstacles = DetectObstacles(depth, last_.points_in_floor, detections.ground_mask, options_.obstacles);
+        detections.obstacles = last_.obstacles.obstacles;
+        detections.nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
+        detections.timing_ms["obstacles"] = MsSince(t);
+      },
+      // --- ego-motion (needs only the depth, the images and the ground plane) ---
+      [&] { ego_motion_ran = RunEgoMotion(frame, &ego_out); });
+  detections.ego_motion = ego_out.ego_motion;
+  detections.ego_motion_alternatives = std::move(ego_out.ego_motion_alternatives);
+  for (const auto& [stage, ms] : ego_out.timing_ms) detections.timing_ms[stage] = ms;
+
+  Detections hazard_out;
+  run_both(
+      [&] {
+        // --- drop-offs, stairs up, open doors (issue 7) -----------------------------
+        HazardStageInput hazard_input;
+        hazard_input.frame = &frame;
+        hazard_input.depth_m = depth;
+        hazard_input.points_in_floor = last_.points_in_floor;
+        hazard_input.ground_mask = detections.ground_mask;
+        hazard_input.rays = &rays;
+        hazard_input.floor = &*last_.floor;
+        hazard_input.depth_noise_per_m = classifier_options.depth_noise_per_m;
+        if (!input.color_bgr.empty()) hazard_input.color_on_depth = input.color_bgr;
+        hazard_input.concurrent = options_.concurrent_stages;
+        RunHazardStages(hazard_input, options_.hazards, &hazard_out, &last_.hazards);
+      },
+      [&] {
+        // --- obstacles across frames (needs this frame's ego-motion) ---------------
+        if (options_.obstacle_temporal) {
+          const auto t = Clock::now();
+          ObstacleTemporalInput temporal;
+          temporal.depth_m = depth;
+          temporal.points_in_floor = last_.points_in_floor;
+          temporal.rays = &rays;
+          temporal.floor = &*last_.floor;
+          if (detections.ego_motion) {
+            const EgoMotion& e = *detections.ego_motion;
+            core::Rigid3d prev_cam_from_cam = core::Rigid3d::Identity();
+            prev_cam_from_cam.linear() =
+                Eigen::Quaterniond(e.rotation_xyzw[3], e.rotation_xyzw[0], e.rotation_xyzw[1], e.rotation_xyzw[2])
+                    .normalized()
+                    .toRotationMatrix();
+            prev_cam_from_cam.translation() = e.translation_m;
+            temporal.prev_cam_from_cam = prev_cam_from_cam;
+          }
+          if (stereo) temporal.disparity_scale = camera.fx * frame.baseline_m;
+          obstacle_tracker_.Process(temporal, options_.obstacles, &last_.obstacles);
+          detections.obstacles = last_.obstacles.obstacles;
+          detections.nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
+          detections.timing_ms["obstacle_temporal"] = MsSince(t);
+        }
+        if (ego_motion_ran) RunTimeToContact(&detections);
+
+        // --- top-down map ---------------------------------------------------------
+        if (options_.top_down) {
+          const auto t = Clock::now();
+          if (!frame.color_bgr.empty() && frame.color_bgr.type() == CV_8UC3) {
+            detections.top_down = RenderTopDown(frame.color_bgr, frame.color_camera, frame.depth_from_color.inverse(),
+                                                *last_.floor, last_.obstacles.occupancy, options_.top_down_map);
+          } else if (!frame.left.empty()) {
+            detections.top_down = RenderTopDown(frame.left, camera, core::Rigid3d::Identity(), *last_.floor,
+                                                last_.obstacles.occupancy, options_.top_down_map);
+          } else {
+            detections.top_down = RenderTopDown(cv::Mat(), camera, core::Rigid3d::Identity(), *last_.floor,
+                                                last_.obstacles.occupancy, options_.top_down_map);
+          }
+          detections.timing_ms["top_down"] = MsSince(t);
+        }
+      });
+  detections.drop_offs = std::move(hazard_out.drop_offs);
+  detections.stairs_up = std::move(hazard_out.stairs_up);
+  detections.doors = std::move(hazard_out.doors);
+  for (const auto& [stage, ms] : hazard_out.timing_ms) detections.timing_ms[stage] = ms;
   detections.timing_ms["total"] = MsSince(start);
   return detections;
 }

@@ -62,6 +62,14 @@ struct PipelineOptions {
   // detect/hazard_stages.h), after the obstacles: [lines] [drop_off]
   // [stairs_up] [doors].
   HazardOptions hazards;
+  // Independent stages run two at a time on the TBB pool: [floor frame,
+  // ground classification, obstacles] beside [ego_motion], then [lines,
+  // drop-offs, stairs, doors] beside [obstacle_temporal, time to contact,
+  // top-down]. Detections are identical either way (tests/detect/
+  // pipeline_concurrency_test.cc); each stage's timing_ms is its own wall
+  // time, so with both branches sharing the cores the stage figures rise a
+  // little while [total] falls (docs/live.md). false: one after the other.
+  bool concurrent_stages = true;
   bool Check(std::string* why) const;
 
   // Defaults per sensor name ("kinect_v1", "bumblebee2", "ideal", "tum", ...):
