@@ -10,6 +10,7 @@
 #include "core/check.h"
 #include "core/file_io.h"
 #include "core/image_io.h"
+#include "sensors/opencv_storage_reader.h"
 
 namespace wheelsight::sensors {
 
@@ -41,43 +42,37 @@ void CheckRectifiable(const StereoCalibration& c, const std::string& where) {
   }
 }
 
-cv::Mat ReadMatrix(const cv::FileStorage& fs, const std::string& path, const std::string& key, int rows, int cols_min,
+// A matrix entry, transposed if stored as the other vector orientation, of
+// `rows` x cols_min..cols_max.
+cv::Mat ReadMatrix(const StorageFile& file, const std::string& path, const std::string& key, int rows, int cols_min,
                    int cols_max) {
-  const cv::FileNode node = fs[key];
-  if (node.empty()) core::ThrowInputError(path, "missing key '" + key + "'");
-  // The header first: OpenCV allocates rows x cols before reading the data,
-  // so a huge or garbled size (fuzz_stereo_calib, crash-e7ca1c27: "rows:
-  // ZZZ...3" asked for 51 GB) must be refused before `node >> m`.
-  if (!node.isMap()) core::ThrowInputError(path, "key '" + key + "' is not a matrix (!!opencv-matrix)");
-  for (const char* field : {"rows", "cols"}) {
-    const cv::FileNode n = node[field];
-    if (!n.isInt() || static_cast<int>(n) < 1 || static_cast<int>(n) > 16) {
-      core::ThrowInputError(path, "key '" + key + "': " + field + " must be an integer in 1..16");
-    }
-  }
-  const cv::FileNode data = node["data"];
-  if (!data.isSeq() || data.size() != static_cast<size_t>(static_cast<int>(node["rows"]) * static_cast<int>(node["cols"]))) {
-    core::ThrowInputError(path, "key '" + key + "': data must be a list of rows x cols numbers");
-  }
-  cv::Mat m;
-  try {
-    node >> m;
-  } catch (const cv::Exception&) {
-    core::ThrowInputError(path, "key '" + key + "' is not a matrix (!!opencv-matrix)");
-  }
-  if (m.empty()) core::ThrowInputError(path, "key '" + key + "' is not a matrix (!!opencv-matrix)");
-  m.convertTo(m, CV_64F);
+  const StorageEntry* entry = FindStorageEntry(file, key);
+  if (entry == nullptr) core::ThrowInputError(path, "missing key '" + key + "'");
+  // StorageMatrix checks rows/cols (1..16) and the data count before
+  // allocating (fuzz_stereo_calib crash-e7ca1c27: "rows: ZZZ...3" once made
+  // OpenCV ask for 51 GB).
+  cv::Mat m = StorageMatrix(path, *entry);
   // Distortion / translation vectors may be stored as a row or a column.
   if (rows == 1 && m.cols == 1) m = m.t();
   if (rows == 3 && cols_min == 1 && m.rows == 1) m = m.t();
   if (m.rows != rows || m.cols < cols_min || m.cols > cols_max) {
-    core::ThrowInputError(path, "key '" + key + "' is " + std::to_string(m.rows) + "x" + std::to_string(m.cols) +
-                                    ", expected " + std::to_string(rows) + "x" +
-                                    (cols_min == cols_max ? std::to_string(cols_min)
-                                                          : std::to_string(cols_min) + ".." + std::to_string(cols_max)));
+    ThrowStorageError(path, entry->line, key,
+                      "is " + std::to_string(m.rows) + "x" + std::to_string(m.cols) + ", expected " +
+                          std::to_string(rows) + "x" +
+                          (cols_min == cols_max ? std::to_string(cols_min)
+                                                : std::to_string(cols_min) + ".." + std::to_string(cols_max)));
   }
-  if (!cv::checkRange(m)) core::ThrowInputError(path, "key '" + key + "' has a non-finite entry");
-  return m;
+  return m.clone();
+}
+
+int ReadPixels(const StorageFile& file, const std::string& path, const std::string& key) {
+  const StorageEntry* entry = FindStorageEntry(file, key);
+  if (entry == nullptr) core::ThrowInputError(path, "missing key '" + key + "' (or image_size)");
+  int value = 0;
+  if (entry->kind != StorageEntry::Kind::kScalar || !ParseStorageInt(entry->values[0].text, &value)) {
+    ThrowStorageError(path, entry->line, key, "must be a whole number of pixels");
+  }
+  return value;
 }
 
 bool IsDigits(const std::string& s) {
@@ -88,66 +83,55 @@ bool IsDigits(const std::string& s) {
 
 StereoCalibration ReadStereoCalibration(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) core::ThrowInputError(path, "stereo calibration file not found");
-  {
-    // A calibration is a small plain-text file. OpenCV 4.6's YAML parser
-    // never returns on some binary input (fuzz_stereo_calib
-    // timeout-a0aa663a: 38 bytes with 0xD1/0xFF after the header), so only
-    // printable ASCII and whitespace reach it, and at most 1 MB.
-    const std::string text = core::ReadTextFile(path);
-    if (text.size() > (1u << 20)) core::ThrowInputError(path, "larger than 1 MB: not a stereo calibration");
-    for (size_t i = 0; i < text.size(); ++i) {
-      const unsigned char ch = static_cast<unsigned char>(text[i]);
-      if ((ch < 0x20 && ch != '\n' && ch != '\r' && ch != '\t') || ch > 0x7e) {
-        core::ThrowInputError(path, "not an OpenCV YAML/XML file (byte " + std::to_string(ch) + " at offset " +
-                                        std::to_string(i) + "; expected plain ASCII text)");
-      }
+  // Our own strict reader (sensors/opencv_storage_reader.h), not
+  // cv::FileStorage: OpenCV 4.6's YAML parser hangs on some inputs, binary
+  // (fuzz_stereo_calib timeout-a0aa663a) and plain ASCII alike
+  // (timeout-efe09880), and throws non-OpenCV exceptions on others
+  // (crash-a4482a21). A calibration is a small plain-text file: at most
+  // 1 MB of printable ASCII and white space.
+  const std::string text = core::ReadTextFile(path);
+  if (text.size() > (1u << 20)) core::ThrowInputError(path, "larger than 1 MB: not a stereo calibration");
+  for (size_t i = 0; i < text.size(); ++i) {
+    const unsigned char ch = static_cast<unsigned char>(text[i]);
+    if ((ch < 0x20 && ch != '\n' && ch != '\r' && ch != '\t') || ch > 0x7e) {
+      core::ThrowInputError(path, "not an OpenCV YAML/XML file (byte " + std::to_string(ch) + " at offset " +
+                                      std::to_string(i) + "; expected plain ASCII text)");
     }
   }
-  cv::FileStorage fs;
-  try {
-    fs.open(path, cv::FileStorage::READ);
-  } catch (const std::exception&) {
-    // cv::Exception, and std::length_error from inside OpenCV's YAML parser on
-    // a malformed key (fuzz_stereo_calib crash-a4482a21: "   : 1").
-    core::ThrowInputError(path, "not an OpenCV YAML/XML file");
-  }
-  if (!fs.isOpened()) core::ThrowInputError(path, "not an OpenCV YAML/XML file");
-  const cv::FileNode root = fs.root();
-  if (!root.isMap()) core::ThrowInputError(path, "top level is not a map of keys");
+  const StorageFile file = ParseOpenCvStorage(path, text);
   const std::set<std::string> known = {"K1", "D1", "K2", "D2", "R", "T", "image_width", "image_height", "image_size",
                                        "E", "F", "R1", "R2", "P1", "P2", "Q"};
-  for (const std::string& key : root.keys()) {
-    if (!known.count(key)) {
-      core::ThrowInputError(path, "unknown key '" + key +
-                                      "' (expected K1 D1 K2 D2 R T and image_width/image_height or image_size)");
+  for (const StorageEntry& entry : file.entries) {
+    if (!known.count(entry.key)) {
+      ThrowStorageError(path, entry.line, "",
+                        "unknown key '" + entry.key +
+                            "' (expected K1 D1 K2 D2 R T and image_width/image_height or image_size)");
     }
   }
   StereoCalibration c;
-  c.k1 = ReadMatrix(fs, path, "K1", 3, 3, 3);
-  c.d1 = ReadMatrix(fs, path, "D1", 1, 4, 14);
-  c.k2 = ReadMatrix(fs, path, "K2", 3, 3, 3);
-  c.d2 = ReadMatrix(fs, path, "D2", 1, 4, 14);
-  c.r = ReadMatrix(fs, path, "R", 3, 3, 3);
-  c.t = ReadMatrix(fs, path, "T", 3, 1, 1);
-  if (!root["image_size"].empty()) {
-    if (!root["image_width"].empty() || !root["image_height"].empty())
-      core::ThrowInputError(path, "give either image_size or image_width/image_height, not both");
-    const cv::FileNode node = root["image_size"];
-    if (!node.isSeq() || node.size() != 2) core::ThrowInputError(path, "key 'image_size' must be [width, height]");
-    std::vector<int> size;
-    for (const cv::FileNode& element : node) {
-      // Checked one by one: OpenCV's vector reader throws cv::Exception on a
-      // sequence that is not plain numbers (fuzz_stereo_calib crash-f98a2ccb).
-      if (!element.isInt()) core::ThrowInputError(path, "key 'image_size' must be [width, height] in whole pixels");
-      size.push_back(static_cast<int>(element));
+  c.k1 = ReadMatrix(file, path, "K1", 3, 3, 3);
+  c.d1 = ReadMatrix(file, path, "D1", 1, 4, 14);
+  c.k2 = ReadMatrix(file, path, "K2", 3, 3, 3);
+  c.d2 = ReadMatrix(file, path, "D2", 1, 4, 14);
+  c.r = ReadMatrix(file, path, "R", 3, 3, 3);
+  c.t = ReadMatrix(file, path, "T", 3, 1, 1);
+  // E F R1 R2 P1 P2 Q are ignored (the rectification is recomputed) but must
+  // still be well-formed matrices.
+  for (const char* key : {"E", "F", "R1", "R2", "P1", "P2", "Q"}) {
+    if (const StorageEntry* entry = FindStorageEntry(file, key)) (void)StorageMatrix(path, *entry);
+  }
+  if (const StorageEntry* size = FindStorageEntry(file, "image_size")) {
+    if (FindStorageEntry(file, "image_width") != nullptr || FindStorageEntry(file, "image_height") != nullptr)
+      ThrowStorageError(path, size->line, "", "give either image_size or image_width/image_height, not both");
+    int wh[2] = {0, 0};
+    if (size->kind != StorageEntry::Kind::kList || size->values.size() != 2 ||
+        !ParseStorageInt(size->values[0].text, &wh[0]) || !ParseStorageInt(size->values[1].text, &wh[1])) {
+      // (fuzz_stereo_calib crash-f98a2ccb: "[image_width 320, 240]")
+      ThrowStorageError(path, size->line, "image_size", "must be [width, height] in whole pixels");
     }
-    c.image_size = cv::Size(size[0], size[1]);
+    c.image_size = cv::Size(wh[0], wh[1]);
   } else {
-    if (root["image_width"].empty()) core::ThrowInputError(path, "missing key 'image_width' (or image_size)");
-    if (root["image_height"].empty()) core::ThrowInputError(path, "missing key 'image_height' (or image_size)");
-    if (!root["image_width"].isInt() || !root["image_height"].isInt())
-      core::ThrowInputError(path, "image_width and image_height must be integers");
-    c.image_size = cv::Size(static_cast<int>(root["image_width"]), static_cast<int>(root["image_height"]));
+    c.image_size = cv::Size(ReadPixels(file, path, "image_width"), ReadPixels(file, path, "image_height"));
   }
   if (c.image_size.width < 16 || c.image_size.height < 16 || c.image_size.width > core::kMaxImageEdge ||
       c.image_size.height > core::kMaxImageEdge) {
@@ -157,16 +141,17 @@ StereoCalibration ReadStereoCalibration(const std::string& path) {
   for (const auto& [name, k] : {std::pair<const char*, cv::Mat>{"K1", c.k1}, {"K2", c.k2}}) {
     if (!(k.at<double>(0, 0) > 0 && k.at<double>(1, 1) > 0) || k.at<double>(2, 2) != 1.0 || k.at<double>(1, 0) != 0 ||
         k.at<double>(2, 0) != 0 || k.at<double>(2, 1) != 0) {
-      core::ThrowInputError(path, std::string("key '") + name + "' is not a camera matrix [fx s cx; 0 fy cy; 0 0 1]");
+      ThrowStorageError(path, FindStorageEntry(file, name)->line, name,
+                        "is not a camera matrix [fx s cx; 0 fy cy; 0 0 1]");
     }
   }
   if (cv::norm(c.r * c.r.t() - cv::Mat::eye(3, 3, CV_64F)) > 1e-6 || cv::determinant(c.r) < 0) {
-    core::ThrowInputError(path, "key 'R' is not a rotation matrix");
+    ThrowStorageError(path, FindStorageEntry(file, "R")->line, "R", "is not a rotation matrix");
   }
   const double baseline = cv::norm(c.t);
   if (!(baseline > 0.005 && baseline < 5.0)) {
-    core::ThrowInputError(path, "key 'T' has length " + std::to_string(baseline) +
-                                    "; it must be the baseline in metres (0.005..5)");
+    ThrowStorageError(path, FindStorageEntry(file, "T")->line, "T",
+                      "has length " + std::to_string(baseline) + "; it must be the baseline in metres (0.005..5)");
   }
   CheckRectifiable(c, path);
   return c;

@@ -2,13 +2,14 @@
 // delivering left|right in one image) rectified with an OpenCV stereo
 // calibration, matched by the project's stereo matcher (sensors/stereo_matcher.h).
 //
-// CALIB.yml (cv::FileStorage YAML or XML, what cv::stereoCalibrate gives):
+// CALIB.yml (cv::FileStorage YAML or XML, what cv::stereoCalibrate gives; read
+// by the strict reader of sensors/opencv_storage_reader.h, not by OpenCV):
 //   K1, D1, K2, D2   3x3 camera matrices and distortion vectors (1x4..1x14)
 //   R, T             rotation and translation of the right camera from the
 //                    left (x_right = R x_left + T), T in metres
 //   image_width, image_height   or   image_size: [w, h]
 //   optional: E, F, R1, R2, P1, P2, Q (ignored: rectification is recomputed)
-// Strict: a missing or unknown key is an error naming the file and key.
+// Strict: a missing or unknown key is an error naming the file, line and key.
 // Any rectified pair (e.g. a Bumblebee2 through its own SDK's output) is an
 // ordinary stereo pair with D = 0, R = I, T = (-B, 0, 0).
 #pragma once
