@@ -114,6 +114,10 @@ struct DoorColumn {
   double range = 0.0;
   double surface_top_m = 0.0;  // highest band point on the column's median surface
   double view_top_m = 0.0;     // highest point the column sees at all
+  // The farthest floor point of the column (floor seen through a doorway
+  // whose room is beyond the band's reach or the sensor's range).
+  bool has_floor = false;
+  Eigen::Vector2d floor_far_xz = Eigen::Vector2d::Zero();
 };
 
 std::vector<DoorColumn> BandColumns(const cv::Mat& pts, const DoorOptions& o) {
@@ -123,17 +127,22 @@ std::vector<DoorColumn> BandColumns(const cv::Mat& pts, const DoorOptions& o) {
     DoorColumn c;
     c.u = u;
     xs.clear(), zs.clear(), rs.clear();
-    double view_top = -1e9;
+    double view_top = -1e9, floor_far = -1.0;
     for (int v = 0; v < pts.rows; ++v) {
       const cv::Vec3f& q = pts.at<cv::Vec3f>(v, u);
       if (std::isnan(q[1])) continue;
       view_top = std::max<double>(view_top, q[1]);
+      if (std::abs(q[1]) <= o.floor_band_m) {
+        const double r = std::hypot(q[0], q[2]);
+        if (r > floor_far) floor_far = r, c.floor_far_xz = Eigen::Vector2d(q[0], q[2]);
+      }
       if (q[1] < o.band_min_height_m || q[1] > o.band_max_height_m) continue;
       const double r = std::hypot(q[0], q[2]);
       if (r > o.max_distance_m) continue;
       xs.push_back(q[0]), zs.push_back(q[2]), rs.push_back(r);
     }
     c.view_top_m = view_top;
+    c.has_floor = floor_far > 0.0;
     if (static_cast<int>(xs.size()) >= o.min_band_points) {
       c.valid = true;
       c.range = Median(&rs);
@@ -177,7 +186,16 @@ std::vector<Door> WallGaps(const DoorInput& in, const DoorOptions& o) {
     std::vector<double> off(n, 0.0), along(n, 0.0);
     for (int i = 0; i < n; ++i) {
       const DoorColumn& c = columns[i];
-      if (!c.valid) continue;
+      if (!c.valid) {
+        // Nothing in the band, but floor seen well behind the wall line: the
+        // column looks through an opening.
+        if (c.has_floor && nrm.dot(c.floor_far_xz - wall.a) >= o.min_gap_depth_m) {
+          kind[i] = kDeeper;
+          off[i] = nrm.dot(c.floor_far_xz - wall.a);
+          along[i] = dir.dot(c.floor_far_xz - wall.a);
+        }
+        continue;
+      }
       off[i] = nrm.dot(c.xz - wall.a);
       along[i] = dir.dot(c.xz - wall.a);
       const double tol = o.wall_inlier_m + o.wall_inlier_per_m * c.range;
@@ -258,7 +276,7 @@ bool DoorOptions::Check(std::string* why) const {
   if (!(wall_inlier_m > 0 && wall_inlier_per_m >= 0 && min_wall_columns >= 2 && max_walls >= 1 &&
         max_wall_view_angle_deg > 0 && max_wall_view_angle_deg <= 90))
     return Fail(why, "doors wall fit options out of range");
-  if (!(min_gap_depth_m > 0 && min_deeper_fraction > 0 && min_deeper_fraction <= 1 && min_side_columns >= 1))
+  if (!(min_gap_depth_m > 0 && floor_band_m > 0 && min_deeper_fraction > 0 && min_deeper_fraction <= 1 && min_side_columns >= 1))
     return Fail(why, "doors gap options out of range");
   if (!(max_tilt_deg > 0 && max_tilt_deg <= 90)) return Fail(why, "doors.max_tilt_deg must lie in (0, 90]");
   if (!(merge_angle_deg >= 0 && merge_distance_px >= 0 && merge_gap_px >= 0)) return Fail(why, "doors merge options must be >= 0");

@@ -49,6 +49,10 @@ struct DoorOptions {
   // min_deeper_fraction of its columns seen behind the wall, at least
   // min_side_columns on the wall on each side next to it.
   double min_gap_depth_m = 0.4;
+  // A column with no reading in the band is seen behind the wall when its
+  // farthest floor point (|height| <= floor_band_m) lies min_gap_depth_m
+  // behind the wall line: the floor goes on through the doorway.
+  double floor_band_m = 0.05;
   double min_deeper_fraction = 0.5;
   int min_side_columns = 3;
   // The wall columns on either side of the gap reach at least this high (a

@@ -19,6 +19,7 @@ bool Fail(std::string* why, const std::string& what) {
 
 struct Sample {
   double x, z, h;
+  double nx = 0, nz = 0;  // vertical samples: the unit horizontal normal
 };
 
 bool PointAt(const cv::Mat& pts, int v, int u, Eigen::Vector3d* p) {
@@ -57,7 +58,10 @@ std::vector<StairsUp> Geometric(const StairsInput& in, const GeometricStairsOpti
       if (len < 1e-12) continue;
       const double ny = std::abs(n.y()) / len;
       if (ny >= cos_h) horizontal.push_back({c.x(), c.z(), c.y()});
-      else if (ny <= sin_v) vertical.push_back({c.x(), c.z(), c.y()});
+      else if (ny <= sin_v) {
+        const double nh = std::hypot(n.x(), n.z());
+        vertical.push_back({c.x(), c.z(), c.y(), n.x() / nh, n.z() / nh});
+      }
     }
   }
   // Height levels of the horizontal samples.
@@ -121,7 +125,12 @@ std::vector<StairsUp> Geometric(const StairsInput& in, const GeometricStairsOpti
     const double lo = -0.1, hi = (fit.b - fit.a).norm() + 0.1;
     // (offset beyond the line, height) of the samples in front of the line's extent.
     std::vector<std::pair<double, double>> vert, hori;
+    // Only surfaces parallel to the riser: a side wall or a box side at the
+    // riser's end faces 90 deg away and goes on up (it made the riser's top
+    // read high on stairs as wide as their corridor).
+    const double cos_facing = std::cos(o.riser_facing_max_deg * M_PI / 180.0);
     for (const Sample& s : vertical) {
+      if (std::abs(s.nx * nrm.x() + s.nz * nrm.y()) < cos_facing) continue;
       const Eigen::Vector2d r = Eigen::Vector2d(s.x, s.z) - fit.a;
       const double along = dir.dot(r);
       if (along >= lo && along <= hi) vert.emplace_back(nrm.dot(r), s.h);
@@ -350,6 +359,7 @@ bool GeometricStairsOptions::Check(std::string* why) const {
   if (!(min_run_m >= 0 && max_run_m > min_run_m)) return Fail(why, "stairs_up.geometric needs 0 <= min_run_m < max_run_m");
   if (!(riser_inlier_m > 0 && min_riser_support >= 2 && min_riser_length_m >= 0 && ransac_iterations >= 1 &&
         max_riser_candidates >= 1 && max_riser_points >= min_riser_support && max_riser_view_angle_deg > 0 && max_riser_view_angle_deg <= 90 &&
+        riser_facing_max_deg > 0 && riser_facing_max_deg < 90 &&
         max_riser_overrun_fraction >= 0))
     return Fail(why, "stairs_up.geometric riser fit options out of range");
   if (!(max_distance_m > 0 && max_height_m > max_rise_m)) return Fail(why, "stairs_up.geometric extent out of range");

@@ -71,6 +71,10 @@ struct GeometricStairsOptions {
   int max_riser_candidates = 3;
   int max_riser_points = 800;
   double max_riser_view_angle_deg = 65.0;
+  // Samples of riser k: vertical samples whose normal is within this of the
+  // riser line's normal (Kinect normals from probe_px = 3 at 3.4 m scatter
+  // by ~40 deg; side walls at the riser's ends are at 90 deg).
+  double riser_facing_max_deg = 60.0;
   // A riser ends at its top (a tread follows): vertical samples at its offset
   // up to 0.3 m above the largest rise may number at most this share of its own.
   double max_riser_overrun_fraction = 0.25;
