@@ -50,7 +50,10 @@ std::vector<FloorLineFit> FitFloorLines(const std::vector<FloorPoint2>& points, 
   std::vector<int> remaining(points.size());
   for (size_t i = 0; i < points.size(); ++i) remaining[i] = static_cast<int>(i);
   std::mt19937_64 rng(seed);
-  auto tolerance = [&](const FloorPoint2& p) { return inlier_m + inlier_per_m * std::hypot(p.x, p.z); };
+  // Each point's inlier tolerance, once (not per hypothesis).
+  std::vector<double> tolerance_of(points.size());
+  for (size_t i = 0; i < points.size(); ++i) tolerance_of[i] = inlier_m + inlier_per_m * std::hypot(points[i].x, points[i].z);
+  std::vector<int> inl;  // reused across hypotheses
   for (int line = 0; line < max_lines && static_cast<int>(remaining.size()) >= min_support; ++line) {
     std::uniform_int_distribution<size_t> pick(0, remaining.size() - 1);
     std::vector<int> best;
@@ -61,10 +64,10 @@ std::vector<FloorLineFit> FitFloorLines(const std::vector<FloorPoint2>& points, 
       if (d.norm() < 0.05) continue;
       d.normalize();
       const Eigen::Vector2d n(-d.y(), d.x());
-      std::vector<int> inl;
+      inl.clear();
       for (int idx : remaining) {
         const FloorPoint2& r = points[idx];
-        if (std::abs(n.dot(Eigen::Vector2d(r.x - p.x, r.z - p.z))) <= tolerance(r)) inl.push_back(idx);
+        if (std::abs(n.dot(Eigen::Vector2d(r.x - p.x, r.z - p.z))) <= tolerance_of[idx]) inl.push_back(idx);
       }
       if (inl.size() > best.size()) best.swap(inl);
     }
@@ -82,11 +85,11 @@ std::vector<FloorLineFit> FitFloorLines(const std::vector<FloorPoint2>& points, 
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
       const Eigen::Vector2d d = eig.eigenvectors().col(1);
       const Eigen::Vector2d n(-d.y(), d.x());
-      std::vector<int> inl;
+      inl.clear();
       double lo = std::numeric_limits<double>::infinity(), hi = -lo;
       for (int idx : remaining) {
         const Eigen::Vector2d r = Eigen::Vector2d(points[idx].x, points[idx].z) - mean;
-        if (std::abs(n.dot(r)) <= tolerance(points[idx])) {
+        if (std::abs(n.dot(r)) <= tolerance_of[idx]) {
           inl.push_back(idx);
           lo = std::min(lo, d.dot(r));
           hi = std::max(hi, d.dot(r));

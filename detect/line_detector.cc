@@ -242,55 +242,33 @@ cv::Mat DepthDiscontinuityMap(const cv::Mat& depth_m, const DepthDiscontinuityOp
   WS_CHECK(depth_m.type() == CV_32F, "depth must be CV_32F");
   const int rows = depth_m.rows, cols = depth_m.cols, p = options.probe_px, holes = options.max_hole_px;
   cv::Mat out = cv::Mat::zeros(depth_m.size(), CV_8U);
-  if (rows == 0 || cols == 0) return out;
   const float t0 = static_cast<float>(options.threshold_m), t1 = static_cast<float>(options.threshold_per_m);
   const bool mark_holes = options.mark_holes;
-  // In each of the four directions the probe is the first reading at p..p+holes
-  // pixels (holes skipped; with mark_holes only the one at p). Tables of the
-  // nearest row with a reading at or below / at or above each pixel (per
-  // column) and, per row, the nearest column at or right / at or left of it
-  // find it in O(1) instead of walking across the holes.
-  cv::Mat below(rows, cols, CV_32S), above(rows, cols, CV_32S);
-  for (int v = rows - 1; v >= 0; --v) {
-    const float* d = depth_m.ptr<float>(v);
-    int* b = below.ptr<int>(v);
-    const int* b_next = v + 1 < rows ? below.ptr<int>(v + 1) : nullptr;
-    for (int u = 0; u < cols; ++u) b[u] = d[u] > 0.0f ? v : (b_next ? b_next[u] : rows);
-  }
-  for (int v = 0; v < rows; ++v) {
-    const float* d = depth_m.ptr<float>(v);
-    int* a = above.ptr<int>(v);
-    const int* a_prev = v > 0 ? above.ptr<int>(v - 1) : nullptr;
-    for (int u = 0; u < cols; ++u) a[u] = d[u] > 0.0f ? v : (a_prev ? a_prev[u] : -1);
-  }
+  const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& range) {
-    std::vector<int> right(cols), left(cols);
     for (int v = range.start; v < range.end; ++v) {
       const float* d = depth_m.ptr<float>(v);
       uint8_t* o = out.ptr<uint8_t>(v);
-      for (int u = cols - 1, next = cols; u >= 0; --u) right[u] = next = d[u] > 0.0f ? u : next;
-      for (int u = 0, last = -1; u < cols; ++u) left[u] = last = d[u] > 0.0f ? u : last;
       for (int u = 0; u < cols; ++u) {
         const float z = d[u];
         if (!(z > 0.0f)) continue;
         const float limit = z + t0 + t1 * z;
-        // Whether the probe in one direction marks the pixel: `found` is the
-        // first reading from the probe position on (or out of range).
-        auto marks = [&](int start, int found, bool in_range, bool horizontal) {
-          if (!in_range) return false;
-          const bool reading_at_start = found == start;
-          if (mark_holes && !reading_at_start) return true;
-          const bool reached = horizontal ? (found >= 0 && found < cols && std::abs(found - start) <= holes)
-                                          : (found >= 0 && found < rows && std::abs(found - start) <= holes);
-          if (!reached) return false;
-          const float q = horizontal ? d[found] : depth_m.ptr<float>(found)[u];
-          return q > limit;
-        };
-        if (marks(u + p, u + p < cols ? right[u + p] : cols, u + p < cols, true) ||
-            marks(u - p, u - p >= 0 ? left[u - p] : -1, u - p >= 0, true) ||
-            marks(v + p, v + p < rows ? below.ptr<int>(v + p)[u] : rows, v + p < rows, false) ||
-            marks(v - p, v - p >= 0 ? above.ptr<int>(v - p)[u] : -1, v - p >= 0, false)) {
-          o[u] = 255;
+        for (int k = 0; k < 4 && !o[u]; ++k) {
+          // The first reading at >= p pixels, skipping up to `holes` pixels without one.
+          for (int s = p, skipped = 0; s <= p + holes; ++s) {
+            const int uu = u + du[k] * s, vv = v + dv[k] * s;
+            if (uu < 0 || vv < 0 || uu >= cols || vv >= rows) break;
+            const float q = depth_m.at<float>(vv, uu);
+            if (q > 0.0f) {
+              if (q > limit) o[u] = 255;
+              break;
+            }
+            if (mark_holes) {
+              o[u] = 255;
+              break;
+            }
+            if (++skipped > holes) break;
+          }
         }
       }
     }
