@@ -1,6 +1,7 @@
 #include "sensors/kinect_v1.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -21,6 +22,18 @@ namespace {
 constexpr uint16_t kNoReading = 2047;
 // Noise stream tags.
 constexpr uint64_t kTagIr = 1, kTagAnalytic = 2, kTagRgb = 3;
+
+// std::lround for 0 <= x < 2^22 without the library call or a branch on
+// the (random) fraction: x + 0.5 truncated, corrected where the sum rounded
+// up to the next integer (x just below k - 0.5; k - x is exact there).
+inline int RoundNonNegative(float x) {
+  const int i = static_cast<int>(x + 0.5f);
+  return i - static_cast<int>(static_cast<float>(i) - x > 0.5f);
+}
+inline int RoundNonNegative(double x) {  // the same for doubles (0 <= x < 2^30)
+  const int i = static_cast<int>(x + 0.5);
+  return i - static_cast<int>(static_cast<double>(i) - x > 0.5);
+}
 
 // ---------------------------------------------------------------- options
 enum class FieldType { kDouble, kInt, kUInt64, kBool };
@@ -291,6 +304,11 @@ KinectV1Sensor::KinectV1Sensor(const KinectOptions& options) : options_(options)
       ir_ray_xy_[(static_cast<size_t>(v) * w + u) * 2 + 1] = static_cast<float>(ray.y());
     }
   });
+  depth_of_code_.assign(kNoReading + 1, 0.0f);
+  for (int code = 0; code < kNoReading; ++code) {
+    const double z = cal.RawToDepthM(code);
+    if (z >= cal.range_min_m && z <= cal.range_max_m) depth_of_code_[code] = static_cast<float>(z);
+  }
   const int x_begin = -max_shift - r - 1, x_end = w - search_min_shift_px_ + r + 1;
   cv::Mat ref = pattern_->RenderPlane(h, d0, x_begin, x_end, 700.0);
   reference_ = std::make_shared<ReferenceImage>(ref, x_begin, options_.matcher.window_px);
@@ -411,68 +429,97 @@ KinectV1Sensor::RawResult KinectV1Sensor::Analytic(const IrGeometry& g, uint64_t
   out.depth_m = cv::Mat::zeros(h, w, CV_32F);
   const uint64_t key = StreamKey(seed, frame_index, kTagAnalytic);
   const NormalTable& normals = NormalTable::Get();
-  const Eigen::Vector3f proj = cal.ProjectorInRig().cast<float>();
-  const double fb = cal.FocalBaseline();
-  const double max_theta = o.analytic_max_incidence_deg * M_PI / 180.0;
-  const double mean_dot = pattern_->mean_brightness();
+  // Everything per pixel in float (the noise is a statistical model; the
+  // 11-bit code is an integer and its depth comes from depth_of_code_).
   const int x_end = w - std::max(r, cal.invalid_right_px);
-  // Whether a pixel can give a reading at all (surface, light, material, signal).
-  auto readable = [&](int u, int v, double* theta) {
-    const cv::Vec3f& p = g.point_in_rig.at<cv::Vec3f>(v, u);
-    if (!(p[2] > 0) || !g.lit.at<uint8_t>(v, u)) return false;
-    const uint8_t flags = g.material_flags.at<uint8_t>(v, u);
-    if ((flags & 1u) && o.ir.specular_return <= 0) return false;
-    const cv::Vec3f& n = g.normal_in_rig.at<cv::Vec3f>(v, u);
-    const Eigen::Vector3f pe(p[0], p[1], p[2]), ne(n[0], n[1], n[2]);
-    *theta = std::acos(std::min(1.0f, std::max(-1.0f, -ne.dot(pe.normalized()))));
-    if (*theta > max_theta) return false;
-    IrSignal s = ExpectedIrSignal(pe, ne, g.ir_albedo.at<float>(v, u), proj, mean_dot, o.ir);
-    if (flags & 1u) s.dot_dn *= static_cast<float>(o.ir.specular_return);
-    return !s.saturated && s.dot_dn >= o.analytic_min_snr * s.noise_dn;
-  };
-  // Each pixel's readability and incidence once (the lateral noise below
-  // reads a neighbour's): theta, or -1 where no reading is possible.
-  cv::Mat theta_map(h, w, CV_64F);
+  // Pass 1, per pixel: the reading that would be taken from it, as
+  // (true raw disparity, axial sigma to add in raw units, lateral sigma of a
+  // reading at this pixel in px); sigma_add < 0 where no reading is possible
+  // (nothing hit, shadow, specular, beyond analytic_max_incidence_deg,
+  // ambient saturating, dot contrast below analytic_min_snr noise sigmas).
+  const float proj_x = static_cast<float>(cal.baseline_m);
+  const float cos_max_theta = static_cast<float>(std::cos(o.analytic_max_incidence_deg * M_PI / 180.0));
+  const float dot_scale = static_cast<float>(o.ir.projector_peak_dn * pattern_->mean_brightness());
+  const float ambient_ir = static_cast<float>(o.ir.ambient_ir), saturation = static_cast<float>(o.ir.saturation_dn);
+  const float read2 = static_cast<float>(o.ir.read_noise_dn * o.ir.read_noise_dn);
+  const float inv_e = static_cast<float>(1.0 / o.ir.electrons_per_dn);
+  const float specular_return = static_cast<float>(o.ir.specular_return);
+  const float min_snr = static_cast<float>(o.analytic_min_snr);
+  const float half_pi = static_cast<float>(0.5 * M_PI);
+  const float ax_a = static_cast<float>(o.nguyen_axial_a_m), ax_b = static_cast<float>(o.nguyen_axial_b_per_m);
+  const float ax_c = static_cast<float>(o.nguyen_axial_c_m), ax_d = static_cast<float>(o.nguyen_axial_d_m);
+  const float lat_e = static_cast<float>(o.nguyen_lateral_e_px), lat_g = static_cast<float>(o.nguyen_lateral_g_px);
+  const float noise_scale = static_cast<float>(o.analytic_noise_scale);
+  const float raw_fb = static_cast<float>(cal.raw_per_px * cal.FocalBaseline());  // raw = doff - raw_fb / z
+  const float doff = static_cast<float>(cal.raw_at_infinity);
+  cv::Mat cells(h, w, CV_32FC3);
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& rows) {
     for (int v = rows.begin(); v < rows.end(); ++v) {
-      double* row = theta_map.ptr<double>(v);
+      const cv::Vec3f* P = g.point_in_rig.ptr<cv::Vec3f>(v);
+      const cv::Vec3f* N = g.normal_in_rig.ptr<cv::Vec3f>(v);
+      const float* A = g.ir_albedo.ptr<float>(v);
+      const uint8_t* F = g.material_flags.ptr<uint8_t>(v);
+      const uint8_t* L = g.lit.ptr<uint8_t>(v);
+      cv::Vec3f* C = cells.ptr<cv::Vec3f>(v);
       for (int u = 0; u < w; ++u) {
-        double theta = 0;
-        row[u] = readable(u, v, &theta) ? theta : -1.0;
+        C[u] = cv::Vec3f(0.0f, -1.0f, 0.0f);
+        const cv::Vec3f& p = P[u];
+        if (!(p[2] > 0) || !L[u]) continue;
+        const bool specular = F[u] & 1u;
+        if (specular && !(specular_return > 0)) continue;
+        const cv::Vec3f& n = N[u];
+        // theta: between the normal and the viewing ray.
+        const float cos_view = std::clamp(-(n[0] * p[0] + n[1] * p[1] + n[2] * p[2]) /
+                                              std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]), -1.0f, 1.0f);
+        if (cos_view < cos_max_theta) continue;
+        // The IR model's expected dot contrast and noise (ExpectedIrSignal).
+        const float qx = p[0] - proj_x, qy = p[1], qz = p[2];
+        const float r2 = qx * qx + qy * qy + qz * qz;
+        const float cos_p = std::max(0.0f, -(n[0] * qx + n[1] * qy + n[2] * qz) / std::sqrt(r2));
+        float dot = dot_scale * A[u] * cos_p / r2;
+        const float ambient = ambient_ir * A[u];
+        if (ambient >= saturation) continue;
+        const float noise = std::sqrt(read2 + (dot + ambient) * inv_e);
+        if (specular) dot *= specular_return;
+        if (!(dot >= min_snr * noise)) continue;
+        const float theta = std::acos(cos_view);
+        const float t = theta / (half_pi - theta);
+        const float z = p[2];
+        // Axial noise (Nguyen et al. 2012) in raw units; the 1/8-px rounding
+        // adds 1/12 raw^2 of variance, deducted so the total matches Nguyen's.
+        const float sigma_z = ax_a + ax_b * (z - ax_c) * (z - ax_c) + ax_d / std::sqrt(z) * t * t;
+        const float sigma_raw = noise_scale * sigma_z * raw_fb / (z * z);
+        const float sigma_add = std::sqrt(std::max(0.0f, sigma_raw * sigma_raw - 1.0f / 12.0f));
+        C[u] = cv::Vec3f(doff - raw_fb / z, sigma_add, noise_scale * (lat_e + lat_g * t));
       }
     }
   });
-  tbb::parallel_for(r, h - r, [&](int v) {
-    uint16_t* raw = out.raw_disparity.ptr<uint16_t>(v);
-    float* depth = out.depth_m.ptr<float>(v);
-    for (int u = r; u < x_end; ++u) {
-      const double theta = theta_map.at<double>(v, u);
-      if (theta < 0) continue;
-      float z4[4];
-      normals.Four(key, static_cast<uint64_t>(v) * w + u, z4);
-      const float n0 = z4[0], n1 = z4[1], n2 = z4[2];
-      const double half_pi = 0.5 * M_PI;
-      // Lateral noise (Nguyen et al. 2012): the reading comes from a pixel
-      // displaced by sigma_L; nearest neighbour, so edges fray.
-      const double sigma_l = o.analytic_noise_scale * (o.nguyen_lateral_e_px + o.nguyen_lateral_g_px * theta / (half_pi - theta));
-      const int us = std::min(w - 1, std::max(0, static_cast<int>(std::lround(u + sigma_l * n0))));
-      const int vs = std::min(h - 1, std::max(0, static_cast<int>(std::lround(v + sigma_l * n1))));
-      const double theta_s = theta_map.at<double>(vs, us);
-      if (theta_s < 0) continue;
-      const double z_true = g.point_in_rig.at<cv::Vec3f>(vs, us)[2];
-      // Axial noise, converted to raw units; the 1/8-px rounding below adds
-      // 1/12 raw^2 of variance, deducted so the total matches Nguyen's.
-      const double sigma_z = o.nguyen_axial_a_m + o.nguyen_axial_b_per_m * std::pow(z_true - o.nguyen_axial_c_m, 2) +
-                             o.nguyen_axial_d_m / std::sqrt(z_true) * theta_s * theta_s /
-                                 std::pow(half_pi - theta_s, 2);
-      const double sigma_raw = o.analytic_noise_scale * sigma_z * cal.raw_per_px * fb / (z_true * z_true);
-      const double sigma_add = std::sqrt(std::max(0.0, sigma_raw * sigma_raw - 1.0 / 12.0));
-      const double code = std::round(cal.DepthToRaw(z_true) + sigma_add * n2);
-      if (code < 0 || code >= kNoReading) continue;
-      const double z = cal.RawToDepthM(code);
-      if (!(z >= cal.range_min_m && z <= cal.range_max_m)) continue;
-      raw[u] = static_cast<uint16_t>(code);
-      depth[u] = static_cast<float>(z);
+  // Pass 2: lateral noise (the reading comes from a pixel displaced by
+  // sigma_L, nearest neighbour, so edges fray), then the axial noise of that
+  // pixel, rounded to the 11-bit code (1/8 px).
+  tbb::parallel_for(tbb::blocked_range<int>(r, h - r, 8), [&](const tbb::blocked_range<int>& rows) {
+    for (int v = rows.begin(); v < rows.end(); ++v) {
+      const cv::Vec3f* C = cells.ptr<cv::Vec3f>(v);
+      uint16_t* raw = out.raw_disparity.ptr<uint16_t>(v);
+      float* depth = out.depth_m.ptr<float>(v);
+      for (int u = r; u < x_end; ++u) {
+        if (C[u][1] < 0) continue;
+        float z4[4];
+        normals.Four(key, static_cast<uint64_t>(v) * w + u, z4);
+        const float sigma_l = C[u][2];
+        // (lround of a negative shift clamps to 0 all the same.)
+        const int us = std::min(RoundNonNegative(std::max(0.0f, u + sigma_l * z4[0])), w - 1);
+        const int vs = std::min(RoundNonNegative(std::max(0.0f, v + sigma_l * z4[1])), h - 1);
+        const cv::Vec3f& source = cells.at<cv::Vec3f>(vs, us);
+        if (source[1] < 0) continue;
+        const float raw_noisy = source[0] + source[1] * z4[2];
+        if (!(raw_noisy > -0.5f && raw_noisy < kNoReading - 0.5f)) continue;  // lround outside [0, 2046]
+        const int code = RoundNonNegative(std::max(0.0f, raw_noisy));
+        const float z = depth_of_code_[code];
+        if (!(z > 0)) continue;  // out of range
+        raw[u] = static_cast<uint16_t>(code);
+        depth[u] = z;
+      }
     }
   });
   timer.Lap(times ? &times->analytic_disparity_ms : nullptr);
@@ -494,6 +541,7 @@ cv::Mat KinectV1Sensor::RegisterDepth(const cv::Mat& depth_m) const {
   // compare-and-swap on the float's bits (positive floats order as their
   // bits), so the result is the same whatever the order or thread count.
   uint32_t* cells = reinterpret_cast<uint32_t*>(out.data);
+  const bool distorted = rgb.HasDistortion();
   tbb::parallel_for(tbb::blocked_range<int>(0, depth_m.rows, 8), [&](const tbb::blocked_range<int>& rows) {
     for (int v = rows.begin(); v < rows.end(); ++v) {
       const float* d = depth_m.ptr<float>(v);
@@ -502,9 +550,13 @@ cv::Mat KinectV1Sensor::RegisterDepth(const cv::Mat& depth_m) const {
         if (!(d[u] > 0)) continue;
         const Eigen::Vector3d p = rotation * (Eigen::Vector3d(ray[2 * u], ray[2 * u + 1], 1.0) * d[u]) + translation;
         if (p.z() <= 0) continue;
-        const Eigen::Vector2d px = rgb.Project(p);
-        const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
-        if (x < 0 || y < 0 || x >= rgb.width || y >= rgb.height) continue;
+        // rgb.Project(p), inlined when there is no distortion (the same
+        // double operations), then lround: the pixel is inside exactly when
+        // the coordinate lies in (-0.5, size - 0.5).
+        const Eigen::Vector2d px = distorted ? rgb.Project(p) : Eigen::Vector2d(rgb.fx * (p.x() / p.z()) + rgb.cx,
+                                                                                rgb.fy * (p.y() / p.z()) + rgb.cy);
+        if (!(px.x() > -0.5 && px.x() < rgb.width - 0.5 && px.y() > -0.5 && px.y() < rgb.height - 0.5)) continue;
+        const int x = RoundNonNegative(std::max(0.0, px.x())), y = RoundNonNegative(std::max(0.0, px.y()));
         const float z = static_cast<float>(p.z());
         uint32_t bits;
         std::memcpy(&bits, &z, sizeof bits);
@@ -552,15 +604,21 @@ core::Frame KinectV1Sensor::Capture(const CaptureContext& context, KinectStageTi
     const NormalTable& normals = NormalTable::Get();
     const float read2 = static_cast<float>(options_.rgb_read_noise_dn * options_.rgb_read_noise_dn);
     const float inv_e = static_cast<float>(1.0 / options_.rgb_electrons_per_dn);
-    tbb::parallel_for(0, color.rows, [&](int v) {
-      uint8_t* row = color.ptr<uint8_t>(v);
-      for (int i = 0; i < color.cols * 3; i += 3) {
-        float n[4];
-        normals.Four(key, static_cast<uint64_t>(v) * color.cols + i / 3, n);
-        for (int c = 0; c < 3; ++c) {
-          const float value = row[i + c];
-          const float noisy = value + std::sqrt(read2 + value * inv_e) * n[c];
-          row[i + c] = static_cast<uint8_t>(std::lround(std::min(255.0f, std::max(0.0f, noisy))));
+    // sigma of each 8-bit value, the same float expression per value as per pixel.
+    std::array<float, 256> sigma;
+    for (int value = 0; value < 256; ++value) sigma[value] = std::sqrt(read2 + static_cast<float>(value) * inv_e);
+    tbb::parallel_for(tbb::blocked_range<int>(0, color.rows, 8), [&](const tbb::blocked_range<int>& rows) {
+      for (int v = rows.begin(); v < rows.end(); ++v) {
+        uint8_t* row = color.ptr<uint8_t>(v);
+        for (int u = 0; u < color.cols; ++u) {
+          float n[4];
+          normals.Four(key, static_cast<uint64_t>(v) * color.cols + u, n);
+          uint8_t* px = row + 3 * u;
+          for (int c = 0; c < 3; ++c) {
+            const float value = px[c];
+            const float noisy = value + sigma[px[c]] * n[c];
+            px[c] = static_cast<uint8_t>(RoundNonNegative(std::min(255.0f, std::max(0.0f, noisy))));
+          }
         }
       }
     });

@@ -200,6 +200,9 @@ class KinectV1Sensor : public Sensor {
   std::shared_ptr<const ReferenceImage> reference_;
   int search_min_shift_px_ = 0;  // integer shift range searched vs the reference
   std::vector<float> ir_ray_xy_;  // (x, y) of the IR camera's ray (x, y, 1) per pixel, row-major
+  // Depth (m) of each 11-bit code, 0 where the code is no reading or out of
+  // [range_min_m, range_max_m] (RawToDepthM plus the range test, as float).
+  std::vector<float> depth_of_code_;
 };
 
 std::unique_ptr<Sensor> MakeKinectV1Sensor(const nlohmann::json& options);

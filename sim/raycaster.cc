@@ -98,9 +98,19 @@ struct SrgbEncoder {
     if (!(c > 0.0f)) return 0;
     if (c >= 1.0f) return 255;
     const uint8_t byte = bucket_byte[static_cast<int>(c * kBuckets)];
-    return c >= threshold[byte] ? byte + 1 : byte;
+    return static_cast<uint8_t>(byte + (c >= threshold[byte]));  // no branch on the (image-dependent) comparison
   }
 };
+
+// std::floor without the library call (x86-64's baseline SSE2 has no
+// rounding instruction, so std::floor is a call): truncation, one down for
+// negative non-integers. Exact; |x| >= 2^52 (already an integer) or NaN
+// falls back to std::floor.
+inline double FastFloor(double x) {
+  if (!(std::abs(x) < 4503599627370496.0)) return std::floor(x);
+  const double t = static_cast<double>(static_cast<int64_t>(x));
+  return t - (t > x ? 1.0 : 0.0);
+}
 
 int WrapIndex(int i, int n, scenes::WrapMode mode) {
   switch (mode) {
@@ -245,8 +255,8 @@ struct RayCaster::Impl {
     // glTF: uv (0, 0) is the top-left corner of the image; texel centres at (i + 0.5) / size.
     const double x = static_cast<double>(uv.x()) * w - 0.5;
     const double y = static_cast<double>(uv.y()) * h - 0.5;
-    if (texture.nearest) return texel(wrap_x(std::floor(x + 0.5)), wrap_y(std::floor(y + 0.5)));
-    const double x0 = std::floor(x), y0 = std::floor(y);
+    if (texture.nearest) return texel(wrap_x(FastFloor(x + 0.5)), wrap_y(FastFloor(y + 0.5)));
+    const double x0 = FastFloor(x), y0 = FastFloor(y);
     const float ax = static_cast<float>(x - x0), ay = static_cast<float>(y - y0);
     const int ix0 = wrap_x(x0), ix1 = wrap_x(x0 + 1), iy0 = wrap_y(y0), iy1 = wrap_y(y0 + 1);
     return (1 - ay) * ((1 - ax) * texel(ix0, iy0) + ax * texel(ix1, iy0)) +
