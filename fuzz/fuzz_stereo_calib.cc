@@ -31,7 +31,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       fs << "image_size" << calibration.image_size << "K1" << calibration.k1 << "D1" << calibration.d1 << "K2"
          << calibration.k2 << "D2" << calibration.d2 << "R" << calibration.r << "T" << calibration.t;
     }
-    const sensors::StereoCalibration reread = sensors::ReadStereoCalibration(again);
+    sensors::StereoCalibration reread;
+    try {
+      reread = sensors::ReadStereoCalibration(again);
+    } catch (const core::InputError& e) {  // refusing our own write-back is a finding, not a refusal
+      std::fprintf(stderr, "write-back refused: %s\n", e.what());
+      std::abort();
+    }
     if (reread.image_size != calibration.image_size) std::abort();
     for (const auto& [a, b] : {std::pair{&calibration.k1, &reread.k1}, {&calibration.d1, &reread.d1},
                                {&calibration.k2, &reread.k2}, {&calibration.d2, &reread.d2},
