@@ -232,8 +232,11 @@ std::vector<Door> WallGaps(const DoorInput& in, const DoorOptions& o) {
             side_support(last_wall, -1) >= o.min_side_columns && side_support(i, +1) >= o.min_side_columns) {
           // Edges: the last column in front of the gap's depth before it, the first after it.
           int left = first_deeper - 1, right = last_deeper + 1;
-          while (left > last_wall && kind[left] == kNone) --left;
-          while (right < i && kind[right] == kNone) ++right;
+          // (not a column in front of the wall: a stray reading at the depth
+          // edge, which moved the Kinect's edge by 5 cm at 3.8 m).
+          auto skip = [&](int k) { return kind[k] == kNone || (kind[k] == kOther && off[k] < 0.0); };
+          while (left > last_wall && skip(left)) --left;
+          while (right < i && skip(right)) ++right;
           const double t0 = along[left], t1 = along[right];
           const double width = t1 - t0;
           // The wall beside the gap is tall: its highest point over the side's
