@@ -1,7 +1,9 @@
 // What the detection pipeline reports for one frame (docs/detections-format.md).
 // Geometry is in the wheelchair's frame on the floor: origin at the camera
 // centre's vertical projection onto the detected floor, y up, z ahead (the
-// optical axis projected on the floor), x right. Distances are horizontal.
+// optical axis projected on the floor), x right. Distances are horizontal
+// (sqrt(x^2 + z^2)) except an obstacle's inside the drive corridor, which is
+// z ahead, as the scoring contract's nearest_obstacle_m (docs/metrics.md).
 #pragma once
 
 #include <Eigen/Core>
@@ -32,7 +34,8 @@ struct Obstacle {
   Eigen::Vector3d min_in_floor = Eigen::Vector3d::Zero();  // axis-aligned box in the floor frame
   Eigen::Vector3d max_in_floor = Eigen::Vector3d::Zero();
   Eigen::Vector3d nearest_in_floor = Eigen::Vector3d::Zero();
-  double distance_m = 0.0;            // horizontal distance to its nearest point
+  double distance_m = 0.0;            // in_corridor: z ahead of its nearest point (k-th smallest z of its
+                                      // corridor points); otherwise the horizontal distance
   bool in_corridor = false;           // inside the drive corridor
   int pixels = 0;
 };

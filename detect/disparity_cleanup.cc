@@ -178,6 +178,7 @@ DisparityCleanupResult CleanDisparity(const cv::Mat& disparity_px, const Dispari
   DisparityCleanupResult result;
   cv::Mat d = disparity_px.clone();
   if (o.remove_small_regions) result.removed_px = RemoveSmallRegions(&d, o.region_max_step_px, o.min_region_px);
+  result.measured = d > 0.0f;
   if (o.fill_holes) result.filled_px = FillHolesLinear(&d, o.max_hole_px, &result.filled_horizontal_px);
   if (o.median && o.median_size > 1) d = MedianOfValid(d, o.median_size, o.median_quantum_per_px);
   result.disparity_px = d;

@@ -30,6 +30,10 @@ struct DisparityCleanupOptions {
 
 struct DisparityCleanupResult {
   cv::Mat disparity_px;   // CV_32F, 0 = no disparity
+  // CV_8U, 255 = a disparity the matcher measured that survived the
+  // small-region removal (before hole filling and the median): where the
+  // sensor saw something. Filled pixels are interpolated, not measured.
+  cv::Mat measured;
   int removed_px = 0;     // cleared by the small-region removal
   int filled_px = 0;      // filled by interpolation
   int filled_horizontal_px = 0;

@@ -245,6 +245,8 @@ bool ObstacleTemporalOptions::Check(std::string* why) const {
   if (memory_max_age_frames < 0) return Fail(why, "obstacle_temporal.memory_max_age_frames must be >= 0");
   if (memory_stride_px < 1) return Fail(why, "obstacle_temporal.memory_stride_px must be >= 1");
   if (memory_view_margin_px < 0) return Fail(why, "obstacle_temporal.memory_view_margin_px must be >= 0");
+  if (memory_interpolated_max_age_frames < 0)
+    return Fail(why, "obstacle_temporal.memory_interpolated_max_age_frames must be >= 0");
   return true;
 }
 
@@ -279,6 +281,23 @@ inline long RoundHalfAway(double x) {
   return r;
 }
 
+// Whether the depth image (3x3 around (u, v)) holds a value within the
+// confirmation tolerance of depth z (disparity for stereo).
+bool AgreesNear(const cv::Mat& depth, int u, int v, double z, double disparity_scale, const ObstacleTemporalOptions& o) {
+  const double tolerance =
+      disparity_scale > 0.0 ? o.confirm_tolerance_px : o.confirm_tolerance_m + o.confirm_tolerance_per_m2 * z * z;
+  for (int y = std::max(v - 1, 0); y <= std::min(v + 1, depth.rows - 1); ++y) {
+    const float* row = depth.ptr<float>(y);
+    for (int x = std::max(u - 1, 0); x <= std::min(u + 1, depth.cols - 1); ++x) {
+      if (!(row[x] > 0.0f)) continue;
+      const double diff =
+          disparity_scale > 0.0 ? std::abs(disparity_scale / row[x] - disparity_scale / z) : std::abs(row[x] - z);
+      if (diff <= tolerance) return true;
+    }
+  }
+  return false;
+}
+
 bool InCorridor(const Eigen::Vector3d& q, const ObstacleOptions& o) {
   return std::abs(q.x()) <= o.corridor_half_width_m && q.z() > 0.0 && q.z() <= o.corridor_ahead_m;
 }
@@ -302,6 +321,15 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
       m.in_cam = r * m.in_cam + t;
       ++m.age;
     }
+  }
+  // The depth the sensor measured (stereo: the cleanup's interpolated pixels
+  // cleared); a new buffer, depth_m stays as it is.
+  cv::Mat measured_depth = in.depth_m;
+  if (!in.measured.empty()) {
+    WS_CHECK(in.measured.type() == CV_8U && in.measured.size() == in.depth_m.size(),
+             "obstacle tracker: measured mask is not CV_8U on the depth grid");
+    measured_depth = cv::Mat(in.depth_m.size(), CV_32F, cv::Scalar(0));
+    in.depth_m.copyTo(measured_depth, in.measured);
   }
   const int s = result->stride_px;
   const cv::Mat labels = result->labels;
@@ -429,6 +457,58 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
     }
   }
 
+  // --- hysteresis: a dropped region whose measured points re-measure remembered
+  // (earlier confirmed) obstacle points stays -----------------------------------
+  if (options_.confirm && options_.confirm_by_memory && !history_.empty() && !memory_.empty() && !labels.empty()) {
+    // The remembered points in this frame, nearest per pixel, each spread over
+    // (2r+1)^2 pixels: they lie on a memory_stride_px grid.
+    cv::Mat remembered(camera.height, camera.width, CV_32F, cv::Scalar(0));
+    const int r = std::max(1, options_.memory_stride_px / 2);
+    for (const MemoryPoint& m : memory_) {
+      if (m.age > options_.memory_max_age_frames || !(m.in_cam.z() > 0.05f)) continue;
+      const Eigen::Vector2d px = camera.Project(m.in_cam.cast<double>());
+      if (!(std::abs(px.x()) < 1e6 && std::abs(px.y()) < 1e6)) continue;
+      const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+      for (int y = std::max(v - r, 0); y <= std::min(v + r, camera.height - 1); ++y) {
+        float* row = remembered.ptr<float>(y);
+        for (int x = std::max(u - r, 0); x <= std::min(u + r, camera.width - 1); ++x) {
+          if (!(row[x] > 0.0f) || m.in_cam.z() < row[x]) row[x] = m.in_cam.z();
+        }
+      }
+    }
+    std::vector<int> points(n, 0), measured_points(n, 0), matched(n, 0);
+    cv::Mat match = cv::Mat::zeros(labels.size(), CV_8U);
+    for (int gv = 0; gv < labels.rows; ++gv) {
+      const int* l = labels.ptr<int>(gv);
+      for (int gu = 0; gu < labels.cols; ++gu) {
+        if (l[gu] < 0 || (keep[l[gu]] && !disagree.at<uint8_t>(gv, gu))) continue;
+        ++points[l[gu]];
+        const float z = measured_depth.at<float>(gv * s, gu * s);
+        if (!(z > 0.0f)) continue;
+        ++measured_points[l[gu]];
+        if (AgreesNear(remembered, gu * s, gv * s, z, in.disparity_scale, options_)) {
+          ++matched[l[gu]];
+          match.at<uint8_t>(gv, gu) = 1;
+        }
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      if (keep[i]) continue;
+      const int needed = std::min(options_.confirm_min_points, std::max(1, points[i] / 2));
+      keep[i] = measured_points[i] >= needed && matched[i] >= options_.confirm_min_fraction * measured_points[i];
+    }
+    // The re-measured points count for the distance (also in regions the
+    // confirmation kept: their points the hole-filled history outvoted).
+    for (int gv = 0; gv < labels.rows; ++gv) {
+      const int* l = labels.ptr<int>(gv);
+      uint8_t* d = disagree.ptr<uint8_t>(gv);
+      const uint8_t* mr = match.ptr<uint8_t>(gv);
+      for (int gu = 0; gu < labels.cols; ++gu) {
+        if (l[gu] >= 0 && keep[l[gu]] && mr[gu]) d[gu] = 0;
+      }
+    }
+  }
+
   // --- the kept regions: new indices, distances without disagreeing points ---
   std::vector<int> new_index(n, -1);
   ObstacleResult out;
@@ -483,7 +563,9 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
       const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
       const int margin = options_.memory_view_margin_px;
       if (u < -margin || v < -margin || u >= camera.width + margin || v >= camera.height + margin) continue;  // out of view
-      if (HasDepthNear(in.depth_m, u, v)) continue;  // seen now: this frame decides
+      if (HasDepthNear(measured_depth, u, v)) continue;  // measured now: this frame decides
+      // Interpolated now (stereo hole filling): no evidence either way, for a while.
+      if (m.age > options_.memory_interpolated_max_age_frames && HasDepthNear(in.depth_m, u, v)) continue;
       kept_memory.push_back(m);
     }
     // One remembered obstacle per source.
@@ -555,6 +637,8 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
       const int* l = out.labels.ptr<int>(gv);
       for (int gu = 0; gu < out.labels.cols; gu += step) {
         if (l[gu] < 0 || disagree.at<uint8_t>(gv, gu)) continue;
+        // Only measured points: an interpolated depth would never be measured away.
+        if (!(measured_depth.at<float>(gv * s, gu * s) > 0.0f)) continue;
         const std::optional<Eigen::Vector3d> p = point_at(gu, gv);
         if (!p) continue;
         MemoryPoint m;

@@ -86,15 +86,21 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
 //   On a frame without history (the first one, a source without ego-motion)
 //   the regions are reported unconfirmed, or dropped with
 //   `confirm_drop_without_history` (stereo: one frame of latency after the
-//   ego-motion is lost). Its disagreeing points take no part in its distance. Stereo mismatch blobs (wrong matches on far, weakly
+//   ego-motion is lost). Its disagreeing points take no part in its distance.
+//   Hysteresis (`confirm_by_memory`): a region the confirmation drops is kept
+//   when at least `confirm_min_fraction` of its measured points re-measure
+//   remembered (earlier confirmed) obstacle points. Stereo mismatch blobs (wrong matches on far, weakly
 //   textured walls, then spread by hole filling) appear and vanish from frame
 //   to frame at near-constant disparity, so under motion they disagree with
 //   the prediction; a real object agrees.
 // - memory: obstacle points of earlier frames stay where the sensor returns
 //   no depth now (the Kinect's invalid right band and bottom rows, closer
 //   than its minimum range; the stereo pair's left band) while they project
-//   inside the image, for at most `memory_max_age_frames`. A pixel with
-//   depth now (3x3) means the sensor sees that direction: the point goes.
+//   inside the image, for at most `memory_max_age_frames`. A pixel measured
+//   now (3x3) means the sensor sees that direction: the point goes. Where
+//   the stereo cleanup only interpolated a depth (ObstacleTemporalInput::
+//   measured), the point stays `memory_interpolated_max_age_frames`. Only
+//   measured points are remembered.
 struct ObstacleTemporalOptions {
   bool confirm = true;
   bool confirm_drop_without_history = false;
@@ -118,6 +124,20 @@ struct ObstacleTemporalOptions {
   // A remembered point up to this far outside the image still counts as in
   // view: the border pixel sees the same surface (rounding at the border).
   int memory_view_margin_px = 2;
+  // Over a pixel whose depth the stereo cleanup interpolated (hole filling:
+  // no measurement for or against the point; an untextured table edge between
+  // a mismatched table top and the floor) a remembered point stays this many
+  // frames (the confirmation window). Measured on clutter (bumblebee2,
+  // physical): the edge goes unmeasured for 1-2 frames in a row while the
+  // chair stands 1 m before the table.
+  int memory_interpolated_max_age_frames = 5;
+  // Hysteresis: a region the confirmation drops stays when its measured points
+  // re-measure remembered obstacle points (keeping a confirmed obstacle is
+  // easier than confirming a new one). The history is hole-filled depth: on
+  // the clutter table's front face (untextured, measured in some frames) it
+  // holds the mismatched table top's disparity interpolated down, which
+  // outvoted the edge's own measurements.
+  bool confirm_by_memory = true;
   bool Check(std::string* why) const;
 };
 
@@ -128,6 +148,10 @@ struct ObstacleTemporalInput {
   const FloorFrame* floor = nullptr;        // this frame's floor
   std::optional<core::Rigid3d> prev_cam_from_cam;  // ego-motion since the previous processed frame
   double disparity_scale = 0.0;             // f B for stereo, 0 otherwise
+  // CV_8U on the depth grid, 255 = the sensor measured this pixel (stereo:
+  // DisparityCleanupResult::measured, before hole filling); empty = every
+  // pixel with depth was measured (the Kinect).
+  cv::Mat measured;
 };
 
 // Keeps the history; one per pipeline. Process() edits the obstacle result

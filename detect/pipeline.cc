@@ -355,7 +355,10 @@ Detections Pipeline::Process(const core::Frame& frame) {
             prev_cam_from_cam.translation() = e.translation_m;
             temporal.prev_cam_from_cam = prev_cam_from_cam;
           }
-          if (stereo) temporal.disparity_scale = camera.fx * frame.baseline_m;
+          if (stereo) {
+      temporal.disparity_scale = camera.fx * frame.baseline_m;
+      if (options_.clean_disparity) temporal.measured = last_.cleanup.measured;
+    }
           obstacle_tracker_.Process(temporal, options_.obstacles, &last_.obstacles);
           detections.obstacles = last_.obstacles.obstacles;
           detections.nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
