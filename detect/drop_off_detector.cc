@@ -120,6 +120,43 @@ int AppearanceLipRow(const Frame& f, const FrontierOptions& o, int u, int vg, in
   return -1;
 }
 
+// FrontierOptions::beyond_shape: can the readings of column u from row
+// first_reading upward be what lies past a drop at lip_dist (horizontal)?
+bool BeyondLooksLikeDrop(const Frame& f, const FrontierOptions& o, int u, int first_reading, double lip_dist) {
+  std::vector<double> dists, heights;
+  int v = first_reading;
+  const int v_end = std::max(0, first_reading + 1 - o.max_gap_px);
+  for (; v >= v_end && static_cast<int>(dists.size()) < o.beyond_shape_samples; --v) {
+    if (!f.Valid(v, u)) continue;
+    dists.push_back(std::hypot(f.P(v, u)[0], f.P(v, u)[2]));
+    heights.push_back(f.P(v, u)[1]);
+  }
+  if (dists.size() >= 2) {
+    double md = 0.0, mh = 0.0;
+    for (size_t i = 0; i < dists.size(); ++i) md += dists[i], mh += heights[i];
+    md /= static_cast<double>(dists.size()), mh /= static_cast<double>(dists.size());
+    double sdd = 0.0, sdh = 0.0, lo = dists[0], hi = dists[0];
+    for (size_t i = 0; i < dists.size(); ++i) {
+      sdd += (dists[i] - md) * (dists[i] - md), sdh += (dists[i] - md) * (heights[i] - mh);
+      lo = std::min(lo, dists[i]), hi = std::max(hi, dists[i]);
+    }
+    if (hi - lo >= 0.05 && sdh / sdd < -std::tan(o.beyond_max_descent_deg * M_PI / 180.0)) return false;
+  }
+  std::vector<double> sorted = dists;
+  const double beyond_dist = Median(&sorted);
+  int run = 0;
+  for (; v >= 0; --v) {
+    if (!f.Valid(v, u)) continue;  // holes neither break nor extend a run
+    const double d = std::hypot(f.P(v, u)[0], f.P(v, u)[2]);
+    const double h = f.P(v, u)[1];
+    const bool hovering = h >= -std::max(o.min_drop_m, o.noise_sigmas * f.Sigma(v, u)) && d > lip_dist &&
+                          d < beyond_dist - o.beyond_hover_margin_m;
+    run = hovering ? run + 1 : 0;
+    if (run >= o.beyond_hover_min_run) return false;
+  }
+  return true;
+}
+
 // The column above the last floor pixel vg (or, truncated, the bottom of the
 // image when vg == rows): readings below the floor, or rows where the floor
 // would be seen and nothing returns, make vg a lip.
@@ -195,6 +232,7 @@ void EvaluateLip(const Frame& f, const FrontierOptions& o, int u, int vg, std::v
     }
     const double thr = std::max(o.min_drop_m, o.noise_sigmas * beyond_sigma);
     if (med < -thr && beyond_z > dist) {
+      if (o.beyond_shape && !BeyondLooksLikeDrop(f, o, u, first_reading, dist)) return;
       lip.drop = -med;
       lips->push_back(lip);
     }
@@ -298,6 +336,28 @@ double BandMedian(const Frame& f, int u, int v0, int v1, Fn value, int* valid_co
   return Median(&vals);
 }
 
+// FrontierOptions::beyond_shape for a sample (u, v) of a seed variant's line:
+// the lip is the first reading at or below row v + 1, the readings beyond
+// start at the first one above row v - offset_px. True when there are none.
+bool SampleLooksLikeDrop(const Frame& f, const FrontierOptions& o, const cv::Point& p, int offset_px) {
+  int v_lip = -1, v_beyond = -1;
+  for (int v = p.y + 1; v < std::min(f.size.height, p.y + 1 + o.max_gap_px); ++v) {
+    if (f.Valid(v, p.x)) {
+      v_lip = v;
+      break;
+    }
+  }
+  for (int v = p.y - offset_px; v >= std::max(0, p.y - offset_px - o.max_gap_px); --v) {
+    if (v < f.size.height && f.Valid(v, p.x)) {
+      v_beyond = v;
+      break;
+    }
+  }
+  if (v_lip < 0 || v_beyond < 0) return true;
+  const double lip_dist = std::hypot(f.P(v_lip, p.x)[0], f.P(v_lip, p.x)[2]);
+  return BeyondLooksLikeDrop(f, o, p.x, v_beyond, lip_dist);
+}
+
 // A candidate from the samples of an image segment that passed: the floor
 // points just below them give the lip; its ends are the extreme samples.
 std::optional<DropOff> CandidateFromSamples(const Frame& f, const std::vector<cv::Point>& passed, int offset_px,
@@ -334,7 +394,7 @@ std::optional<DropOff> CandidateFromSamples(const Frame& f, const std::vector<cv
   return MakeDropOff(a, b, drop, source, static_cast<double>(pts.size()));
 }
 
-std::vector<DropOff> SeedLines(const Frame& f, const SeedLineDropOptions& o) {
+std::vector<DropOff> SeedLines(const Frame& f, const SeedLineDropOptions& o, const FrontierOptions& shape) {
   std::vector<DropOff> out;
   const cv::Mat& depth = f.in.depth_m;
   auto depth_at = [&](int v, int u) {
@@ -355,7 +415,8 @@ std::vector<DropOff> SeedLines(const Frame& f, const SeedLineDropOptions& o) {
       const double below = BandMedian(f, p.x, p.y + o.offset_px, p.y + o.offset_px + o.band_px, depth_at, &n_below);
       ground.push_back(BandMedian(f, p.x, p.y + o.offset_px, p.y + o.offset_px + o.band_px, ground_at, nullptr));
       if (!(n_above > 0 && n_below > 0)) continue;
-      if (above >= below * o.depth_ratio && above - below >= o.min_depth_jump_m) {
+      if (above >= below * o.depth_ratio && above - below >= o.min_depth_jump_m &&
+          (!shape.beyond_shape_seed_variants || SampleLooksLikeDrop(f, shape, p, o.offset_px))) {
         passed.push_back(p);
         const double h = BandMedian(f, p.x, p.y - o.offset_px - o.band_px, p.y - o.offset_px, height_at, nullptr);
         if (std::isfinite(h)) above_heights.push_back(h);
@@ -372,7 +433,7 @@ std::vector<DropOff> SeedLines(const Frame& f, const SeedLineDropOptions& o) {
   return out;
 }
 
-std::vector<DropOff> SeedMask(const Frame& f, const SeedMaskDropOptions& o) {
+std::vector<DropOff> SeedMask(const Frame& f, const SeedMaskDropOptions& o, const FrontierOptions& shape) {
   std::vector<LineSegment2> lines = f.in.discontinuity_lines;
   if (!f.in.ground_mask.empty()) {
     cv::Mat boundary;
@@ -393,7 +454,8 @@ std::vector<DropOff> SeedMask(const Frame& f, const SeedMaskDropOptions& o) {
       const double below = BandMedian(f, p.x, p.y + o.offset_px, p.y + o.offset_px + o.band_px, height_at, &n_below);
       if (n_below > 0) below_heights.push_back(below);
       const double above = BandMedian(f, p.x, p.y - o.offset_px - o.band_px, p.y - o.offset_px, height_at, &n_above);
-      const bool drop_above = n_above == 0 || above < -o.min_drop_m;
+      const bool drop_above = n_above == 0 || (above < -o.min_drop_m && (!shape.beyond_shape_seed_variants ||
+                                                                        SampleLooksLikeDrop(f, shape, p, o.offset_px)));
       if (!o.require_drop_above || drop_above) passed.push_back(p);
       if (n_above > 0 && above < -o.min_drop_m) drops.push_back(-above);
     }
@@ -435,6 +497,9 @@ bool FrontierOptions::Check(std::string* why) const {
   if (min_ground_run_px < 1 || max_hole_px < 0 || beyond_samples < 1 || max_gap_px < 1)
     return Fail(why, "drop_off.frontier pixel counts must be >= 1 (max_hole_px >= 0)");
   if (lip_extension_px < 0) return Fail(why, "drop_off.frontier.lip_extension_px must be >= 0");
+  if (!(beyond_shape_samples >= 2 && beyond_max_descent_deg > 0 && beyond_max_descent_deg < 90 &&
+        beyond_hover_min_run >= 1 && beyond_hover_margin_m >= 0))
+    return Fail(why, "drop_off.frontier beyond_shape options out of range");
   if (!(appearance_min_drop_m > 0 && appearance_min_beyond_m >= 0 && appearance_rows >= 1 &&
         appearance_half_width_px >= 0 && appearance_model_rows >= 2 && appearance_min_delta > 0 && appearance_sigmas >= 0))
     return Fail(why, "drop_off.frontier appearance options out of range");
@@ -477,8 +542,8 @@ DropOffResult DetectDropOffs(const DropOffInput& input, const DropOffOptions& op
   DropOffResult result;
   const Frame f{input, input.depth_m.size(), input.floor->up_in_cam(), input.floor->camera_height_m()};
   if (options.frontier) result.frontier = Frontier(f, options.frontier_options, &result.lip_pixels);
-  if (options.lines && !input.ground_mask.empty()) result.lines = SeedLines(f, options.lines_options);
-  if (options.mask) result.mask = SeedMask(f, options.mask_options);
+  if (options.lines && !input.ground_mask.empty()) result.lines = SeedLines(f, options.lines_options, options.frontier_options);
+  if (options.mask) result.mask = SeedMask(f, options.mask_options, options.frontier_options);
 
   // Fusion: greedy clusters seeded by the frontier candidates (best geometry) first.
   struct Cluster {

@@ -73,6 +73,33 @@ struct FrontierOptions {
   // below the floor level; past a ramp down that the sensor loses at grazing
   // incidence, the wall's first visible reading is above it.
   bool no_return_first_reading_below = true;
+  // Readings beyond a lip below the floor must look like what lies past a
+  // real drop: a lower floor (level) or a far wall (rising), seen past the
+  // lip's shadow. Two tests refuse the rest (beyond_shape = false: off):
+  //  - descending: the first beyond_shape_samples readings (within
+  //    max_gap_px rows) fall away from the lip steeper than
+  //    beyond_max_descent_deg (least-squares slope of height over horizontal
+  //    distance, over >= 0.05 m);
+  //  - hovering: farther up the column, beyond_hover_min_run consecutive
+  //    readings on or above the floor level (h >= -max(min_drop_m, 3 sigma))
+  //    lie nearer than the readings beyond by beyond_hover_margin_m yet
+  //    farther than the lip: a surface over the supposed void.
+  // A continuous surface rising from the floor that the matcher got wrong
+  // (stereo one period off on a ramp's repetitive anti-slip dots: a smooth
+  // surface sinking along the viewing rays, mixed with true ramp readings
+  // above the floor) fails one or the other; a lower floor seen past a drop
+  // passes both. Default off (on for stereo in HazardOptions::ForSensor,
+  // whose drop-offs are still off by default: docs/hazards.md, issue 7).
+  // beyond_shape_seed_variants: the seed's "lines" and "mask" variants apply
+  // the same test to each sample they pass (off: it cut stereo's 40 cm TP
+  // from 97.5% to 35.5% while taking the ramp's FP from 35% to 4.7%; not yet
+  // understood).
+  bool beyond_shape = false;
+  bool beyond_shape_seed_variants = false;
+  int beyond_shape_samples = 6;
+  double beyond_max_descent_deg = 10.0;
+  int beyond_hover_min_run = 3;
+  double beyond_hover_margin_m = 0.3;
   // A floor run that starts at the image's bottom row may be shorter than
   // min_ground_run_px, and a column whose first reading lies below the floor
   // gives a lip at the bottom row's floor point (the chair stands at the

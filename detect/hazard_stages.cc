@@ -40,6 +40,11 @@ HazardOptions HazardOptions::ForSensor(const std::string& sensor) {
     // Stereo returns nothing on texture-less surfaces (the white corridor's
     // walls): no reading beyond a floor edge is no evidence of a drop there.
     options.drop_off.frontier_options.no_return = false;
+    // The matcher one period off on a ramp's repetitive anti-slip dots gives
+    // readings sinking along the rays past the ramp's foot, mixed with true
+    // ramp readings above the floor: FrontierOptions::beyond_shape refuses
+    // them (ramp FP 50% -> 35% with drop-offs on, 40 cm TP 100% -> 97.5%).
+    options.drop_off.frontier_options.beyond_shape = true;
     // Drop-offs off by default on stereo until tuned: on the reduced suite
     // (8 frames, analytic) they fired on 37.5% of the untextured corridor's
     // frames (hole filling over white walls), above the seed's own rates
