@@ -31,12 +31,13 @@ struct HazardOptions {
   RidgeLineOptions lines;
   DepthDiscontinuityOptions depth_discontinuity;
   DropOffOptions drop_off;
-  // Frames without a floor plane: the pipeline still runs the drop-off stage
-  // on the last plane found, for up to this many frames (the camera is
-  // rigidly mounted, so the floor the chair stands on is where it was; at a
-  // drop-off's edge that floor has left the view and only the floor below is
-  // seen, which the plane's reference-height gate rightly refuses). 150 = 5 s
-  // at 30 fps. 0 = off.
+  // Frames without a floor plane: the pipeline still runs the drop-off and
+  // stairs stages on the last plane found, for up to this many frames (the
+  // camera is rigidly mounted, so the floor the chair stands on is where it
+  // was; at a drop-off's edge that floor has left the view and only the floor
+  // below is seen, which the plane's reference-height gate rightly refuses;
+  // stopped 1 m before stairs no floor is in view at all). 150 = 5 s at 30
+  // fps. 0 = off.
   int held_floor_max_frames = 150;
   StairsOptions stairs_up;
   DoorOptions door;

@@ -242,8 +242,11 @@ Detections Pipeline::Process(const core::Frame& frame) {
     // No floor in view: no ground, no floor frame, no obstacles in it.
     detections.ground_mask = cv::Mat::zeros(depth.size(), CV_8U);
     obstacle_tracker_.Reset();  // no floor frame to keep the obstacles in
-    // Drop-offs on the last plane found (HazardOptions::held_floor_max_frames).
-    if (previous_plane_ && options_.hazards.drop_offs && frame.index > previous_index_ &&
+    // Drop-offs and stairs on the last plane found
+    // (HazardOptions::held_floor_max_frames; rigid mount): at the edge only
+    // the floor below is in view, and stopped 1 m before stairs no floor at
+    // all (the Kinect's lowest ray meets the floor 1.02 m ahead).
+    if (previous_plane_ && (options_.hazards.drop_offs || options_.hazards.stairs) && frame.index > previous_index_ &&
         frame.index - previous_index_ <= options_.hazards.held_floor_max_frames) {
       const FloorFrame held(*previous_plane_);
       HazardStageInput hazard_input;
@@ -254,9 +257,9 @@ Detections Pipeline::Process(const core::Frame& frame) {
       hazard_input.rays = &rays;
       hazard_input.floor = &held;
       hazard_input.depth_noise_per_m = classifier_options.depth_noise_per_m;
-      HazardOptions drop_offs_only = options_.hazards;
-      drop_offs_only.stairs = drop_offs_only.doors = false;
-      RunHazardStages(hazard_input, drop_offs_only, &detections, &last_.hazards);
+      HazardOptions held_options = options_.hazards;
+      held_options.doors = false;  // a doorway needs its wall beside it, in view with the floor
+      RunHazardStages(hazard_input, held_options, &detections, &last_.hazards);
     }
     if (RunEgoMotion(frame, &detections)) RunTimeToContact(&detections);
     detections.timing_ms["total"] = MsSince(start);
