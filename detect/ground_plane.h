@@ -96,10 +96,12 @@ struct GroundPlaneOptions {
   // Without it the previous-plane prior let the plane walk, a few degrees a
   // frame, onto a tilted plane bridging the near floor and the lower floor
   // beyond a curb, then onto the lower floor itself (dropoff_curb_12cm:
-  // camera height 1.02 m instead of 0.90 on both sensors). 2 deg: above the
+  // camera height 1.02 m instead of 0.90 on both sensors). 1 deg: above the
   // plane noise of a 1 m floor strip (< 0.1 deg on the suite), below the
-  // bridging planes (3-12 deg measured).
-  double max_tilt_from_reference_deg = 2.0;
+  // bridging planes (3-12 deg measured at the curb; 1.5 deg over the floor
+  // and the foot of the 5 deg ramp, where 2 deg let the Kinect's plane tilt
+  // 1.55 deg and the camera height err by 3.3 cm).
+  double max_tilt_from_reference_deg = 1.0;
   // The reference follows well-supported planes (inliers spanning at least
   // weak_support_forward_extent_m ahead) that lie within
   // reference_update_max_tilt_deg and reference_update_max_height_m of it,
