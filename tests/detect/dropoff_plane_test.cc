@@ -18,6 +18,7 @@
 #include "sim/ground_truth.h"
 #include "sim/raycaster.h"
 #include "sim/trajectory.h"
+#include "tests/detect/sim_capture.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -32,9 +33,7 @@ TEST(DropOffPlane, KinectKeepsTheUpperFloorNearTheEdge) {
   const sim::Trajectory trajectory = sim::LoadTrajectory(written.trajectory_path);
   const sim::RayCaster caster(scene);
   const auto sensor = sensors::MakeSensor("kinect_v1", nlohmann::json::object());
-  sim::GroundTruthOptions truth_options;
-  truth_options.range_min_m = sensor->RangeMinM();
-  truth_options.range_max_m = sensor->RangeMaxM();
+  const sim::GroundTruthOptions truth_options = testing::TruthOptionsFor(*sensor);
 
   Pipeline pipeline(PipelineOptions::ForSensor("kinect_v1"));
   // Every 5th frame (the temporal prior's reach) from a full floor view to
@@ -42,20 +41,9 @@ TEST(DropOffPlane, KinectKeepsTheUpperFloorNearTheEdge) {
   int with_plane = 0, without_plane = 0;
   int64_t fp = 0, non_ground = 0, tp = 0, ground = 0;
   for (int i = 165; i <= 215 && i < trajectory.FrameCount(); i += 5) {
-    const double t = trajectory.FrameTime(i);
-    const Eigen::Vector3d base = trajectory.WorldFromBase(t).translation();
-    const double floor_height_m = sim::FloorHeightAt(caster, base.x(), base.z());
-    sensors::CaptureContext context;
-    context.caster = &caster;
-    context.world_from_rig = trajectory.WorldFromCamera(t, floor_height_m);
-    context.velocity_in_world = trajectory.BaseVelocity(t);
-    context.timestamp_s = t;
-    context.frame_index = i;
-    core::Frame frame = sensor->Capture(context);
-    frame.index = i;
-    frame.timestamp_s = t;
-    const sim::FrameTruth truth = sim::ComputeGroundTruth(caster, sensor->DepthCamera(), context.world_from_rig,
-                                                          floor_height_m, t, truth_options);
+    const testing::SimulatedFrame simulated = testing::CaptureFrame(caster, trajectory, *sensor, truth_options, i);
+    const core::Frame& frame = simulated.frame;
+    const sim::FrameTruth& truth = simulated.truth;
     const Detections d = pipeline.Process(frame);
     if (d.ground_plane) {
       ++with_plane;

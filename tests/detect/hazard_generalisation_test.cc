@@ -14,6 +14,7 @@
 #include "sim/ground_truth.h"
 #include "sim/raycaster.h"
 #include "sim/trajectory.h"
+#include "tests/detect/sim_capture.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -42,28 +43,13 @@ template <typename Check>
 int RunDrive(const Drive& drive, int first, int last, int stride, Check check) {
   const sim::RayCaster caster(drive.scene);
   const auto sensor = sensors::MakeSensor("kinect_v1", nlohmann::json::object());
-  sim::GroundTruthOptions truth_options;
-  truth_options.range_min_m = sensor->RangeMinM();
-  truth_options.range_max_m = sensor->RangeMaxM();
+  const sim::GroundTruthOptions truth_options = testing::TruthOptionsFor(*sensor);
   Pipeline pipeline(PipelineOptions::ForSensor("kinect_v1"));
   int checked = 0;
   for (int i = first; i <= last && i < drive.trajectory.FrameCount(); i += stride) {
-    const double t = drive.trajectory.FrameTime(i);
-    const Eigen::Vector3d base = drive.trajectory.WorldFromBase(t).translation();
-    const double floor_height_m = sim::FloorHeightAt(caster, base.x(), base.z());
-    sensors::CaptureContext context;
-    context.caster = &caster;
-    context.world_from_rig = drive.trajectory.WorldFromCamera(t, floor_height_m);
-    context.velocity_in_world = drive.trajectory.BaseVelocity(t);
-    context.timestamp_s = t;
-    context.frame_index = i;
-    core::Frame frame = sensor->Capture(context);
-    frame.index = i;
-    frame.timestamp_s = t;
-    const sim::FrameTruth truth = sim::ComputeGroundTruth(caster, sensor->DepthCamera(), context.world_from_rig,
-                                                          floor_height_m, t, truth_options);
-    const Detections det = pipeline.Process(frame);
-    check(det, truth);
+    const testing::SimulatedFrame simulated =
+        testing::CaptureFrame(caster, drive.trajectory, *sensor, truth_options, i);
+    check(pipeline.Process(simulated.frame), simulated.truth);
     ++checked;
   }
   return checked;
@@ -97,7 +83,9 @@ TEST(StairsScene, LowerLongerNarrowerStairsThroughTheKinect) {
     EXPECT_NEAR(s.distance_m, h->distance_m, 0.15);
     ASSERT_TRUE(s.rise_m.has_value());
     EXPECT_NEAR(*s.rise_m, 0.14, 0.025);
-    if (s.run_m) EXPECT_NEAR(*s.run_m, 0.34, 0.05);
+    if (s.run_m) {
+      EXPECT_NEAR(*s.run_m, 0.34, 0.05);
+    }
     EXPECT_GE(s.steps, 2);
     const double mid_x = 0.5 * (s.segment.a_in_floor.x() + s.segment.b_in_floor.x());
     EXPECT_NEAR(mid_x, 0.0, 0.3);

@@ -25,8 +25,7 @@ using testing::RunUnderFakenect;
 using testing::RunWheelsight;
 using testing::TempDir;
 
-std::string Q(const std::string& s) { return "'" + s + "'"; }
-
+using testing::Q;
 class LiveFakenectSim : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {

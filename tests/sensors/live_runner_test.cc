@@ -24,8 +24,7 @@ using testing::CliResult;
 using testing::RunWheelsight;
 using testing::TempDir;
 
-std::string Q(const std::string& s) { return "'" + s + "'"; }
-
+using testing::Q;
 std::string Simulate(const TempDir& dir, int frames) {
   const std::string out = dir / "seq";
   const CliResult sim = RunWheelsight("-q simulate --trajectory " +

@@ -23,8 +23,7 @@ using testing::CliResult;
 using testing::RunWheelsight;
 using testing::TempDir;
 
-std::string Q(const std::string& s) { return "'" + s + "'"; }
-
+using testing::Q;
 std::string Simulate(const TempDir& dir, const std::string& sensor, int frames, const std::string& name) {
   const std::string out = dir / name;
   const CliResult sim = RunWheelsight("-q simulate --trajectory " +

@@ -21,6 +21,9 @@ namespace wheelsight::testing {
 inline constexpr const char* kFakenectWrapper = "/usr/bin/fakenect";
 inline constexpr const char* kFakenectLibrary = "/usr/lib/x86_64-linux-gnu/fakenect/libfreenect.so.0.5";
 
+// A path as one single-quoted shell word (the test paths hold no quotes).
+inline std::string Q(const std::string& s) { return "'" + s + "'"; }
+
 inline bool HaveFakenect() {
   return std::filesystem::exists(kFakenectWrapper) && std::filesystem::exists(kFakenectLibrary);
 }
