@@ -9,6 +9,14 @@ set(WS_TEST_LIBS_sensors wheelsight_sensors)
 set(WS_TEST_LIBS_detect wheelsight_detect wheelsight_sensors)
 set(WS_TEST_LIBS_eval wheelsight_eval wheelsight_detect wheelsight_sensors)
 set(WS_TEST_LIBS_tools wheelsight_eval wheelsight_detect wheelsight_sensors)
+# Every test's scratch files (::testing::TempDir() and
+# std::filesystem::temp_directory_path() both follow TMPDIR) go to one folder
+# in the build tree, emptied when a ctest run starts (fixture ws_test_tmp):
+# before, each `make test` left about 1 GB of ws_* folders in /tmp.
+set(WS_TEST_TMPDIR ${PROJECT_BINARY_DIR}/test-tmp)
+add_test(NAME ws_test_tmp_fresh
+         COMMAND ${CMAKE_COMMAND} -DDIR=${WS_TEST_TMPDIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/fresh_dir.cmake)
+set_tests_properties(ws_test_tmp_fresh PROPERTIES FIXTURES_SETUP ws_test_tmp)
 foreach(module core scenes sim sensors detect eval tools)
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cc)
   if(sources)
@@ -19,6 +27,7 @@ foreach(module core scenes sim sensors detect eval tools)
       WS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       WS_REALDATA_DIR="${WS_REALDATA_DIR}"
       WS_WHEELSIGHT_BIN="${PROJECT_BINARY_DIR}/tools/wheelsight")
-    gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
+    gtest_discover_tests(${module}_tests DISCOVERY_TIMEOUT 120
+                         PROPERTIES TIMEOUT 900 ENVIRONMENT TMPDIR=${WS_TEST_TMPDIR} FIXTURES_REQUIRED ws_test_tmp)
   endif()
 endforeach()

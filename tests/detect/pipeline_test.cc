@@ -79,9 +79,9 @@ TEST(Pipeline, SyntheticRoomGroundObstaclesAndFrame) {
   EXPECT_EQ(d.top_down.type(), CV_8UC3);
   EXPECT_EQ(d.top_down.rows, 250);
   EXPECT_EQ(d.top_down.cols, 250);
-  cv::imwrite("/tmp/wheelsight_detect_synthetic_overlay.png",
+  cv::imwrite(::testing::TempDir() + "wheelsight_detect_synthetic_overlay.png",
               RenderOverlay(synthetic.frame.color_bgr, d.ground_mask, pipeline.last().obstacles.obstacle_mask));
-  cv::imwrite("/tmp/wheelsight_detect_synthetic_topdown.png", d.top_down);
+  cv::imwrite(::testing::TempDir() + "wheelsight_detect_synthetic_topdown.png", d.top_down);
 }
 
 // Ground mask quality over noise seeds: count the frames that miss the seed's best figures.

@@ -60,9 +60,9 @@ TEST(TumDeskFrame, GroundCoversTheFloorAndNoneOfTheFurniture) {
   const core::Frame frame = LoadTumFrame();
   Pipeline pipeline(PipelineOptions::ForSensor("tum"));
   const Detections d = pipeline.Process(frame);
-  cv::imwrite("/tmp/wheelsight_tum_overlay.png",
+  cv::imwrite(::testing::TempDir() + "wheelsight_tum_overlay.png",
               RenderOverlay(frame.color_bgr, d.ground_mask, pipeline.last().obstacles.obstacle_mask));
-  if (!d.top_down.empty()) cv::imwrite("/tmp/wheelsight_tum_topdown.png", d.top_down);
+  if (!d.top_down.empty()) cv::imwrite(::testing::TempDir() + "wheelsight_tum_topdown.png", d.top_down);
   ASSERT_TRUE(d.ground_plane) << pipeline.last().ground_plane.failure;
   if (std::getenv("WS_DEBUG_TUM")) {
     cv::Mat labels = frame.color_bgr.clone();
@@ -70,11 +70,11 @@ TEST(TumDeskFrame, GroundCoversTheFloorAndNoneOfTheFurniture) {
     cv::polylines(labels, kDesk, true, cv::Scalar(0, 0, 255), 2);
     cv::polylines(labels, kPartition, true, cv::Scalar(255, 0, 0), 2);
     cv::polylines(labels, kChairs, true, cv::Scalar(0, 255, 255), 2);
-    cv::imwrite("/tmp/wheelsight_tum_labels.png", labels);
+    cv::imwrite(::testing::TempDir() + "wheelsight_tum_labels.png", labels);
     cv::Mat overlay = RenderOverlay(frame.color_bgr, d.ground_mask, pipeline.last().obstacles.obstacle_mask), crop;
     cv::polylines(overlay, kChairs, true, cv::Scalar(0, 255, 255), 1);
     cv::resize(overlay(cv::Rect(0, 230, 560, 170)), crop, cv::Size(), 2, 2, cv::INTER_NEAREST);
-    cv::imwrite("/tmp/wheelsight_tum_crop.png", crop);
+    cv::imwrite(::testing::TempDir() + "wheelsight_tum_crop.png", crop);
     cv::Mat h(480, 640, CV_8UC3, cv::Scalar(0, 0, 0));
     for (int v = 0; v < 480; ++v)
       for (int u = 0; u < 640; ++u) {
@@ -84,7 +84,7 @@ TEST(TumDeskFrame, GroundCoversTheFloorAndNoneOfTheFurniture) {
         h.at<cv::Vec3b>(v, u) = y < 0 ? cv::Vec3b(255, 0, 0) : cv::Vec3b(0, 0, 0);
         if (std::abs(y) < 0.10) h.at<cv::Vec3b>(v, u) = cv::Vec3b(0, 255 - cm * 25, cm * 25);
       }
-    cv::imwrite("/tmp/wheelsight_tum_height.png", h);
+    cv::imwrite(::testing::TempDir() + "wheelsight_tum_height.png", h);
   }
   auto fraction = [&](const std::vector<std::vector<cv::Point>>& polygons) {
     const cv::Mat label = Polygons(polygons);
