@@ -178,16 +178,36 @@ struct RayCaster::Impl {
   std::string first_error;  // recorded by the device callback, thrown by Check()
 
   // Per mesh (index = geomID).
+  // A texture decoded once to linear RGB (srgb_to_linear of each byte, in
+  // the image's RGB order; 4th lane 0), so a bilinear sample is four 16-byte
+  // loads and lane-wise arithmetic: the same float operations per channel as
+  // decoding the bytes at every sample, hence the same values.
+  struct LinearTexture {
+    std::vector<Eigen::Array4f> texels;  // row-major, width * height
+    int width = 0, height = 0;
+    int mask_s = -1, mask_t = -1;        // size - 1 for a power-of-two kRepeat axis, else -1 (WrapIndex)
+    scenes::WrapMode wrap_s = scenes::WrapMode::kRepeat, wrap_t = scenes::WrapMode::kRepeat;
+    bool nearest = false;
+  };
   struct MeshInfo {
     const scenes::Material* material = nullptr;  // nullptr = default white
     const scenes::Texture* texture = nullptr;
+    const LinearTexture* linear_texture = nullptr;  // texture decoded (set when texture is)
     Eigen::Vector3f base_color = Eigen::Vector3f::Ones();
+    Eigen::Array4f base_color4 = Eigen::Array4f(1, 1, 1, 0);
     float ir_albedo = 1.0f;
     uint8_t flags = 0;
     uint8_t class_id = 0;
     uint16_t instance = 0;
+    // Per triangle, computed once as the renderer computed them per hit:
+    // (p1 - p0) x (p2 - p0), and for a mesh without vertex normals that
+    // vector normalised (a flat hit's normal is it or its negation, which
+    // normalises to the negation of it, bit for bit).
+    std::vector<Eigen::Vector3f> face_normal;
+    std::vector<Eigen::Vector3f> unit_face_normal;  // only when the mesh has no vertex normals
   };
   std::vector<MeshInfo> meshes;
+  std::vector<LinearTexture> linear_textures;  // index = scene texture index
   std::array<float, 256> srgb_to_linear{};
   SrgbEncoder srgb_encode;
 
@@ -243,15 +263,15 @@ struct RayCaster::Impl {
     return grid;
   }
 
-  Eigen::Vector3f SampleTexture(const scenes::Texture& texture, Eigen::Vector2f uv) const {
-    const cv::Mat& image = texture.rgb;
-    const int w = image.cols, h = image.rows;
-    auto texel = [&](int wrapped_x, int wrapped_y) {  // indices already wrapped
-      const uint8_t* p = image.ptr<uint8_t>(wrapped_y) + 3 * wrapped_x;
-      return Eigen::Vector3f(srgb_to_linear[p[0]], srgb_to_linear[p[1]], srgb_to_linear[p[2]]);
-    };
-    auto wrap_x = [&](double value) { return WrapIndex(static_cast<int>(value), w, texture.wrap_s); };
-    auto wrap_y = [&](double value) { return WrapIndex(static_cast<int>(value), h, texture.wrap_t); };
+  static int Wrap(int i, int n, int mask, scenes::WrapMode mode) { return mask >= 0 ? (i & mask) : WrapIndex(i, n, mode); }
+
+  // Bilinear (or nearest) sample of a decoded texture, linear RGB in lanes 0-2.
+  static Eigen::Array4f SampleTexture(const LinearTexture& texture, const Eigen::Vector2f& uv) {
+    const int w = texture.width, h = texture.height;
+    const Eigen::Array4f* texels = texture.texels.data();
+    auto texel = [&](int wrapped_x, int wrapped_y) { return texels[static_cast<size_t>(wrapped_y) * w + wrapped_x]; };
+    auto wrap_x = [&](double value) { return Wrap(static_cast<int>(value), w, texture.mask_s, texture.wrap_s); };
+    auto wrap_y = [&](double value) { return Wrap(static_cast<int>(value), h, texture.mask_t, texture.wrap_t); };
     // glTF: uv (0, 0) is the top-left corner of the image; texel centres at (i + 0.5) / size.
     const double x = static_cast<double>(uv.x()) * w - 0.5;
     const double y = static_cast<double>(uv.y()) * h - 0.5;
@@ -263,11 +283,16 @@ struct RayCaster::Impl {
            ay * ((1 - ax) * texel(ix0, iy1) + ax * texel(ix1, iy1));
   }
 
-  Eigen::Vector3f Albedo(const scenes::Mesh& mesh, const MeshInfo& info, int triangle, float u, float v) const {
-    if (!info.texture || mesh.uvs.empty()) return info.base_color;
+  // Albedo (linear RGB in lanes 0-2, lane 3 = 0) at barycentrics (u, v) of a triangle.
+  static Eigen::Array4f Albedo4(const scenes::Mesh& mesh, const MeshInfo& info, int triangle, float u, float v) {
+    if (!info.linear_texture || mesh.uvs.empty()) return info.base_color4;
     const Eigen::Vector3i& tri = mesh.triangles[triangle];
     const Eigen::Vector2f uv = (1 - u - v) * mesh.uvs[tri[0]] + u * mesh.uvs[tri[1]] + v * mesh.uvs[tri[2]];
-    return info.base_color.cwiseProduct(SampleTexture(*info.texture, uv));
+    return info.base_color4 * SampleTexture(*info.linear_texture, uv);
+  }
+
+  Eigen::Vector3f Albedo(const scenes::Mesh& mesh, const MeshInfo& info, int triangle, float u, float v) const {
+    return Albedo4(mesh, info, triangle, u, v).head<3>().matrix();
   }
 };
 
@@ -290,6 +315,32 @@ RayCaster::RayCaster(const scenes::Scene& scene) : scene_(scene), impl_(std::mak
   rtcSetSceneBuildQuality(impl.rtc_scene, RTC_BUILD_QUALITY_HIGH);
   impl.Check("RayCaster: new scene");
 
+  impl.linear_textures.resize(scene.textures.size());
+  for (size_t k = 0; k < scene.textures.size(); ++k) {
+    const scenes::Texture& texture = scene.textures[k];
+    if (texture.rgb.empty() || texture.rgb.type() != CV_8UC3) continue;  // refused below if a mesh uses it
+    Impl::LinearTexture& linear = impl.linear_textures[k];
+    linear.width = texture.rgb.cols;
+    linear.height = texture.rgb.rows;
+    linear.wrap_s = texture.wrap_s;
+    linear.wrap_t = texture.wrap_t;
+    linear.nearest = texture.nearest;
+    auto mask = [](int n, scenes::WrapMode mode) {
+      return mode == scenes::WrapMode::kRepeat && (n & (n - 1)) == 0 ? n - 1 : -1;
+    };
+    linear.mask_s = mask(linear.width, linear.wrap_s);
+    linear.mask_t = mask(linear.height, linear.wrap_t);
+    linear.texels.resize(static_cast<size_t>(linear.width) * linear.height);
+    for (int y = 0; y < linear.height; ++y) {
+      const uint8_t* row = texture.rgb.ptr<uint8_t>(y);
+      for (int x = 0; x < linear.width; ++x) {
+        const uint8_t* p = row + 3 * x;
+        linear.texels[static_cast<size_t>(y) * linear.width + x] =
+            Eigen::Array4f(impl.srgb_to_linear[p[0]], impl.srgb_to_linear[p[1]], impl.srgb_to_linear[p[2]], 0.0f);
+      }
+    }
+  }
+
   impl.meshes.resize(scene.meshes.size());
   for (size_t m = 0; m < scene.meshes.size(); ++m) {
     const scenes::Mesh& mesh = scene.meshes[m];
@@ -301,6 +352,7 @@ RayCaster::RayCaster(const scenes::Scene& scene) : scene_(scene), impl_(std::mak
       }
       info.material = &scene.materials[mesh.material];
       info.base_color = info.material->base_color;
+      info.base_color4 = Eigen::Array4f(info.base_color.x(), info.base_color.y(), info.base_color.z(), 0.0f);
       info.ir_albedo = info.material->IrAlbedo();
       info.flags = (info.material->specular ? 1 : 0) | (info.material->transparent ? 2 : 0);
       if (info.material->texture >= 0) {
@@ -311,6 +363,7 @@ RayCaster::RayCaster(const scenes::Scene& scene) : scene_(scene), impl_(std::mak
         if (info.texture->rgb.empty() || info.texture->rgb.type() != CV_8UC3) {
           throw std::runtime_error(where + ": texture is not a non-empty CV_8UC3 image");
         }
+        info.linear_texture = &impl.linear_textures[info.material->texture];
       }
     }
     info.class_id = static_cast<uint8_t>(mesh.semantic);
@@ -327,6 +380,16 @@ RayCaster::RayCaster(const scenes::Scene& scene) : scene_(scene), impl_(std::mak
       if ((tri.array() < 0).any() || (tri.array() >= vertex_count).any()) {
         throw std::runtime_error(where + ": triangle index out of range");
       }
+    }
+    info.face_normal.resize(mesh.triangles.size());
+    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+      const Eigen::Vector3i& tri = mesh.triangles[t];
+      const Eigen::Vector3f& p0 = mesh.positions[tri[0]];
+      info.face_normal[t] = (mesh.positions[tri[1]] - p0).cross(mesh.positions[tri[2]] - p0);
+    }
+    if (mesh.normals.empty()) {
+      info.unit_face_normal = info.face_normal;
+      for (Eigen::Vector3f& n : info.unit_face_normal) n.normalize();
     }
 
     RTCGeometry geometry = rtcNewGeometry(impl.device, RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -415,7 +478,60 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
   std::vector<Eigen::Vector3f> to_light(options.lights.size());
   for (size_t i = 0; i < options.lights.size(); ++i) to_light[i] = -options.lights[i].direction_in_world.normalized();
 
-  auto shade_pixel = [&](auto full, int u, int v, const RTCRayHit16& packet, int lane) {
+  // Lit colour terms as 4-lane arrays (lane 3 unused): the same per-channel
+  // float operations as 3-vectors.
+  const Eigen::Array4f ambient4(options.ambient.x(), options.ambient.y(), options.ambient.z(), 0.0f);
+  std::vector<Eigen::Array4f> light_color4(options.lights.size());
+  for (size_t i = 0; i < options.lights.size(); ++i) {
+    const Eigen::Vector3f& c = options.lights[i].color;
+    light_color4[i] = Eigen::Array4f(c.x(), c.y(), c.z(), 0.0f);
+  }
+
+  // Pointers to pixel (u0, v) of every buffer (nullptr: not filled), taken
+  // once per packet row instead of per pixel and per buffer.
+  struct RowOut {
+    float* depth = nullptr;
+    float* range = nullptr;
+    float* point = nullptr;
+    float* normal = nullptr;
+    uint8_t* class_id = nullptr;
+    uint16_t* instance = nullptr;
+    int32_t* mesh = nullptr;
+    float* albedo = nullptr;
+    float* ir = nullptr;
+    uint8_t* flags = nullptr;
+    uint8_t* bgr = nullptr;
+    float* point_cam = nullptr;
+    float* normal_cam = nullptr;
+    uint8_t* visible = nullptr;
+    const float* dirs = nullptr;  // grid->dirs of pixel (u0, v)
+  };
+  auto row_out = [&](int u0, int v) {
+    RowOut r;
+    auto at = [&](cv::Mat& m, int channels, auto* type) {
+      using T = std::remove_pointer_t<decltype(type)>;
+      return m.empty() ? static_cast<T*>(nullptr) : m.ptr<T>(v) + static_cast<size_t>(channels) * u0;
+    };
+    r.depth = at(out.depth_m, 1, static_cast<float*>(nullptr));
+    r.range = at(out.range_m, 1, static_cast<float*>(nullptr));
+    r.point = at(out.point_in_world, 3, static_cast<float*>(nullptr));
+    r.normal = at(out.normal_in_world, 3, static_cast<float*>(nullptr));
+    r.class_id = at(out.class_id, 1, static_cast<uint8_t*>(nullptr));
+    r.instance = at(out.instance_id, 1, static_cast<uint16_t*>(nullptr));
+    r.mesh = at(out.mesh_id, 1, static_cast<int32_t*>(nullptr));
+    r.albedo = at(out.albedo, 3, static_cast<float*>(nullptr));
+    r.ir = at(out.ir_albedo, 1, static_cast<float*>(nullptr));
+    r.flags = at(out.material_flags, 1, static_cast<uint8_t*>(nullptr));
+    r.bgr = at(out.color_bgr, 3, static_cast<uint8_t*>(nullptr));
+    r.point_cam = at(out.point_in_camera, 3, static_cast<float*>(nullptr));
+    r.normal_cam = at(out.normal_in_camera, 3, static_cast<float*>(nullptr));
+    r.visible = at(out.visible, 1, static_cast<uint8_t*>(nullptr));
+    r.dirs = &grid->dirs[(static_cast<size_t>(v) * width + u0) * 4];
+    return r;
+  };
+
+  // Pixel c (0-7) of a packet row whose buffers start at `r`.
+  auto shade_pixel = [&](auto full, const RowOut& r, int c, const RTCRayHit16& packet, int lane) {
     constexpr bool kFull = decltype(full)::value;
     // Locals (not captures): byte stores below cannot alias them, so they stay in registers.
     const bool want_depth = kFull || (wanted & kBufferDepth), want_range = kFull || (wanted & kBufferRange);
@@ -425,24 +541,25 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     const bool want_ir = kFull || (wanted & kBufferIrAlbedo), want_flags = kFull || (wanted & kBufferMaterialFlags);
     const bool want_point_cam = !kFull && (wanted & kBufferPointInCamera);
     const bool want_normal_cam = !kFull && (wanted & kBufferNormalInCamera);
-    const bool need_normal = want_normal || want_normal_cam || options.compute_color;
-    const bool need_albedo = want_albedo || options.compute_color;
+    const bool compute_color = options.compute_color;
+    const bool need_normal = want_normal || want_normal_cam || compute_color;
+    const bool need_albedo = want_albedo || compute_color;
     const float t = packet.ray.tfar[lane];
     const unsigned geom = packet.hit.geomID[lane];
     if (geom == RTC_INVALID_GEOMETRY_ID) {
-      if (want_depth) out.depth_m.ptr<float>(v)[u] = 0.0f;
-      if (want_range) out.range_m.ptr<float>(v)[u] = 0.0f;
-      if (want_point) std::fill_n(out.point_in_world.ptr<float>(v) + 3 * u, 3, 0.0f);
-      if (want_normal) std::fill_n(out.normal_in_world.ptr<float>(v) + 3 * u, 3, 0.0f);
-      if (want_albedo) std::fill_n(out.albedo.ptr<float>(v) + 3 * u, 3, 0.0f);
-      if (want_class) out.class_id.ptr<uint8_t>(v)[u] = 0;
-      if (want_instance) out.instance_id.ptr<uint16_t>(v)[u] = 0;
-      if (want_mesh) out.mesh_id.ptr<int32_t>(v)[u] = -1;
-      if (want_ir) out.ir_albedo.ptr<float>(v)[u] = 0.0f;
-      if (want_flags) out.material_flags.ptr<uint8_t>(v)[u] = 0;
-      if (options.compute_color) std::fill_n(out.color_bgr.ptr<uint8_t>(v) + 3 * u, 3, uint8_t{0});
-      if (want_point_cam) std::fill_n(out.point_in_camera.ptr<float>(v) + 3 * u, 3, 0.0f);
-      if (want_normal_cam) std::fill_n(out.normal_in_camera.ptr<float>(v) + 3 * u, 3, 0.0f);
+      if (want_depth) r.depth[c] = 0.0f;
+      if (want_range) r.range[c] = 0.0f;
+      if (want_point) std::fill_n(r.point + 3 * c, 3, 0.0f);
+      if (want_normal) std::fill_n(r.normal + 3 * c, 3, 0.0f);
+      if (want_albedo) std::fill_n(r.albedo + 3 * c, 3, 0.0f);
+      if (want_class) r.class_id[c] = 0;
+      if (want_instance) r.instance[c] = 0;
+      if (want_mesh) r.mesh[c] = -1;
+      if (want_ir) r.ir[c] = 0.0f;
+      if (want_flags) r.flags[c] = 0;
+      if (compute_color) std::fill_n(r.bgr + 3 * c, 3, uint8_t{0});
+      if (want_point_cam) std::fill_n(r.point_cam + 3 * c, 3, 0.0f);
+      if (want_normal_cam) std::fill_n(r.normal_cam + 3 * c, 3, 0.0f);
       return;
     }
     const scenes::Mesh& mesh = scene_.meshes[geom];
@@ -451,56 +568,61 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     const float bu = packet.hit.u[lane], bv = packet.hit.v[lane];
     const Eigen::Vector3f dir(packet.ray.dir_x[lane], packet.ray.dir_y[lane], packet.ray.dir_z[lane]);
     const Eigen::Vector3f p = origin + t * dir;
-    const float* d = &grid->dirs[(static_cast<size_t>(v) * width + u) * 4];
-    if (want_depth) out.depth_m.ptr<float>(v)[u] = t;  // the camera-frame ray is (x, y, 1): its parameter is the z-depth
-    if (want_range) out.range_m.ptr<float>(v)[u] = t * d[3];
+    const float* d = r.dirs + 4 * c;
+    if (want_depth) r.depth[c] = t;  // the camera-frame ray is (x, y, 1): its parameter is the z-depth
+    if (want_range) r.range[c] = t * d[3];
     if (want_point) {
-      float* point = out.point_in_world.ptr<float>(v) + 3 * u;
+      float* point = r.point + 3 * c;
       point[0] = p.x(); point[1] = p.y(); point[2] = p.z();
     }
-    if (want_class) out.class_id.ptr<uint8_t>(v)[u] = info.class_id;
-    if (want_instance) out.instance_id.ptr<uint16_t>(v)[u] = info.instance;
-    if (want_mesh) out.mesh_id.ptr<int32_t>(v)[u] = static_cast<int32_t>(geom);
-    if (want_ir) out.ir_albedo.ptr<float>(v)[u] = info.ir_albedo;
-    if (want_flags) out.material_flags.ptr<uint8_t>(v)[u] = info.flags;
+    if (want_class) r.class_id[c] = info.class_id;
+    if (want_instance) r.instance[c] = info.instance;
+    if (want_mesh) r.mesh[c] = static_cast<int32_t>(geom);
+    if (want_ir) r.ir[c] = info.ir_albedo;
+    if (want_flags) r.flags[c] = info.flags;
     if (want_point_cam) {
-      float* point = out.point_in_camera.ptr<float>(v) + 3 * u;
+      float* point = r.point_cam + 3 * c;
       point[0] = t * d[0]; point[1] = t * d[1]; point[2] = t;
     }
     if (!need_normal && !need_albedo) return;
 
     Eigen::Vector3f n = Eigen::Vector3f::Zero();
     if (need_normal) {
-      const Eigen::Vector3i& tri = mesh.triangles[prim];
-      const Eigen::Vector3f& p0 = mesh.positions[tri[0]];
-      Eigen::Vector3f ng = (mesh.positions[tri[1]] - p0).cross(mesh.positions[tri[2]] - p0);
-      if (ng.dot(dir) > 0) ng = -ng;
-      n = ng;
-      if (!mesh.normals.empty()) {
+      // The geometric normal (p1 - p0) x (p2 - p0), turned to face the ray;
+      // the interpolated vertex normal on its side when there is one; unit.
+      Eigen::Vector3f ng = info.face_normal[prim];
+      const bool flip = ng.dot(dir) > 0;
+      if (mesh.normals.empty()) {
+        n = info.unit_face_normal[prim];
+        if (flip) n = -n;
+      } else {
+        if (flip) ng = -ng;
+        n = ng;
+        const Eigen::Vector3i& tri = mesh.triangles[prim];
         const Eigen::Vector3f ns = (1 - bu - bv) * mesh.normals[tri[0]] + bu * mesh.normals[tri[1]] + bv * mesh.normals[tri[2]];
         if (ns.squaredNorm() > 0) n = ns.dot(ng) < 0 ? -ns : ns;
+        n.normalize();
       }
-      n.normalize();
       if (want_normal) {
-        float* normal = out.normal_in_world.ptr<float>(v) + 3 * u;
+        float* normal = r.normal + 3 * c;
         normal[0] = n.x(); normal[1] = n.y(); normal[2] = n.z();
       }
       if (want_normal_cam) {
         const Eigen::Vector3f nc = rotation.transpose() * n;
-        float* normal = out.normal_in_camera.ptr<float>(v) + 3 * u;
+        float* normal = r.normal_cam + 3 * c;
         normal[0] = nc.x(); normal[1] = nc.y(); normal[2] = nc.z();
       }
     }
     if (!need_albedo) return;
 
-    const Eigen::Vector3f a = impl.Albedo(mesh, info, prim, bu, bv);
+    const Eigen::Array4f a = Impl::Albedo4(mesh, info, prim, bu, bv);
     if (want_albedo) {
-      float* albedo = out.albedo.ptr<float>(v) + 3 * u;
-      albedo[0] = a.x(); albedo[1] = a.y(); albedo[2] = a.z();
+      float* albedo = r.albedo + 3 * c;
+      albedo[0] = a[0]; albedo[1] = a[1]; albedo[2] = a[2];
     }
 
-    if (options.compute_color) {
-      Eigen::Vector3f light = options.ambient;
+    if (compute_color) {
+      Eigen::Array4f light = ambient4;
       for (size_t i = 0; i < options.lights.size(); ++i) {
         const Light& l = options.lights[i];
         Eigen::Vector3f towards = to_light[i];
@@ -528,13 +650,13 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
           rtcOccluded1(impl.rtc_scene, &context.base, &shadow);
           if (shadow.tfar == -kInf) continue;
         }
-        light += cosine * l.color;
+        light += cosine * light_color4[i];
       }
-      const Eigen::Vector3f lit = a.cwiseProduct(light);
-      uint8_t* bgr = out.color_bgr.ptr<uint8_t>(v) + 3 * u;
-      bgr[0] = impl.srgb_encode(lit.z());
-      bgr[1] = impl.srgb_encode(lit.y());
-      bgr[2] = impl.srgb_encode(lit.x());
+      const Eigen::Array4f lit = a * light;
+      uint8_t* bgr = r.bgr + 3 * c;
+      bgr[0] = impl.srgb_encode(lit[2]);
+      bgr[1] = impl.srgb_encode(lit[1]);
+      bgr[2] = impl.srgb_encode(lit[0]);
     }
   };
 
@@ -548,10 +670,14 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     alignas(64) RTCRay16 shadow;
     alignas(64) int shadow_valid[kPacket];
     uint8_t lane_state[kPacket];
+    RowOut rows[kPacketRows];
     for (int tile = range.begin(); tile < range.end(); ++tile) {
       const int u0 = (tile % tiling.tiles_x) * kTile;
       const int v0 = (tile / tiling.tiles_x) * kTile;
       for (int row = 0; row < kTile; row += kPacketRows) {
+        for (int k = 0; k < kPacketRows; ++k) {
+          if (v0 + row + k < height) rows[k] = row_out(u0, v0 + row + k);
+        }
         for (int lane = 0; lane < kPacket; ++lane) {
           const int u = u0 + lane % kTile, v = v0 + row + lane / kTile;
           packet.ray.org_x[lane] = origin.x();
@@ -565,7 +691,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
           packet.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
           packet.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
           if (u < width && v < height) {
-            const float* d = &grid->dirs[(static_cast<size_t>(v) * width + u) * 4];
+            const float* d = rows[lane / kTile].dirs + 4 * (lane % kTile);
             const Eigen::Vector3f dir = rotation * Eigen::Vector3f(d[0], d[1], 1.0f);
             packet.ray.dir_x[lane] = dir.x();
             packet.ray.dir_y[lane] = dir.y();
@@ -581,7 +707,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
         }
         rtcIntersect16(valid, impl.rtc_scene, &context.base, &packet);
         for (int lane = 0; lane < kPacket; ++lane) {
-          if (valid[lane]) shade_pixel(full, u0 + lane % kTile, v0 + row + lane / kTile, packet, lane);
+          if (valid[lane]) shade_pixel(full, rows[lane / kTile], lane % kTile, packet, lane);
         }
         if (want_visible) {
           // Segments from the visibility origin to this packet's hits (the
@@ -618,9 +744,8 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
           }
           rtcOccluded16(shadow_valid, impl.rtc_scene, &shadow_context.base, &shadow);
           for (int lane = 0; lane < kPacket; ++lane) {
-            const int u = u0 + lane % kTile, v = v0 + row + lane / kTile;
             if (!valid[lane]) continue;
-            out.visible.ptr<uint8_t>(v)[u] =
+            rows[lane / kTile].visible[lane % kTile] =
                 lane_state[lane] == 2 || (lane_state[lane] == 1 && shadow.tfar[lane] != -kInf) ? 1 : 0;
           }
         }
