@@ -72,14 +72,17 @@ double LinearToSrgb(double c) { return c <= 0.0031308 ? 12.92 * c : 1.055 * std:
 
 // sRGB encoding to 8 bits without pow per pixel, exact: threshold[k - 1] is
 // the linear value at which the byte turns from k - 1 to k (the encoded value
-// crosses (k - 0.5) / 255). A 16-bit bucket table gives the byte at each
-// bucket's start; one comparison finishes (buckets are narrower than the
-// gap between thresholds, the smallest gap being ~3e-4 near black).
+// crosses (k - 0.5) / 255). A bucket table gives the byte at each bucket's
+// start; one comparison finishes. That is exact when no bucket holds two
+// thresholds, i.e. when buckets are no wider than the smallest gap between
+// consecutive thresholds (~3.0e-4, near black): the bucket count is the
+// smallest power of two that satisfies this (4096 buckets, 4 KiB, so the
+// table stays in L1; a power of two so c * count is exact).
 struct SrgbEncoder {
-  static constexpr int kBuckets = 1 << 16;
   std::array<float, 256> threshold{};  // threshold[255] = +inf sentinel
   std::vector<uint8_t> bucket_byte;
-  SrgbEncoder() : bucket_byte(kBuckets + 1) {
+  float buckets = 0.0f;  // bucket count (a power of two)
+  SrgbEncoder() {
     for (int k = 1; k < 256; ++k) {
       double lo = 0.0, hi = 1.0;  // invert the encoding by bisection
       for (int i = 0; i < 60; ++i) {
@@ -89,15 +92,21 @@ struct SrgbEncoder {
       threshold[k - 1] = static_cast<float>(hi);
     }
     threshold[255] = kInf;
-    for (int b = 0; b <= kBuckets; ++b) {
-      const float c = static_cast<float>(b) / kBuckets;
+    double min_gap = 1.0;
+    for (int k = 1; k < 255; ++k) min_gap = std::min(min_gap, static_cast<double>(threshold[k]) - threshold[k - 1]);
+    int count = 1;
+    while (1.0 / count > min_gap) count *= 2;
+    buckets = static_cast<float>(count);
+    bucket_byte.resize(static_cast<size_t>(count) + 1);
+    for (int b = 0; b <= count; ++b) {
+      const float c = static_cast<float>(b) / buckets;
       bucket_byte[b] = static_cast<uint8_t>(std::upper_bound(threshold.begin(), threshold.end(), c) - threshold.begin());
     }
   }
   uint8_t operator()(float c) const {
     if (!(c > 0.0f)) return 0;
     if (c >= 1.0f) return 255;
-    const uint8_t byte = bucket_byte[static_cast<int>(c * kBuckets)];
+    const uint8_t byte = bucket_byte[static_cast<int>(c * buckets)];
     return static_cast<uint8_t>(byte + (c >= threshold[byte]));  // no branch on the (image-dependent) comparison
   }
 };
@@ -133,6 +142,11 @@ int WrapIndex(int i, int n, scenes::WrapMode mode) {
 struct RayGrid {
   core::PinholeCamera camera;
   std::vector<float> dirs;  // 4 floats per pixel: x, y, 1, |(x, y, 1)|
+  // Per pixel, the primary ray's t_far for the default RenderOptions
+  // max_distance_m: max_distance_m / |(x, y, 1)|, the same division Render
+  // would do per ray.
+  float tfar_max_distance_m = RenderOptions{}.max_distance_m;
+  std::vector<float> tfar;
 };
 
 bool SameCamera(const core::PinholeCamera& a, const core::PinholeCamera& b) {
@@ -245,6 +259,7 @@ struct RayCaster::Impl {
     auto grid = std::make_shared<RayGrid>();
     grid->camera = camera;
     grid->dirs.resize(static_cast<size_t>(camera.width) * camera.height * 4);
+    grid->tfar.resize(static_cast<size_t>(camera.width) * camera.height);
     tbb::parallel_for(tbb::blocked_range<int>(0, camera.height), [&](const tbb::blocked_range<int>& rows) {
       for (int v = rows.begin(); v < rows.end(); ++v) {
         for (int u = 0; u < camera.width; ++u) {
@@ -254,6 +269,7 @@ struct RayCaster::Impl {
           out[1] = static_cast<float>(d.y());
           out[2] = 1.0f;
           out[3] = static_cast<float>(d.norm());
+          grid->tfar[static_cast<size_t>(v) * camera.width + u] = grid->tfar_max_distance_m / out[3];
         }
       }
     });
@@ -510,7 +526,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     RowOut r;
     auto at = [&](cv::Mat& m, int channels, auto* type) {
       using T = std::remove_pointer_t<decltype(type)>;
-      return m.empty() ? static_cast<T*>(nullptr) : m.ptr<T>(v) + static_cast<size_t>(channels) * u0;
+      return m.data ? m.ptr<T>(v) + static_cast<size_t>(channels) * u0 : static_cast<T*>(nullptr);  // (empty() is not inlined)
     };
     r.depth = at(out.depth_m, 1, static_cast<float*>(nullptr));
     r.range = at(out.range_m, 1, static_cast<float*>(nullptr));
@@ -660,6 +676,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     }
   };
 
+  const float* tfar_cached = options.max_distance_m == grid->tfar_max_distance_m ? grid->tfar.data() : nullptr;
   auto render_tiles = [&](auto full, const tbb::blocked_range<int>& range) {
     QueryContext context;
     InitContext(&context, true, options.skip_transparent);
@@ -696,7 +713,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
             packet.ray.dir_x[lane] = dir.x();
             packet.ray.dir_y[lane] = dir.y();
             packet.ray.dir_z[lane] = dir.z();
-            packet.ray.tfar[lane] = options.max_distance_m / d[3];
+            packet.ray.tfar[lane] = tfar_cached ? tfar_cached[static_cast<size_t>(v) * width + u] : options.max_distance_m / d[3];
             valid[lane] = -1;
           } else {
             packet.ray.dir_x[lane] = packet.ray.dir_y[lane] = 0.0f;
