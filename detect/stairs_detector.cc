@@ -196,8 +196,16 @@ std::vector<StairsUp> Geometric(const StairsInput& in, const GeometricStairsOpti
       tread_offsets.push_back(m);
     }
     std::vector<double> levels_used(best.begin(), best.begin() + tread_offsets.size());
-    // The first tread must agree with the first riser's top.
-    if (!levels_used.empty() && std::abs(levels_used[0] - riser_tops[0]) > o.level_tolerance_m) levels_used.clear();
+    // The first tread must agree with the first riser's top. That top reads
+    // low (no normals within probe_px of the nosing, and stereo's correlation
+    // window rounds the nosing off), so as for the second riser's rise above
+    // it may lie up to 2 level tolerances below the tread, 1 above: stereo at
+    // 3.3-4.0 m reads it 0.04-0.05 m low on 0.17 m stairs whose treads sit
+    // at the right levels, and the second riser was often lost there.
+    if (!levels_used.empty()) {
+      const double riser_low_by = levels_used[0] - riser_tops[0];
+      if (riser_low_by > 2.0 * o.level_tolerance_m || riser_low_by < -o.level_tolerance_m) levels_used.clear();
+    }
     const int steps = std::max(static_cast<int>(levels_used.size()), static_cast<int>(riser_offsets.size()));
     if (steps < o.min_levels) continue;
     StairsUp stairs;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/check.h"
 #include "tests/detect/hazard_scene.h"
 
@@ -57,6 +59,42 @@ TEST(StairsDetector, GeometricFindsFirstRiserRiseAndRun) {
       EXPECT_NEAR(st.segment.b_in_floor.x(), 0.8, 0.05);
     }
   }
+}
+
+// Far away a stereo camera reads the first riser's top low (its correlation
+// window rounds the nosing off) and loses the second riser, while the treads
+// sit at their levels: the stairs are still found from the treads. A first
+// riser whose top is far below the first tread is not the stairs' riser.
+TEST(StairsDetector, FirstRiserReadLowWithTreadsAtTheirLevels) {
+  const double z0 = 2.0, rise = 0.17, run = 0.28;
+  auto detect_with_riser_top_cut = [&](double cut_m) {
+    testing::HazardFrame hf = testing::RenderHazardScene(Stairs(z0, 4, rise, run));
+    for (int v = 0; v < hf.points_in_floor.rows; ++v) {
+      for (int u = 0; u < hf.points_in_floor.cols; ++u) {
+        cv::Vec3f& q = hf.points_in_floor.at<cv::Vec3f>(v, u);
+        if (std::isnan(q[1])) continue;
+        const bool first_riser_top = std::abs(q[2] - z0) < 0.03 && q[1] > rise - cut_m && q[1] < rise + 0.005;
+        const bool second_riser = std::abs(q[2] - (z0 + run)) < 0.03 && q[1] > rise + 0.005 && q[1] < 2 * rise;
+        if (first_riser_top || second_riser) q = cv::Vec3f(NAN, NAN, NAN);
+      }
+    }
+    const FloorFrame floor(hf.plane);
+    StairsInput in;
+    in.depth_m = hf.frame.depth_m;
+    in.points_in_floor = hf.points_in_floor;
+    in.ground_mask = hf.ground_mask;
+    in.floor = &floor;
+    return DetectStairsUp(in, StairsOptions());
+  };
+  const StairsResult low = detect_with_riser_top_cut(0.05);
+  ASSERT_EQ(low.stairs.size(), 1u);
+  EXPECT_NEAR(low.stairs[0].distance_m, z0, 0.03);
+  EXPECT_GE(low.stairs[0].steps, 3);
+  ASSERT_TRUE(low.stairs[0].rise_m);
+  EXPECT_NEAR(*low.stairs[0].rise_m, rise, 0.01);
+  // Only 0.09 m of riser below a 0.17 m tread: refused (and the low riser's
+  // 0.08 m is no rise of its own).
+  EXPECT_TRUE(detect_with_riser_top_cut(0.09).stairs.empty());
 }
 
 TEST(StairsDetector, BoxesAndTooHighStepsAreNotStairs) {
