@@ -616,16 +616,27 @@ cv::Mat KinectV1Sensor::RegisterDepth(const cv::Mat& depth_m) const {
   cv::Mat out = cv::Mat::zeros(rgb.height, rgb.width, CV_32F);
   // Forward mapping with a z-buffer (nearest surface wins), as OpenNI's
   // registration: each depth pixel lands on the RGB pixel it projects to.
-  // Rows in parallel; the z-buffer keeps the minimum by an atomic
-  // compare-and-swap on the float's bits (positive floats order as their
-  // bits), so the result is the same whatever the order or thread count.
-  uint32_t* cells = reinterpret_cast<uint32_t*>(out.data);
+  // Pass 1, rows in parallel: each depth pixel's target cell (-1: none) and
+  // its z as float bits (positive floats order as their bits), and per depth
+  // row the range of RGB rows it reaches. Pass 2, bands of RGB rows in
+  // parallel: each band owns its rows and takes the minimum over the depth
+  // rows that reach it, with plain loads and stores (no atomics). The
+  // minimum does not depend on the order, so neither does the result on the
+  // thread count.
+  const int w = depth_m.cols, h = depth_m.rows;
+  std::vector<int32_t> target(static_cast<size_t>(w) * h);
+  std::vector<uint32_t> z_bits(static_cast<size_t>(w) * h);
+  std::vector<int> row_min(h), row_max(h);
   const bool distorted = rgb.HasDistortion();
-  tbb::parallel_for(tbb::blocked_range<int>(0, depth_m.rows, 8), [&](const tbb::blocked_range<int>& rows) {
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& rows) {
     for (int v = rows.begin(); v < rows.end(); ++v) {
       const float* d = depth_m.ptr<float>(v);
-      const float* ray = &ir_ray_xy_[static_cast<size_t>(v) * depth_m.cols * 2];
-      for (int u = 0; u < depth_m.cols; ++u) {
+      const float* ray = &ir_ray_xy_[static_cast<size_t>(v) * w * 2];
+      int32_t* cell = &target[static_cast<size_t>(v) * w];
+      uint32_t* bits_out = &z_bits[static_cast<size_t>(v) * w];
+      int lo = rgb.height, hi = -1;
+      for (int u = 0; u < w; ++u) {
+        cell[u] = -1;
         if (!(d[u] > 0)) continue;
         const Eigen::Vector3d p = rotation * (Eigen::Vector3d(ray[2 * u], ray[2 * u + 1], 1.0) * d[u]) + translation;
         if (p.z() <= 0) continue;
@@ -637,12 +648,30 @@ cv::Mat KinectV1Sensor::RegisterDepth(const cv::Mat& depth_m) const {
         if (!(px.x() > -0.5 && px.x() < rgb.width - 0.5 && px.y() > -0.5 && px.y() < rgb.height - 0.5)) continue;
         const int x = RoundNonNegative(std::max(0.0, px.x())), y = RoundNonNegative(std::max(0.0, px.y()));
         const float z = static_cast<float>(p.z());
-        uint32_t bits;
-        std::memcpy(&bits, &z, sizeof bits);
-        uint32_t* cell = cells + static_cast<size_t>(y) * rgb.width + x;
-        uint32_t current = __atomic_load_n(cell, __ATOMIC_RELAXED);
-        while ((current == 0 || bits < current) &&
-               !__atomic_compare_exchange_n(cell, &current, bits, true, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) {
+        std::memcpy(&bits_out[u], &z, sizeof z);
+        cell[u] = y * rgb.width + x;
+        lo = std::min(lo, y);
+        hi = std::max(hi, y);
+      }
+      row_min[v] = lo;
+      row_max[v] = hi;
+    }
+  });
+  uint32_t* cells = reinterpret_cast<uint32_t*>(out.data);
+  constexpr int kBand = 16;  // RGB rows per task
+  tbb::parallel_for(tbb::blocked_range<int>(0, (rgb.height + kBand - 1) / kBand, 1), [&](const tbb::blocked_range<int>& bands) {
+    for (int band = bands.begin(); band < bands.end(); ++band) {
+      const int y0 = band * kBand, y1 = std::min(rgb.height, y0 + kBand);
+      const int32_t first = y0 * rgb.width, last = y1 * rgb.width;  // cells [first, last)
+      for (int v = 0; v < h; ++v) {
+        if (row_max[v] < y0 || row_min[v] >= y1) continue;
+        const int32_t* cell = &target[static_cast<size_t>(v) * w];
+        const uint32_t* bits_in = &z_bits[static_cast<size_t>(v) * w];
+        for (int u = 0; u < w; ++u) {
+          const int32_t c = cell[u];
+          if (c < first || c >= last) continue;
+          const uint32_t bits = bits_in[u], current = cells[c];
+          if (current == 0 || bits < current) cells[c] = bits;
         }
       }
     }
