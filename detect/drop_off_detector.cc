@@ -132,15 +132,20 @@ bool BeyondLooksLikeDrop(const Frame& f, const FrontierOptions& o, int u, int fi
     heights.push_back(f.P(v, u)[1]);
   }
   if (dists.size() >= 2) {
-    double md = 0.0, mh = 0.0;
-    for (size_t i = 0; i < dists.size(); ++i) md += dists[i], mh += heights[i];
-    md /= static_cast<double>(dists.size()), mh /= static_cast<double>(dists.size());
-    double sdd = 0.0, sdh = 0.0, lo = dists[0], hi = dists[0];
+    // Theil-Sen slope (median of the pairwise slopes): the reading next to
+    // the lip's depth edge is often a mixed one (stereo's window straddles
+    // the edge: half-way down, nearer), and a least-squares slope through it
+    // made a level lower floor look like a descent.
+    double lo = dists[0], hi = dists[0];
+    std::vector<double> slopes;
     for (size_t i = 0; i < dists.size(); ++i) {
-      sdd += (dists[i] - md) * (dists[i] - md), sdh += (dists[i] - md) * (heights[i] - mh);
       lo = std::min(lo, dists[i]), hi = std::max(hi, dists[i]);
+      for (size_t j = i + 1; j < dists.size(); ++j) {
+        if (std::abs(dists[j] - dists[i]) > 1e-6) slopes.push_back((heights[j] - heights[i]) / (dists[j] - dists[i]));
+      }
     }
-    if (hi - lo >= 0.05 && sdh / sdd < -std::tan(o.beyond_max_descent_deg * M_PI / 180.0)) return false;
+    if (hi - lo >= 0.05 && !slopes.empty() && Median(&slopes) < -std::tan(o.beyond_max_descent_deg * M_PI / 180.0))
+      return false;
   }
   std::vector<double> sorted = dists;
   const double beyond_dist = Median(&sorted);
@@ -574,7 +579,7 @@ DropOffResult DetectDropOffs(const DropOffInput& input, const DropOffOptions& op
   for (const DropOff& d : result.mask) add(d, 2);
   for (Cluster& c : clusters) {
     const int sources = c.frontier + c.lines + c.mask;
-    if (!c.frontier && sources < options.min_sources_without_frontier) continue;
+    if (!c.frontier && (options.require_frontier || sources < options.min_sources_without_frontier)) continue;
     if (c.rep.distance_m > options.max_distance_m) continue;
     c.rep.source = sources > 1 ? "fused" : c.rep.source;
     c.rep.score = c.score;

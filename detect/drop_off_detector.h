@@ -15,8 +15,9 @@
 //    depth of the floor points seen beyond.
 // Fusion clusters the candidates (midpoint within fuse_distance_m, directions
 // within fuse_angle_deg) and keeps a cluster with a frontier member or with
-// members from at least min_sources_without_frontier detectors; geometry comes
-// from the frontier when present.
+// members from at least min_sources_without_frontier detectors (or only one
+// with a frontier member: require_frontier); geometry comes from the frontier
+// when present.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -78,8 +79,10 @@ struct FrontierOptions {
   // lip's shadow. Two tests refuse the rest (beyond_shape = false: off):
   //  - descending: the first beyond_shape_samples readings (within
   //    max_gap_px rows) fall away from the lip steeper than
-  //    beyond_max_descent_deg (least-squares slope of height over horizontal
-  //    distance, over >= 0.05 m);
+  //    beyond_max_descent_deg (Theil-Sen slope, the median of the pairwise
+  //    slopes of height over horizontal distance, over >= 0.05 m: robust to
+  //    the mixed reading at the lip's depth edge, which a least-squares
+  //    slope was not);
   //  - hovering: farther up the column, beyond_hover_min_run consecutive
   //    readings on or above the floor level (h >= -max(min_drop_m, 3 sigma))
   //    lie nearer than the readings beyond by beyond_hover_margin_m yet
@@ -88,12 +91,12 @@ struct FrontierOptions {
   // (stereo one period off on a ramp's repetitive anti-slip dots: a smooth
   // surface sinking along the viewing rays, mixed with true ramp readings
   // above the floor) fails one or the other; a lower floor seen past a drop
-  // passes both. Default off (on for stereo in HazardOptions::ForSensor,
-  // whose drop-offs are still off by default: docs/hazards.md, issue 7).
+  // passes both. Default off (on for stereo in HazardOptions::ForSensor).
   // beyond_shape_seed_variants: the seed's "lines" and "mask" variants apply
-  // the same test to each sample they pass (off: it cut stereo's 40 cm TP
-  // from 97.5% to 35.5% while taking the ramp's FP from 35% to 4.7%; not yet
-  // understood).
+  // the same test to each sample they pass (off; measured in session 3 with
+  // the least-squares slope: stereo 40 cm TP 97.5% -> 35.5%, ramp FP 35% ->
+  // 4.7%; stereo now requires a frontier member instead,
+  // DropOffOptions::require_frontier).
   bool beyond_shape = false;
   bool beyond_shape_seed_variants = false;
   int beyond_shape_samples = 6;
@@ -191,6 +194,14 @@ struct DropOffOptions {
   double fuse_distance_m = 0.35;
   double fuse_angle_deg = 20.0;
   int min_sources_without_frontier = 2;
+  // Keep only clusters with a frontier member (min_sources_without_frontier
+  // then does not apply). The seed's variants both judge the jump in the
+  // same depth map, so their agreement is no independent evidence where that
+  // depth is wrong (stereo one period off on a ramp's repetitive anti-slip
+  // dots: 35% of its frames); only the frontier checks that the readings
+  // beyond look like what lies past a drop (FrontierOptions::beyond_shape).
+  // Default off (the seed's fusion); on for stereo (HazardOptions::ForSensor).
+  bool require_frontier = false;
   // Reported drop-offs only this close (horizontal, m): far lips carry the
   // sensor's large depth error (stereo at 7 m) and the scoring stops at 4 m.
   double max_distance_m = 4.5;

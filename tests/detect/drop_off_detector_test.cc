@@ -100,6 +100,18 @@ TEST(DropOffDetector, SeedMaskVariantConfirmsAndFusionKeepsOne) {
   const DropOffResult m = Detect(RenderHazardScene(s), only_mask);
   ASSERT_EQ(m.drop_offs.size(), 1u);
   EXPECT_NEAR(m.drop_offs[0].distance_m, 2.0, 0.05);
+  // require_frontier: the seed variants' agreement alone is not enough.
+  DropOffOptions both_seed;
+  both_seed.frontier = false;
+  both_seed.min_sources_without_frontier = 1;
+  both_seed.require_frontier = true;
+  EXPECT_TRUE(Detect(RenderHazardScene(s), both_seed).drop_offs.empty());
+  // ... while a cluster with a frontier member is kept.
+  DropOffOptions with_frontier;
+  with_frontier.require_frontier = true;
+  const DropOffResult f = Detect(RenderHazardScene(s), with_frontier);
+  ASSERT_EQ(f.drop_offs.size(), 1u);
+  EXPECT_EQ(f.drop_offs[0].source, "fused");
 }
 
 TEST(HazardGeometry, DistanceToSegment) {

@@ -5,6 +5,9 @@
 // plane when no floor is in view.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <functional>
+
 #include "detect/drop_off_detector.h"
 #include "detect/pipeline.h"
 #include "tests/detect/hazard_scene.h"
@@ -125,6 +128,92 @@ TEST(DropOffFrontier, CurbWithNoReturnBeyondIsPlacedAtItsLip) {
   HazardFrame hf_flat = RenderHazardScene(flat);
   CutFloorBeyond(&hf_flat, 3.45, {0.0});
   EXPECT_TRUE(Detect(hf_flat, KinectLike()).drop_offs.empty());
+}
+
+// Stereo's frontier settings (HazardOptions::ForSensor("bumblebee2"), whose
+// beyond_shape is on), the frontier alone.
+DropOffOptions StereoLike() {
+  DropOffOptions o = HazardOptions::ForSensor("bumblebee2").drop_off;
+  o.frontier_options.beyond_shape = true;
+  o.lines = o.mask = false;
+  return o;
+}
+
+// Per column: the last floor row (|h| < 1 cm, from the bottom) and the first
+// reading above it.
+void ForEachFirstReadingBeyond(const HazardFrame& hf, const std::function<void(int u, int v_lip, int v_beyond)>& fn) {
+  const cv::Mat& P = hf.points_in_floor;
+  for (int u = 0; u < P.cols; ++u) {
+    int v_lip = -1;
+    for (int v = P.rows - 1; v >= 0; --v) {
+      const float h = P.at<cv::Vec3f>(v, u)[1];
+      if (std::isnan(h)) continue;
+      if (std::abs(h) < 0.01) {
+        v_lip = v;
+        continue;
+      }
+      if (v_lip >= 0) fn(u, v_lip, v);
+      break;
+    }
+  }
+}
+
+TEST(DropOffFrontier, BeyondShapeToleratesAMixedReadingAtTheLipsDepthEdge) {
+  // A 0.4 m drop at 2.0 m, the lower floor level beyond. Stereo's matching
+  // window straddles the lip's depth edge: the first reading beyond it is a
+  // mix, a quarter of the way from the lip's depth to the lower floor's
+  // (nearer and higher than the floor it belongs to). One such reading must
+  // not make the level floor beyond look like a descent (the least-squares
+  // slope through it did: 40 cm TP 16.5% for the stereo frontier).
+  HazardScene s;
+  s.AddFloor(-1.0, 2.0, 0.0);
+  s.AddFloor(2.0, 9.0, -0.4, 3.0, cv::Vec3b(140, 90, 90));
+  HazardFrame hf = RenderHazardScene(s);
+  ASSERT_EQ(Detect(hf, StereoLike()).drop_offs.size(), 1u);  // exact depth
+  int mixed = 0;
+  ForEachFirstReadingBeyond(hf, [&](int u, int v_lip, int v_beyond) {
+    const float z_lip = hf.frame.depth_m.at<float>(v_lip, u);
+    float& z = hf.frame.depth_m.at<float>(v_beyond, u);
+    z = z_lip + 0.25f * (z - z_lip);
+    ++mixed;
+  });
+  ASSERT_GT(mixed, 600);
+  hf.points_in_floor = ComputeFloorPoints(hf.frame.depth_m, hf.rays, FloorFrame(hf.plane), FloorPointsOptions());
+  const DropOffResult r = Detect(hf, StereoLike());
+  ASSERT_EQ(r.drop_offs.size(), 1u);
+  EXPECT_NEAR(r.drop_offs[0].distance_m, 2.0, 0.03);
+}
+
+TEST(DropOffFrontier, BeyondShapeRefusesASurfaceFallingAwayFromTheLip) {
+  // Past the lip at 1.5 m the readings lie on a surface starting 0.2 m below
+  // the floor and falling away at 20 deg down to 0.8 m below it (what stereo
+  // one period off on a ramp's anti-slip dots looks like: readings sinking
+  // along the rays; the rays past the lip fall at 31 deg, so they meet it).
+  // Below the floor, so a lip without the shape test; none with it.
+  HazardScene s;
+  s.AddFloor(-1.0, 1.5, 0.0);
+  s.AddFloor(1.5, 9.0, -0.8, 3.0, cv::Vec3b(140, 90, 90));
+  HazardFrame hf = RenderHazardScene(s);
+  const FloorFrame floor(hf.plane);
+  const Eigen::Vector3d a = floor.ToFloor(Eigen::Vector3d::Zero());  // the camera in the floor frame
+  const double t = std::tan(20.0 * M_PI / 180.0), lip = 1.5;
+  int sloped = 0;
+  for (int v = 0; v < hf.frame.depth_m.rows; ++v) {
+    for (int u = 0; u < hf.frame.depth_m.cols; ++u) {
+      float& z = hf.frame.depth_m.at<float>(v, u);
+      if (!(z > 0.0f) || hf.points_in_floor.at<cv::Vec3f>(v, u)[2] <= lip) continue;
+      // The ray's floor point is a + d b at depth d; on the slope y = -0.2 - t (z - lip).
+      const Eigen::Vector3d b = floor.ToFloor(hf.rays.Point(u, v, 1.0)) - a;
+      const double d = (-0.2 - t * (a.z() - lip) - a.y()) / (b.y() + t * b.z());
+      if (d > 0 && a.y() + d * b.y() >= -0.8) z = static_cast<float>(d), ++sloped;
+    }
+  }
+  ASSERT_GT(sloped, 1000);
+  hf.points_in_floor = ComputeFloorPoints(hf.frame.depth_m, hf.rays, floor, FloorPointsOptions());
+  DropOffOptions off = StereoLike();
+  off.frontier_options.beyond_shape = false;
+  ASSERT_EQ(Detect(hf, off).drop_offs.size(), 1u);
+  EXPECT_TRUE(Detect(hf, StereoLike()).drop_offs.empty());
 }
 
 core::Frame FrameAt(const HazardScene& s, int index) {
