@@ -43,15 +43,15 @@ HazardOptions HazardOptions::ForSensor(const std::string& sensor) {
     // The matcher one period off on a ramp's repetitive anti-slip dots gives
     // readings sinking along the rays past the ramp's foot, mixed with true
     // ramp readings above the floor: FrontierOptions::beyond_shape refuses
-    // them (ramp FP 50% -> 35% with drop-offs on, 40 cm TP 100% -> 97.5%).
+    // them, and only the frontier applies it, so a drop-off needs a frontier
+    // member (the seed's two variants read the same wrong depth and agree):
+    // ramp FP 35% -> 1.7%, 40 cm TP 96.7% / FP 1.3%, curb 100% / 0
+    // (docs/hazards.md, session 4). With the frontier required, the seed's
+    // ridge-line variant adds nothing but a label and its ridge detector
+    // costs ~11 ms a frame: off. Drop-offs, stairs and doors are on.
     options.drop_off.frontier_options.beyond_shape = true;
-    // Drop-offs off by default on stereo until tuned: on the reduced suite
-    // (8 frames, analytic) they fired on 37.5% of the untextured corridor's
-    // frames (hole filling over white walls), above the seed's own rates
-    // (tests/eval/suite_test.cc). Enable with options.drop_offs = true
-    // (docs/hazards.md). Stairs (riser/tread chain) and doors (wall gaps) are
-    // on: <= 3.1% of frames fire on any suite scene without them.
-    options.drop_offs = false;
+    options.drop_off.require_frontier = true;
+    options.drop_off.lines = false;
   }
   return options;
 }
