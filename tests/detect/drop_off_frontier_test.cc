@@ -216,6 +216,21 @@ TEST(DropOffFrontier, BeyondShapeRefusesASurfaceFallingAwayFromTheLip) {
   EXPECT_TRUE(Detect(hf, StereoLike()).drop_offs.empty());
 }
 
+TEST(DropOffFrontier, StereoDefaultsRunDropOffsAndRequireTheFrontier) {
+  const HazardOptions stereo = HazardOptions::ForSensor("bumblebee2");
+  EXPECT_TRUE(stereo.drop_offs);
+  EXPECT_TRUE(stereo.drop_off.require_frontier);
+  EXPECT_TRUE(stereo.drop_off.frontier && stereo.drop_off.frontier_options.beyond_shape);
+  EXPECT_FALSE(stereo.drop_off.lines);  // adds only a label once the frontier is required
+  // The stereo defaults as they are find a 0.4 m drop at 2.5 m.
+  HazardScene s;
+  s.AddFloor(-1.0, 2.5, 0.0);
+  s.AddFloor(2.5, 9.0, -0.4, 3.0, cv::Vec3b(140, 90, 90));
+  const DropOffResult r = Detect(RenderHazardScene(s), stereo.drop_off);
+  ASSERT_EQ(r.drop_offs.size(), 1u);
+  EXPECT_NEAR(r.drop_offs[0].distance_m, 2.5, 0.05);
+}
+
 core::Frame FrameAt(const HazardScene& s, int index) {
   core::Frame f = RenderHazardScene(s).frame;
   f.index = index;
