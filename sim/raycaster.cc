@@ -5,6 +5,8 @@
 #include "sim/raycaster.h"
 
 #include <embree3/rtcore.h>
+#include <xmmintrin.h>
+#include <emmintrin.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
@@ -686,40 +688,87 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     InitContext(&shadow_context, true, options.skip_transparent);
     alignas(64) RTCRay16 shadow;
     alignas(64) int shadow_valid[kPacket];
-    uint8_t lane_state[kPacket];
     RowOut rows[kPacketRows];
+    // Fields Embree does not write (it writes only tfar and the hit) are
+    // set once per task; per packet only direction, tfar and the hit ids.
+    for (int lane = 0; lane < kPacket; ++lane) {
+      packet.ray.org_x[lane] = origin.x();
+      packet.ray.org_y[lane] = origin.y();
+      packet.ray.org_z[lane] = origin.z();
+      packet.ray.tnear[lane] = 0.0f;
+      packet.ray.time[lane] = 0.0f;
+      packet.ray.mask[lane] = 0xFFFFFFFFu;
+      packet.ray.id[lane] = lane;
+      packet.ray.flags[lane] = 0;
+    }
+    const __m128 r00 = _mm_set1_ps(rotation(0, 0)), r01 = _mm_set1_ps(rotation(0, 1)), r02 = _mm_set1_ps(rotation(0, 2));
+    const __m128 r10 = _mm_set1_ps(rotation(1, 0)), r11 = _mm_set1_ps(rotation(1, 1)), r12 = _mm_set1_ps(rotation(1, 2));
+    const __m128 r20 = _mm_set1_ps(rotation(2, 0)), r21 = _mm_set1_ps(rotation(2, 1)), r22 = _mm_set1_ps(rotation(2, 2));
+    const __m128 max_distance = _mm_set1_ps(options.max_distance_m);
+    const __m128 origin_x = _mm_set1_ps(origin.x()), origin_y = _mm_set1_ps(origin.y()), origin_z = _mm_set1_ps(origin.z());
+    const __m128 vis_x = _mm_set1_ps(visibility_origin.x()), vis_y = _mm_set1_ps(visibility_origin.y()),
+                 vis_z = _mm_set1_ps(visibility_origin.z());
+    for (int lane = 0; lane < kPacket; ++lane) {  // visibility packet: the fields Embree does not write
+      shadow.tnear[lane] = 0.0f;
+      shadow.time[lane] = 0.0f;
+      shadow.mask[lane] = 0xFFFFFFFFu;
+      shadow.id[lane] = lane;
+      shadow.flags[lane] = 0;
+      shadow.org_x[lane] = visibility_origin.x();
+      shadow.org_y[lane] = visibility_origin.y();
+      shadow.org_z[lane] = visibility_origin.z();
+    }
+    const __m128i invalid_id = _mm_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID)), all_valid = _mm_set1_epi32(-1);
     for (int tile = range.begin(); tile < range.end(); ++tile) {
       const int u0 = (tile % tiling.tiles_x) * kTile;
       const int v0 = (tile / tiling.tiles_x) * kTile;
+      const bool whole_tile = u0 + kTile <= width && v0 + kTile <= height;
       for (int row = 0; row < kTile; row += kPacketRows) {
         for (int k = 0; k < kPacketRows; ++k) {
           if (v0 + row + k < height) rows[k] = row_out(u0, v0 + row + k);
         }
-        for (int lane = 0; lane < kPacket; ++lane) {
-          const int u = u0 + lane % kTile, v = v0 + row + lane / kTile;
-          packet.ray.org_x[lane] = origin.x();
-          packet.ray.org_y[lane] = origin.y();
-          packet.ray.org_z[lane] = origin.z();
-          packet.ray.tnear[lane] = 0.0f;
-          packet.ray.time[lane] = 0.0f;
-          packet.ray.mask[lane] = 0xFFFFFFFFu;
-          packet.ray.id[lane] = lane;
-          packet.ray.flags[lane] = 0;
-          packet.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
-          packet.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
-          if (u < width && v < height) {
-            const float* d = rows[lane / kTile].dirs + 4 * (lane % kTile);
-            const Eigen::Vector3f dir = rotation * Eigen::Vector3f(d[0], d[1], 1.0f);
-            packet.ray.dir_x[lane] = dir.x();
-            packet.ray.dir_y[lane] = dir.y();
-            packet.ray.dir_z[lane] = dir.z();
-            packet.ray.tfar[lane] = tfar_cached ? tfar_cached[static_cast<size_t>(v) * width + u] : options.max_distance_m / d[3];
-            valid[lane] = -1;
-          } else {
-            packet.ray.dir_x[lane] = packet.ray.dir_y[lane] = 0.0f;
-            packet.ray.dir_z[lane] = 1.0f;
-            packet.ray.tfar[lane] = -kInf;
-            valid[lane] = 0;
+        if (whole_tile) {
+          // Four pixels at a time: the camera-frame rays (x, y, 1, |.|) of a
+          // row transposed to lanes, rotated as Eigen's rotation * (x, y, 1)
+          // does per coefficient (R(i,0) x + (R(i,1) y + R(i,2) 1)).
+          for (int group = 0; group < kPacket; group += 4) {
+            const int k = group / kTile, c = group % kTile;
+            const float* d = rows[k].dirs + 4 * c;
+            __m128 x = _mm_loadu_ps(d), y = _mm_loadu_ps(d + 4), one = _mm_loadu_ps(d + 8), length = _mm_loadu_ps(d + 12);
+            _MM_TRANSPOSE4_PS(x, y, one, length);
+            _mm_store_ps(packet.ray.dir_x + group,
+                         _mm_add_ps(_mm_mul_ps(r00, x), _mm_add_ps(_mm_mul_ps(r01, y), _mm_mul_ps(r02, one))));
+            _mm_store_ps(packet.ray.dir_y + group,
+                         _mm_add_ps(_mm_mul_ps(r10, x), _mm_add_ps(_mm_mul_ps(r11, y), _mm_mul_ps(r12, one))));
+            _mm_store_ps(packet.ray.dir_z + group,
+                         _mm_add_ps(_mm_mul_ps(r20, x), _mm_add_ps(_mm_mul_ps(r21, y), _mm_mul_ps(r22, one))));
+            const __m128 tfar = tfar_cached ? _mm_loadu_ps(tfar_cached + static_cast<size_t>(v0 + row + k) * width + u0 + c)
+                                            : _mm_div_ps(max_distance, length);
+            _mm_store_ps(packet.ray.tfar + group, tfar);
+            _mm_store_si128(reinterpret_cast<__m128i*>(packet.hit.geomID + group), invalid_id);
+            _mm_store_si128(reinterpret_cast<__m128i*>(packet.hit.instID[0] + group), invalid_id);
+            _mm_store_si128(reinterpret_cast<__m128i*>(valid + group), all_valid);
+          }
+        } else {
+          for (int lane = 0; lane < kPacket; ++lane) {
+            const int u = u0 + lane % kTile, v = v0 + row + lane / kTile;
+            packet.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
+            packet.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+            if (u < width && v < height) {
+              const float* d = rows[lane / kTile].dirs + 4 * (lane % kTile);
+              const Eigen::Vector3f dir = rotation * Eigen::Vector3f(d[0], d[1], 1.0f);
+              packet.ray.dir_x[lane] = dir.x();
+              packet.ray.dir_y[lane] = dir.y();
+              packet.ray.dir_z[lane] = dir.z();
+              packet.ray.tfar[lane] =
+                  tfar_cached ? tfar_cached[static_cast<size_t>(v) * width + u] : options.max_distance_m / d[3];
+              valid[lane] = -1;
+            } else {
+              packet.ray.dir_x[lane] = packet.ray.dir_y[lane] = 0.0f;
+              packet.ray.dir_z[lane] = 1.0f;
+              packet.ray.tfar[lane] = -kInf;
+              valid[lane] = 0;
+            }
           }
         }
         rtcIntersect16(valid, impl.rtc_scene, &context.base, &packet);
@@ -728,42 +777,36 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
         }
         if (want_visible) {
           // Segments from the visibility origin to this packet's hits (the
-          // same hit point p = origin + t dir as the point buffer).
-          for (int lane = 0; lane < kPacket; ++lane) {
-            shadow_valid[lane] = 0;
-            shadow.tnear[lane] = 0.0f;
-            shadow.time[lane] = 0.0f;
-            shadow.mask[lane] = 0xFFFFFFFFu;
-            shadow.id[lane] = lane;
-            shadow.flags[lane] = 0;
-            shadow.org_x[lane] = visibility_origin.x();
-            shadow.org_y[lane] = visibility_origin.y();
-            shadow.org_z[lane] = visibility_origin.z();
-            shadow.dir_x[lane] = 0.0f;
-            shadow.dir_y[lane] = 0.0f;
-            shadow.dir_z[lane] = 1.0f;
-            shadow.tfar[lane] = -kInf;
-            lane_state[lane] = 0;  // 0 = no hit or not a pixel, 1 = to test, 2 = visible (zero-length segment)
-            if (!valid[lane] || packet.hit.geomID[lane] == RTC_INVALID_GEOMETRY_ID) continue;
-            const float t = packet.ray.tfar[lane];
-            const Eigen::Vector3f dir(packet.ray.dir_x[lane], packet.ray.dir_y[lane], packet.ray.dir_z[lane]);
-            const Eigen::Vector3f d = (origin + t * dir) - visibility_origin;
-            if (d.squaredNorm() == 0.0f) {
-              lane_state[lane] = 2;
-              continue;
-            }
-            shadow.dir_x[lane] = d.x();
-            shadow.dir_y[lane] = d.y();
-            shadow.dir_z[lane] = d.z();
-            shadow.tfar[lane] = visibility_t_far;
-            shadow_valid[lane] = -1;
-            lane_state[lane] = 1;
+          // same hit point p = origin + t dir as the point buffer, per
+          // coefficient o + t d, then minus the visibility origin), four
+          // lanes at a time; the squared length is summed as Eigen's
+          // squaredNorm does (x^2 + (y^2 + z^2)).
+          int tested_bits = 0, zero_length_bits = 0;
+          for (int group = 0; group < kPacket; group += 4) {
+            const __m128i geom = _mm_load_si128(reinterpret_cast<const __m128i*>(packet.hit.geomID + group));
+            const __m128 hit = _mm_andnot_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(geom, invalid_id)),
+                                             _mm_castsi128_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(valid + group))));
+            const __m128 t = _mm_load_ps(packet.ray.tfar + group);
+            const __m128 dx = _mm_sub_ps(_mm_add_ps(origin_x, _mm_mul_ps(t, _mm_load_ps(packet.ray.dir_x + group))), vis_x);
+            const __m128 dy = _mm_sub_ps(_mm_add_ps(origin_y, _mm_mul_ps(t, _mm_load_ps(packet.ray.dir_y + group))), vis_y);
+            const __m128 dz = _mm_sub_ps(_mm_add_ps(origin_z, _mm_mul_ps(t, _mm_load_ps(packet.ray.dir_z + group))), vis_z);
+            const __m128 squared = _mm_add_ps(_mm_mul_ps(dx, dx), _mm_add_ps(_mm_mul_ps(dy, dy), _mm_mul_ps(dz, dz)));
+            const __m128 zero_length = _mm_cmpeq_ps(squared, _mm_setzero_ps());
+            const __m128 test = _mm_andnot_ps(zero_length, hit);
+            auto select = [](__m128 mask, __m128 a, __m128 b) { return _mm_or_ps(_mm_and_ps(mask, a), _mm_andnot_ps(mask, b)); };
+            _mm_store_ps(shadow.dir_x + group, select(test, dx, _mm_setzero_ps()));
+            _mm_store_ps(shadow.dir_y + group, select(test, dy, _mm_setzero_ps()));
+            _mm_store_ps(shadow.dir_z + group, select(test, dz, _mm_set1_ps(1.0f)));
+            _mm_store_ps(shadow.tfar + group, select(test, _mm_set1_ps(visibility_t_far), _mm_set1_ps(-kInf)));
+            _mm_store_si128(reinterpret_cast<__m128i*>(shadow_valid + group), _mm_castps_si128(test));
+            tested_bits |= _mm_movemask_ps(test) << group;
+            zero_length_bits |= _mm_movemask_ps(_mm_and_ps(zero_length, hit)) << group;
           }
           rtcOccluded16(shadow_valid, impl.rtc_scene, &shadow_context.base, &shadow);
           for (int lane = 0; lane < kPacket; ++lane) {
             if (!valid[lane]) continue;
-            rows[lane / kTile].visible[lane % kTile] =
-                lane_state[lane] == 2 || (lane_state[lane] == 1 && shadow.tfar[lane] != -kInf) ? 1 : 0;
+            const bool visible = ((zero_length_bits >> lane) & 1) || (((tested_bits >> lane) & 1) && shadow.tfar[lane] != -kInf);
+            rows[lane / kTile].visible[lane % kTile] = visible ? 1 : 0;
           }
         }
       }
