@@ -111,6 +111,7 @@ struct DoorColumn {
   int u = 0;
   bool valid = false;
   Eigen::Vector2d xz = Eigen::Vector2d::Zero();
+  double bearing = 0.0;  // median x / z of its band points (the column's direction in the floor frame)
   double range = 0.0;
   double surface_top_m = 0.0;  // highest band point on the column's median surface
   double view_top_m = 0.0;     // highest point the column sees at all
@@ -122,11 +123,11 @@ struct DoorColumn {
 
 std::vector<DoorColumn> BandColumns(const cv::Mat& pts, const DoorOptions& o) {
   std::vector<DoorColumn> columns;
-  std::vector<double> xs, zs, rs;
+  std::vector<double> xs, zs, rs, ts;
   for (int u = o.column_step_px / 2; u < pts.cols; u += o.column_step_px) {
     DoorColumn c;
     c.u = u;
-    xs.clear(), zs.clear(), rs.clear();
+    xs.clear(), zs.clear(), rs.clear(), ts.clear();
     double view_top = -1e9, floor_far = -1.0;
     for (int v = 0; v < pts.rows; ++v) {
       const cv::Vec3f& q = pts.at<cv::Vec3f>(v, u);
@@ -140,6 +141,7 @@ std::vector<DoorColumn> BandColumns(const cv::Mat& pts, const DoorOptions& o) {
       const double r = std::hypot(q[0], q[2]);
       if (r > o.max_distance_m) continue;
       xs.push_back(q[0]), zs.push_back(q[2]), rs.push_back(r);
+      if (q[2] > 0) ts.push_back(q[0] / q[2]);
     }
     c.view_top_m = view_top;
     c.has_floor = floor_far > 0.0;
@@ -147,6 +149,7 @@ std::vector<DoorColumn> BandColumns(const cv::Mat& pts, const DoorOptions& o) {
       c.valid = true;
       c.range = Median(&rs);
       c.xz = Eigen::Vector2d(Median(&xs), Median(&zs));
+      c.bearing = ts.empty() ? c.xz.x() / std::max(1e-6, c.xz.y()) : Median(&ts);
       const double tol = o.wall_inlier_m + o.wall_inlier_per_m * c.range;
       double top = -1e9;
       for (int v = 0; v < pts.rows; ++v) {
@@ -218,26 +221,44 @@ std::vector<Door> WallGaps(const DoorInput& in, const DoorOptions& o) {
     for (int i = 0; i < n; ++i) {
       if (kind[i] != kWall) continue;
       if (last_wall >= 0 && i > last_wall + 1) {
-        int deeper = 0, other = 0, first_deeper = -1, last_deeper = -1;
+        int deeper = 0, other = 0;
         for (int k = last_wall + 1; k < i; ++k) {
           if (kind[k] == kDeeper) {
             ++deeper;
-            if (first_deeper < 0) first_deeper = k;
-            last_deeper = k;
           } else if (kind[k] == kOther) {
             ++other;
           }
         }
         if (deeper >= 2 && deeper >= o.min_deeper_fraction * (deeper + other) &&
             side_support(last_wall, -1) >= o.min_side_columns && side_support(i, +1) >= o.min_side_columns) {
-          // Edges: the last column in front of the gap's depth before it, the first after it.
-          int left = first_deeper - 1, right = last_deeper + 1;
-          // (not a column in front of the wall: a stray reading at the depth
-          // edge, which moved the Kinect's edge by 5 cm at 3.8 m).
-          auto skip = [&](int k) { return kind[k] == kNone || (kind[k] == kOther && off[k] < 0.0); };
-          while (left > last_wall && skip(left)) --left;
-          while (right < i && skip(right)) ++right;
-          const double t0 = along[left], t1 = along[right];
+          // Edges: where the wall ends, at its last column beside the gap.
+          // (a) As an occluding edge: the column's bearing (exact to the
+          // pixel), moved half a column step on into the gap (the boundary
+          // lies between it and the next column) and o.edge_fattening_px back
+          // out of it (a matcher gives the wall's depth to the pixels of the
+          // opening within about half its correlation window of the edge),
+          // met with the wall line (fitted over many columns): the depth noise
+          // of the column stays out. (b) The column's own point along the
+          // wall: where the jamb's reveal is in view (the camera between the
+          // posts) the wall's tolerance takes in the reveal's first
+          // centimetres, whose bearings lie inside the opening. The edge is the
+          // outer of (a) and (b). (The last column in front of the gap's depth,
+          // used before, is the reveal or the open leaf or a reading mixed
+          // across the depth edge: 0.93-0.98 m for the 0.90 m door at 1.2-1.7 m
+          // through stereo.)
+          auto edge_along = [&](int k, int outward) {
+            double t = columns[k].bearing;
+            const int k_out = k + outward;
+            if (k_out >= 0 && k_out < n && kind[k_out] == kWall) {
+              const double per_px = (t - columns[k_out].bearing) / o.column_step_px;
+              t += per_px * (0.5 * o.column_step_px - o.edge_fattening_px);
+            }
+            const double den = dir.x() - t * dir.y();
+            if (std::abs(den) < 1e-9) return along[k];
+            const double by_bearing = (t * wall.a.y() - wall.a.x()) / den;
+            return outward < 0 ? std::min(by_bearing, along[k]) : std::max(by_bearing, along[k]);
+          };
+          const double t0 = edge_along(last_wall, -1), t1 = edge_along(i, +1);
           const double width = t1 - t0;
           // The wall beside the gap is tall: its highest point over the side's
           // wall columns (or the view ends lower there).
@@ -290,7 +311,8 @@ bool DoorOptions::Check(std::string* why) const {
     return Fail(why, "doors needs 0 < min_width_m < max_width_m and passable_width_m > 0");
   if (!(max_wall_difference_m > 0 && min_jamb_height_m >= 0 && max_distance_m > 0))
     return Fail(why, "doors wall difference, jamb height and distance out of range");
-  return true;
+  if (!(edge_fattening_px >= 0)) return Fail(why, "doors.edge_fattening_px must be >= 0");
+  return memory.Check(why);
 }
 
 std::vector<LineSegment2> MergeVerticalLines(const std::vector<LineSegment2>& lines, const DoorOptions& o) {

@@ -17,6 +17,7 @@
 
 #include "detect/depth_geometry.h"
 #include "detect/detections.h"
+#include "detect/door_memory.h"
 #include "detect/floor_frame.h"
 #include "detect/hazard_geometry.h"
 #include "detect/line_detector.h"
@@ -59,6 +60,10 @@ struct DoorOptions {
   // wall beside a doorway does; furniture tops end lower) unless the
   // column's view ends below it.
   double min_jamb_top_m = 0.85;
+  // Edges: how far (pixels) a depth edge lies inside the opening because the
+  // sensor's matcher fattens the foreground (stereo block matching: about
+  // half its correlation window; 0 = none corrected).
+  double edge_fattening_px = 0.0;
   // Line method (geometric = false):
   // Nearly vertical: within this angle of the image columns.
   double max_tilt_deg = 20.0;
@@ -92,6 +97,8 @@ struct DoorOptions {
   double min_jamb_height_m = 0.20;
   double max_jamb_bottom_m = 1.20;
   double max_distance_m = 6.0;
+  // Across frames (the pipeline's DoorMemory).
+  DoorMemoryOptions memory;
   bool Check(std::string* why) const;
 };
 

@@ -87,5 +87,72 @@ TEST(DoorDetector, MergesCloseParallelVerticalLines) {
   EXPECT_NEAR(span, 390.0, 1.0);
 }
 
+// The wall's depth spread fattening_px into the opening on both sides, as a
+// block matcher does at a depth edge (the background pixels within about half
+// its window take the foreground's disparity).
+testing::HazardFrame Fattened(const HazardScene& scene, int fattening_px) {
+  testing::HazardFrame hf = testing::RenderHazardScene(scene);
+  cv::Mat depth = hf.frame.depth_m.clone();
+  for (int v = 0; v < depth.rows; ++v) {
+    for (int u = 1; u + 1 < depth.cols; ++u) {
+      const float z = hf.frame.depth_m.at<float>(v, u);
+      for (int step : {-1, 1}) {
+        // A nearer pixel within fattening_px along the row, more than 0.3 m nearer.
+        for (int k = 1; k <= fattening_px; ++k) {
+          const int w = u + step * k;
+          if (w < 0 || w >= depth.cols) break;
+          const float zw = hf.frame.depth_m.at<float>(v, w);
+          if (zw > 0 && zw < z - 0.3f) {
+            depth.at<float>(v, u) = std::min(depth.at<float>(v, u), zw);
+            break;
+          }
+        }
+      }
+    }
+  }
+  hf.frame.depth_m = depth;
+  hf.points_in_floor = ComputeFloorPoints(depth, hf.rays, FloorFrame(hf.plane), FloorPointsOptions());
+  return hf;
+}
+
+TEST(DoorDetector, EdgeFatteningIsUndone) {
+  // A 0.9 m doorway 2.5 m ahead, off-axis: the camera (x = 0) is left of
+  // both posts, so the left post is an occluding edge (its reveal faces
+  // away) and the right one shows its reveal. The wall fattened by 3 px
+  // into the opening (1.4 cm there) moves only the occluding edge.
+  const HazardScene scene = Doorway(2.5, 0.25, 1.15, 4.0);
+  const testing::HazardFrame hf = Fattened(scene, 3);
+  const FloorFrame floor(hf.plane);
+  DoorInput in;
+  in.depth_m = hf.frame.depth_m;
+  in.points_in_floor = hf.points_in_floor;
+  in.rays = &hf.rays;
+  in.floor = &floor;
+  DoorOptions options;
+  const DoorResult plain = DetectDoors(in, options);
+  options.edge_fattening_px = 3.0;
+  const DoorResult corrected = DetectDoors(in, options);
+  ASSERT_EQ(plain.doors.size(), 1u);
+  ASSERT_EQ(corrected.doors.size(), 1u);
+  EXPECT_GT(plain.doors[0].segment.a_in_floor.x(), 0.25 + 0.01);
+  EXPECT_NEAR(corrected.doors[0].segment.a_in_floor.x(), 0.25, 0.006);
+  EXPECT_NEAR(plain.doors[0].segment.b_in_floor.x(), 1.15, 0.01);
+  EXPECT_NEAR(corrected.doors[0].segment.b_in_floor.x(), 1.15, 0.01);
+  EXPECT_NEAR(corrected.doors[0].width_m, 0.90, 0.012);
+}
+
+TEST(DoorDetector, EdgesAreTheWallsEndsNotTheRevealOrALeaf) {
+  // Near a doorway (1.3 m) both reveals are in view, and an open leaf stands
+  // in the opening at right angles to the wall, hinged on the left post on
+  // the room side, 4 cm thick: the edges are still the posts.
+  HazardScene scene = Doorway(1.3, -0.45, 0.45, 1.3 + 1.9);
+  scene.boxes.push_back({Eigen::Vector3d(-0.45, 0.0, 1.42), Eigen::Vector3d(-0.41, 2.0, 2.32), cv::Vec3b(90, 60, 40)});
+  const DoorResult r = Detect(scene);
+  ASSERT_EQ(r.doors.size(), 1u);
+  EXPECT_NEAR(r.doors[0].width_m, 0.90, 0.02);
+  EXPECT_NEAR(r.doors[0].segment.a_in_floor.x(), -0.45, 0.015);
+  EXPECT_NEAR(r.doors[0].segment.b_in_floor.x(), 0.45, 0.015);
+}
+
 }  // namespace
 }  // namespace wheelsight::detect
