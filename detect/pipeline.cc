@@ -83,6 +83,7 @@ void Pipeline::Reset() {
   ego_motion_->Reset();
   time_to_contact_->Reset();
   obstacle_tracker_.Reset();
+  door_memory_.Reset();
 }
 
 bool Pipeline::RunEgoMotion(const core::Frame& frame, Detections* detections) {
@@ -388,6 +389,28 @@ Detections Pipeline::Process(const core::Frame& frame) {
   detections.drop_offs = std::move(hazard_out.drop_offs);
   detections.stairs_up = std::move(hazard_out.stairs_up);
   detections.doors = std::move(hazard_out.doors);
+  if (options_.hazards.doors) {
+    // A door measured before stays while a post is out of what the sensor measures (detect/door_memory.h).
+    const auto t = Clock::now();
+    DoorMemoryInput memory;
+    memory.measured = std::move(detections.doors);
+    memory.floor = &*last_.floor;
+    memory.rays = &rays;
+    memory.depth_m = depth;
+    memory.frame_index = frame.index;
+    if (detections.ego_motion) {
+      const EgoMotion& e = *detections.ego_motion;
+      core::Rigid3d prev_cam_from_cam = core::Rigid3d::Identity();
+      prev_cam_from_cam.linear() =
+          Eigen::Quaterniond(e.rotation_xyzw[3], e.rotation_xyzw[0], e.rotation_xyzw[1], e.rotation_xyzw[2])
+              .normalized()
+              .toRotationMatrix();
+      prev_cam_from_cam.translation() = e.translation_m;
+      memory.prev_cam_from_cam = prev_cam_from_cam;
+    }
+    detections.doors = door_memory_.Process(memory, options_.hazards.door.memory);
+    hazard_out.timing_ms["doors"] += MsSince(t);
+  }
   for (const auto& [stage, ms] : hazard_out.timing_ms) detections.timing_ms[stage] = ms;
   detections.timing_ms["total"] = MsSince(start);
   return detections;

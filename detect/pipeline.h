@@ -24,6 +24,7 @@
 #include "detect/depth_geometry.h"
 #include "detect/detections.h"
 #include "detect/disparity_cleanup.h"
+#include "detect/door_memory.h"
 #include "detect/ego_motion.h"
 #include "detect/floor_frame.h"
 #include "detect/ground_classifier.h"
@@ -126,6 +127,7 @@ class Pipeline {
   std::optional<EgoMotionEstimator> ego_motion_;
   std::optional<TimeToContactEstimator> time_to_contact_;
   ObstacleTracker obstacle_tracker_;
+  DoorMemory door_memory_;  // open doors across frames (detect/door_memory.h)
 };
 
 // The colour image resampled onto the depth grid (nearest neighbour through
