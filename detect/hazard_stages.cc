@@ -35,8 +35,15 @@ HazardOptions HazardOptions::ForSensor(const std::string& sensor) {
     options.drop_off.lines = false;
     options.drop_off.frontier_options.floor_visible_max_depth_m = 3.3;
     options.drop_off.frontier_options.lip_extension_px = 4;
+    // Door edges: the 9x9 correlation window, shiftable by 1 px
+    // (sensors/kinect_block_matcher.h), fattens the wall by about 4 - 1 px.
+    options.door.edge_fattening_px = 3.0;
   }
   if (sensor == "bumblebee2" || sensor.rfind("live:stereo", 0) == 0) {
+    // Door edges: block matching fattens the wall into the opening by up to
+    // half its window (sensors/stereo_matcher.h mask_size 11: 5 px); the
+    // walls' ends measured 2.5-3.5 px into the opening at 2.5-4 m.
+    options.door.edge_fattening_px = 3.0;
     // Stereo returns nothing on texture-less surfaces (the white corridor's
     // walls): no reading beyond a floor edge is no evidence of a drop there.
     options.drop_off.frontier_options.no_return = false;
