@@ -9,6 +9,7 @@
 #include <limits>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <vector>
 
 #include <opencv2/calib3d.hpp>
@@ -624,8 +625,9 @@ cv::Mat KinectV1Sensor::RegisterDepth(const cv::Mat& depth_m) const {
   // minimum does not depend on the order, so neither does the result on the
   // thread count.
   const int w = depth_m.cols, h = depth_m.rows;
-  std::vector<int32_t> target(static_cast<size_t>(w) * h);
-  std::vector<uint32_t> z_bits(static_cast<size_t>(w) * h);
+  // (Default-initialised: pass 1 writes every target, and a z only where its target is set.)
+  const std::unique_ptr<int32_t[]> target(new int32_t[static_cast<size_t>(w) * h]);
+  const std::unique_ptr<uint32_t[]> z_bits(new uint32_t[static_cast<size_t>(w) * h]);
   std::vector<int> row_min(h), row_max(h);
   const bool distorted = rgb.HasDistortion();
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& rows) {
@@ -691,14 +693,22 @@ core::Frame KinectV1Sensor::Capture(const CaptureContext& context, KinectStageTi
   frame.index = context.frame_index;
   frame.sensor = Name();
   frame.depth_camera = cal.ir_camera;
-  const IrGeometry geometry = RenderGeometry(*context.caster, context.world_from_rig, times);
-  RawResult raw = FromGeometry(geometry, context.seed, context.frame_index, times);
-  frame.depth_m = raw.depth_m;
-  frame.raw_disparity = raw.raw_disparity;
-  frame.ir = raw.ir;
-  frame.color_camera = cal.rgb_camera;
-  frame.depth_from_color = cal.DepthFromColor();
-  if (options_.render_rgb) {
+  // The depth chain (IR render, then the disparity model) and the colour
+  // chain (RGB render, then its noise) are independent: they run as two
+  // concurrent tasks (their parallel loops share the threads, so a core that
+  // one chain's serial steps or stage ends would leave idle works on the
+  // other). Each is a pure function of the pose, seed and frame index, so
+  // the bytes do not depend on the interleaving or the thread count. Stage
+  // times are each chain's own wall time, so they overlap and add up to more
+  // than the frame's total.
+  IrGeometry geometry;
+  RawResult raw;
+  cv::Mat color;
+  auto depth_chain = [&] {
+    geometry = RenderGeometry(*context.caster, context.world_from_rig, times);
+    raw = FromGeometry(geometry, context.seed, context.frame_index, times);
+  };
+  auto color_chain = [&] {
     StageTimer timer;
     sim::RenderOptions ro;
     ro.skip_transparent = true;  // the colour camera sees through glass too
@@ -706,7 +716,7 @@ core::Frame KinectV1Sensor::Capture(const CaptureContext& context, KinectStageTi
     ro.buffers = 0;  // the colour image only
     sim::RenderBuffers b;
     context.caster->Render(cal.rgb_camera, context.world_from_rig * cal.DepthFromColor(), ro, &b);
-    cv::Mat color = b.color_bgr;
+    color = b.color_bgr;
     timer.Lap(times ? &times->rgb_render_ms : nullptr);
     const uint64_t key = StreamKey(context.seed, context.frame_index, kTagRgb);
     const NormalTable& normals = NormalTable::Get();
@@ -730,8 +740,21 @@ core::Frame KinectV1Sensor::Capture(const CaptureContext& context, KinectStageTi
         }
       }
     });
-    frame.color_bgr = color;
     timer.Lap(times ? &times->noise_ms : nullptr);
+  };
+  if (options_.render_rgb) {
+    tbb::parallel_invoke(depth_chain, color_chain);
+  } else {
+    depth_chain();
+  }
+  frame.depth_m = raw.depth_m;
+  frame.raw_disparity = raw.raw_disparity;
+  frame.ir = raw.ir;
+  frame.color_camera = cal.rgb_camera;
+  frame.depth_from_color = cal.DepthFromColor();
+  if (options_.render_rgb) {
+    StageTimer timer;
+    frame.color_bgr = color;
     frame.registered_depth_m = RegisterDepth(frame.depth_m);
     timer.Lap(times ? &times->registration_ms : nullptr);
   }
