@@ -37,19 +37,23 @@ Drive BuildDrive(scenes::SceneType type, const std::map<std::string, double>& pa
   return {scenes::LoadScene(written.scene_path), sim::LoadTrajectory(written.trajectory_path)};
 }
 
-// Runs every frame from first to last (the pipeline's temporal prior needs
-// them) and calls check(detections, truth) on every stride-th.
+// Runs the frames first, first + stride, ... up to last and calls
+// check(detections, truth) on each; with every_frame, runs all frames in
+// between too (what needs the ego-motion from frame to frame: the door memory).
 template <typename Check>
-int RunDrive(const Drive& drive, int first, int last, int stride, Check check) {
+int RunDrive(const Drive& drive, int first, int last, int stride, Check check, const std::string& sensor_name = "kinect_v1",
+             bool every_frame = false) {
   const sim::RayCaster caster(drive.scene);
-  const auto sensor = sensors::MakeSensor("kinect_v1", nlohmann::json::object());
+  const auto sensor = sensors::MakeSensor(sensor_name, nlohmann::json::object());
   const sim::GroundTruthOptions truth_options = testing::TruthOptionsFor(*sensor);
-  Pipeline pipeline(PipelineOptions::ForSensor("kinect_v1"));
+  Pipeline pipeline(PipelineOptions::ForSensor(sensor_name));
   int checked = 0;
-  for (int i = first; i <= last && i < drive.trajectory.FrameCount(); i += stride) {
+  for (int i = first; i <= last && i < drive.trajectory.FrameCount(); i += every_frame ? 1 : stride) {
     const testing::SimulatedFrame simulated =
         testing::CaptureFrame(caster, drive.trajectory, *sensor, truth_options, i);
-    check(pipeline.Process(simulated.frame), simulated.truth);
+    const Detections detections = pipeline.Process(simulated.frame);
+    if ((i - first) % stride != 0) continue;
+    check(detections, simulated.truth);
     ++checked;
   }
   return checked;
@@ -128,6 +132,42 @@ TEST(DoorScene, NarrowOffsetDoorwayThroughTheKinect) {
   EXPECT_GE(with_truth, 6);
   EXPECT_GE(found, with_truth - 1) << "door found in " << found << " of " << with_truth
                                 << " frames; missed at true distances (m):" << missed;
+}
+
+TEST(DoorScene, WideLeftDoorwayThroughTheStereoCamera) {
+  // A 1.0 m doorway 0.3 m left of the axis, 2.2 m room (the suite: 0.9 m,
+  // centred, 1.8 m), through the Bumblebee2 (physical): its left post goes
+  // into the matcher's no-disparity band (the left 128 px) while still in the
+  // image, and the door memory keeps it. Every 6th frame from ~3.6 m to the stop.
+  const Drive drive = BuildDrive(scenes::SceneType::kDoor,
+                                 {{"open", 1}, {"door_width_m", 1.0}, {"door_offset_m", -0.3}, {"room_depth_m", 2.2}},
+                                 "door_scene_stereo");
+  int with_truth = 0, found = 0;
+  std::string missed;
+  RunDrive(
+      drive, 70, 160, 6,
+      [&](const Detections& d, const sim::FrameTruth& truth) {
+        const sim::VisibleHazard* h = Truth(truth, scenes::HazardType::kDoorOpen);
+        if (h == nullptr || h->visible_fraction < 0.99 || h->distance_m > 4.0) return;
+        ++with_truth;
+        if (d.doors.empty()) {
+          missed += " " + std::to_string(h->distance_m);
+          return;
+        }
+        ++found;
+        ASSERT_EQ(d.doors.size(), 1u);
+        const Door& door = d.doors[0];
+        EXPECT_NEAR(door.width_m, 1.0, 0.05) << "at " << h->distance_m << " m";
+        EXPECT_TRUE(door.passable);
+        const double mid_x = 0.5 * (door.segment.a_in_floor.x() + door.segment.b_in_floor.x());
+        const double true_mid_x = 0.5 * (h->a_in_floor.x() + h->b_in_floor.x());
+        EXPECT_NEAR(mid_x, true_mid_x, 0.1) << "at " << h->distance_m << " m";
+        EXPECT_NEAR(door.distance_m, h->distance_m, 0.15) << "at " << h->distance_m << " m";
+      },
+      "bumblebee2", true);
+  EXPECT_GE(with_truth, 8);
+  EXPECT_GE(found, with_truth - 1) << "door found in " << found << " of " << with_truth
+                                   << " frames; missed at true distances (m):" << missed;
 }
 
 }  // namespace
