@@ -98,12 +98,19 @@ int AppearanceLipRow(const Frame& f, const FrontierOptions& o, int u, int vg, in
     if (const auto c = f.ColourAt(f.in.rays->Point(u, v, z), o.appearance_half_width_px)) model.push_back(*c);
   }
   if (static_cast<int>(model.size()) < o.appearance_model_rows / 2) return -1;
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const auto& c : model) mean += c;
-  mean /= static_cast<double>(model.size());
-  double spread = 0.0;
-  for (const auto& c : model) spread += (c - mean).squaredNorm();
-  spread = std::sqrt(spread / static_cast<double>(model.size()));
+  // Robust model: per-channel median and 1.4826 x the median distance to it
+  // (a normal's sigma). A textured floor's flecks and grout lines are
+  // outliers: with the mean and RMS spread a terrazzo floor's spread was 41
+  // (threshold 122), more than its difference from the floor below (~80-115).
+  Eigen::Vector3d mean;
+  for (int k = 0; k < 3; ++k) {
+    std::vector<double> channel;
+    for (const auto& c : model) channel.push_back(c[k]);
+    mean[k] = Median(&channel);
+  }
+  std::vector<double> deviations;
+  for (const auto& c : model) deviations.push_back((c - mean).norm());
+  const double spread = 1.4826 * Median(&deviations);
   const double threshold = std::max(o.appearance_min_delta, o.appearance_sigmas * spread);
   int differing = 0;
   for (int v = vg - 1; v > first_reading; --v) {

@@ -115,9 +115,11 @@ struct FrontierOptions {
   // beyond ~3.45 m of depth), the lip is where the floor's colour ends: along
   // the column, the first of appearance_rows consecutive rows (sampled where
   // their rays meet the floor plane, a appearance_half_width_px * 2 + 1 wide
-  // mean) whose colour differs from the mean of the appearance_model_rows
+  // mean) whose colour differs from the median of the appearance_model_rows
   // floor pixels below by more than max(appearance_min_delta,
-  // appearance_sigmas * their spread). Needs DropOffInput::color_bgr.
+  // appearance_sigmas * their robust spread, 1.4826 x the median distance to
+  // that median: a textured floor's flecks and grout lines are outliers).
+  // Needs DropOffInput::color_bgr.
   bool appearance = true;
   double appearance_min_drop_m = 0.10;
   double appearance_min_beyond_m = 0.5;
