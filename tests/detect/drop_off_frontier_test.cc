@@ -98,6 +98,30 @@ TEST(DropOffFrontier, AppearanceLipBeyondTheFloorRange) {
   EXPECT_TRUE(Detect(hf, off).drop_offs.empty());
 }
 
+TEST(DropOffFrontier, AppearanceLipOnAFleckedFloor) {
+  // As above, but the upper floor is terrazzo-like: 5% black flecks on its
+  // base colour, and the floor below differs from that base by only ~52
+  // (BGR). The flecks inflate a mean/RMS model's spread (7-px means: about
+  // 25, threshold ~75) beyond that difference; the median/MAD model sees the
+  // base colour (threshold 30).
+  HazardScene s;
+  s.AddFloor(-1.0, 3.8, 0.0, 3.0, cv::Vec3b(170, 175, 180));
+  s.AddFloor(3.8, 7.0, -0.4, 3.0, cv::Vec3b(140, 145, 150));
+  s.boxes.push_back({Eigen::Vector3d(-3, -0.4, 7.0), Eigen::Vector3d(3, 2.5, 7.2), cv::Vec3b(120, 120, 120)});
+  HazardFrame hf = RenderHazardScene(s);
+  cv::RNG rng(11);
+  for (int v = 0; v < hf.frame.color_bgr.rows; ++v) {
+    for (int u = 0; u < hf.frame.color_bgr.cols; ++u) {
+      cv::Vec3b& c = hf.frame.color_bgr.at<cv::Vec3b>(v, u);
+      if (c == cv::Vec3b(170, 175, 180) && rng.uniform(0.0, 1.0) < 0.05) c = cv::Vec3b(0, 0, 0);
+    }
+  }
+  CutFloorBeyond(&hf, 3.45, {0.0, -0.4});
+  const DropOffResult r = Detect(hf, KinectLike());
+  ASSERT_EQ(r.drop_offs.size(), 1u);
+  EXPECT_NEAR(r.drop_offs[0].distance_m, 3.8, 0.05);
+}
+
 TEST(DropOffFrontier, SameColourBeyondTheRangeIsNoLip) {
   // The same drop, but the lower floor looks like the upper one: the floor's
   // end is not seen, so nothing is reported rather than a guessed lip.
