@@ -54,8 +54,8 @@ HazardOptions HazardOptions::ForSensor(const std::string& sensor) {
     // member (the seed's two variants read the same wrong depth and agree):
     // ramp FP 35% -> 1.7%, 40 cm TP 96.7% / FP 1.3%, curb 100% / 0
     // (docs/hazards.md, session 4). With the frontier required, the seed's
-    // ridge-line variant adds nothing but a label and its ridge detector
-    // costs ~11 ms a frame: off. Drop-offs, stairs and doors are on.
+    // ridge-line variant adds nothing but a label, for the cost of running
+    // the ridge line detector: off. Drop-offs, stairs and doors are on.
     options.drop_off.frontier_options.beyond_shape = true;
     options.drop_off.require_frontier = true;
     options.drop_off.lines = false;
