@@ -52,7 +52,7 @@ HazardOptions HazardOptions::ForSensor(const std::string& sensor) {
     // ramp readings above the floor: FrontierOptions::beyond_shape refuses
     // them, and only the frontier applies it, so a drop-off needs a frontier
     // member (the seed's two variants read the same wrong depth and agree):
-    // ramp FP 35% -> 1.7%, 40 cm TP 96.7% / FP 1.3%, curb 100% / 0
+    // ramp FP 35% -> 2.3%, 40 cm TP 96.7% / FP 1.3%, curb 100% / 0
     // (docs/hazards.md, session 4). With the frontier required, the seed's
     // ridge-line variant adds nothing but a label, for the cost of running
     // the ridge line detector: off. Drop-offs, stairs and doors are on.
