@@ -16,6 +16,7 @@
 #include <emmintrin.h>
 
 #include "core/check.h"
+#include "sensors/kinect_analytic_cells.h"
 #include "sensors/kinect_random.h"
 
 namespace wheelsight::sensors {
@@ -439,139 +440,15 @@ KinectV1Sensor::RawResult KinectV1Sensor::Analytic(const IrGeometry& g, uint64_t
   // reading at this pixel in px); sigma_add < 0 where no reading is possible
   // (nothing hit, shadow, specular, beyond analytic_max_incidence_deg,
   // ambient saturating, dot contrast below analytic_min_snr noise sigmas).
-  const float proj_x = static_cast<float>(cal.baseline_m);
-  const float cos_max_theta = static_cast<float>(std::cos(o.analytic_max_incidence_deg * M_PI / 180.0));
-  const float dot_scale = static_cast<float>(o.ir.projector_peak_dn * pattern_->mean_brightness());
-  const float ambient_ir = static_cast<float>(o.ir.ambient_ir), saturation = static_cast<float>(o.ir.saturation_dn);
-  const float read2 = static_cast<float>(o.ir.read_noise_dn * o.ir.read_noise_dn);
-  const float inv_e = static_cast<float>(1.0 / o.ir.electrons_per_dn);
-  const float specular_return = static_cast<float>(o.ir.specular_return);
-  const float min_snr = static_cast<float>(o.analytic_min_snr);
-  const float half_pi = static_cast<float>(0.5 * M_PI);
-  const float ax_a = static_cast<float>(o.nguyen_axial_a_m), ax_b = static_cast<float>(o.nguyen_axial_b_per_m);
-  const float ax_c = static_cast<float>(o.nguyen_axial_c_m), ax_d = static_cast<float>(o.nguyen_axial_d_m);
-  const float lat_e = static_cast<float>(o.nguyen_lateral_e_px), lat_g = static_cast<float>(o.nguyen_lateral_g_px);
-  const float noise_scale = static_cast<float>(o.analytic_noise_scale);
-  const float raw_fb = static_cast<float>(cal.raw_per_px * cal.FocalBaseline());  // raw = doff - raw_fb / z
-  const float doff = static_cast<float>(cal.raw_at_infinity);
+  const AnalyticCellParams params = AnalyticCellParams::From(o, pattern_->mean_brightness());
+  const AnalyticSimd simd = CpuHasAvx2() ? AnalyticSimd::kAvx2 : AnalyticSimd::kSse2;
   cv::Mat cells(h, w, CV_32FC3);
-  // One pixel, scalar (the reference: the four-pixel SSE path below performs
-  // exactly these IEEE operations in the same order, lane by lane; SSE
-  // add/mul/div/sqrt round as their scalar forms, max/compare-and-select
-  // reproduce std::max/std::clamp including signed zeros and NaN, and acos is
-  // the same acosf call per lane, so both give the same bits).
-  auto cell = [&](const cv::Vec3f& p, const cv::Vec3f& n, float albedo, uint8_t flags, uint8_t lit) {
-    const cv::Vec3f none(0.0f, -1.0f, 0.0f);
-    if (!(p[2] > 0) || !lit) return none;
-    const bool specular = flags & 1u;
-    if (specular && !(specular_return > 0)) return none;
-    // theta: between the normal and the viewing ray.
-    const float cos_view = std::clamp(-(n[0] * p[0] + n[1] * p[1] + n[2] * p[2]) /
-                                          std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]), -1.0f, 1.0f);
-    if (cos_view < cos_max_theta) return none;
-    // The IR model's expected dot contrast and noise (ExpectedIrSignal).
-    const float qx = p[0] - proj_x, qy = p[1], qz = p[2];
-    const float r2 = qx * qx + qy * qy + qz * qz;
-    const float cos_p = std::max(0.0f, -(n[0] * qx + n[1] * qy + n[2] * qz) / std::sqrt(r2));
-    float dot = dot_scale * albedo * cos_p / r2;
-    const float ambient = ambient_ir * albedo;
-    if (ambient >= saturation) return none;
-    const float noise = std::sqrt(read2 + (dot + ambient) * inv_e);
-    if (specular) dot *= specular_return;
-    if (!(dot >= min_snr * noise)) return none;
-    const float theta = std::acos(cos_view);
-    const float t = theta / (half_pi - theta);
-    const float z = p[2];
-    // Axial noise (Nguyen et al. 2012) in raw units; the 1/8-px rounding
-    // adds 1/12 raw^2 of variance, deducted so the total matches Nguyen's.
-    const float sigma_z = ax_a + ax_b * (z - ax_c) * (z - ax_c) + ax_d / std::sqrt(z) * t * t;
-    const float sigma_raw = noise_scale * sigma_z * raw_fb / (z * z);
-    const float sigma_add = std::sqrt(std::max(0.0f, sigma_raw * sigma_raw - 1.0f / 12.0f));
-    return cv::Vec3f(doff - raw_fb / z, sigma_add, noise_scale * (lat_e + lat_g * t));
-  };
-  const bool specular_returns = specular_return > 0;
+  // (kinect_analytic_cells.h: scalar, SSE2 and AVX2 paths give the same bits.)
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& rows) {
-    const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f), minus_one = _mm_set1_ps(-1.0f);
-    const __m128 sign = _mm_set1_ps(-0.0f);
-    auto select = [](__m128 mask, __m128 a, __m128 b) { return _mm_or_ps(_mm_and_ps(mask, a), _mm_andnot_ps(mask, b)); };
     for (int v = rows.begin(); v < rows.end(); ++v) {
-      const cv::Vec3f* P = g.point_in_rig.ptr<cv::Vec3f>(v);
-      const cv::Vec3f* N = g.normal_in_rig.ptr<cv::Vec3f>(v);
-      const float* A = g.ir_albedo.ptr<float>(v);
-      const uint8_t* F = g.material_flags.ptr<uint8_t>(v);
-      const uint8_t* L = g.lit.ptr<uint8_t>(v);
-      cv::Vec3f* C = cells.ptr<cv::Vec3f>(v);
-      int u = 0;
-      for (; u + 4 <= w; u += 4) {
-        const __m128 px = _mm_setr_ps(P[u][0], P[u + 1][0], P[u + 2][0], P[u + 3][0]);
-        const __m128 py = _mm_setr_ps(P[u][1], P[u + 1][1], P[u + 2][1], P[u + 3][1]);
-        const __m128 pz = _mm_setr_ps(P[u][2], P[u + 1][2], P[u + 2][2], P[u + 3][2]);
-        const __m128 nx = _mm_setr_ps(N[u][0], N[u + 1][0], N[u + 2][0], N[u + 3][0]);
-        const __m128 ny = _mm_setr_ps(N[u][1], N[u + 1][1], N[u + 2][1], N[u + 3][1]);
-        const __m128 nz = _mm_setr_ps(N[u][2], N[u + 1][2], N[u + 2][2], N[u + 3][2]);
-        const __m128 albedo = _mm_loadu_ps(A + u);
-        // Lanes that may give a reading: hit, lit, not a specular surface that returns nothing.
-        alignas(16) int32_t gate[4];
-        for (int k = 0; k < 4; ++k) {
-          gate[k] = (L[u + k] && (!(F[u + k] & 1u) || specular_returns)) ? -1 : 0;
-        }
-        __m128 keep = _mm_and_ps(_mm_cmpgt_ps(pz, zero), _mm_load_ps(reinterpret_cast<const float*>(gate)));
-        if (_mm_movemask_ps(keep) == 0) {
-          for (int k = 0; k < 4; ++k) C[u + k] = cv::Vec3f(0.0f, -1.0f, 0.0f);
-          continue;
-        }
-        const __m128 view_dot = _mm_add_ps(_mm_add_ps(_mm_mul_ps(nx, px), _mm_mul_ps(ny, py)), _mm_mul_ps(nz, pz));
-        const __m128 p_len = _mm_sqrt_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(px, px), _mm_mul_ps(py, py)), _mm_mul_ps(pz, pz)));
-        const __m128 cos_raw = _mm_div_ps(_mm_xor_ps(view_dot, sign), p_len);
-        // std::clamp(x, -1, 1): x < -1 ? -1 : (1 < x ? 1 : x).
-        const __m128 cos_view =
-            select(_mm_cmplt_ps(cos_raw, minus_one), minus_one, select(_mm_cmplt_ps(one, cos_raw), one, cos_raw));
-        keep = _mm_andnot_ps(_mm_cmplt_ps(cos_view, _mm_set1_ps(cos_max_theta)), keep);
-        const __m128 qx = _mm_sub_ps(px, _mm_set1_ps(proj_x));
-        const __m128 r2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(qx, qx), _mm_mul_ps(py, py)), _mm_mul_ps(pz, pz));
-        const __m128 proj_dot = _mm_add_ps(_mm_add_ps(_mm_mul_ps(nx, qx), _mm_mul_ps(ny, py)), _mm_mul_ps(nz, pz));
-        // std::max(0, x) = (0 < x) ? x : 0 = maxps(x, 0).
-        const __m128 cos_p = _mm_max_ps(_mm_div_ps(_mm_xor_ps(proj_dot, sign), _mm_sqrt_ps(r2)), zero);
-        __m128 dot = _mm_div_ps(_mm_mul_ps(_mm_mul_ps(_mm_set1_ps(dot_scale), albedo), cos_p), r2);
-        const __m128 ambient = _mm_mul_ps(_mm_set1_ps(ambient_ir), albedo);
-        keep = _mm_andnot_ps(_mm_cmpge_ps(ambient, _mm_set1_ps(saturation)), keep);
-        const __m128 noise =
-            _mm_sqrt_ps(_mm_add_ps(_mm_set1_ps(read2), _mm_mul_ps(_mm_add_ps(dot, ambient), _mm_set1_ps(inv_e))));
-        alignas(16) int32_t specular_lane[4];
-        for (int k = 0; k < 4; ++k) specular_lane[k] = (F[u + k] & 1u) ? -1 : 0;
-        dot = select(_mm_load_ps(reinterpret_cast<const float*>(specular_lane)),
-                     _mm_mul_ps(dot, _mm_set1_ps(specular_return)), dot);
-        keep = _mm_and_ps(_mm_cmpge_ps(dot, _mm_mul_ps(_mm_set1_ps(min_snr), noise)), keep);
-        const int keep_bits = _mm_movemask_ps(keep);
-        if (keep_bits == 0) {
-          for (int k = 0; k < 4; ++k) C[u + k] = cv::Vec3f(0.0f, -1.0f, 0.0f);
-          continue;
-        }
-        alignas(16) float cos_lane[4], theta_lane[4];
-        _mm_store_ps(cos_lane, cos_view);
-        for (int k = 0; k < 4; ++k) theta_lane[k] = (keep_bits >> k) & 1 ? std::acos(cos_lane[k]) : 0.0f;
-        const __m128 theta = _mm_load_ps(theta_lane);
-        const __m128 t = _mm_div_ps(theta, _mm_sub_ps(_mm_set1_ps(half_pi), theta));
-        const __m128 dz = _mm_sub_ps(pz, _mm_set1_ps(ax_c));
-        const __m128 sigma_z = _mm_add_ps(
-            _mm_add_ps(_mm_set1_ps(ax_a), _mm_mul_ps(_mm_mul_ps(_mm_set1_ps(ax_b), dz), dz)),
-            _mm_mul_ps(_mm_mul_ps(_mm_div_ps(_mm_set1_ps(ax_d), _mm_sqrt_ps(pz)), t), t));
-        const __m128 sigma_raw = _mm_div_ps(_mm_mul_ps(_mm_mul_ps(_mm_set1_ps(noise_scale), sigma_z), _mm_set1_ps(raw_fb)),
-                                            _mm_mul_ps(pz, pz));
-        const __m128 sigma_add =
-            _mm_sqrt_ps(_mm_max_ps(_mm_sub_ps(_mm_mul_ps(sigma_raw, sigma_raw), _mm_set1_ps(1.0f / 12.0f)), zero));
-        const __m128 raw = _mm_sub_ps(_mm_set1_ps(doff), _mm_div_ps(_mm_set1_ps(raw_fb), pz));
-        const __m128 lateral =
-            _mm_mul_ps(_mm_set1_ps(noise_scale), _mm_add_ps(_mm_set1_ps(lat_e), _mm_mul_ps(_mm_set1_ps(lat_g), t)));
-        alignas(16) float raw_lane[4], add_lane[4], lat_lane[4];
-        _mm_store_ps(raw_lane, raw);
-        _mm_store_ps(add_lane, sigma_add);
-        _mm_store_ps(lat_lane, lateral);
-        for (int k = 0; k < 4; ++k) {
-          C[u + k] = (keep_bits >> k) & 1 ? cv::Vec3f(raw_lane[k], add_lane[k], lat_lane[k]) : cv::Vec3f(0.0f, -1.0f, 0.0f);
-        }
-      }
-      for (; u < w; ++u) C[u] = cell(P[u], N[u], A[u], F[u], L[u]);
+      AnalyticCellsRow(params, g.point_in_rig.ptr<cv::Vec3f>(v), g.normal_in_rig.ptr<cv::Vec3f>(v),
+                       g.ir_albedo.ptr<float>(v), g.material_flags.ptr<uint8_t>(v), g.lit.ptr<uint8_t>(v), w,
+                       cells.ptr<cv::Vec3f>(v), simd);
     }
   });
   // Pass 2: lateral noise (the reading comes from a pixel displaced by
