@@ -18,6 +18,7 @@
 #include "core/check.h"
 #include "sensors/kinect_analytic_cells.h"
 #include "sensors/kinect_random.h"
+#include "sensors/kinect_register_row.h"
 
 namespace wheelsight::sensors {
 namespace {
@@ -507,23 +508,35 @@ cv::Mat KinectV1Sensor::RegisterDepth(const cv::Mat& depth_m) const {
   const std::unique_ptr<uint32_t[]> z_bits(new uint32_t[static_cast<size_t>(w) * h]);
   std::vector<int> row_min(h), row_max(h);
   const bool distorted = rgb.HasDistortion();
+  RegisterRowParams row_params;
+  row_params.rotation = rotation;
+  row_params.translation = translation;
+  row_params.fx = rgb.fx;
+  row_params.fy = rgb.fy;
+  row_params.cx = rgb.cx;
+  row_params.cy = rgb.cy;
+  row_params.width = rgb.width;
+  row_params.height = rgb.height;
+  const bool avx2 = CpuHasAvx2();
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& rows) {
     for (int v = rows.begin(); v < rows.end(); ++v) {
       const float* d = depth_m.ptr<float>(v);
       const float* ray = &ir_ray_xy_[static_cast<size_t>(v) * w * 2];
       int32_t* cell = &target[static_cast<size_t>(v) * w];
       uint32_t* bits_out = &z_bits[static_cast<size_t>(v) * w];
+      if (!distorted) {  // kinect_register_row.h: the same bits, AVX2 where the CPU has it
+        RegisterRow(row_params, d, ray, w, cell, bits_out, &row_min[v], &row_max[v], avx2);
+        continue;
+      }
       int lo = rgb.height, hi = -1;
       for (int u = 0; u < w; ++u) {
         cell[u] = -1;
         if (!(d[u] > 0)) continue;
         const Eigen::Vector3d p = rotation * (Eigen::Vector3d(ray[2 * u], ray[2 * u + 1], 1.0) * d[u]) + translation;
         if (p.z() <= 0) continue;
-        // rgb.Project(p), inlined when there is no distortion (the same
-        // double operations), then lround: the pixel is inside exactly when
-        // the coordinate lies in (-0.5, size - 0.5).
-        const Eigen::Vector2d px = distorted ? rgb.Project(p) : Eigen::Vector2d(rgb.fx * (p.x() / p.z()) + rgb.cx,
-                                                                                rgb.fy * (p.y() / p.z()) + rgb.cy);
+        // rgb.Project(p), then lround: the pixel is inside exactly when the
+        // coordinate lies in (-0.5, size - 0.5).
+        const Eigen::Vector2d px = rgb.Project(p);
         if (!(px.x() > -0.5 && px.x() < rgb.width - 0.5 && px.y() > -0.5 && px.y() < rgb.height - 0.5)) continue;
         const int x = RoundNonNegative(std::max(0.0, px.x())), y = RoundNonNegative(std::max(0.0, px.y()));
         const float z = static_cast<float>(p.z());
