@@ -246,13 +246,18 @@ TEST(DropOffFrontier, StereoDefaultsRunDropOffsAndRequireTheFrontier) {
   EXPECT_TRUE(stereo.drop_off.require_frontier);
   EXPECT_TRUE(stereo.drop_off.frontier && stereo.drop_off.frontier_options.beyond_shape);
   EXPECT_FALSE(stereo.drop_off.lines);  // adds only a label once the frontier is required
-  // The stereo defaults as they are find a 0.4 m drop at 2.5 m.
-  HazardScene s;
-  s.AddFloor(-1.0, 2.5, 0.0);
-  s.AddFloor(2.5, 9.0, -0.4, 3.0, cv::Vec3b(140, 90, 90));
-  const DropOffResult r = Detect(RenderHazardScene(s), stereo.drop_off);
-  ASSERT_EQ(r.drop_offs.size(), 1u);
-  EXPECT_NEAR(r.drop_offs[0].distance_m, 2.5, 0.05);
+  // The stereo defaults as they are find a 0.4 m drop and a 0.12 m curb at
+  // distances other than the suite's.
+  for (const double drop : {0.4, 0.12}) {
+    for (const double lip : {1.3, 2.5, 3.6}) {
+      HazardScene s;
+      s.AddFloor(-1.0, lip, 0.0);
+      s.AddFloor(lip, 9.0, -drop, 3.0, cv::Vec3b(140, 90, 90));
+      const DropOffResult r = Detect(RenderHazardScene(s), stereo.drop_off);
+      ASSERT_EQ(r.drop_offs.size(), 1u) << "drop " << drop << " lip " << lip;
+      EXPECT_NEAR(r.drop_offs[0].distance_m, lip, 0.03 + 0.004 * lip * lip) << "drop " << drop << " lip " << lip;
+    }
+  }
 }
 
 core::Frame FrameAt(const HazardScene& s, int index) {
