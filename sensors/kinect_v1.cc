@@ -19,6 +19,7 @@
 #include "sensors/kinect_analytic_cells.h"
 #include "sensors/kinect_random.h"
 #include "sensors/kinect_register_row.h"
+#include "sensors/kinect_rgb_noise.h"
 
 namespace wheelsight::sensors {
 namespace {
@@ -615,19 +616,11 @@ core::Frame KinectV1Sensor::Capture(const CaptureContext& context, KinectStageTi
     // sigma of each 8-bit value, the same float expression per value as per pixel.
     std::array<float, 256> sigma;
     for (int value = 0; value < 256; ++value) sigma[value] = std::sqrt(read2 + static_cast<float>(value) * inv_e);
+    const bool avx2 = CpuHasAvx2();
     tbb::parallel_for(tbb::blocked_range<int>(0, color.rows, 8), [&](const tbb::blocked_range<int>& rows) {
+      // (kinect_rgb_noise.h: the same bits, AVX2 where the CPU has it.)
       for (int v = rows.begin(); v < rows.end(); ++v) {
-        uint8_t* row = color.ptr<uint8_t>(v);
-        for (int u = 0; u < color.cols; ++u) {
-          float n[4];
-          normals.Four(key, static_cast<uint64_t>(v) * color.cols + u, n);
-          uint8_t* px = row + 3 * u;
-          for (int c = 0; c < 3; ++c) {
-            const float value = px[c];
-            const float noisy = value + sigma[px[c]] * n[c];
-            px[c] = static_cast<uint8_t>(RoundNonNegative(std::min(255.0f, std::max(0.0f, noisy))));
-          }
-        }
+        AddRgbNoiseRow(color.ptr<uint8_t>(v), color.cols, v, key, normals, sigma.data(), avx2);
       }
     });
     timer.Lap(times ? &times->noise_ms : nullptr);
