@@ -9,6 +9,7 @@
 #define WS_HAVE_AVX2_PATH 1
 #endif
 
+#include "sensors/kinect_random.h"
 #include "sensors/kinect_v1.h"
 
 namespace wheelsight::sensors {
@@ -283,6 +284,137 @@ void AnalyticCellsRow(const AnalyticCellParams& params, const cv::Vec3f* P, cons
 #endif
   if (simd == AnalyticSimd::kSse2) u = RowSse2(params, P, N, A, F, L, w, C);
   RowScalar(params, P, N, A, F, L, u, w, C);
+}
+
+}  // namespace wheelsight::sensors
+
+namespace wheelsight::sensors {
+namespace {
+
+// std::lround for 0 <= x < 2^22 (as kinect_v1.cc's RoundNonNegative).
+inline int RoundNonNegativeF(float x) {
+  const int i = static_cast<int>(x + 0.5f);
+  return i - static_cast<int>(static_cast<float>(i) - x > 0.5f);
+}
+constexpr float kNoReadingF = 2047;
+
+void NoiseScalar(const cv::Mat& cells, int v, int u, int u_end, uint64_t key, const NormalTable& normals,
+                 const float* depth_of_code, uint16_t* raw, float* depth) {
+  const int w = cells.cols, h = cells.rows;
+  const cv::Vec3f* C = cells.ptr<cv::Vec3f>(v);
+  for (; u < u_end; ++u) {
+    if (C[u][1] < 0) continue;
+    float z4[4];
+    normals.Four(key, static_cast<uint64_t>(v) * w + u, z4);
+    const float sigma_l = C[u][2];
+    // (lround of a negative shift clamps to 0 all the same.)
+    const int us = std::min(RoundNonNegativeF(std::max(0.0f, u + sigma_l * z4[0])), w - 1);
+    const int vs = std::min(RoundNonNegativeF(std::max(0.0f, v + sigma_l * z4[1])), h - 1);
+    const cv::Vec3f& source = cells.at<cv::Vec3f>(vs, us);
+    if (source[1] < 0) continue;
+    const float raw_noisy = source[0] + source[1] * z4[2];
+    if (!(raw_noisy > -0.5f && raw_noisy < kNoReadingF - 0.5f)) continue;  // lround outside [0, 2046]
+    const int code = RoundNonNegativeF(std::max(0.0f, raw_noisy));
+    const float z = depth_of_code[code];
+    if (!(z > 0)) continue;  // out of range
+    raw[u] = static_cast<uint16_t>(code);
+    depth[u] = z;
+  }
+}
+
+#ifdef WS_HAVE_AVX2_PATH
+// x * c mod 2^64 in four 64-bit lanes (AVX2 has no 64-bit multiply).
+__attribute__((target("avx2"))) inline __m256i Mul64(__m256i x, uint64_t c) {
+  const __m256i c_lo = _mm256_set1_epi64x(static_cast<int64_t>(c & 0xFFFFFFFFull));
+  const __m256i c_hi = _mm256_set1_epi64x(static_cast<int64_t>(c >> 32));
+  const __m256i lo = _mm256_mul_epu32(x, c_lo);
+  const __m256i cross = _mm256_add_epi64(_mm256_mul_epu32(_mm256_srli_epi64(x, 32), c_lo), _mm256_mul_epu32(x, c_hi));
+  return _mm256_add_epi64(lo, _mm256_slli_epi64(cross, 32));
+}
+__attribute__((target("avx2"))) inline __m256i Mix64x4(__m256i x) {
+  x = _mm256_add_epi64(x, _mm256_set1_epi64x(static_cast<int64_t>(0x9E3779B97F4A7C15ULL)));
+  x = Mul64(_mm256_xor_si256(x, _mm256_srli_epi64(x, 30)), 0xBF58476D1CE4E5B9ULL);
+  x = Mul64(_mm256_xor_si256(x, _mm256_srli_epi64(x, 27)), 0x94D049BB133111EBULL);
+  return _mm256_xor_si256(x, _mm256_srli_epi64(x, 31));
+}
+// RoundNonNegativeF of 4 floats (>= 0) as int32 lanes.
+__attribute__((target("avx2"))) inline __m128i Round4f(__m128 x) {
+  const __m128i i = _mm_cvttps_epi32(_mm_add_ps(x, _mm_set1_ps(0.5f)));
+  const __m128 up = _mm_cmpgt_ps(_mm_sub_ps(_mm_cvtepi32_ps(i), x), _mm_set1_ps(0.5f));
+  return _mm_add_epi32(i, _mm_castps_si128(up));
+}
+
+// Four pixels at a time; returns the first pixel not done.
+__attribute__((target("avx2"))) int NoiseAvx2(const cv::Mat& cells, int v, int u, int u_end, uint64_t key,
+                                              const NormalTable& normals, const float* depth_of_code, uint16_t* raw,
+                                              float* depth) {
+  const int w = cells.cols, h = cells.rows;
+  const float* C = cells.ptr<float>(v);
+  const float* all = cells.ptr<float>(0);
+  const float* table = normals.data();
+  constexpr uint64_t kG = 0x9E3779B97F4A7C15ULL;
+  const __m256i key4 = _mm256_set1_epi64x(static_cast<int64_t>(key));
+  const __m256i step = _mm256_set1_epi64x(static_cast<int64_t>(4 * kG));
+  const uint64_t first = (static_cast<uint64_t>(v) * w + u) * kG;
+  __m256i m = _mm256_setr_epi64x(static_cast<int64_t>(first), static_cast<int64_t>(first + kG),
+                                 static_cast<int64_t>(first + 2 * kG), static_cast<int64_t>(first + 3 * kG));
+  const __m256i mask16 = _mm256_set1_epi64x(0xFFFF);
+  const __m128i lane3 = _mm_setr_epi32(0, 3, 6, 9);
+  const __m128 zero = _mm_setzero_ps();
+  const __m128i w_max = _mm_set1_epi32(w - 1), h_max = _mm_set1_epi32(h - 1), width = _mm_set1_epi32(w);
+  for (; u + 4 <= u_end; u += 4, m = _mm256_add_epi64(m, step)) {
+    const float* c = C + 3 * u;
+    const __m128 add = _mm_i32gather_ps(c + 1, lane3, 4);
+    __m128 ok = _mm_cmpnlt_ps(add, zero);  // !(C[u][1] < 0)
+    if (_mm_movemask_ps(ok) == 0) continue;
+    const __m128 sigma_l = _mm_i32gather_ps(c + 2, lane3, 4);
+    const __m256i bits = Mix64x4(_mm256_xor_si256(key4, m));
+    const __m128 z0 = _mm256_i64gather_ps(table, _mm256_and_si256(bits, mask16), 4);
+    const __m128 z1 = _mm256_i64gather_ps(table, _mm256_and_si256(_mm256_srli_epi64(bits, 16), mask16), 4);
+    const __m128 z2 = _mm256_i64gather_ps(table, _mm256_and_si256(_mm256_srli_epi64(bits, 32), mask16), 4);
+    const __m128 uf = _mm_cvtepi32_ps(_mm_add_epi32(_mm_set1_epi32(u), _mm_setr_epi32(0, 1, 2, 3)));
+    const __m128 vf = _mm_set1_ps(static_cast<float>(v));
+    // std::max(0, x) = maxps(x, 0), then RoundNonNegative, then std::min with the last index.
+    const __m128i us = _mm_min_epi32(Round4f(_mm_max_ps(_mm_add_ps(uf, _mm_mul_ps(sigma_l, z0)), zero)), w_max);
+    const __m128i vs = _mm_min_epi32(Round4f(_mm_max_ps(_mm_add_ps(vf, _mm_mul_ps(sigma_l, z1)), zero)), h_max);
+    // Lanes without a reading read cell 0 (a valid address; masked out below).
+    const __m128i at = _mm_and_si128(_mm_castps_si128(ok), _mm_mullo_epi32(_mm_add_epi32(_mm_mullo_epi32(vs, width), us), _mm_set1_epi32(3)));
+    const __m128 s0 = _mm_i32gather_ps(all, at, 4);
+    const __m128 s1 = _mm_i32gather_ps(all + 1, at, 4);
+    ok = _mm_and_ps(ok, _mm_cmpnlt_ps(s1, zero));
+    const __m128 raw_noisy = _mm_add_ps(s0, _mm_mul_ps(s1, z2));
+    ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmpgt_ps(raw_noisy, _mm_set1_ps(-0.5f)),
+                                   _mm_cmplt_ps(raw_noisy, _mm_set1_ps(kNoReadingF - 0.5f))));
+    const __m128i code = _mm_and_si128(_mm_castps_si128(ok), Round4f(_mm_max_ps(raw_noisy, zero)));
+    const __m128 z = _mm_i32gather_ps(depth_of_code, code, 4);
+    ok = _mm_and_ps(ok, _mm_cmpgt_ps(z, zero));
+    const int ok_bits = _mm_movemask_ps(ok);
+    if (ok_bits == 0) continue;
+    alignas(16) int32_t code_lane[4];
+    alignas(16) float z_lane[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(code_lane), code);
+    _mm_store_ps(z_lane, z);
+    for (int j = 0; j < 4; ++j) {
+      if ((ok_bits >> j) & 1) {
+        raw[u + j] = static_cast<uint16_t>(code_lane[j]);
+        depth[u + j] = z_lane[j];
+      }
+    }
+  }
+  return u;
+}
+#endif
+
+}  // namespace
+
+void AnalyticNoiseRow(const cv::Mat& cells, int v, int u_begin, int u_end, uint64_t key, const NormalTable& normals,
+                      const float* depth_of_code, uint16_t* raw, float* depth, AnalyticSimd simd) {
+  if (simd == AnalyticSimd::kBest) simd = CpuHasAvx2() ? AnalyticSimd::kAvx2 : AnalyticSimd::kScalar;
+  int u = u_begin;
+#ifdef WS_HAVE_AVX2_PATH
+  if (simd == AnalyticSimd::kAvx2 && CpuHasAvx2()) u = NoiseAvx2(cells, v, u, u_end, key, normals, depth_of_code, raw, depth);
+#endif
+  NoiseScalar(cells, v, u, u_end, key, normals, depth_of_code, raw, depth);
 }
 
 }  // namespace wheelsight::sensors

@@ -45,3 +45,19 @@ void AnalyticCellsRow(const AnalyticCellParams& params, const cv::Vec3f* P, cons
                       const uint8_t* F, const uint8_t* L, int w, cv::Vec3f* C, AnalyticSimd simd = AnalyticSimd::kBest);
 
 }  // namespace wheelsight::sensors
+
+namespace wheelsight::sensors {
+
+class NormalTable;
+
+// Pass 2, one row v of the output over pixels [u_begin, u_end): the lateral
+// noise (the reading comes from the pixel displaced by sigma_L N(0,1) in u
+// and v, nearest neighbour, clamped to the image), then the axial noise of
+// that pixel, rounded to the 11-bit code (1/8 px); codes whose depth_of_code
+// is 0 (out of range) and cells without a reading leave raw/depth untouched.
+// cells: the whole h x w CV_32FC3 of pass 1. Scalar reference and an AVX2
+// path (4 pixels, the 64-bit hash in 64-bit lanes, gathers), the same bits.
+void AnalyticNoiseRow(const cv::Mat& cells, int v, int u_begin, int u_end, uint64_t key, const NormalTable& normals,
+                      const float* depth_of_code, uint16_t* raw, float* depth, AnalyticSimd simd = AnalyticSimd::kBest);
+
+}  // namespace wheelsight::sensors

@@ -54,6 +54,7 @@ class NormalTable {
     return table;
   }
   float operator[](uint32_t bin) const { return table_[bin & (kSize - 1)]; }
+  const float* data() const { return table_.data(); }  // kSize entries
   // Four independent N(0, 1) for counter `index` of stream `key`.
   void Four(uint64_t key, uint64_t index, float out[4]) const {
     const uint64_t bits = Mix64(key ^ (index * 0x9E3779B97F4A7C15ULL));

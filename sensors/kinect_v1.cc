@@ -453,32 +453,15 @@ KinectV1Sensor::RawResult KinectV1Sensor::Analytic(const IrGeometry& g, uint64_t
                        cells.ptr<cv::Vec3f>(v), simd);
     }
   });
-  // Pass 2: lateral noise (the reading comes from a pixel displaced by
+  const AnalyticSimd noise_simd = CpuHasAvx2() ? AnalyticSimd::kAvx2 : AnalyticSimd::kScalar;
+  // Pass 2 (AnalyticNoiseRow): lateral noise (the reading comes from a pixel displaced by
   // sigma_L, nearest neighbour, so edges fray), then the axial noise of that
   // pixel, rounded to the 11-bit code (1/8 px).
   tbb::parallel_for(tbb::blocked_range<int>(r, h - r, 8), [&](const tbb::blocked_range<int>& rows) {
     for (int v = rows.begin(); v < rows.end(); ++v) {
-      const cv::Vec3f* C = cells.ptr<cv::Vec3f>(v);
       uint16_t* raw = out.raw_disparity.ptr<uint16_t>(v);
       float* depth = out.depth_m.ptr<float>(v);
-      for (int u = r; u < x_end; ++u) {
-        if (C[u][1] < 0) continue;
-        float z4[4];
-        normals.Four(key, static_cast<uint64_t>(v) * w + u, z4);
-        const float sigma_l = C[u][2];
-        // (lround of a negative shift clamps to 0 all the same.)
-        const int us = std::min(RoundNonNegative(std::max(0.0f, u + sigma_l * z4[0])), w - 1);
-        const int vs = std::min(RoundNonNegative(std::max(0.0f, v + sigma_l * z4[1])), h - 1);
-        const cv::Vec3f& source = cells.at<cv::Vec3f>(vs, us);
-        if (source[1] < 0) continue;
-        const float raw_noisy = source[0] + source[1] * z4[2];
-        if (!(raw_noisy > -0.5f && raw_noisy < kNoReading - 0.5f)) continue;  // lround outside [0, 2046]
-        const int code = RoundNonNegative(std::max(0.0f, raw_noisy));
-        const float z = depth_of_code_[code];
-        if (!(z > 0)) continue;  // out of range
-        raw[u] = static_cast<uint16_t>(code);
-        depth[u] = z;
-      }
+      AnalyticNoiseRow(cells, v, r, x_end, key, normals, depth_of_code_.data(), raw, depth, noise_simd);
     }
   });
   timer.Lap(times ? &times->analytic_disparity_ms : nullptr);

@@ -10,6 +10,7 @@
 
 #include "scenes/scene_loader.h"
 #include "sensors/kinect_analytic_cells.h"
+#include "sensors/kinect_random.h"
 #include "sensors/kinect_v1.h"
 #include "sim/raycaster.h"
 #include "sim/trajectory.h"
@@ -78,6 +79,58 @@ TEST(KinectAnalyticCells, SimdPathsMatchScalarBitForBitOnSuiteFrames) {
       }
     }
   }
+}
+
+
+// Pass 2 (AnalyticNoiseRow): the AVX2 path writes the same codes and depths
+// as the scalar one from the cells of real frames, over the whole row range
+// pass 2 uses and an odd sub-range (tails), for several seeds.
+TEST(KinectAnalyticCells, NoiseRowAvx2MatchesScalarBitForBit) {
+  const std::string dir = std::string(WS_SOURCE_DIR) + "/scenes/suite/";
+  if (!std::filesystem::exists(dir + "clutter.gltf")) GTEST_SKIP() << "scenes/suite not found in " << dir;
+  if (!CpuHasAvx2()) GTEST_SKIP() << "this CPU has no AVX2: only the scalar pass 2 runs here";
+  const NormalTable& normals = NormalTable::Get();
+  long readings = 0, mismatched = 0;
+  for (const char* name : {"clutter", "door_closed"}) {
+    const scenes::Scene scene = scenes::LoadScene(dir + name + ".gltf");
+    const sim::Trajectory trajectory = sim::LoadTrajectory(dir + name + ".traj.json");
+    const sim::RayCaster caster(scene);
+    const KinectV1Sensor sensor(ParseKinectOptions({{"mode", "analytic"}, {"analytic_noise_scale", 3.0}}));
+    const KinectCalibration& cal = sensor.options().calibration;
+    const AnalyticCellParams params = AnalyticCellParams::From(sensor.options(), sensor.pattern().mean_brightness());
+    const IrGeometry g = sensor.RenderGeometry(caster, trajectory.WorldFromCamera(trajectory.StartTime()));
+    const int w = g.point_in_rig.cols, h = g.point_in_rig.rows;
+    cv::Mat cells(h, w, CV_32FC3);
+    for (int v = 0; v < h; ++v) {
+      AnalyticCellsRow(params, g.point_in_rig.ptr<cv::Vec3f>(v), g.normal_in_rig.ptr<cv::Vec3f>(v),
+                       g.ir_albedo.ptr<float>(v), g.material_flags.ptr<uint8_t>(v), g.lit.ptr<uint8_t>(v), w,
+                       cells.ptr<cv::Vec3f>(v), AnalyticSimd::kScalar);
+    }
+    // Depth of each 11-bit code, 0 outside the range (as the sensor's table).
+    std::vector<float> depth_of_code(2048, 0.0f);
+    for (int code = 0; code < 2047; ++code) {
+      const double z = cal.RawToDepthM(code);
+      if (z >= cal.range_min_m && z <= cal.range_max_m) depth_of_code[code] = static_cast<float>(z);
+    }
+    for (uint64_t seed : {1u, 2u, 3u}) {
+      const uint64_t key = StreamKey(seed, 4, 2);
+      for (const auto& [u0, u1] : {std::pair<int, int>{4, w - 8}, std::pair<int, int>{7, w - 13}}) {
+        cv::Mat raw_a(h, w, CV_16U, cv::Scalar(2047)), raw_b = raw_a.clone();
+        cv::Mat depth_a = cv::Mat::zeros(h, w, CV_32F), depth_b = depth_a.clone();
+        for (int v = 4; v < h - 4; ++v) {
+          AnalyticNoiseRow(cells, v, u0, u1, key, normals, depth_of_code.data(), raw_a.ptr<uint16_t>(v),
+                           depth_a.ptr<float>(v), AnalyticSimd::kScalar);
+          AnalyticNoiseRow(cells, v, u0, u1, key, normals, depth_of_code.data(), raw_b.ptr<uint16_t>(v),
+                           depth_b.ptr<float>(v), AnalyticSimd::kAvx2);
+        }
+        mismatched += cv::countNonZero(raw_a != raw_b);
+        mismatched += static_cast<long>(std::memcmp(depth_a.data, depth_b.data, depth_a.total() * 4) != 0);
+        readings += cv::countNonZero(raw_a != 2047);
+      }
+    }
+  }
+  EXPECT_EQ(mismatched, 0);
+  EXPECT_GT(readings, 100000);
 }
 
 }  // namespace
