@@ -258,6 +258,13 @@ std::vector<Door> WallGaps(const DoorInput& in, const DoorOptions& o) {
             const double by_bearing = (t * wall.a.y() - wall.a.x()) / den;
             return outward < 0 ? std::min(by_bearing, along[k]) : std::max(by_bearing, along[k]);
           };
+          // Within the range where the wall band is wider than the noise.
+          const double range = std::max(columns[last_wall].range, columns[i].range);
+          if (in.depth_noise_per_m * range * range >
+              o.max_noise_to_wall_band * (o.wall_inlier_m + o.wall_inlier_per_m * range)) {
+            last_wall = i;
+            continue;
+          }
           const double t0 = edge_along(last_wall, -1), t1 = edge_along(i, +1);
           const double width = t1 - t0;
           // The wall beside the gap is tall: its highest point over the side's
@@ -309,6 +316,7 @@ bool DoorOptions::Check(std::string* why) const {
   if (!(min_step_m > 0 && max_step_m > min_step_m)) return Fail(why, "doors needs 0 < min_step_m < max_step_m");
   if (!(min_width_m > 0 && max_width_m > min_width_m && passable_width_m > 0))
     return Fail(why, "doors needs 0 < min_width_m < max_width_m and passable_width_m > 0");
+  if (!(max_noise_to_wall_band > 0)) return Fail(why, "door.max_noise_to_wall_band must be > 0");
   if (!(max_wall_difference_m > 0 && min_jamb_height_m >= 0 && max_distance_m > 0))
     return Fail(why, "doors wall difference, jamb height and distance out of range");
   if (!(edge_fattening_px >= 0)) return Fail(why, "doors.edge_fattening_px must be >= 0");

@@ -97,6 +97,13 @@ struct DoorOptions {
   double min_jamb_height_m = 0.20;
   double max_jamb_bottom_m = 1.20;
   double max_distance_m = 6.0;
+  // A gap is judged only where the sensor's depth noise (sigma_z =
+  // DoorInput::depth_noise_per_m * range^2) is at most this share of the
+  // wall's inlier band (wall_inlier_m + wall_inlier_per_m * range): beyond,
+  // a few noisy readings fall on any line by chance and "wall" and "gap"
+  // cannot be told apart. Stereo (Bumblebee2, 0.25 px / (f B) = 4.2e-3 per m)
+  // reaches that at 4.5 m; the Kinect (1.425e-3 per m) beyond 9 m.
+  double max_noise_to_wall_band = 1.0;
   // Across frames (the pipeline's DoorMemory).
   DoorMemoryOptions memory;
   bool Check(std::string* why) const;
@@ -108,6 +115,9 @@ struct DoorInput {
   const RayTable* rays = nullptr;
   const FloorFrame* floor = nullptr;
   std::vector<LineSegment2> discontinuity_lines;   // Hough lines of the depth-discontinuity map
+  // Depth noise sigma_z = depth_noise_per_m * z^2 (Kinect 1.425e-3,
+  // Khoshelham & Oude Elberink 2012; stereo sigma_d / (f B)).
+  double depth_noise_per_m = 1.425e-3;
 };
 
 struct DoorJamb {

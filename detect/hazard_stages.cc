@@ -135,6 +135,7 @@ void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, D
     input.points_in_floor = in.points_in_floor;
     input.rays = in.rays;
     input.floor = in.floor;
+    input.depth_noise_per_m = in.depth_noise_per_m;
     input.discontinuity_lines = last->discontinuity_lines;
     last->doors = DetectDoors(input, options.door);
     doors_ms = MsSince(t0);

@@ -21,10 +21,12 @@ HazardScene Doorway(double wall_z, double x0, double x1, double far_z) {
   return s;
 }
 
-DoorResult Detect(const HazardScene& scene, const DoorOptions& options = DoorOptions()) {
+DoorResult Detect(const HazardScene& scene, const DoorOptions& options = DoorOptions(),
+                  double depth_noise_per_m = 1.425e-3) {
   const testing::HazardFrame hf = testing::RenderHazardScene(scene);
   const FloorFrame floor(hf.plane);
   DoorInput in;
+  in.depth_noise_per_m = depth_noise_per_m;
   in.depth_m = hf.frame.depth_m;
   in.points_in_floor = hf.points_in_floor;
   in.rays = &hf.rays;
@@ -61,6 +63,18 @@ TEST(DoorDetector, WidthPositionAndPassable) {
     EXPECT_LE(d.distance_m, c.wall_z + 0.12 + 0.02);
     EXPECT_EQ(d.passable, c.passable);
   }
+}
+
+// Where the sensor's depth noise exceeds the wall's inlier band no gap is
+// judged: stereo's sigma_z = 4.2e-3 z^2 (0.25 px over f B = 493 px x 0.12 m)
+// passes the band (0.04 + 0.01 z) at 4.5 m; the Kinect's 1.425e-3 z^2 not
+// before 9 m. (A white corridor seen through the Bumblebee2 gave a door at
+// 5.4 m from a line through a few noisy columns.)
+TEST(DoorDetector, NoGapJudgedWhereTheNoiseExceedsTheWallBand) {
+  const double stereo = 0.25 / (492.76 * 0.12);
+  EXPECT_EQ(Detect(Doorway(5.2, -0.45, 0.45, 6.7)).doors.size(), 1u);
+  EXPECT_TRUE(Detect(Doorway(5.2, -0.45, 0.45, 6.7), DoorOptions(), stereo).doors.empty());
+  EXPECT_EQ(Detect(Doorway(3.5, -0.45, 0.45, 5.0), DoorOptions(), stereo).doors.size(), 1u);
 }
 
 TEST(DoorDetector, DepthStepOutsideTheSeedRangeIsNoDoor) {
