@@ -21,6 +21,17 @@ bool SameCamera(const core::PinholeCamera& a, const core::PinholeCamera& b) {
          a.cy == b.cy && a.k1 == b.k1 && a.k2 == b.k2 && a.p1 == b.p1 && a.p2 == b.p2 && a.k3 == b.k3;
 }
 
+// The previous camera's pose in this one, from this frame's ego-motion.
+core::Rigid3d PrevCamFromCam(const EgoMotion& e) {
+  core::Rigid3d prev_cam_from_cam = core::Rigid3d::Identity();
+  prev_cam_from_cam.linear() =
+      Eigen::Quaterniond(e.rotation_xyzw[3], e.rotation_xyzw[0], e.rotation_xyzw[1], e.rotation_xyzw[2])
+          .normalized()
+          .toRotationMatrix();
+  prev_cam_from_cam.translation() = e.translation_m;
+  return prev_cam_from_cam;
+}
+
 }  // namespace
 
 bool PipelineOptions::Check(std::string* why) const {
@@ -349,16 +360,7 @@ Detections Pipeline::Process(const core::Frame& frame) {
           temporal.points_in_floor = last_.points_in_floor;
           temporal.rays = &rays;
           temporal.floor = &*last_.floor;
-          if (detections.ego_motion) {
-            const EgoMotion& e = *detections.ego_motion;
-            core::Rigid3d prev_cam_from_cam = core::Rigid3d::Identity();
-            prev_cam_from_cam.linear() =
-                Eigen::Quaterniond(e.rotation_xyzw[3], e.rotation_xyzw[0], e.rotation_xyzw[1], e.rotation_xyzw[2])
-                    .normalized()
-                    .toRotationMatrix();
-            prev_cam_from_cam.translation() = e.translation_m;
-            temporal.prev_cam_from_cam = prev_cam_from_cam;
-          }
+          if (detections.ego_motion) temporal.prev_cam_from_cam = PrevCamFromCam(*detections.ego_motion);
           if (stereo) {
       temporal.disparity_scale = camera.fx * frame.baseline_m;
       if (options_.clean_disparity) temporal.measured = last_.cleanup.measured;
@@ -398,16 +400,7 @@ Detections Pipeline::Process(const core::Frame& frame) {
     memory.rays = &rays;
     memory.depth_m = depth;
     memory.frame_index = frame.index;
-    if (detections.ego_motion) {
-      const EgoMotion& e = *detections.ego_motion;
-      core::Rigid3d prev_cam_from_cam = core::Rigid3d::Identity();
-      prev_cam_from_cam.linear() =
-          Eigen::Quaterniond(e.rotation_xyzw[3], e.rotation_xyzw[0], e.rotation_xyzw[1], e.rotation_xyzw[2])
-              .normalized()
-              .toRotationMatrix();
-      prev_cam_from_cam.translation() = e.translation_m;
-      memory.prev_cam_from_cam = prev_cam_from_cam;
-    }
+    if (detections.ego_motion) memory.prev_cam_from_cam = PrevCamFromCam(*detections.ego_motion);
     detections.doors = door_memory_.Process(memory, options_.hazards.door.memory);
     hazard_out.timing_ms["doors"] += MsSince(t);
   }

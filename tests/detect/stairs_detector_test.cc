@@ -23,8 +23,7 @@ HazardScene Stairs(double first_riser_z, int steps, double rise, double run) {
   return s;
 }
 
-StairsResult Detect(const HazardScene& scene, const StairsOptions& options = StairsOptions()) {
-  const testing::HazardFrame hf = testing::RenderHazardScene(scene);
+StairsResult DetectInFrame(const testing::HazardFrame& hf, const StairsOptions& options = StairsOptions()) {
   const FloorFrame floor(hf.plane);
   StairsInput in;
   in.depth_m = hf.frame.depth_m;
@@ -32,6 +31,10 @@ StairsResult Detect(const HazardScene& scene, const StairsOptions& options = Sta
   in.ground_mask = hf.ground_mask;
   in.floor = &floor;
   return DetectStairsUp(in, options);
+}
+
+StairsResult Detect(const HazardScene& scene, const StairsOptions& options = StairsOptions()) {
+  return DetectInFrame(testing::RenderHazardScene(scene), options);
 }
 
 TEST(StairsDetector, DefaultOptionsAreValid) {
@@ -78,13 +81,7 @@ TEST(StairsDetector, FirstRiserReadLowWithTreadsAtTheirLevels) {
         if (first_riser_top || second_riser) q = cv::Vec3f(NAN, NAN, NAN);
       }
     }
-    const FloorFrame floor(hf.plane);
-    StairsInput in;
-    in.depth_m = hf.frame.depth_m;
-    in.points_in_floor = hf.points_in_floor;
-    in.ground_mask = hf.ground_mask;
-    in.floor = &floor;
-    return DetectStairsUp(in, StairsOptions());
+    return DetectInFrame(hf);
   };
   const StairsResult low = detect_with_riser_top_cut(0.05);
   ASSERT_EQ(low.stairs.size(), 1u);
