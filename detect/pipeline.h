@@ -11,6 +11,9 @@
 //   ground classification                                   [ground_classification]
 //   obstacles, occupancy grid, nearest in the corridor      [obstacles]
 //   inverse-perspective top-down map                        [top_down]
+//   lines, drop-offs, stairs up, open doors (hazard_stages.h) [lines]
+//   [drop_off] [stairs_up] [doors]; open doors then go through the door
+//   memory (door_memory.h, moved by the ego-motion; its time is in [doors])
 //   ego-motion (LK tracks, seed / rigid / planar estimators)
 //   and time to contact (detect/ego_motion.h,
 //   detect/time_to_contact.h); runs without a floor too     [ego_motion]
