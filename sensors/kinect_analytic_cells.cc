@@ -10,6 +10,7 @@
 #endif
 
 #include "sensors/kinect_random.h"
+#include "sensors/kinect_round.h"
 #include "sensors/kinect_v1.h"
 
 namespace wheelsight::sensors {
@@ -291,11 +292,6 @@ void AnalyticCellsRow(const AnalyticCellParams& params, const cv::Vec3f* P, cons
 namespace wheelsight::sensors {
 namespace {
 
-// std::lround for 0 <= x < 2^22 (as kinect_v1.cc's RoundNonNegative).
-inline int RoundNonNegativeF(float x) {
-  const int i = static_cast<int>(x + 0.5f);
-  return i - static_cast<int>(static_cast<float>(i) - x > 0.5f);
-}
 constexpr float kNoReadingF = 2047;
 
 void NoiseScalar(const cv::Mat& cells, int v, int u, int u_end, uint64_t key, const NormalTable& normals,
@@ -308,13 +304,13 @@ void NoiseScalar(const cv::Mat& cells, int v, int u, int u_end, uint64_t key, co
     normals.Four(key, static_cast<uint64_t>(v) * w + u, z4);
     const float sigma_l = C[u][2];
     // (lround of a negative shift clamps to 0 all the same.)
-    const int us = std::min(RoundNonNegativeF(std::max(0.0f, u + sigma_l * z4[0])), w - 1);
-    const int vs = std::min(RoundNonNegativeF(std::max(0.0f, v + sigma_l * z4[1])), h - 1);
+    const int us = std::min(RoundNonNegative(std::max(0.0f, u + sigma_l * z4[0])), w - 1);
+    const int vs = std::min(RoundNonNegative(std::max(0.0f, v + sigma_l * z4[1])), h - 1);
     const cv::Vec3f& source = cells.at<cv::Vec3f>(vs, us);
     if (source[1] < 0) continue;
     const float raw_noisy = source[0] + source[1] * z4[2];
     if (!(raw_noisy > -0.5f && raw_noisy < kNoReadingF - 0.5f)) continue;  // lround outside [0, 2046]
-    const int code = RoundNonNegativeF(std::max(0.0f, raw_noisy));
+    const int code = RoundNonNegative(std::max(0.0f, raw_noisy));
     const float z = depth_of_code[code];
     if (!(z > 0)) continue;  // out of range
     raw[u] = static_cast<uint16_t>(code);
@@ -337,7 +333,7 @@ __attribute__((target("avx2"))) inline __m256i Mix64x4(__m256i x) {
   x = Mul64(_mm256_xor_si256(x, _mm256_srli_epi64(x, 27)), 0x94D049BB133111EBULL);
   return _mm256_xor_si256(x, _mm256_srli_epi64(x, 31));
 }
-// RoundNonNegativeF of 4 floats (>= 0) as int32 lanes.
+// RoundNonNegative of 4 floats (>= 0) as int32 lanes.
 __attribute__((target("avx2"))) inline __m128i Round4f(__m128 x) {
   const __m128i i = _mm_cvttps_epi32(_mm_add_ps(x, _mm_set1_ps(0.5f)));
   const __m128 up = _mm_cmpgt_ps(_mm_sub_ps(_mm_cvtepi32_ps(i), x), _mm_set1_ps(0.5f));

@@ -10,15 +10,10 @@
 #endif
 
 #include "sensors/kinect_analytic_cells.h"  // CpuHasAvx2
+#include "sensors/kinect_round.h"
 
 namespace wheelsight::sensors {
 namespace {
-
-// std::lround for 0 <= x < 2^30 (as kinect_v1.cc's RoundNonNegative).
-inline int RoundNonNegative(double x) {
-  const int i = static_cast<int>(x + 0.5);
-  return i - static_cast<int>(static_cast<double>(i) - x > 0.5);
-}
 
 void RowScalar(const RegisterRowParams& k, const float* d, const float* ray, int u, int w, int32_t* cell,
                uint32_t* bits_out, int* lo, int* hi) {

@@ -8,15 +8,10 @@
 #endif
 
 #include "sensors/kinect_analytic_cells.h"  // CpuHasAvx2
+#include "sensors/kinect_round.h"
 
 namespace wheelsight::sensors {
 namespace {
-
-// std::lround for 0 <= x < 2^22 (as kinect_v1.cc's RoundNonNegative).
-inline int RoundNonNegative(float x) {
-  const int i = static_cast<int>(x + 0.5f);
-  return i - static_cast<int>(static_cast<float>(i) - x > 0.5f);
-}
 
 void RowScalar(uint8_t* row, int u, int width, int v, uint64_t key, const NormalTable& normals, const float* sigma) {
   for (; u < width; ++u) {

@@ -18,6 +18,7 @@
 #include "core/check.h"
 #include "sensors/kinect_analytic_cells.h"
 #include "sensors/kinect_random.h"
+#include "sensors/kinect_round.h"
 #include "sensors/kinect_register_row.h"
 #include "sensors/kinect_rgb_noise.h"
 
@@ -28,17 +29,6 @@ constexpr uint16_t kNoReading = 2047;
 // Noise stream tags.
 constexpr uint64_t kTagIr = 1, kTagAnalytic = 2, kTagRgb = 3;
 
-// std::lround for 0 <= x < 2^22 without the library call or a branch on
-// the (random) fraction: x + 0.5 truncated, corrected where the sum rounded
-// up to the next integer (x just below k - 0.5; k - x is exact there).
-inline int RoundNonNegative(float x) {
-  const int i = static_cast<int>(x + 0.5f);
-  return i - static_cast<int>(static_cast<float>(i) - x > 0.5f);
-}
-inline int RoundNonNegative(double x) {  // the same for doubles (0 <= x < 2^30)
-  const int i = static_cast<int>(x + 0.5);
-  return i - static_cast<int>(static_cast<double>(i) - x > 0.5);
-}
 
 // ---------------------------------------------------------------- options
 enum class FieldType { kDouble, kInt, kUInt64, kBool };
