@@ -25,6 +25,8 @@
 #include <string>
 #include <type_traits>
 
+#include "sim/packet_shading.h"
+
 namespace wheelsight::sim {
 namespace {
 
@@ -83,6 +85,7 @@ double LinearToSrgb(double c) { return c <= 0.0031308 ? 12.92 * c : 1.055 * std:
 struct SrgbEncoder {
   std::array<float, 256> threshold{};  // threshold[255] = +inf sentinel
   std::vector<uint8_t> bucket_byte;
+  std::vector<int32_t> bucket_byte32;  // the same as 32-bit integers (for SIMD gathers)
   float buckets = 0.0f;  // bucket count (a power of two)
   SrgbEncoder() {
     for (int k = 1; k < 256; ++k) {
@@ -104,6 +107,7 @@ struct SrgbEncoder {
       const float c = static_cast<float>(b) / buckets;
       bucket_byte[b] = static_cast<uint8_t>(std::upper_bound(threshold.begin(), threshold.end(), c) - threshold.begin());
     }
+    bucket_byte32.assign(bucket_byte.begin(), bucket_byte.end());
   }
   uint8_t operator()(float c) const {
     if (!(c > 0.0f)) return 0;
@@ -205,6 +209,16 @@ struct RayCaster::Impl {
     scenes::WrapMode wrap_s = scenes::WrapMode::kRepeat, wrap_t = scenes::WrapMode::kRepeat;
     bool nearest = false;
   };
+  // A triangle's shading data, contiguous: the face normal, its unit form
+  // (meshes without vertex normals), the vertex normals and the uvs (zeros
+  // where the mesh has none). The same floats as face_normal,
+  // unit_face_normal, Mesh::normals and Mesh::uvs.
+  struct TriangleRecord {
+    float face[3] = {0, 0, 0};
+    float unit_face[3] = {0, 0, 0};
+    float normals[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+    float uv[3][2] = {{0, 0}, {0, 0}, {0, 0}};
+  };
   struct MeshInfo {
     const scenes::Material* material = nullptr;  // nullptr = default white
     const scenes::Texture* texture = nullptr;
@@ -221,6 +235,10 @@ struct RayCaster::Impl {
     // normalises to the negation of it, bit for bit).
     std::vector<Eigen::Vector3f> face_normal;
     std::vector<Eigen::Vector3f> unit_face_normal;  // only when the mesh has no vertex normals
+    // Per triangle, what the SIMD shading gathers, in one place.
+    std::vector<TriangleRecord> records;
+    bool smooth = false;  // the mesh has vertex normals
+    const LinearTexture* sampled_texture = nullptr;  // linear_texture where the mesh has uvs (Albedo4 samples it)
   };
   std::vector<MeshInfo> meshes;
   std::vector<LinearTexture> linear_textures;  // index = scene texture index
@@ -297,8 +315,26 @@ struct RayCaster::Impl {
     const double x0 = FastFloor(x), y0 = FastFloor(y);
     const float ax = static_cast<float>(x - x0), ay = static_cast<float>(y - y0);
     const int ix0 = wrap_x(x0), ix1 = wrap_x(x0 + 1), iy0 = wrap_y(y0), iy1 = wrap_y(y0 + 1);
-    return (1 - ay) * ((1 - ax) * texel(ix0, iy0) + ax * texel(ix1, iy0)) +
-           ay * ((1 - ax) * texel(ix0, iy1) + ax * texel(ix1, iy1));
+    return Blend(texel(ix0, iy0), texel(ix1, iy0), texel(ix0, iy1), texel(ix1, iy1), ax, ay);
+  }
+
+  // The bilinear blend of texels (x0, y0), (x1, y0), (x0, y1), (x1, y1).
+  static Eigen::Array4f Blend(const Eigen::Array4f& t00, const Eigen::Array4f& t10, const Eigen::Array4f& t01,
+                              const Eigen::Array4f& t11, float ax, float ay) {
+    return (1 - ay) * ((1 - ax) * t00 + ax * t10) + ay * ((1 - ax) * t01 + ax * t11);
+  }
+
+  // SampleTexture from the texel indices and weights TexcoordsAvx2 computed for `lane`.
+  static Eigen::Array4f SampleLane(const LinearTexture& texture, const internal::PacketShading& s, int lane) {
+    const int w = texture.width, h = texture.height;
+    const Eigen::Array4f* texels = texture.texels.data();
+    auto texel = [&](int x, int y) {
+      return texels[static_cast<size_t>(Wrap(y, h, texture.mask_t, texture.wrap_t)) * w +
+                    Wrap(x, w, texture.mask_s, texture.wrap_s)];
+    };
+    if (texture.nearest) return texel(s.x0[lane], s.y0[lane]);
+    return Blend(texel(s.x0[lane], s.y0[lane]), texel(s.x1[lane], s.y0[lane]), texel(s.x0[lane], s.y1[lane]),
+                 texel(s.x1[lane], s.y1[lane]), s.ax[lane], s.ay[lane]);
   }
 
   // Albedo (linear RGB in lanes 0-2, lane 3 = 0) at barycentrics (u, v) of a triangle.
@@ -408,6 +444,24 @@ RayCaster::RayCaster(const scenes::Scene& scene) : scene_(scene), impl_(std::mak
     if (mesh.normals.empty()) {
       info.unit_face_normal = info.face_normal;
       for (Eigen::Vector3f& n : info.unit_face_normal) n.normalize();
+    }
+    info.smooth = !mesh.normals.empty();
+    if (!mesh.uvs.empty()) info.sampled_texture = info.linear_texture;
+    info.records.resize(mesh.triangles.size());
+    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+      Impl::TriangleRecord& record = info.records[t];
+      const Eigen::Vector3i& tri = mesh.triangles[t];
+      for (int a = 0; a < 3; ++a) {
+        record.face[a] = info.face_normal[t][a];
+        if (!info.smooth) record.unit_face[a] = info.unit_face_normal[t][a];
+      }
+      for (int v = 0; v < 3; ++v) {
+        // (Indices were checked above, before this loop.)
+        if (info.smooth)
+          for (int a = 0; a < 3; ++a) record.normals[v][a] = mesh.normals[tri[v]][a];
+        if (!mesh.uvs.empty())
+          for (int a = 0; a < 2; ++a) record.uv[v][a] = mesh.uvs[tri[v]][a];
+      }
     }
 
     RTCGeometry geometry = rtcNewGeometry(impl.device, RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -548,8 +602,11 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     return r;
   };
 
-  // Pixel c (0-7) of a packet row whose buffers start at `r`.
-  auto shade_pixel = [&](auto full, const RowOut& r, int c, const RTCRayHit16& packet, int lane) {
+  // Pixel c (0-7) of a packet row whose buffers start at `r`: every buffer
+  // that is a copy of the hit (depth, range, points, ids, IR albedo, flags),
+  // and zeros in every wanted buffer where nothing was hit. Returns whether
+  // something was hit. Shared by the scalar and the SIMD shading.
+  auto shade_basics = [&](auto full, const RowOut& r, int c, const RTCRayHit16& packet, int lane) __attribute__((always_inline)) {
     constexpr bool kFull = decltype(full)::value;
     // Locals (not captures): byte stores below cannot alias them, so they stay in registers.
     const bool want_depth = kFull || (wanted & kBufferDepth), want_range = kFull || (wanted & kBufferRange);
@@ -560,8 +617,6 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     const bool want_point_cam = !kFull && (wanted & kBufferPointInCamera);
     const bool want_normal_cam = !kFull && (wanted & kBufferNormalInCamera);
     const bool compute_color = options.compute_color;
-    const bool need_normal = want_normal || want_normal_cam || compute_color;
-    const bool need_albedo = want_albedo || compute_color;
     const float t = packet.ray.tfar[lane];
     const unsigned geom = packet.hit.geomID[lane];
     if (geom == RTC_INVALID_GEOMETRY_ID) {
@@ -578,18 +633,15 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       if (compute_color) std::fill_n(r.bgr + 3 * c, 3, uint8_t{0});
       if (want_point_cam) std::fill_n(r.point_cam + 3 * c, 3, 0.0f);
       if (want_normal_cam) std::fill_n(r.normal_cam + 3 * c, 3, 0.0f);
-      return;
+      return false;
     }
-    const scenes::Mesh& mesh = scene_.meshes[geom];
     const Impl::MeshInfo& info = impl.meshes[geom];
-    const unsigned prim = packet.hit.primID[lane];
-    const float bu = packet.hit.u[lane], bv = packet.hit.v[lane];
-    const Eigen::Vector3f dir(packet.ray.dir_x[lane], packet.ray.dir_y[lane], packet.ray.dir_z[lane]);
-    const Eigen::Vector3f p = origin + t * dir;
     const float* d = r.dirs + 4 * c;
     if (want_depth) r.depth[c] = t;  // the camera-frame ray is (x, y, 1): its parameter is the z-depth
     if (want_range) r.range[c] = t * d[3];
     if (want_point) {
+      const Eigen::Vector3f dir(packet.ray.dir_x[lane], packet.ray.dir_y[lane], packet.ray.dir_z[lane]);
+      const Eigen::Vector3f p = origin + t * dir;
       float* point = r.point + 3 * c;
       point[0] = p.x(); point[1] = p.y(); point[2] = p.z();
     }
@@ -602,7 +654,27 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       float* point = r.point_cam + 3 * c;
       point[0] = t * d[0]; point[1] = t * d[1]; point[2] = t;
     }
+    return true;
+  };
+
+  // The scalar shading of pixel c: the basics, then the normal, albedo and colour.
+  auto shade_pixel = [&](auto full, const RowOut& r, int c, const RTCRayHit16& packet, int lane) {
+    constexpr bool kFull = decltype(full)::value;
+    if (!shade_basics(full, r, c, packet, lane)) return;
+    const bool want_normal = kFull || (wanted & kBufferNormal), want_albedo = kFull || (wanted & kBufferAlbedo);
+    const bool want_normal_cam = !kFull && (wanted & kBufferNormalInCamera);
+    const bool compute_color = options.compute_color;
+    const bool need_normal = want_normal || want_normal_cam || compute_color;
+    const bool need_albedo = want_albedo || compute_color;
     if (!need_normal && !need_albedo) return;
+    const float t = packet.ray.tfar[lane];
+    const unsigned geom = packet.hit.geomID[lane];
+    const scenes::Mesh& mesh = scene_.meshes[geom];
+    const Impl::MeshInfo& info = impl.meshes[geom];
+    const unsigned prim = packet.hit.primID[lane];
+    const float bu = packet.hit.u[lane], bv = packet.hit.v[lane];
+    const Eigen::Vector3f dir(packet.ray.dir_x[lane], packet.ray.dir_y[lane], packet.ray.dir_z[lane]);
+    const Eigen::Vector3f p = origin + t * dir;
 
     Eigen::Vector3f n = Eigen::Vector3f::Zero();
     if (need_normal) {
@@ -678,6 +750,127 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     }
   };
 
+  // SIMD shading (packet_shading.h, the same bits as shade_pixel) where the
+  // CPU has AVX2 and the colour, if any, needs no shadow rays: directional
+  // lights only, no cast_shadows.
+  bool simd_shading = options.simd && internal::CpuHasAvx2();
+  if (options.compute_color) {
+    simd_shading = simd_shading && !options.cast_shadows;
+    for (const Light& l : options.lights) simd_shading = simd_shading && !l.point;
+  }
+  std::vector<float> to_light_flat, light_color_flat;
+  for (size_t i = 0; i < options.lights.size(); ++i) {
+    to_light_flat.insert(to_light_flat.end(), to_light[i].data(), to_light[i].data() + 3);
+    light_color_flat.insert(light_color_flat.end(), options.lights[i].color.data(), options.lights[i].color.data() + 3);
+  }
+  internal::ShadingConstants constants;
+  for (int a = 0; a < 3; ++a) constants.ambient[a] = options.ambient[a];
+  constants.lights = static_cast<int>(options.lights.size());
+  constants.to_light = to_light_flat.data();
+  constants.light_color = light_color_flat.data();
+  constants.srgb_threshold = impl.srgb_encode.threshold.data();
+  constants.srgb_bucket_byte = impl.srgb_encode.bucket_byte32.data();
+  constants.srgb_buckets = impl.srgb_encode.buckets;
+  float rotation_row_major[9];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) rotation_row_major[3 * i + j] = rotation(i, j);
+
+  // A whole packet (all 16 lanes valid) the SIMD way: the basics per lane,
+  // the hit's triangle data gathered into lanes, then normals, texture
+  // coordinates and lighting eight lanes at a time; texels fetched per lane.
+  auto shade_packet = [&](auto full, const RowOut* rows, const RTCRayHit16& packet, internal::PacketShading& s) {
+    constexpr bool kFull = decltype(full)::value;
+    const bool want_normal = kFull || (wanted & kBufferNormal), want_albedo = kFull || (wanted & kBufferAlbedo);
+    const bool want_normal_cam = !kFull && (wanted & kBufferNormalInCamera);
+    const bool compute_color = options.compute_color;
+    const bool need_normal = want_normal || want_normal_cam || compute_color;
+    const bool need_albedo = want_albedo || compute_color;
+    int hits = 0;
+    const Impl::MeshInfo* infos[kPacket];
+    const Impl::LinearTexture* textures[kPacket];
+    for (int lane = 0; lane < kPacket; ++lane) {
+      textures[lane] = nullptr;
+      infos[lane] = nullptr;
+      const bool hit = shade_basics(full, rows[lane / kTile], lane % kTile, packet, lane);
+      if (!need_normal && !need_albedo) continue;
+      // Misses get harmless inputs (their outputs are not stored).
+      static const Impl::TriangleRecord kNoTriangle;  // zeros
+      const Impl::TriangleRecord* record = &kNoTriangle;
+      s.bu[lane] = 0.0f;
+      s.bv[lane] = 0.0f;
+      s.smooth[lane] = 0;
+      if (hit) {
+        hits |= 1 << lane;
+        const Impl::MeshInfo& info = impl.meshes[packet.hit.geomID[lane]];
+        infos[lane] = &info;
+        record = &info.records[packet.hit.primID[lane]];
+        s.bu[lane] = packet.hit.u[lane];
+        s.bv[lane] = packet.hit.v[lane];
+        s.smooth[lane] = info.smooth ? -1 : 0;
+        if (need_albedo) textures[lane] = info.sampled_texture;
+      }
+      if (need_normal) {
+        for (int a = 0; a < 3; ++a) {
+          s.face[a][lane] = record->face[a];
+          s.unit_face[a][lane] = record->unit_face[a];
+        }
+        for (int v = 0; v < 3; ++v)
+          for (int a = 0; a < 3; ++a) s.vertex[v][a][lane] = record->normals[v][a];
+      }
+      if (need_albedo) {
+        for (int v = 0; v < 3; ++v)
+          for (int a = 0; a < 2; ++a) s.uv[v][a][lane] = record->uv[v][a];
+        const Impl::LinearTexture* texture = textures[lane];
+        s.size[0][lane] = texture ? texture->width : 1.0;
+        s.size[1][lane] = texture ? texture->height : 1.0;
+        s.nearest[lane] = texture && texture->nearest ? -1 : 0;
+      }
+    }
+    if (!need_normal && !need_albedo) return;
+    if (need_normal) {
+      std::copy_n(packet.ray.dir_x, kPacket, s.dir[0]);
+      std::copy_n(packet.ray.dir_y, kPacket, s.dir[1]);
+      std::copy_n(packet.ray.dir_z, kPacket, s.dir[2]);
+      internal::ShadeNormalsAvx2(&s);
+      if (want_normal) {
+        for (int lane = 0; lane < kPacket; ++lane) {
+          if (!((hits >> lane) & 1)) continue;
+          float* normal = rows[lane / kTile].normal + 3 * (lane % kTile);
+          for (int a = 0; a < 3; ++a) normal[a] = s.normal[a][lane];
+        }
+      }
+      if (want_normal_cam) {
+        alignas(32) float camera_normal[3][internal::kShadeLanes];
+        internal::RotateNormalsTransposedAvx2(rotation_row_major, s, camera_normal);
+        for (int lane = 0; lane < kPacket; ++lane) {
+          if (!((hits >> lane) & 1)) continue;
+          float* normal = rows[lane / kTile].normal_cam + 3 * (lane % kTile);
+          for (int a = 0; a < 3; ++a) normal[a] = camera_normal[a][lane];
+        }
+      }
+    }
+    if (!need_albedo) return;
+    internal::TexcoordsAvx2(&s);
+    for (int lane = 0; lane < kPacket; ++lane) {
+      Eigen::Array4f a = Eigen::Array4f::Zero();
+      if ((hits >> lane) & 1) {
+        a = textures[lane] ? infos[lane]->base_color4 * Impl::SampleLane(*textures[lane], s, lane) : infos[lane]->base_color4;
+        if (want_albedo) {
+          float* albedo = rows[lane / kTile].albedo + 3 * (lane % kTile);
+          albedo[0] = a[0]; albedo[1] = a[1]; albedo[2] = a[2];
+        }
+      }
+      for (int k = 0; k < 3; ++k) s.albedo[k][lane] = a[k];
+    }
+    if (!compute_color) return;
+    internal::LightAvx2(constants, &s);
+    for (int lane = 0; lane < kPacket; ++lane) {
+      if (!((hits >> lane) & 1)) continue;
+      uint8_t* bgr = rows[lane / kTile].bgr + 3 * (lane % kTile);
+      for (int k = 0; k < 3; ++k) bgr[k] = static_cast<uint8_t>(s.bgr[k][lane]);
+    }
+  };
+
   const float* tfar_cached = options.max_distance_m == grid->tfar_max_distance_m ? grid->tfar.data() : nullptr;
   auto render_tiles = [&](auto full, const tbb::blocked_range<int>& range) {
     QueryContext context;
@@ -689,6 +882,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     alignas(64) RTCRay16 shadow;
     alignas(64) int shadow_valid[kPacket];
     RowOut rows[kPacketRows];
+    internal::PacketShading shading;  // (aligned by its members)
     // Fields Embree does not write (it writes only tfar and the hit) are
     // set once per task; per packet only direction, tfar and the hit ids.
     for (int lane = 0; lane < kPacket; ++lane) {
@@ -772,8 +966,12 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
           }
         }
         rtcIntersect16(valid, impl.rtc_scene, &context.base, &packet);
-        for (int lane = 0; lane < kPacket; ++lane) {
-          if (valid[lane]) shade_pixel(full, rows[lane / kTile], lane % kTile, packet, lane);
+        if (simd_shading && whole_tile) {
+          shade_packet(full, rows, packet, shading);
+        } else {
+          for (int lane = 0; lane < kPacket; ++lane) {
+            if (valid[lane]) shade_pixel(full, rows[lane / kTile], lane % kTile, packet, lane);
+          }
         }
         if (want_visible) {
           // Segments from the visibility origin to this packet's hits (the

@@ -61,6 +61,10 @@ struct RenderOptions {
   Eigen::Vector3f visibility_origin_in_world = Eigen::Vector3f::Zero();
   float visibility_epsilon = 1e-4f;
   int threads = 0;                    // 0 = all (TBB default)
+  // Shade eight pixels at a time with AVX2 where the CPU has it (and the
+  // colour casts no shadow rays); the same bytes as the scalar shading, which
+  // false forces (tests compare the two).
+  bool simd = true;
 };
 
 // Everything one render produces, on the camera's pixel grid.

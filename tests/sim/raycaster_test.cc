@@ -8,6 +8,7 @@
 #include <cstring>
 #include <vector>
 
+#include "sim/packet_shading.h"
 #include "tests/sim/test_scenes.h"
 
 namespace wheelsight::sim {
@@ -596,6 +597,130 @@ TEST(RaycasterTest, BufferMaskFillsExactlyTheRequestedBuffersWithTheFullRendersB
       }
     }
   }
+}
+
+// A scene for the SIMD shading: DeterminismScene's textured floor, boxes and
+// glass, plus smooth-shaded height fields (vertex normals, some zero, some
+// facing away) under textures of every wrap mode and filter, power-of-two
+// and not, and untextured materials of several colours.
+scenes::Scene ShadingScene() {
+  scenes::Scene scene = DeterminismScene();
+  cv::RNG rng(11);
+  const struct {
+    int w, h;
+    scenes::WrapMode wrap;
+    bool nearest;
+  } textures[] = {{5, 3, scenes::WrapMode::kRepeat, false},        {8, 4, scenes::WrapMode::kClampToEdge, false},
+                  {6, 7, scenes::WrapMode::kMirroredRepeat, false}, {4, 4, scenes::WrapMode::kRepeat, true},
+                  {3, 5, scenes::WrapMode::kMirroredRepeat, true}};
+  for (const auto& t : textures) {
+    scenes::Texture texture;
+    texture.rgb = cv::Mat(t.h, t.w, CV_8UC3);
+    rng.fill(texture.rgb, cv::RNG::UNIFORM, 0, 256);
+    texture.wrap_s = t.wrap;
+    texture.wrap_t = t.wrap == scenes::WrapMode::kRepeat ? scenes::WrapMode::kClampToEdge : t.wrap;
+    texture.nearest = t.nearest;
+    scene.textures.push_back(texture);
+    scenes::Material material;
+    material.texture = static_cast<int>(scene.textures.size()) - 1;
+    material.base_color = Eigen::Vector3f(rng.uniform(0.3f, 1.0f), rng.uniform(0.3f, 1.0f), rng.uniform(0.3f, 1.0f));
+    scene.materials.push_back(material);
+  }
+  for (int k = 0; k < 3; ++k) {
+    scenes::Material plain;
+    plain.base_color = Eigen::Vector3f(0.2f + 0.3f * k, 0.9f - 0.2f * k, 0.5f);
+    scene.materials.push_back(plain);
+  }
+  // Height fields 1.2 m wide in front of the camera, one per material.
+  const int materials = static_cast<int>(scene.materials.size());
+  for (int m = 2; m < materials; ++m) {
+    scenes::Mesh mesh;
+    mesh.name = "field" + std::to_string(m);
+    const int n = 7;
+    const float x0 = -3.0f + 0.75f * (m - 2), z0 = -2.0f - 0.5f * (m % 3);
+    for (int j = 0; j < n; ++j) {
+      for (int i = 0; i < n; ++i) {
+        const float x = x0 + 0.2f * i, z = z0 - 0.2f * j;
+        const float y = 0.4f + 0.15f * std::sin(3.0f * x + m) * std::cos(2.0f * z);
+        mesh.positions.push_back(Eigen::Vector3f(x, y, z));
+        Eigen::Vector3f normal(rng.uniform(-0.5f, 0.5f), 1.0f, rng.uniform(-0.5f, 0.5f));
+        if ((i + j + m) % 11 == 0) normal = Eigen::Vector3f::Zero();  // degenerate
+        if ((i * j + m) % 13 == 0) normal = -normal;                 // facing away
+        mesh.normals.push_back(normal);
+        mesh.uvs.push_back(Eigen::Vector2f(rng.uniform(-3.0f, 4.0f), rng.uniform(-3.0f, 4.0f)));
+      }
+    }
+    for (int j = 0; j + 1 < n; ++j) {
+      for (int i = 0; i + 1 < n; ++i) {
+        const int a = j * n + i, b = a + 1, c = a + n, d = c + 1;
+        mesh.triangles.push_back(Eigen::Vector3i(a, c, b));
+        mesh.triangles.push_back(Eigen::Vector3i(b, c, d));
+      }
+    }
+    if (m % 4 == 0) mesh.normals.clear();  // flat-shaded
+    if (m % 5 == 0) mesh.uvs.clear();      // textured material without uvs: the base colour
+    mesh.material = m;
+    mesh.semantic = SemanticClass::kObstacle;
+    mesh.instance = 20 + m;
+    scene.meshes.push_back(mesh);
+  }
+  return scene;
+}
+
+// The SIMD shading (RenderOptions::simd, AVX2) writes exactly the scalar
+// shading's bytes in every buffer: every buffer set the sensors use and the
+// full render, colour with two lights (one from below, one saturating) and
+// without, whole and partial tiles, distorted and not.
+TEST(RaycasterTest, SimdShadingGivesTheScalarShadingsBytes) {
+  if (!internal::CpuHasAvx2()) GTEST_SKIP() << "this CPU has no AVX2: only the scalar shading runs";
+  const scenes::Scene scene = ShadingScene();
+  RayCaster caster(scene);
+  const uint32_t ir_set = kBufferPointInCamera | kBufferNormalInCamera | kBufferIrAlbedo | kBufferMaterialFlags | kBufferVisible;
+  const std::vector<uint32_t> masks = {0u, ir_set, kAllBuffers, kBufferAlbedo, kBufferNormal | kBufferNormalInCamera,
+                                       kGroundTruthBuffers | kBufferPointInCamera};
+  int colour_checked = 0;
+  for (bool distorted : {false, true}) {
+    for (const core::PinholeCamera& base : {SmallCamera(distorted)}) {
+      for (int width : {base.width, 64}) {  // 96 x 72 has partial tiles; 64 x 72 is whole tiles
+        core::PinholeCamera camera = base;
+        camera.width = width;
+        camera.cx = (width - 1) / 2.0;
+        for (const core::Rigid3d& pose : {CameraPose(Eigen::Vector3d(0.3, 1.1, 0.5), 8, -20, 2),
+                                          CameraPose(Eigen::Vector3d(-1.5, 1.4, 0.0), -12, -35, -4)}) {
+          for (uint32_t mask : masks) {
+            for (int lighting = 0; lighting < 3; ++lighting) {
+              SCOPED_TRACE("mask " + std::to_string(mask) + " lighting " + std::to_string(lighting) + " width " +
+                           std::to_string(width) + (distorted ? " distorted" : ""));
+              RenderOptions options;
+              options.buffers = mask;
+              options.compute_color = lighting > 0;
+              options.skip_transparent = mask == ir_set;
+              options.visibility_origin_in_world = (pose * Eigen::Vector3d(0.075, 0, 0)).cast<float>();
+              if (lighting == 2) {
+                options.lights = {Light{}, Light{}};
+                options.lights[1].direction_in_world = Eigen::Vector3f(0.1f, 1.0f, -0.3f).normalized();  // from below
+                options.lights[0].color = Eigen::Vector3f(1.6f, 0.9f, 2.5f);                             // saturates
+                options.ambient = Eigen::Vector3f(0.05f, 0.2f, 0.0f);
+              }
+              RenderOptions scalar = options;
+              scalar.simd = false;
+              const RenderBuffers a = caster.Render(camera, pose, options);
+              const RenderBuffers b = caster.Render(camera, pose, scalar);
+              ExpectSameBuffers(a, b);
+              EXPECT_TRUE(SameBytes(a.point_in_camera, b.point_in_camera));
+              EXPECT_TRUE(SameBytes(a.normal_in_camera, b.normal_in_camera));
+              EXPECT_TRUE(SameBytes(a.visible, b.visible));
+              if (options.compute_color) {
+                ASSERT_FALSE(a.color_bgr.empty());
+                colour_checked += cv::countNonZero(a.color_bgr.reshape(1) == 255) > 0;
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(colour_checked, 0);  // some renders saturate
 }
 
 TEST(RaycasterTest, BareLoopCountsTheSameHitsAsRender) {

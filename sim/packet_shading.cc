@@ -1,0 +1,175 @@
+#include "sim/packet_shading.h"
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#define WS_HAVE_AVX2_PATH 1
+#endif
+
+#include <stdexcept>
+
+namespace wheelsight::sim::internal {
+
+bool CpuHasAvx2() {
+#ifdef WS_HAVE_AVX2_PATH
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
+#ifdef WS_HAVE_AVX2_PATH
+namespace {
+
+#define WS_AVX2 __attribute__((target("avx2")))
+
+WS_AVX2 inline __m256 Load(const float* p) { return _mm256_load_ps(p); }
+WS_AVX2 inline __m256 Mask(const int32_t* p) { return _mm256_castsi256_ps(_mm256_load_si256(reinterpret_cast<const __m256i*>(p))); }
+WS_AVX2 inline __m256 Select(__m256 mask, __m256 a, __m256 b) { return _mm256_blendv_ps(b, a, mask); }
+WS_AVX2 inline __m256 Negate(__m256 x) { return _mm256_xor_ps(x, _mm256_set1_ps(-0.0f)); }
+// Eigen's 3-term sum order for Vector3f (dot, squaredNorm): x + (y + z).
+WS_AVX2 inline __m256 Dot3(__m256 ax, __m256 ay, __m256 az, __m256 bx, __m256 by, __m256 bz) {
+  return _mm256_add_ps(_mm256_mul_ps(ax, bx), _mm256_add_ps(_mm256_mul_ps(ay, by), _mm256_mul_ps(az, bz)));
+}
+
+}  // namespace
+
+// Scalar reference (raycaster.cc, shade_pixel):
+//   flip = face . dir > 0
+//   flat:   n = flip ? -unit_face : unit_face
+//   smooth: g = flip ? -face : face; ns = ((1 - bu) - bv) n0 + bu n1 + bv n2 (summed left to right);
+//           n = |ns|^2 > 0 ? (ns . g < 0 ? -ns : ns) : g; n /= sqrt(|n|^2) when |n|^2 > 0.
+WS_AVX2 void ShadeNormalsAvx2(PacketShading* p) {
+  const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+  for (int l = 0; l < kShadeLanes; l += 8) {
+    const __m256 dx = Load(p->dir[0] + l), dy = Load(p->dir[1] + l), dz = Load(p->dir[2] + l);
+    const __m256 fx = Load(p->face[0] + l), fy = Load(p->face[1] + l), fz = Load(p->face[2] + l);
+    const __m256 flip = _mm256_cmp_ps(Dot3(fx, fy, fz, dx, dy, dz), zero, _CMP_GT_OQ);
+    // Flat.
+    const __m256 ux = Load(p->unit_face[0] + l), uy = Load(p->unit_face[1] + l), uz = Load(p->unit_face[2] + l);
+    const __m256 flat_x = Select(flip, Negate(ux), ux), flat_y = Select(flip, Negate(uy), uy),
+                 flat_z = Select(flip, Negate(uz), uz);
+    // Smooth.
+    const __m256 gx = Select(flip, Negate(fx), fx), gy = Select(flip, Negate(fy), fy), gz = Select(flip, Negate(fz), fz);
+    const __m256 bu = Load(p->bu + l), bv = Load(p->bv + l);
+    const __m256 s0 = _mm256_sub_ps(_mm256_sub_ps(one, bu), bv);
+    __m256 ns[3];
+    for (int a = 0; a < 3; ++a) {
+      ns[a] = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(s0, Load(p->vertex[0][a] + l)), _mm256_mul_ps(bu, Load(p->vertex[1][a] + l))),
+                            _mm256_mul_ps(bv, Load(p->vertex[2][a] + l)));
+    }
+    const __m256 has_ns = _mm256_cmp_ps(Dot3(ns[0], ns[1], ns[2], ns[0], ns[1], ns[2]), zero, _CMP_GT_OQ);
+    const __m256 against = _mm256_cmp_ps(Dot3(ns[0], ns[1], ns[2], gx, gy, gz), zero, _CMP_LT_OQ);
+    __m256 m[3];
+    const __m256 g[3] = {gx, gy, gz};
+    for (int a = 0; a < 3; ++a) m[a] = Select(has_ns, Select(against, Negate(ns[a]), ns[a]), g[a]);
+    const __m256 z = Dot3(m[0], m[1], m[2], m[0], m[1], m[2]);
+    const __m256 positive = _mm256_cmp_ps(z, zero, _CMP_GT_OQ);
+    // sqrt of a non-positive z is never used (the select keeps m there).
+    const __m256 root = _mm256_sqrt_ps(_mm256_max_ps(z, zero));
+    const __m256 smooth = Mask(p->smooth + l);
+    const __m256 flat[3] = {flat_x, flat_y, flat_z};
+    for (int a = 0; a < 3; ++a) {
+      const __m256 unit = Select(positive, _mm256_div_ps(m[a], root), m[a]);
+      _mm256_store_ps(p->normal[a] + l, Select(smooth, unit, flat[a]));
+    }
+  }
+}
+
+WS_AVX2 void RotateNormalsTransposedAvx2(const float rotation[9], const PacketShading& p, float out[3][kShadeLanes]) {
+  for (int l = 0; l < kShadeLanes; l += 8) {
+    const __m256 nx = Load(p.normal[0] + l), ny = Load(p.normal[1] + l), nz = Load(p.normal[2] + l);
+    for (int i = 0; i < 3; ++i) {
+      const __m256 r0 = _mm256_set1_ps(rotation[0 * 3 + i]), r1 = _mm256_set1_ps(rotation[1 * 3 + i]),
+                   r2 = _mm256_set1_ps(rotation[2 * 3 + i]);
+      _mm256_store_ps(out[i] + l, Dot3(r0, r1, r2, nx, ny, nz));
+    }
+  }
+}
+
+// Scalar reference (raycaster.cc, Albedo4 and SampleTexture):
+//   uv = ((1 - bu) - bv) uv0 + bu uv1 + bv uv2 (left to right), in float;
+//   x = double(uv.x) * width - 0.5 (y likewise);
+//   nearest: x0 = int(floor(x + 0.5)); bilinear: x0 = int(floor(x)), x1 = int(floor(x) + 1), ax = float(x - floor(x)).
+// floor is exact in both (the scalar FastFloor and roundpd toward -inf agree
+// on every double, signed zeros aside, and x cannot be -0 here: x = a - 0.5).
+WS_AVX2 void TexcoordsAvx2(PacketShading* p) {
+  const __m256 one = _mm256_set1_ps(1.0f);
+  const __m256d half = _mm256_set1_pd(0.5), oned = _mm256_set1_pd(1.0);
+  for (int l = 0; l < kShadeLanes; l += 8) {
+    const __m256 bu = Load(p->bu + l), bv = Load(p->bv + l);
+    const __m256 s0 = _mm256_sub_ps(_mm256_sub_ps(one, bu), bv);
+    __m256 uv[2];
+    for (int a = 0; a < 2; ++a) {
+      uv[a] = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(s0, Load(p->uv[0][a] + l)), _mm256_mul_ps(bu, Load(p->uv[1][a] + l))),
+                            _mm256_mul_ps(bv, Load(p->uv[2][a] + l)));
+    }
+    for (int half_lane = 0; half_lane < 8; half_lane += 4) {
+      const int k = l + half_lane;
+      const __m128i nearest = _mm_load_si128(reinterpret_cast<const __m128i*>(p->nearest + k));
+      for (int a = 0; a < 2; ++a) {
+        const __m128 c = half_lane == 0 ? _mm256_castps256_ps128(uv[a]) : _mm256_extractf128_ps(uv[a], 1);
+        const __m256d x = _mm256_sub_pd(_mm256_mul_pd(_mm256_cvtps_pd(c), _mm256_load_pd(p->size[a] + k)), half);
+        const __m256d lo = _mm256_round_pd(x, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+        const __m256d hi = _mm256_add_pd(lo, oned);
+        const __m256d nearest_x = _mm256_round_pd(_mm256_add_pd(x, half), _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+        const __m128i i0 = _mm_blendv_epi8(_mm256_cvttpd_epi32(lo), _mm256_cvttpd_epi32(nearest_x), nearest);
+        const __m128i i1 = _mm256_cvttpd_epi32(hi);
+        const __m128 w = _mm256_cvtpd_ps(_mm256_sub_pd(x, lo));
+        int32_t* out0 = a == 0 ? p->x0 : p->y0;
+        int32_t* out1 = a == 0 ? p->x1 : p->y1;
+        float* weight = a == 0 ? p->ax : p->ay;
+        _mm_store_si128(reinterpret_cast<__m128i*>(out0 + k), i0);
+        _mm_store_si128(reinterpret_cast<__m128i*>(out1 + k), i1);
+        _mm_store_ps(weight + k, w);
+      }
+    }
+  }
+}
+
+// Scalar reference (raycaster.cc, shade_pixel):
+//   light = ambient; per light: cosine = n . towards; if !(cosine <= 0) light += cosine * colour;
+//   lit = albedo * light; byte = !(lit > 0) ? 0 : lit >= 1 ? 255 : b + (lit >= threshold[b]),
+//   b = bucket_byte[int(lit * buckets)].
+WS_AVX2 void LightAvx2(const ShadingConstants& c, PacketShading* p) {
+  const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f), buckets = _mm256_set1_ps(c.srgb_buckets);
+  for (int l = 0; l < kShadeLanes; l += 8) {
+    const __m256 nx = Load(p->normal[0] + l), ny = Load(p->normal[1] + l), nz = Load(p->normal[2] + l);
+    __m256 light[3] = {_mm256_set1_ps(c.ambient[0]), _mm256_set1_ps(c.ambient[1]), _mm256_set1_ps(c.ambient[2])};
+    for (int i = 0; i < c.lights; ++i) {
+      const float* t = c.to_light + 3 * i;
+      const __m256 cosine = Dot3(nx, ny, nz, _mm256_set1_ps(t[0]), _mm256_set1_ps(t[1]), _mm256_set1_ps(t[2]));
+      const __m256 lit_side = _mm256_cmp_ps(cosine, zero, _CMP_NLE_UQ);  // !(cosine <= 0)
+      for (int a = 0; a < 3; ++a) {
+        const __m256 added = _mm256_add_ps(light[a], _mm256_mul_ps(cosine, _mm256_set1_ps(c.light_color[3 * i + a])));
+        light[a] = Select(lit_side, added, light[a]);
+      }
+    }
+    for (int a = 0; a < 3; ++a) {
+      const __m256 lit = _mm256_mul_ps(Load(p->albedo[a] + l), light[a]);
+      const __m256 positive = _mm256_cmp_ps(lit, zero, _CMP_GT_OQ);
+      const __m256 saturated = _mm256_cmp_ps(lit, one, _CMP_GE_OQ);
+      const __m256 inside = _mm256_andnot_ps(saturated, positive);  // 0 < lit < 1
+      const __m256i index = _mm256_and_si256(_mm256_cvttps_epi32(_mm256_mul_ps(lit, buckets)), _mm256_castps_si256(inside));
+      const __m256i byte = _mm256_i32gather_epi32(c.srgb_bucket_byte, index, 4);
+      const __m256 threshold = _mm256_i32gather_ps(c.srgb_threshold, byte, 4);
+      const __m256i up = _mm256_castps_si256(_mm256_cmp_ps(lit, threshold, _CMP_GE_OQ));  // -1 where lit >= threshold
+      __m256i value = _mm256_sub_epi32(byte, up);
+      value = _mm256_and_si256(value, _mm256_castps_si256(inside));
+      value = _mm256_or_si256(value, _mm256_and_si256(_mm256_castps_si256(saturated), _mm256_set1_epi32(255)));
+      // B, G, R: channel 2 first.
+      _mm256_store_si256(reinterpret_cast<__m256i*>(p->bgr[2 - a] + l), value);
+    }
+  }
+}
+
+#undef WS_AVX2
+#else
+void ShadeNormalsAvx2(PacketShading*) { throw std::logic_error("ShadeNormalsAvx2: no AVX2 path in this build"); }
+void RotateNormalsTransposedAvx2(const float*, const PacketShading&, float (*)[kShadeLanes]) {
+  throw std::logic_error("RotateNormalsTransposedAvx2: no AVX2 path in this build");
+}
+void TexcoordsAvx2(PacketShading*) { throw std::logic_error("TexcoordsAvx2: no AVX2 path in this build"); }
+void LightAvx2(const ShadingConstants&, PacketShading*) { throw std::logic_error("LightAvx2: no AVX2 path in this build"); }
+#endif
+
+}  // namespace wheelsight::sim::internal
