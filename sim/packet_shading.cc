@@ -33,6 +33,72 @@ WS_AVX2 inline __m256 Dot3(__m256 ax, __m256 ay, __m256 az, __m256 bx, __m256 by
 
 }  // namespace
 
+namespace {
+// out[k] lane j = in[j] lane k.
+WS_AVX2 inline void Transpose8x8(const __m256 in[8], __m256 out[8]) {
+  const __m256 t0 = _mm256_unpacklo_ps(in[0], in[1]), t1 = _mm256_unpackhi_ps(in[0], in[1]);
+  const __m256 t2 = _mm256_unpacklo_ps(in[2], in[3]), t3 = _mm256_unpackhi_ps(in[2], in[3]);
+  const __m256 t4 = _mm256_unpacklo_ps(in[4], in[5]), t5 = _mm256_unpackhi_ps(in[4], in[5]);
+  const __m256 t6 = _mm256_unpacklo_ps(in[6], in[7]), t7 = _mm256_unpackhi_ps(in[6], in[7]);
+  const __m256 s0 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0)), s1 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
+  const __m256 s2 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0)), s3 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
+  const __m256 s4 = _mm256_shuffle_ps(t4, t6, _MM_SHUFFLE(1, 0, 1, 0)), s5 = _mm256_shuffle_ps(t4, t6, _MM_SHUFFLE(3, 2, 3, 2));
+  const __m256 s6 = _mm256_shuffle_ps(t5, t7, _MM_SHUFFLE(1, 0, 1, 0)), s7 = _mm256_shuffle_ps(t5, t7, _MM_SHUFFLE(3, 2, 3, 2));
+  out[0] = _mm256_permute2f128_ps(s0, s4, 0x20);
+  out[1] = _mm256_permute2f128_ps(s1, s5, 0x20);
+  out[2] = _mm256_permute2f128_ps(s2, s6, 0x20);
+  out[3] = _mm256_permute2f128_ps(s3, s7, 0x20);
+  out[4] = _mm256_permute2f128_ps(s0, s4, 0x31);
+  out[5] = _mm256_permute2f128_ps(s1, s5, 0x31);
+  out[6] = _mm256_permute2f128_ps(s2, s6, 0x31);
+  out[7] = _mm256_permute2f128_ps(s3, s7, 0x31);
+}
+}  // namespace
+
+// Eight records are loaded as rows and transposed to lanes, block by block
+// (a pure data move: the bits are the records' bits).
+WS_AVX2 void GatherAvx2(const float* const records[kShadeLanes], const float* u, const float* v, int hits, bool normals,
+                        bool uvs, PacketShading* p) {
+  const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  for (int l = 0; l < kShadeLanes; l += 8) {
+    const __m256i hit = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(hits >> l), lane_bit), lane_bit);
+    _mm256_store_ps(p->bu + l, _mm256_and_ps(_mm256_loadu_ps(u + l), _mm256_castsi256_ps(hit)));
+    _mm256_store_ps(p->bv + l, _mm256_and_ps(_mm256_loadu_ps(v + l), _mm256_castsi256_ps(hit)));
+    const int blocks = uvs ? 3 : normals ? 2 : 0;
+    __m256 field[kRecordFloats];
+    for (int b = 0; b < blocks; ++b) {
+      __m256 rows[8];
+      for (int j = 0; j < 8; ++j) rows[j] = _mm256_loadu_ps(records[l + j] + 8 * b);
+      Transpose8x8(rows, field + 8 * b);
+    }
+    if (blocks == 0) continue;
+    const __m256i flags = _mm256_castps_si256(field[kRecordFlags]);
+    if (normals) {
+      const __m256i smooth = _mm256_set1_epi32(kRecordSmooth);
+      _mm256_store_si256(reinterpret_cast<__m256i*>(p->smooth + l),
+                         _mm256_cmpeq_epi32(_mm256_and_si256(flags, smooth), smooth));
+      for (int a = 0; a < 3; ++a) {
+        _mm256_store_ps(p->face[a] + l, field[kRecordFace + a]);
+        _mm256_store_ps(p->unit_face[a] + l, field[kRecordUnitFace + a]);
+        for (int k = 0; k < 3; ++k) _mm256_store_ps(p->vertex[k][a] + l, field[kRecordNormals + 3 * k + a]);
+      }
+    }
+    if (uvs) {
+      for (int k = 0; k < 3; ++k)
+        for (int a = 0; a < 2; ++a) _mm256_store_ps(p->uv[k][a] + l, field[kRecordUv + 2 * k + a]);
+      const __m256i nearest = _mm256_set1_epi32(kRecordNearest);
+      _mm256_store_si256(reinterpret_cast<__m256i*>(p->nearest + l),
+                         _mm256_cmpeq_epi32(_mm256_and_si256(flags, nearest), nearest));
+      for (int h = 0; h < 8; h += 4) {  // sizes are integers: exact as floats and doubles
+        const __m128 w = h == 0 ? _mm256_castps256_ps128(field[kRecordWidth]) : _mm256_extractf128_ps(field[kRecordWidth], 1);
+        const __m128 ht = h == 0 ? _mm256_castps256_ps128(field[kRecordHeight]) : _mm256_extractf128_ps(field[kRecordHeight], 1);
+        _mm256_store_pd(p->size[0] + l + h, _mm256_cvtps_pd(w));
+        _mm256_store_pd(p->size[1] + l + h, _mm256_cvtps_pd(ht));
+      }
+    }
+  }
+}
+
 // Scalar reference (raycaster.cc, shade_pixel):
 //   flip = face . dir > 0
 //   flat:   n = flip ? -unit_face : unit_face
@@ -169,6 +235,9 @@ void RotateNormalsTransposedAvx2(const float*, const PacketShading&, float (*)[k
   throw std::logic_error("RotateNormalsTransposedAvx2: no AVX2 path in this build");
 }
 void TexcoordsAvx2(PacketShading*) { throw std::logic_error("TexcoordsAvx2: no AVX2 path in this build"); }
+void GatherAvx2(const float* const*, const float*, const float*, int, bool, bool, PacketShading*) {
+  throw std::logic_error("GatherAvx2: no AVX2 path in this build");
+}
 void LightAvx2(const ShadingConstants&, PacketShading*) { throw std::logic_error("LightAvx2: no AVX2 path in this build"); }
 #endif
 

@@ -63,6 +63,22 @@ struct ShadingConstants {
   float srgb_buckets = 0;
 };
 
+// A triangle's shading record, kRecordFloats floats in three blocks of
+// eight: flags (int bits: kRecordSmooth where the mesh has vertex normals,
+// kRecordNearest where its texture is nearest-filtered), the face normal
+// (p1 - p0) x (p2 - p0), the three vertex normals, the unit face normal
+// (meshes without vertex normals); then the three vertex uvs and the size of
+// the texture the mesh samples (1 x 1 if none). Zeros where absent.
+constexpr int kRecordFlags = 0, kRecordFace = 1, kRecordNormals = 4, kRecordUnitFace = 13, kRecordUv = 16,
+              kRecordWidth = 22, kRecordHeight = 23, kRecordFloats = 24;
+constexpr int32_t kRecordSmooth = 1, kRecordNearest = 2;
+
+// Fills the inputs of ShadeNormals (when `normals`: the first two blocks)
+// and Texcoords (when `uvs`: all three) from each lane's record, with the
+// hit's barycentrics where bit `lane` of `hits` is set (0 elsewhere).
+void GatherAvx2(const float* const records[kShadeLanes], const float* u, const float* v, int hits, bool normals,
+                bool uvs, PacketShading* p);
+
 // normal = the renderer's per-hit normal (flat or interpolated), all lanes.
 void ShadeNormalsAvx2(PacketShading* p);
 // out[i] = R(0,i) n.x + (R(1,i) n.y + R(2,i) n.z): rotation^T * normal (Eigen's

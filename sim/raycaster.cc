@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <stdexcept>
@@ -209,16 +210,6 @@ struct RayCaster::Impl {
     scenes::WrapMode wrap_s = scenes::WrapMode::kRepeat, wrap_t = scenes::WrapMode::kRepeat;
     bool nearest = false;
   };
-  // A triangle's shading data, contiguous: the face normal, its unit form
-  // (meshes without vertex normals), the vertex normals and the uvs (zeros
-  // where the mesh has none). The same floats as face_normal,
-  // unit_face_normal, Mesh::normals and Mesh::uvs.
-  struct TriangleRecord {
-    float face[3] = {0, 0, 0};
-    float unit_face[3] = {0, 0, 0};
-    float normals[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-    float uv[3][2] = {{0, 0}, {0, 0}, {0, 0}};
-  };
   struct MeshInfo {
     const scenes::Material* material = nullptr;  // nullptr = default white
     const scenes::Texture* texture = nullptr;
@@ -235,12 +226,15 @@ struct RayCaster::Impl {
     // normalises to the negation of it, bit for bit).
     std::vector<Eigen::Vector3f> face_normal;
     std::vector<Eigen::Vector3f> unit_face_normal;  // only when the mesh has no vertex normals
-    // Per triangle, what the SIMD shading gathers, in one place.
-    std::vector<TriangleRecord> records;
-    bool smooth = false;  // the mesh has vertex normals
     const LinearTexture* sampled_texture = nullptr;  // linear_texture where the mesh has uvs (Albedo4 samples it)
   };
   std::vector<MeshInfo> meshes;
+  // The same data as flat records for the SIMD shading (packet_shading.h):
+  // per triangle face_normal, Mesh::normals, unit_face_normal, Mesh::uvs and
+  // the sampled texture's size and filter, mesh by mesh, then one record of
+  // zeros (for misses); per mesh the index of its first record.
+  std::vector<float> records;
+  std::vector<size_t> first_record;
   std::vector<LinearTexture> linear_textures;  // index = scene texture index
   std::array<float, 256> srgb_to_linear{};
   SrgbEncoder srgb_encode;
@@ -299,6 +293,47 @@ struct RayCaster::Impl {
     return grid;
   }
 
+  void BuildShadingRecords(const scenes::Scene& scene) {
+    size_t triangles = 0;
+    for (const scenes::Mesh& mesh : scene.meshes) triangles += mesh.triangles.size();
+    records.assign((triangles + 1) * internal::kRecordFloats, 0.0f);
+    first_record.assign(scene.meshes.size(), 0);
+    size_t next = 0;
+    for (size_t m = 0; m < scene.meshes.size(); ++m) {
+      const scenes::Mesh& mesh = scene.meshes[m];
+      const MeshInfo& info = meshes[m];
+      first_record[m] = next;
+      const bool smooth = !mesh.normals.empty();
+      const int32_t flags = (smooth ? internal::kRecordSmooth : 0) |
+                            (info.sampled_texture && info.sampled_texture->nearest ? internal::kRecordNearest : 0);
+      for (size_t t = 0; t < mesh.triangles.size(); ++t, ++next) {
+        float* record = &records[next * internal::kRecordFloats];
+        std::memcpy(&record[internal::kRecordFlags], &flags, sizeof flags);
+        const Eigen::Vector3i& tri = mesh.triangles[t];  // (indices checked when the mesh was added)
+        for (int a = 0; a < 3; ++a) {
+          record[internal::kRecordFace + a] = info.face_normal[t][a];
+          if (!smooth) record[internal::kRecordUnitFace + a] = info.unit_face_normal[t][a];
+        }
+        for (int v = 0; v < 3; ++v) {
+          if (smooth)
+            for (int a = 0; a < 3; ++a) record[internal::kRecordNormals + 3 * v + a] = mesh.normals[tri[v]][a];
+          if (!mesh.uvs.empty())
+            for (int a = 0; a < 2; ++a) record[internal::kRecordUv + 2 * v + a] = mesh.uvs[tri[v]][a];
+        }
+        // Texture sizes are far below 2^24: exact as floats.
+        record[internal::kRecordWidth] = info.sampled_texture ? static_cast<float>(info.sampled_texture->width) : 1.0f;
+        record[internal::kRecordHeight] = info.sampled_texture ? static_cast<float>(info.sampled_texture->height) : 1.0f;
+      }
+    }
+    const size_t none = triangles * internal::kRecordFloats;  // the zero record of misses: sizes 1
+    records[none + internal::kRecordWidth] = records[none + internal::kRecordHeight] = 1.0f;
+  }
+
+  const float* Record(unsigned geom, unsigned prim) const {
+    return &records[(first_record[geom] + prim) * internal::kRecordFloats];
+  }
+  const float* NoRecord() const { return &records[records.size() - internal::kRecordFloats]; }
+
   static int Wrap(int i, int n, int mask, scenes::WrapMode mode) { return mask >= 0 ? (i & mask) : WrapIndex(i, n, mode); }
 
   // Bilinear (or nearest) sample of a decoded texture, linear RGB in lanes 0-2.
@@ -325,7 +360,7 @@ struct RayCaster::Impl {
   }
 
   // SampleTexture from the texel indices and weights TexcoordsAvx2 computed for `lane`.
-  static Eigen::Array4f SampleLane(const LinearTexture& texture, const internal::PacketShading& s, int lane) {
+  __attribute__((always_inline)) static Eigen::Array4f SampleLane(const LinearTexture& texture, const internal::PacketShading& s, int lane) {
     const int w = texture.width, h = texture.height;
     const Eigen::Array4f* texels = texture.texels.data();
     auto texel = [&](int x, int y) {
@@ -445,24 +480,7 @@ RayCaster::RayCaster(const scenes::Scene& scene) : scene_(scene), impl_(std::mak
       info.unit_face_normal = info.face_normal;
       for (Eigen::Vector3f& n : info.unit_face_normal) n.normalize();
     }
-    info.smooth = !mesh.normals.empty();
     if (!mesh.uvs.empty()) info.sampled_texture = info.linear_texture;
-    info.records.resize(mesh.triangles.size());
-    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-      Impl::TriangleRecord& record = info.records[t];
-      const Eigen::Vector3i& tri = mesh.triangles[t];
-      for (int a = 0; a < 3; ++a) {
-        record.face[a] = info.face_normal[t][a];
-        if (!info.smooth) record.unit_face[a] = info.unit_face_normal[t][a];
-      }
-      for (int v = 0; v < 3; ++v) {
-        // (Indices were checked above, before this loop.)
-        if (info.smooth)
-          for (int a = 0; a < 3; ++a) record.normals[v][a] = mesh.normals[tri[v]][a];
-        if (!mesh.uvs.empty())
-          for (int a = 0; a < 2; ++a) record.uv[v][a] = mesh.uvs[tri[v]][a];
-      }
-    }
 
     RTCGeometry geometry = rtcNewGeometry(impl.device, RTC_GEOMETRY_TYPE_TRIANGLE);
     auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
@@ -493,6 +511,7 @@ RayCaster::RayCaster(const scenes::Scene& scene) : scene_(scene), impl_(std::mak
   }
   rtcCommitScene(impl.rtc_scene);
   impl.Check("RayCaster: scene build");
+  impl.BuildShadingRecords(scene);
 }
 
 RayCaster::~RayCaster() = default;
@@ -788,44 +807,21 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     int hits = 0;
     const Impl::MeshInfo* infos[kPacket];
     const Impl::LinearTexture* textures[kPacket];
+    const float* records[kPacket];
     for (int lane = 0; lane < kPacket; ++lane) {
       textures[lane] = nullptr;
       infos[lane] = nullptr;
+      records[lane] = impl.NoRecord();
       const bool hit = shade_basics(full, rows[lane / kTile], lane % kTile, packet, lane);
-      if (!need_normal && !need_albedo) continue;
-      // Misses get harmless inputs (their outputs are not stored).
-      static const Impl::TriangleRecord kNoTriangle;  // zeros
-      const Impl::TriangleRecord* record = &kNoTriangle;
-      s.bu[lane] = 0.0f;
-      s.bv[lane] = 0.0f;
-      s.smooth[lane] = 0;
-      if (hit) {
-        hits |= 1 << lane;
-        const Impl::MeshInfo& info = impl.meshes[packet.hit.geomID[lane]];
-        infos[lane] = &info;
-        record = &info.records[packet.hit.primID[lane]];
-        s.bu[lane] = packet.hit.u[lane];
-        s.bv[lane] = packet.hit.v[lane];
-        s.smooth[lane] = info.smooth ? -1 : 0;
-        if (need_albedo) textures[lane] = info.sampled_texture;
-      }
-      if (need_normal) {
-        for (int a = 0; a < 3; ++a) {
-          s.face[a][lane] = record->face[a];
-          s.unit_face[a][lane] = record->unit_face[a];
-        }
-        for (int v = 0; v < 3; ++v)
-          for (int a = 0; a < 3; ++a) s.vertex[v][a][lane] = record->normals[v][a];
-      }
-      if (need_albedo) {
-        for (int v = 0; v < 3; ++v)
-          for (int a = 0; a < 2; ++a) s.uv[v][a][lane] = record->uv[v][a];
-        const Impl::LinearTexture* texture = textures[lane];
-        s.size[0][lane] = texture ? texture->width : 1.0;
-        s.size[1][lane] = texture ? texture->height : 1.0;
-        s.nearest[lane] = texture && texture->nearest ? -1 : 0;
-      }
+      if (!hit || (!need_normal && !need_albedo)) continue;
+      hits |= 1 << lane;
+      const unsigned geom = packet.hit.geomID[lane];
+      const Impl::MeshInfo& info = impl.meshes[geom];
+      infos[lane] = &info;
+      records[lane] = impl.Record(geom, packet.hit.primID[lane]);
+      if (need_albedo) textures[lane] = info.sampled_texture;
     }
+    if (need_normal || need_albedo) internal::GatherAvx2(records, packet.hit.u, packet.hit.v, hits, need_normal, need_albedo, &s);
     if (!need_normal && !need_albedo) return;
     if (need_normal) {
       std::copy_n(packet.ray.dir_x, kPacket, s.dir[0]);
