@@ -7,6 +7,8 @@
 
 #include <stdexcept>
 
+#include "sim/avx2_soa.h"
+
 namespace wheelsight::sim::internal {
 
 bool CpuHasAvx2() {
@@ -54,6 +56,31 @@ WS_AVX2 inline void Transpose8x8(const __m256 in[8], __m256 out[8]) {
   out[7] = _mm256_permute2f128_ps(s3, s7, 0x31);
 }
 }  // namespace
+
+// Scalar reference (raycaster.cc, shade_basics): depth = t, range = t * len,
+// point_cam = (t x, t y, t), point = origin + t dir per coefficient; 0 for misses.
+WS_AVX2 void BasicsAvx2(const PacketShading& p, const float origin[3], int hits, const BasicsOut& out) {
+  const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  for (int k = 0; k < 2; ++k) {
+    const int l = 8 * k;
+    const __m256 hit = _mm256_castsi256_ps(
+        _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(hits >> l), lane_bit), lane_bit));
+    const __m256 t = _mm256_and_ps(Load(p.t + l), hit);
+    if (out.depth[k]) _mm256_storeu_ps(out.depth[k], t);
+    if (out.range[k]) _mm256_storeu_ps(out.range[k], _mm256_and_ps(_mm256_mul_ps(t, Load(p.cam[2] + l)), hit));
+    if (out.point_cam[k]) {
+      StoreAos8(out.point_cam[k], _mm256_and_ps(_mm256_mul_ps(t, Load(p.cam[0] + l)), hit),
+                _mm256_and_ps(_mm256_mul_ps(t, Load(p.cam[1] + l)), hit), t);
+    }
+    if (out.point[k]) {
+      __m256 q[3];
+      for (int a = 0; a < 3; ++a) {
+        q[a] = _mm256_and_ps(_mm256_add_ps(_mm256_set1_ps(origin[a]), _mm256_mul_ps(t, Load(p.dir[a] + l))), hit);
+      }
+      StoreAos8(out.point[k], q[0], q[1], q[2]);
+    }
+  }
+}
 
 // Eight records are loaded as rows and transposed to lanes, block by block
 // (a pure data move: the bits are the records' bits).
@@ -235,6 +262,9 @@ void RotateNormalsTransposedAvx2(const float*, const PacketShading&, float (*)[k
   throw std::logic_error("RotateNormalsTransposedAvx2: no AVX2 path in this build");
 }
 void TexcoordsAvx2(PacketShading*) { throw std::logic_error("TexcoordsAvx2: no AVX2 path in this build"); }
+void BasicsAvx2(const PacketShading&, const float*, int, const BasicsOut&) {
+  throw std::logic_error("BasicsAvx2: no AVX2 path in this build");
+}
 void GatherAvx2(const float* const*, const float*, const float*, int, bool, bool, PacketShading*) {
   throw std::logic_error("GatherAvx2: no AVX2 path in this build");
 }

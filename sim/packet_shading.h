@@ -23,6 +23,11 @@ bool CpuHasAvx2();
 // Inputs and outputs of the packet, one array entry per lane. Lanes that hit
 // nothing may hold anything finite; the caller ignores their outputs.
 struct PacketShading {
+  // The hit's ray parameter t and the pixel's camera-frame ray (x, y, 1) as
+  // x, y and its length |(x, y, 1)|.
+  alignas(32) float t[kShadeLanes];
+  alignas(32) float cam[3][kShadeLanes];
+
   // Normals. The world-frame ray direction, the triangle's face normal
   // (p1 - p0) x (p2 - p0), its normalised form (used where `smooth` is 0),
   // the vertex normals [vertex][axis] and the hit's barycentrics.
@@ -72,6 +77,17 @@ struct ShadingConstants {
 constexpr int kRecordFlags = 0, kRecordFace = 1, kRecordNormals = 4, kRecordUnitFace = 13, kRecordUv = 16,
               kRecordWidth = 22, kRecordHeight = 23, kRecordFloats = 24;
 constexpr int32_t kRecordSmooth = 1, kRecordNearest = 2;
+
+// Where the per-pixel copies of a hit go, per packet row (lanes 8k to
+// 8k + 7 are 8 consecutive pixels); nullptr: not wanted.
+struct BasicsOut {
+  float* depth[2] = {nullptr, nullptr};      // t
+  float* range[2] = {nullptr, nullptr};      // t |(x, y, 1)|
+  float* point_cam[2] = {nullptr, nullptr};  // (t x, t y, t), 3 floats per pixel
+  float* point[2] = {nullptr, nullptr};      // origin + t dir (world), 3 floats per pixel
+};
+// The buffers above from t, cam and dir; zeros where bit `lane` of `hits` is clear.
+void BasicsAvx2(const PacketShading& p, const float origin[3], int hits, const BasicsOut& out);
 
 // Fills the inputs of ShadeNormals (when `normals`: the first two blocks)
 // and Texcoords (when `uvs`: all three) from each lane's record, with the

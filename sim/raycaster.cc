@@ -799,50 +799,78 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
   // coordinates and lighting eight lanes at a time; texels fetched per lane.
   auto shade_packet = [&](auto full, const RowOut* rows, const RTCRayHit16& packet, internal::PacketShading& s) {
     constexpr bool kFull = decltype(full)::value;
-    const bool want_normal = kFull || (wanted & kBufferNormal), want_albedo = kFull || (wanted & kBufferAlbedo);
+    const bool want_depth = kFull || (wanted & kBufferDepth), want_range = kFull || (wanted & kBufferRange);
+    const bool want_point = kFull || (wanted & kBufferPoint), want_normal = kFull || (wanted & kBufferNormal);
+    const bool want_class = kFull || (wanted & kBufferClass), want_instance = kFull || (wanted & kBufferInstance);
+    const bool want_mesh = kFull || (wanted & kBufferMesh), want_albedo = kFull || (wanted & kBufferAlbedo);
+    const bool want_ir = kFull || (wanted & kBufferIrAlbedo), want_flags = kFull || (wanted & kBufferMaterialFlags);
+    const bool want_point_cam = !kFull && (wanted & kBufferPointInCamera);
     const bool want_normal_cam = !kFull && (wanted & kBufferNormalInCamera);
     const bool compute_color = options.compute_color;
     const bool need_normal = want_normal || want_normal_cam || compute_color;
     const bool need_albedo = want_albedo || compute_color;
+    // Per lane: the copies of the hit's mesh (ids, IR albedo, flags) and
+    // where its triangle's record is; zeros for misses.
     int hits = 0;
     const Impl::MeshInfo* infos[kPacket];
     const Impl::LinearTexture* textures[kPacket];
     const float* records[kPacket];
     for (int lane = 0; lane < kPacket; ++lane) {
+      const RowOut& r = rows[lane / kTile];
+      const int c = lane % kTile;
+      const unsigned geom = packet.hit.geomID[lane];
       textures[lane] = nullptr;
       infos[lane] = nullptr;
       records[lane] = impl.NoRecord();
-      const bool hit = shade_basics(full, rows[lane / kTile], lane % kTile, packet, lane);
-      if (!hit || (!need_normal && !need_albedo)) continue;
+      if (geom == RTC_INVALID_GEOMETRY_ID) {
+        if (want_class) r.class_id[c] = 0;
+        if (want_instance) r.instance[c] = 0;
+        if (want_mesh) r.mesh[c] = -1;
+        if (want_ir) r.ir[c] = 0.0f;
+        if (want_flags) r.flags[c] = 0;
+        continue;
+      }
       hits |= 1 << lane;
-      const unsigned geom = packet.hit.geomID[lane];
       const Impl::MeshInfo& info = impl.meshes[geom];
+      if (want_class) r.class_id[c] = info.class_id;
+      if (want_instance) r.instance[c] = info.instance;
+      if (want_mesh) r.mesh[c] = static_cast<int32_t>(geom);
+      if (want_ir) r.ir[c] = info.ir_albedo;
+      if (want_flags) r.flags[c] = info.flags;
       infos[lane] = &info;
       records[lane] = impl.Record(geom, packet.hit.primID[lane]);
       if (need_albedo) textures[lane] = info.sampled_texture;
     }
-    if (need_normal || need_albedo) internal::GatherAvx2(records, packet.hit.u, packet.hit.v, hits, need_normal, need_albedo, &s);
+    // Eight lanes at a time: depth, range, points (s.cam was filled with the packet's rays).
+    std::copy_n(packet.ray.tfar, kPacket, s.t);
+    std::copy_n(packet.ray.dir_x, kPacket, s.dir[0]);
+    std::copy_n(packet.ray.dir_y, kPacket, s.dir[1]);
+    std::copy_n(packet.ray.dir_z, kPacket, s.dir[2]);
+    internal::BasicsOut basics;
+    for (int k = 0; k < kPacketRows; ++k) {
+      if (want_depth) basics.depth[k] = rows[k].depth;
+      if (want_range) basics.range[k] = rows[k].range;
+      if (want_point_cam) basics.point_cam[k] = rows[k].point_cam;
+      if (want_point) basics.point[k] = rows[k].point;
+    }
+    if (want_depth || want_range || want_point_cam || want_point) internal::BasicsAvx2(s, origin.data(), hits, basics);
     if (!need_normal && !need_albedo) return;
+    // Stores lane `lane` of a 3-vector output, zeros for misses.
+    auto store3 = [&](float* row, int lane, const float (*value)[internal::kShadeLanes]) {
+      float* out = row + 3 * (lane % kTile);
+      const bool hit = (hits >> lane) & 1;
+      for (int a = 0; a < 3; ++a) out[a] = hit ? value[a][lane] : 0.0f;
+    };
+    internal::GatherAvx2(records, packet.hit.u, packet.hit.v, hits, need_normal, need_albedo, &s);
     if (need_normal) {
-      std::copy_n(packet.ray.dir_x, kPacket, s.dir[0]);
-      std::copy_n(packet.ray.dir_y, kPacket, s.dir[1]);
-      std::copy_n(packet.ray.dir_z, kPacket, s.dir[2]);
       internal::ShadeNormalsAvx2(&s);
       if (want_normal) {
-        for (int lane = 0; lane < kPacket; ++lane) {
-          if (!((hits >> lane) & 1)) continue;
-          float* normal = rows[lane / kTile].normal + 3 * (lane % kTile);
-          for (int a = 0; a < 3; ++a) normal[a] = s.normal[a][lane];
-        }
+        for (int lane = 0; lane < kPacket; ++lane) store3(rows[lane / kTile].normal, lane, s.normal);
       }
       if (want_normal_cam) {
         alignas(32) float camera_normal[3][internal::kShadeLanes];
         internal::RotateNormalsTransposedAvx2(rotation_row_major, s, camera_normal);
-        for (int lane = 0; lane < kPacket; ++lane) {
-          if (!((hits >> lane) & 1)) continue;
-          float* normal = rows[lane / kTile].normal_cam + 3 * (lane % kTile);
-          for (int a = 0; a < 3; ++a) normal[a] = camera_normal[a][lane];
-        }
+        for (int lane = 0; lane < kPacket; ++lane) store3(rows[lane / kTile].normal_cam, lane, camera_normal);
       }
     }
     if (!need_albedo) return;
@@ -851,19 +879,18 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       Eigen::Array4f a = Eigen::Array4f::Zero();
       if ((hits >> lane) & 1) {
         a = textures[lane] ? infos[lane]->base_color4 * Impl::SampleLane(*textures[lane], s, lane) : infos[lane]->base_color4;
-        if (want_albedo) {
-          float* albedo = rows[lane / kTile].albedo + 3 * (lane % kTile);
-          albedo[0] = a[0]; albedo[1] = a[1]; albedo[2] = a[2];
-        }
       }
       for (int k = 0; k < 3; ++k) s.albedo[k][lane] = a[k];
+    }
+    if (want_albedo) {
+      for (int lane = 0; lane < kPacket; ++lane) store3(rows[lane / kTile].albedo, lane, s.albedo);
     }
     if (!compute_color) return;
     internal::LightAvx2(constants, &s);
     for (int lane = 0; lane < kPacket; ++lane) {
-      if (!((hits >> lane) & 1)) continue;
       uint8_t* bgr = rows[lane / kTile].bgr + 3 * (lane % kTile);
-      for (int k = 0; k < 3; ++k) bgr[k] = static_cast<uint8_t>(s.bgr[k][lane]);
+      const bool hit = (hits >> lane) & 1;
+      for (int k = 0; k < 3; ++k) bgr[k] = hit ? static_cast<uint8_t>(s.bgr[k][lane]) : uint8_t{0};
     }
   };
 
@@ -926,6 +953,11 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
             const float* d = rows[k].dirs + 4 * c;
             __m128 x = _mm_loadu_ps(d), y = _mm_loadu_ps(d + 4), one = _mm_loadu_ps(d + 8), length = _mm_loadu_ps(d + 12);
             _MM_TRANSPOSE4_PS(x, y, one, length);
+            if (simd_shading) {
+              _mm_store_ps(shading.cam[0] + group, x);
+              _mm_store_ps(shading.cam[1] + group, y);
+              _mm_store_ps(shading.cam[2] + group, length);
+            }
             _mm_store_ps(packet.ray.dir_x + group,
                          _mm_add_ps(_mm_mul_ps(r00, x), _mm_add_ps(_mm_mul_ps(r01, y), _mm_mul_ps(r02, one))));
             _mm_store_ps(packet.ray.dir_y + group,
