@@ -154,6 +154,12 @@ struct RayGrid {
   // would do per ray.
   float tfar_max_distance_m = RenderOptions{}.max_distance_m;
   std::vector<float> tfar;
+  // The same rays, compact, when x depends on u alone and y on v alone (no
+  // lens distortion: checked on every pixel): x per column, y per row and
+  // the length per pixel, a quarter of the bytes per pixel that the packet
+  // set-up reads (t_far is then divided per ray, the same division).
+  bool separable = false;
+  std::vector<float> x_of_u, y_of_v, length;
 };
 
 bool SameCamera(const core::PinholeCamera& a, const core::PinholeCamera& b) {
@@ -287,6 +293,26 @@ struct RayCaster::Impl {
         }
       }
     });
+    const int w = camera.width, h = camera.height;
+    grid->x_of_u.resize(w);
+    grid->y_of_v.resize(h);
+    grid->length.resize(static_cast<size_t>(w) * h);
+    for (int u = 0; u < w; ++u) grid->x_of_u[u] = grid->dirs[4 * static_cast<size_t>(u)];
+    for (int v = 0; v < h; ++v) grid->y_of_v[v] = grid->dirs[4 * static_cast<size_t>(v) * w + 1];
+    bool separable = true;
+    for (int v = 0; v < h; ++v) {
+      for (int u = 0; u < w; ++u) {
+        const float* d = &grid->dirs[(static_cast<size_t>(v) * w + u) * 4];
+        separable = separable && d[0] == grid->x_of_u[u] && d[1] == grid->y_of_v[v];
+        grid->length[static_cast<size_t>(v) * w + u] = d[3];
+      }
+    }
+    grid->separable = separable;
+    if (!separable) {
+      grid->x_of_u.clear();
+      grid->y_of_v.clear();
+      grid->length.clear();
+    }
     std::lock_guard<std::mutex> lock(grid_mutex);
     if (grids.size() >= 4) grids.erase(grids.begin());
     grids.push_back(grid);
@@ -950,9 +976,18 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
           // does per coefficient (R(i,0) x + (R(i,1) y + R(i,2) 1)).
           for (int group = 0; group < kPacket; group += 4) {
             const int k = group / kTile, c = group % kTile;
-            const float* d = rows[k].dirs + 4 * c;
-            __m128 x = _mm_loadu_ps(d), y = _mm_loadu_ps(d + 4), one = _mm_loadu_ps(d + 8), length = _mm_loadu_ps(d + 12);
-            _MM_TRANSPOSE4_PS(x, y, one, length);
+            __m128 x, y, one, length;
+            const size_t pixel = static_cast<size_t>(v0 + row + k) * width + u0 + c;
+            if (grid->separable) {
+              x = _mm_loadu_ps(&grid->x_of_u[u0 + c]);
+              y = _mm_set1_ps(grid->y_of_v[v0 + row + k]);
+              one = _mm_set1_ps(1.0f);
+              length = _mm_loadu_ps(&grid->length[pixel]);
+            } else {
+              const float* d = rows[k].dirs + 4 * c;
+              x = _mm_loadu_ps(d), y = _mm_loadu_ps(d + 4), one = _mm_loadu_ps(d + 8), length = _mm_loadu_ps(d + 12);
+              _MM_TRANSPOSE4_PS(x, y, one, length);
+            }
             if (simd_shading) {
               _mm_store_ps(shading.cam[0] + group, x);
               _mm_store_ps(shading.cam[1] + group, y);
@@ -964,8 +999,8 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
                          _mm_add_ps(_mm_mul_ps(r10, x), _mm_add_ps(_mm_mul_ps(r11, y), _mm_mul_ps(r12, one))));
             _mm_store_ps(packet.ray.dir_z + group,
                          _mm_add_ps(_mm_mul_ps(r20, x), _mm_add_ps(_mm_mul_ps(r21, y), _mm_mul_ps(r22, one))));
-            const __m128 tfar = tfar_cached ? _mm_loadu_ps(tfar_cached + static_cast<size_t>(v0 + row + k) * width + u0 + c)
-                                            : _mm_div_ps(max_distance, length);
+            const __m128 tfar = tfar_cached && !grid->separable ? _mm_loadu_ps(tfar_cached + pixel)
+                                                                : _mm_div_ps(max_distance, length);
             _mm_store_ps(packet.ray.tfar + group, tfar);
             _mm_store_si128(reinterpret_cast<__m128i*>(packet.hit.geomID + group), invalid_id);
             _mm_store_si128(reinterpret_cast<__m128i*>(packet.hit.instID[0] + group), invalid_id);
