@@ -157,9 +157,11 @@ struct RayGrid {
   // The same rays, compact, when x depends on u alone and y on v alone (no
   // lens distortion: checked on every pixel): x per column, y per row and
   // the length per pixel, a quarter of the bytes per pixel that the packet
-  // set-up reads (t_far is then divided per ray, the same division).
+  // set-up reads (t_far is then divided per ray, the same division). The
+  // lengths are stored tile by tile (kTile x kTile, row-major inside a tile;
+  // 1 outside the image), the order the set-up reads them.
   bool separable = false;
-  std::vector<float> x_of_u, y_of_v, length;
+  std::vector<float> x_of_u, y_of_v, tile_length;
 };
 
 bool SameCamera(const core::PinholeCamera& a, const core::PinholeCamera& b) {
@@ -172,6 +174,10 @@ struct Tiling {
   explicit Tiling(const core::PinholeCamera& camera)
       : tiles_x((camera.width + kTile - 1) / kTile), tiles_y((camera.height + kTile - 1) / kTile) {}
   int count() const { return tiles_x * tiles_y; }
+  // Index of pixel (u, v) in an array stored tile by tile (row-major inside a tile).
+  size_t TileOffset(int u, int v) const {
+    return (static_cast<size_t>(v / kTile) * tiles_x + u / kTile) * kTile * kTile + (v % kTile) * kTile + u % kTile;
+  }
 };
 
 // Runs `body` inside an arena of `threads` threads (0 = TBB's default).
@@ -294,9 +300,10 @@ struct RayCaster::Impl {
       }
     });
     const int w = camera.width, h = camera.height;
+    const Tiling tiling(camera);
     grid->x_of_u.resize(w);
     grid->y_of_v.resize(h);
-    grid->length.resize(static_cast<size_t>(w) * h);
+    grid->tile_length.assign(static_cast<size_t>(tiling.count()) * kTile * kTile, 1.0f);
     for (int u = 0; u < w; ++u) grid->x_of_u[u] = grid->dirs[4 * static_cast<size_t>(u)];
     for (int v = 0; v < h; ++v) grid->y_of_v[v] = grid->dirs[4 * static_cast<size_t>(v) * w + 1];
     bool separable = true;
@@ -304,14 +311,14 @@ struct RayCaster::Impl {
       for (int u = 0; u < w; ++u) {
         const float* d = &grid->dirs[(static_cast<size_t>(v) * w + u) * 4];
         separable = separable && d[0] == grid->x_of_u[u] && d[1] == grid->y_of_v[v];
-        grid->length[static_cast<size_t>(v) * w + u] = d[3];
+        grid->tile_length[tiling.TileOffset(u, v)] = d[3];
       }
     }
     grid->separable = separable;
     if (!separable) {
       grid->x_of_u.clear();
       grid->y_of_v.clear();
-      grid->length.clear();
+      grid->tile_length.clear();
     }
     std::lock_guard<std::mutex> lock(grid_mutex);
     if (grids.size() >= 4) grids.erase(grids.begin());
@@ -982,7 +989,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
               x = _mm_loadu_ps(&grid->x_of_u[u0 + c]);
               y = _mm_set1_ps(grid->y_of_v[v0 + row + k]);
               one = _mm_set1_ps(1.0f);
-              length = _mm_loadu_ps(&grid->length[pixel]);
+              length = _mm_loadu_ps(&grid->tile_length[(static_cast<size_t>(tile) * kTile + row + k) * kTile + c]);
             } else {
               const float* d = rows[k].dirs + 4 * c;
               x = _mm_loadu_ps(d), y = _mm_loadu_ps(d + 4), one = _mm_loadu_ps(d + 8), length = _mm_loadu_ps(d + 12);
