@@ -557,7 +557,7 @@ core::Frame KinectV1Sensor::Capture(const CaptureContext& context, KinectStageTi
   frame.index = context.frame_index;
   frame.sensor = Name();
   frame.depth_camera = cal.ir_camera;
-  // The depth chain (IR render, then the disparity model) and the colour
+  // The depth chain (IR render, the disparity model, registration to the RGB camera) and the colour
   // chain (RGB render, then its noise) are independent: they run as two
   // concurrent tasks (their parallel loops share the threads, so a core that
   // one chain's serial steps or stage ends would leave idle works on the
@@ -567,10 +567,15 @@ core::Frame KinectV1Sensor::Capture(const CaptureContext& context, KinectStageTi
   // than the frame's total.
   IrGeometry geometry;
   RawResult raw;
-  cv::Mat color;
+  cv::Mat color, registered;
   auto depth_chain = [&] {
     geometry = RenderGeometry(*context.caster, context.world_from_rig, times);
     raw = FromGeometry(geometry, context.seed, context.frame_index, times);
+    if (options_.render_rgb) {  // registration needs only the depth: it overlaps the colour chain's tail
+      StageTimer timer;
+      registered = RegisterDepth(raw.depth_m);
+      timer.Lap(times ? &times->registration_ms : nullptr);
+    }
   };
   auto color_chain = [&] {
     StageTimer timer;
@@ -609,10 +614,8 @@ core::Frame KinectV1Sensor::Capture(const CaptureContext& context, KinectStageTi
   frame.color_camera = cal.rgb_camera;
   frame.depth_from_color = cal.DepthFromColor();
   if (options_.render_rgb) {
-    StageTimer timer;
     frame.color_bgr = color;
-    frame.registered_depth_m = RegisterDepth(frame.depth_m);
-    timer.Lap(times ? &times->registration_ms : nullptr);
+    frame.registered_depth_m = registered;
   }
   const Eigen::Vector3d g = context.world_from_rig.rotation().transpose() * context.gravity_in_world;
   if (g.norm() > 0) frame.gravity_in_cam = g.normalized();
