@@ -351,8 +351,12 @@ __attribute__((target("avx2"))) int NoiseAvx2(const cv::Mat& cells, int v, int u
     const __m128i vs = _mm_min_epi32(Round4f(_mm_max_ps(_mm_add_ps(vf, _mm_mul_ps(sigma_l, z1)), zero)), h_max);
     // Lanes without a reading read cell 0 (a valid address; masked out below).
     const __m128i at = _mm_and_si128(_mm_castps_si128(ok), _mm_mullo_epi32(_mm_add_epi32(_mm_mullo_epi32(vs, width), us), _mm_set1_epi32(3)));
-    const __m128 s0 = _mm_i32gather_ps(all, at, 4);
-    const __m128 s1 = _mm_i32gather_ps(all + 1, at, 4);
+    // Each displaced cell's first two floats in one 64-bit gather, then split.
+    const __m256 pair = _mm256_permutevar8x32_ps(
+        _mm256_castsi256_ps(_mm256_i32gather_epi64(reinterpret_cast<const long long*>(all), at, 4)),
+        _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7));
+    const __m128 s0 = _mm256_castps256_ps128(pair);
+    const __m128 s1 = _mm256_extractf128_ps(pair, 1);
     ok = _mm_and_ps(ok, _mm_cmpnlt_ps(s1, zero));
     const __m128 raw_noisy = _mm_add_ps(s0, _mm_mul_ps(s1, z2));
     ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmpgt_ps(raw_noisy, _mm_set1_ps(-0.5f)),
