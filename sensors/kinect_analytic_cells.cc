@@ -12,7 +12,7 @@
 #include "sensors/kinect_random.h"
 #include "sensors/kinect_round.h"
 #include "sensors/kinect_v1.h"
-#include "sim/avx2_soa.h"
+#include "sim/simd_avx2.h"
 
 namespace wheelsight::sensors {
 
@@ -41,13 +41,6 @@ AnalyticCellParams AnalyticCellParams::From(const KinectOptions& o, double patte
   return p;
 }
 
-bool CpuHasAvx2() {
-#ifdef WS_HAVE_AVX2_PATH
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
-#endif
-}
 
 namespace {
 

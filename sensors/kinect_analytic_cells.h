@@ -11,6 +11,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "sim/simd_avx2.h"
+
 namespace wheelsight::sensors {
 
 struct KinectOptions;
@@ -36,8 +38,8 @@ struct AnalyticCellParams {
 
 enum class AnalyticSimd { kScalar, kSse2, kAvx2, kBest };
 
-// True when the CPU runs the AVX2 path.
-bool CpuHasAvx2();
+// True when the CPU runs the AVX2 paths (sim/simd_avx2.h).
+using sim::CpuHasAvx2;
 
 // One row of w pixels: P, N (CV_32FC3 rows, rig frame), albedo, material
 // flags (bit 0 specular), lit (projector visibility) -> cells C (3 floats a pixel).

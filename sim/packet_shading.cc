@@ -7,17 +7,9 @@
 
 #include <stdexcept>
 
-#include "sim/avx2_soa.h"
+#include "sim/simd_avx2.h"
 
 namespace wheelsight::sim::internal {
-
-bool CpuHasAvx2() {
-#ifdef WS_HAVE_AVX2_PATH
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
-#endif
-}
 
 #ifdef WS_HAVE_AVX2_PATH
 namespace {

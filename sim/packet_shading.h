@@ -17,9 +17,6 @@ namespace wheelsight::sim::internal {
 
 constexpr int kShadeLanes = 16;
 
-// True when the CPU runs the AVX2 paths (checked once per process by the caller's use).
-bool CpuHasAvx2();
-
 // Inputs and outputs of the packet, one array entry per lane. Lanes that hit
 // nothing may hold anything finite; the caller ignores their outputs.
 struct PacketShading {

@@ -27,6 +27,7 @@
 #include <type_traits>
 
 #include "sim/packet_shading.h"
+#include "sim/simd_avx2.h"
 
 namespace wheelsight::sim {
 namespace {
@@ -658,51 +659,69 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
   // that is a copy of the hit (depth, range, points, ids, IR albedo, flags),
   // and zeros in every wanted buffer where nothing was hit. Returns whether
   // something was hit. Shared by the scalar and the SIMD shading.
-  auto shade_basics = [&](auto full, const RowOut& r, int c, const RTCRayHit16& packet, int lane) __attribute__((always_inline)) {
+  // Which buffers a pixel's shading stores (all of kAllBuffers in the full
+  // render, which is compiled as its own specialisation), and what it needs.
+  struct Wants {
+    bool depth, range, point, normal, class_id, instance, mesh, albedo, ir, flags, point_cam, normal_cam, color;
+    bool need_normal, need_albedo;
+  };
+  auto wants_of = [&](auto full) __attribute__((always_inline)) {
     constexpr bool kFull = decltype(full)::value;
-    // Locals (not captures): byte stores below cannot alias them, so they stay in registers.
-    const bool want_depth = kFull || (wanted & kBufferDepth), want_range = kFull || (wanted & kBufferRange);
-    const bool want_point = kFull || (wanted & kBufferPoint), want_normal = kFull || (wanted & kBufferNormal);
-    const bool want_class = kFull || (wanted & kBufferClass), want_instance = kFull || (wanted & kBufferInstance);
-    const bool want_mesh = kFull || (wanted & kBufferMesh), want_albedo = kFull || (wanted & kBufferAlbedo);
-    const bool want_ir = kFull || (wanted & kBufferIrAlbedo), want_flags = kFull || (wanted & kBufferMaterialFlags);
-    const bool want_point_cam = !kFull && (wanted & kBufferPointInCamera);
-    const bool want_normal_cam = !kFull && (wanted & kBufferNormalInCamera);
-    const bool compute_color = options.compute_color;
+    Wants w;
+    w.depth = kFull || (wanted & kBufferDepth);
+    w.range = kFull || (wanted & kBufferRange);
+    w.point = kFull || (wanted & kBufferPoint);
+    w.normal = kFull || (wanted & kBufferNormal);
+    w.class_id = kFull || (wanted & kBufferClass);
+    w.instance = kFull || (wanted & kBufferInstance);
+    w.mesh = kFull || (wanted & kBufferMesh);
+    w.albedo = kFull || (wanted & kBufferAlbedo);
+    w.ir = kFull || (wanted & kBufferIrAlbedo);
+    w.flags = kFull || (wanted & kBufferMaterialFlags);
+    w.point_cam = !kFull && (wanted & kBufferPointInCamera);
+    w.normal_cam = !kFull && (wanted & kBufferNormalInCamera);
+    w.color = options.compute_color;
+    w.need_normal = w.normal || w.normal_cam || w.color;
+    w.need_albedo = w.albedo || w.color;
+    return w;
+  };
+
+  auto shade_basics = [&](auto full, const RowOut& r, int c, const RTCRayHit16& packet, int lane) __attribute__((always_inline)) {
+    const Wants w = wants_of(full);  // (a local: byte stores below cannot alias it, so it stays in registers)
     const float t = packet.ray.tfar[lane];
     const unsigned geom = packet.hit.geomID[lane];
     if (geom == RTC_INVALID_GEOMETRY_ID) {
-      if (want_depth) r.depth[c] = 0.0f;
-      if (want_range) r.range[c] = 0.0f;
-      if (want_point) std::fill_n(r.point + 3 * c, 3, 0.0f);
-      if (want_normal) std::fill_n(r.normal + 3 * c, 3, 0.0f);
-      if (want_albedo) std::fill_n(r.albedo + 3 * c, 3, 0.0f);
-      if (want_class) r.class_id[c] = 0;
-      if (want_instance) r.instance[c] = 0;
-      if (want_mesh) r.mesh[c] = -1;
-      if (want_ir) r.ir[c] = 0.0f;
-      if (want_flags) r.flags[c] = 0;
-      if (compute_color) std::fill_n(r.bgr + 3 * c, 3, uint8_t{0});
-      if (want_point_cam) std::fill_n(r.point_cam + 3 * c, 3, 0.0f);
-      if (want_normal_cam) std::fill_n(r.normal_cam + 3 * c, 3, 0.0f);
+      if (w.depth) r.depth[c] = 0.0f;
+      if (w.range) r.range[c] = 0.0f;
+      if (w.point) std::fill_n(r.point + 3 * c, 3, 0.0f);
+      if (w.normal) std::fill_n(r.normal + 3 * c, 3, 0.0f);
+      if (w.albedo) std::fill_n(r.albedo + 3 * c, 3, 0.0f);
+      if (w.class_id) r.class_id[c] = 0;
+      if (w.instance) r.instance[c] = 0;
+      if (w.mesh) r.mesh[c] = -1;
+      if (w.ir) r.ir[c] = 0.0f;
+      if (w.flags) r.flags[c] = 0;
+      if (w.color) std::fill_n(r.bgr + 3 * c, 3, uint8_t{0});
+      if (w.point_cam) std::fill_n(r.point_cam + 3 * c, 3, 0.0f);
+      if (w.normal_cam) std::fill_n(r.normal_cam + 3 * c, 3, 0.0f);
       return false;
     }
     const Impl::MeshInfo& info = impl.meshes[geom];
     const float* d = r.dirs + 4 * c;
-    if (want_depth) r.depth[c] = t;  // the camera-frame ray is (x, y, 1): its parameter is the z-depth
-    if (want_range) r.range[c] = t * d[3];
-    if (want_point) {
+    if (w.depth) r.depth[c] = t;  // the camera-frame ray is (x, y, 1): its parameter is the z-depth
+    if (w.range) r.range[c] = t * d[3];
+    if (w.point) {
       const Eigen::Vector3f dir(packet.ray.dir_x[lane], packet.ray.dir_y[lane], packet.ray.dir_z[lane]);
       const Eigen::Vector3f p = origin + t * dir;
       float* point = r.point + 3 * c;
       point[0] = p.x(); point[1] = p.y(); point[2] = p.z();
     }
-    if (want_class) r.class_id[c] = info.class_id;
-    if (want_instance) r.instance[c] = info.instance;
-    if (want_mesh) r.mesh[c] = static_cast<int32_t>(geom);
-    if (want_ir) r.ir[c] = info.ir_albedo;
-    if (want_flags) r.flags[c] = info.flags;
-    if (want_point_cam) {
+    if (w.class_id) r.class_id[c] = info.class_id;
+    if (w.instance) r.instance[c] = info.instance;
+    if (w.mesh) r.mesh[c] = static_cast<int32_t>(geom);
+    if (w.ir) r.ir[c] = info.ir_albedo;
+    if (w.flags) r.flags[c] = info.flags;
+    if (w.point_cam) {
       float* point = r.point_cam + 3 * c;
       point[0] = t * d[0]; point[1] = t * d[1]; point[2] = t;
     }
@@ -711,14 +730,9 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
 
   // The scalar shading of pixel c: the basics, then the normal, albedo and colour.
   auto shade_pixel = [&](auto full, const RowOut& r, int c, const RTCRayHit16& packet, int lane) {
-    constexpr bool kFull = decltype(full)::value;
     if (!shade_basics(full, r, c, packet, lane)) return;
-    const bool want_normal = kFull || (wanted & kBufferNormal), want_albedo = kFull || (wanted & kBufferAlbedo);
-    const bool want_normal_cam = !kFull && (wanted & kBufferNormalInCamera);
-    const bool compute_color = options.compute_color;
-    const bool need_normal = want_normal || want_normal_cam || compute_color;
-    const bool need_albedo = want_albedo || compute_color;
-    if (!need_normal && !need_albedo) return;
+    const Wants w = wants_of(full);
+    if (!w.need_normal && !w.need_albedo) return;
     const float t = packet.ray.tfar[lane];
     const unsigned geom = packet.hit.geomID[lane];
     const scenes::Mesh& mesh = scene_.meshes[geom];
@@ -729,7 +743,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     const Eigen::Vector3f p = origin + t * dir;
 
     Eigen::Vector3f n = Eigen::Vector3f::Zero();
-    if (need_normal) {
+    if (w.need_normal) {
       // The geometric normal (p1 - p0) x (p2 - p0), turned to face the ray;
       // the interpolated vertex normal on its side when there is one; unit.
       Eigen::Vector3f ng = info.face_normal[prim];
@@ -745,25 +759,25 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
         if (ns.squaredNorm() > 0) n = ns.dot(ng) < 0 ? -ns : ns;
         n.normalize();
       }
-      if (want_normal) {
+      if (w.normal) {
         float* normal = r.normal + 3 * c;
         normal[0] = n.x(); normal[1] = n.y(); normal[2] = n.z();
       }
-      if (want_normal_cam) {
+      if (w.normal_cam) {
         const Eigen::Vector3f nc = rotation.transpose() * n;
         float* normal = r.normal_cam + 3 * c;
         normal[0] = nc.x(); normal[1] = nc.y(); normal[2] = nc.z();
       }
     }
-    if (!need_albedo) return;
+    if (!w.need_albedo) return;
 
     const Eigen::Array4f a = Impl::Albedo4(mesh, info, prim, bu, bv);
-    if (want_albedo) {
+    if (w.albedo) {
       float* albedo = r.albedo + 3 * c;
       albedo[0] = a[0]; albedo[1] = a[1]; albedo[2] = a[2];
     }
 
-    if (compute_color) {
+    if (w.color) {
       Eigen::Array4f light = ambient4;
       for (size_t i = 0; i < options.lights.size(); ++i) {
         const Light& l = options.lights[i];
@@ -805,7 +819,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
   // SIMD shading (packet_shading.h, the same bits as shade_pixel) where the
   // CPU has AVX2 and the colour, if any, needs no shadow rays: directional
   // lights only, no cast_shadows.
-  bool simd_shading = options.simd && internal::CpuHasAvx2();
+  bool simd_shading = options.simd && CpuHasAvx2();
   if (options.compute_color) {
     simd_shading = simd_shading && !options.cast_shadows;
     for (const Light& l : options.lights) simd_shading = simd_shading && !l.point;
@@ -831,17 +845,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
   // the hit's triangle data gathered into lanes, then normals, texture
   // coordinates and lighting eight lanes at a time; texels fetched per lane.
   auto shade_packet = [&](auto full, const RowOut* rows, const RTCRayHit16& packet, internal::PacketShading& s) {
-    constexpr bool kFull = decltype(full)::value;
-    const bool want_depth = kFull || (wanted & kBufferDepth), want_range = kFull || (wanted & kBufferRange);
-    const bool want_point = kFull || (wanted & kBufferPoint), want_normal = kFull || (wanted & kBufferNormal);
-    const bool want_class = kFull || (wanted & kBufferClass), want_instance = kFull || (wanted & kBufferInstance);
-    const bool want_mesh = kFull || (wanted & kBufferMesh), want_albedo = kFull || (wanted & kBufferAlbedo);
-    const bool want_ir = kFull || (wanted & kBufferIrAlbedo), want_flags = kFull || (wanted & kBufferMaterialFlags);
-    const bool want_point_cam = !kFull && (wanted & kBufferPointInCamera);
-    const bool want_normal_cam = !kFull && (wanted & kBufferNormalInCamera);
-    const bool compute_color = options.compute_color;
-    const bool need_normal = want_normal || want_normal_cam || compute_color;
-    const bool need_albedo = want_albedo || compute_color;
+    const Wants w = wants_of(full);
     // Per lane: the copies of the hit's mesh (ids, IR albedo, flags) and
     // where its triangle's record is; zeros for misses.
     int hits = 0;
@@ -856,23 +860,23 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       infos[lane] = nullptr;
       records[lane] = impl.NoRecord();
       if (geom == RTC_INVALID_GEOMETRY_ID) {
-        if (want_class) r.class_id[c] = 0;
-        if (want_instance) r.instance[c] = 0;
-        if (want_mesh) r.mesh[c] = -1;
-        if (want_ir) r.ir[c] = 0.0f;
-        if (want_flags) r.flags[c] = 0;
+        if (w.class_id) r.class_id[c] = 0;
+        if (w.instance) r.instance[c] = 0;
+        if (w.mesh) r.mesh[c] = -1;
+        if (w.ir) r.ir[c] = 0.0f;
+        if (w.flags) r.flags[c] = 0;
         continue;
       }
       hits |= 1 << lane;
       const Impl::MeshInfo& info = impl.meshes[geom];
-      if (want_class) r.class_id[c] = info.class_id;
-      if (want_instance) r.instance[c] = info.instance;
-      if (want_mesh) r.mesh[c] = static_cast<int32_t>(geom);
-      if (want_ir) r.ir[c] = info.ir_albedo;
-      if (want_flags) r.flags[c] = info.flags;
+      if (w.class_id) r.class_id[c] = info.class_id;
+      if (w.instance) r.instance[c] = info.instance;
+      if (w.mesh) r.mesh[c] = static_cast<int32_t>(geom);
+      if (w.ir) r.ir[c] = info.ir_albedo;
+      if (w.flags) r.flags[c] = info.flags;
       infos[lane] = &info;
       records[lane] = impl.Record(geom, packet.hit.primID[lane]);
-      if (need_albedo) textures[lane] = info.sampled_texture;
+      if (w.need_albedo) textures[lane] = info.sampled_texture;
     }
     // Eight lanes at a time: depth, range, points (s.cam was filled with the packet's rays).
     std::copy_n(packet.ray.tfar, kPacket, s.t);
@@ -881,32 +885,32 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     std::copy_n(packet.ray.dir_z, kPacket, s.dir[2]);
     internal::BasicsOut basics;
     for (int k = 0; k < kPacketRows; ++k) {
-      if (want_depth) basics.depth[k] = rows[k].depth;
-      if (want_range) basics.range[k] = rows[k].range;
-      if (want_point_cam) basics.point_cam[k] = rows[k].point_cam;
-      if (want_point) basics.point[k] = rows[k].point;
+      if (w.depth) basics.depth[k] = rows[k].depth;
+      if (w.range) basics.range[k] = rows[k].range;
+      if (w.point_cam) basics.point_cam[k] = rows[k].point_cam;
+      if (w.point) basics.point[k] = rows[k].point;
     }
-    if (want_depth || want_range || want_point_cam || want_point) internal::BasicsAvx2(s, origin.data(), hits, basics);
-    if (!need_normal && !need_albedo) return;
+    if (w.depth || w.range || w.point_cam || w.point) internal::BasicsAvx2(s, origin.data(), hits, basics);
+    if (!w.need_normal && !w.need_albedo) return;
     // Stores lane `lane` of a 3-vector output, zeros for misses.
     auto store3 = [&](float* row, int lane, const float (*value)[internal::kShadeLanes]) {
       float* out = row + 3 * (lane % kTile);
       const bool hit = (hits >> lane) & 1;
       for (int a = 0; a < 3; ++a) out[a] = hit ? value[a][lane] : 0.0f;
     };
-    internal::GatherAvx2(records, packet.hit.u, packet.hit.v, hits, need_normal, need_albedo, &s);
-    if (need_normal) {
+    internal::GatherAvx2(records, packet.hit.u, packet.hit.v, hits, w.need_normal, w.need_albedo, &s);
+    if (w.need_normal) {
       internal::ShadeNormalsAvx2(&s);
-      if (want_normal) {
+      if (w.normal) {
         for (int lane = 0; lane < kPacket; ++lane) store3(rows[lane / kTile].normal, lane, s.normal);
       }
-      if (want_normal_cam) {
+      if (w.normal_cam) {
         alignas(32) float camera_normal[3][internal::kShadeLanes];
         internal::RotateNormalsTransposedAvx2(rotation_row_major, s, camera_normal);
         for (int lane = 0; lane < kPacket; ++lane) store3(rows[lane / kTile].normal_cam, lane, camera_normal);
       }
     }
-    if (!need_albedo) return;
+    if (!w.need_albedo) return;
     internal::TexcoordsAvx2(&s);
     for (int lane = 0; lane < kPacket; ++lane) {
       Eigen::Array4f a = Eigen::Array4f::Zero();
@@ -915,10 +919,10 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       }
       for (int k = 0; k < 3; ++k) s.albedo[k][lane] = a[k];
     }
-    if (want_albedo) {
+    if (w.albedo) {
       for (int lane = 0; lane < kPacket; ++lane) store3(rows[lane / kTile].albedo, lane, s.albedo);
     }
-    if (!compute_color) return;
+    if (!w.color) return;
     internal::LightAvx2(constants, &s);
     for (int lane = 0; lane < kPacket; ++lane) {
       uint8_t* bgr = rows[lane / kTile].bgr + 3 * (lane % kTile);

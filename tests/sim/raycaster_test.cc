@@ -8,7 +8,7 @@
 #include <cstring>
 #include <vector>
 
-#include "sim/packet_shading.h"
+#include "sim/simd_avx2.h"
 #include "tests/sim/test_scenes.h"
 
 namespace wheelsight::sim {
@@ -672,7 +672,7 @@ scenes::Scene ShadingScene() {
 // full render, colour with two lights (one from below, one saturating) and
 // without, whole and partial tiles, distorted and not.
 TEST(RaycasterTest, SimdShadingGivesTheScalarShadingsBytes) {
-  if (!internal::CpuHasAvx2()) GTEST_SKIP() << "this CPU has no AVX2: only the scalar shading runs";
+  if (!CpuHasAvx2()) GTEST_SKIP() << "this CPU has no AVX2: only the scalar shading runs";
   const scenes::Scene scene = ShadingScene();
   RayCaster caster(scene);
   const uint32_t ir_set = kBufferPointInCamera | kBufferNormalInCamera | kBufferIrAlbedo | kBufferMaterialFlags | kBufferVisible;

@@ -1,12 +1,28 @@
-// AVX2 moves between eight consecutive 3-float records (array of
-// structures: x0 y0 z0 x1 ...) and three 8-lane registers (x, y, z), for
-// the run-time dispatched AVX2 paths of sim/ and sensors/. Pure data moves:
-// the bits are unchanged. Include only on x86-64 GCC/Clang (WS_HAVE_AVX2_PATH).
+// What the run-time dispatched AVX2 paths of sim/ and sensors/ share: the
+// CPU test, and moves between eight consecutive 3-float records (array of
+// structures: x0 y0 z0 x1 ...) and three 8-lane registers (x, y, z), pure
+// data moves (the bits are unchanged). The moves exist on x86-64 GCC/Clang
+// only; CpuHasAvx2() is false elsewhere.
 #pragma once
 
 #if defined(__GNUC__) && defined(__x86_64__)
 #include <immintrin.h>
+#endif
 
+namespace wheelsight::sim {
+
+// True when this CPU runs AVX2 code (functions built with target("avx2")).
+inline bool CpuHasAvx2() {
+#if defined(__GNUC__) && defined(__x86_64__)
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
+}  // namespace wheelsight::sim
+
+#if defined(__GNUC__) && defined(__x86_64__)
 namespace wheelsight::sim {
 
 // 8 consecutive Vec3f (24 floats) to x, y, z lanes: three pairs of 128-bit
