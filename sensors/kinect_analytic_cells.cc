@@ -9,6 +9,7 @@
 #define WS_HAVE_AVX2_PATH 1
 #endif
 
+#include "sensors/kinect_acos.h"
 #include "sensors/kinect_random.h"
 #include "sensors/kinect_round.h"
 #include "sensors/kinect_v1.h"
@@ -48,7 +49,8 @@ namespace {
 // these IEEE operations in the same order, lane by lane; vector
 // add/mul/div/sqrt round as their scalar forms, max/compare-and-select
 // reproduce std::max/std::clamp including signed zeros and NaN, and acos is
-// the same acosf call per lane, so all give the same bits.
+// AcosF (kinect_acos.h: glibc's acosf algorithm) per lane, or AcosF8 with
+// its bits, so all give the same bits.
 inline cv::Vec3f Cell(const AnalyticCellParams& k, const cv::Vec3f& p, const cv::Vec3f& n, float albedo, uint8_t flags,
                       uint8_t lit) {
   const cv::Vec3f none(0.0f, -1.0f, 0.0f);
@@ -69,7 +71,7 @@ inline cv::Vec3f Cell(const AnalyticCellParams& k, const cv::Vec3f& p, const cv:
   const float noise = std::sqrt(k.read2 + (dot + ambient) * k.inv_e);
   if (specular) dot *= k.specular_return;
   if (!(dot >= k.min_snr * noise)) return none;
-  const float theta = std::acos(cos_view);
+  const float theta = AcosF(cos_view);
   const float t = theta / (k.half_pi - theta);
   const float z = p[2];
   // Axial noise (Nguyen et al. 2012) in raw units; the 1/8-px rounding
@@ -138,7 +140,7 @@ int RowSse2(const AnalyticCellParams& k, const cv::Vec3f* P, const cv::Vec3f* N,
     }
     alignas(16) float cos_lane[4], theta_lane[4];
     _mm_store_ps(cos_lane, cos_view);
-    for (int j = 0; j < 4; ++j) theta_lane[j] = (keep_bits >> j) & 1 ? std::acos(cos_lane[j]) : 0.0f;
+    for (int j = 0; j < 4; ++j) theta_lane[j] = (keep_bits >> j) & 1 ? AcosF(cos_lane[j]) : 0.0f;
     const __m128 theta = _mm_load_ps(theta_lane);
     const __m128 t = _mm_div_ps(theta, _mm_sub_ps(_mm_set1_ps(k.half_pi), theta));
     const __m128 dz = _mm_sub_ps(pz, _mm_set1_ps(k.ax_c));
@@ -220,10 +222,7 @@ __attribute__((target("avx2"))) int RowAvx2(const AnalyticCellParams& k, const c
       StoreAos8(out, zero, minus_one, zero);
       continue;
     }
-    alignas(32) float cos_lane[8], theta_lane[8];
-    _mm256_store_ps(cos_lane, cos_view);
-    for (int j = 0; j < 8; ++j) theta_lane[j] = (keep_bits >> j) & 1 ? std::acos(cos_lane[j]) : 0.0f;
-    const __m256 theta = _mm256_load_ps(theta_lane);
+    const __m256 theta = _mm256_and_ps(AcosF8(cos_view), keep);  // 0 where not kept
     const __m256 t = _mm256_div_ps(theta, _mm256_sub_ps(_mm256_set1_ps(k.half_pi), theta));
     const __m256 dz = _mm256_sub_ps(pz, _mm256_set1_ps(k.ax_c));
     const __m256 sigma_z = _mm256_add_ps(
