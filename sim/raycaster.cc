@@ -327,7 +327,9 @@ struct RayCaster::Impl {
     return grid;
   }
 
+  // (96 bytes per triangle; only where the SIMD shading can run.)
   void BuildShadingRecords(const scenes::Scene& scene) {
+    if (!CpuHasAvx2()) return;
     size_t triangles = 0;
     for (const scenes::Mesh& mesh : scene.meshes) triangles += mesh.triangles.size();
     records.assign((triangles + 1) * internal::kRecordFloats, 0.0f);
@@ -819,7 +821,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
   // SIMD shading (packet_shading.h, the same bits as shade_pixel) where the
   // CPU has AVX2 and the colour, if any, needs no shadow rays: directional
   // lights only, no cast_shadows.
-  bool simd_shading = options.simd && CpuHasAvx2();
+  bool simd_shading = options.simd && CpuHasAvx2() && !impl.records.empty();
   if (options.compute_color) {
     simd_shading = simd_shading && !options.cast_shadows;
     for (const Light& l : options.lights) simd_shading = simd_shading && !l.point;
