@@ -24,10 +24,12 @@ WS_AVX2 inline __m256 Negate(__m256 x) { return _mm256_xor_ps(x, _mm256_set1_ps(
 WS_AVX2 inline __m256 Dot3(__m256 ax, __m256 ay, __m256 az, __m256 bx, __m256 by, __m256 bz) {
   return _mm256_add_ps(_mm256_mul_ps(ax, bx), _mm256_add_ps(_mm256_mul_ps(ay, by), _mm256_mul_ps(az, bz)));
 }
+// All ones in lane j where bit l + j of `hits` is set.
+WS_AVX2 inline __m256i HitMask8(int hits, int l) {
+  const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+  return _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(hits >> l), lane_bit), lane_bit);
+}
 
-}  // namespace
-
-namespace {
 // out[k] lane j = in[j] lane k.
 WS_AVX2 inline void Transpose8x8(const __m256 in[8], __m256 out[8]) {
   const __m256 t0 = _mm256_unpacklo_ps(in[0], in[1]), t1 = _mm256_unpackhi_ps(in[0], in[1]);
@@ -52,11 +54,9 @@ WS_AVX2 inline void Transpose8x8(const __m256 in[8], __m256 out[8]) {
 // Scalar reference (raycaster.cc, shade_basics): depth = t, range = t * len,
 // point_cam = (t x, t y, t), point = origin + t dir per coefficient; 0 for misses.
 WS_AVX2 void BasicsAvx2(const PacketShading& p, const float origin[3], int hits, const BasicsOut& out) {
-  const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
   for (int k = 0; k < 2; ++k) {
     const int l = 8 * k;
-    const __m256 hit = _mm256_castsi256_ps(
-        _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(hits >> l), lane_bit), lane_bit));
+    const __m256 hit = _mm256_castsi256_ps(HitMask8(hits, l));
     const __m256 t = _mm256_and_ps(Load(p.t + l), hit);
     if (out.depth[k]) _mm256_storeu_ps(out.depth[k], t);
     if (out.range[k]) _mm256_storeu_ps(out.range[k], _mm256_and_ps(_mm256_mul_ps(t, Load(p.cam[2] + l)), hit));
@@ -78,9 +78,8 @@ WS_AVX2 void BasicsAvx2(const PacketShading& p, const float origin[3], int hits,
 // (a pure data move: the bits are the records' bits).
 WS_AVX2 void GatherAvx2(const float* const records[kShadeLanes], const float* u, const float* v, int hits, bool normals,
                         bool uvs, PacketShading* p) {
-  const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
   for (int l = 0; l < kShadeLanes; l += 8) {
-    const __m256i hit = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(hits >> l), lane_bit), lane_bit);
+    const __m256i hit = HitMask8(hits, l);
     _mm256_store_ps(p->bu + l, _mm256_and_ps(_mm256_loadu_ps(u + l), _mm256_castsi256_ps(hit)));
     _mm256_store_ps(p->bv + l, _mm256_and_ps(_mm256_loadu_ps(v + l), _mm256_castsi256_ps(hit)));
     const int blocks = uvs ? 3 : normals ? 2 : 0;

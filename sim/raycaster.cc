@@ -374,19 +374,20 @@ struct RayCaster::Impl {
 
   // Bilinear (or nearest) sample of a decoded texture, linear RGB in lanes 0-2.
   static Eigen::Array4f SampleTexture(const LinearTexture& texture, const Eigen::Vector2f& uv) {
-    const int w = texture.width, h = texture.height;
-    const Eigen::Array4f* texels = texture.texels.data();
-    auto texel = [&](int wrapped_x, int wrapped_y) { return texels[static_cast<size_t>(wrapped_y) * w + wrapped_x]; };
-    auto wrap_x = [&](double value) { return Wrap(static_cast<int>(value), w, texture.mask_s, texture.wrap_s); };
-    auto wrap_y = [&](double value) { return Wrap(static_cast<int>(value), h, texture.mask_t, texture.wrap_t); };
     // glTF: uv (0, 0) is the top-left corner of the image; texel centres at (i + 0.5) / size.
-    const double x = static_cast<double>(uv.x()) * w - 0.5;
-    const double y = static_cast<double>(uv.y()) * h - 0.5;
-    if (texture.nearest) return texel(wrap_x(FastFloor(x + 0.5)), wrap_y(FastFloor(y + 0.5)));
+    const double x = static_cast<double>(uv.x()) * texture.width - 0.5;
+    const double y = static_cast<double>(uv.y()) * texture.height - 0.5;
+    auto texel = [&](double tx, double ty) { return Texel(texture, static_cast<int>(tx), static_cast<int>(ty)); };
+    if (texture.nearest) return texel(FastFloor(x + 0.5), FastFloor(y + 0.5));
     const double x0 = FastFloor(x), y0 = FastFloor(y);
     const float ax = static_cast<float>(x - x0), ay = static_cast<float>(y - y0);
-    const int ix0 = wrap_x(x0), ix1 = wrap_x(x0 + 1), iy0 = wrap_y(y0), iy1 = wrap_y(y0 + 1);
-    return Blend(texel(ix0, iy0), texel(ix1, iy0), texel(ix0, iy1), texel(ix1, iy1), ax, ay);
+    return Blend(texel(x0, y0), texel(x0 + 1, y0), texel(x0, y0 + 1), texel(x0 + 1, y0 + 1), ax, ay);
+  }
+
+  // Texel (x, y) of a texture, the indices wrapped by its wrap modes.
+  __attribute__((always_inline)) static const Eigen::Array4f& Texel(const LinearTexture& texture, int x, int y) {
+    return texture.texels[static_cast<size_t>(Wrap(y, texture.height, texture.mask_t, texture.wrap_t)) * texture.width +
+                          Wrap(x, texture.width, texture.mask_s, texture.wrap_s)];
   }
 
   // The bilinear blend of texels (x0, y0), (x1, y0), (x0, y1), (x1, y1).
@@ -397,15 +398,9 @@ struct RayCaster::Impl {
 
   // SampleTexture from the texel indices and weights TexcoordsAvx2 computed for `lane`.
   __attribute__((always_inline)) static Eigen::Array4f SampleLane(const LinearTexture& texture, const internal::PacketShading& s, int lane) {
-    const int w = texture.width, h = texture.height;
-    const Eigen::Array4f* texels = texture.texels.data();
-    auto texel = [&](int x, int y) {
-      return texels[static_cast<size_t>(Wrap(y, h, texture.mask_t, texture.wrap_t)) * w +
-                    Wrap(x, w, texture.mask_s, texture.wrap_s)];
-    };
-    if (texture.nearest) return texel(s.x0[lane], s.y0[lane]);
-    return Blend(texel(s.x0[lane], s.y0[lane]), texel(s.x1[lane], s.y0[lane]), texel(s.x0[lane], s.y1[lane]),
-                 texel(s.x1[lane], s.y1[lane]), s.ax[lane], s.ay[lane]);
+    if (texture.nearest) return Texel(texture, s.x0[lane], s.y0[lane]);
+    return Blend(Texel(texture, s.x0[lane], s.y0[lane]), Texel(texture, s.x1[lane], s.y0[lane]),
+                 Texel(texture, s.x0[lane], s.y1[lane]), Texel(texture, s.x1[lane], s.y1[lane]), s.ax[lane], s.ay[lane]);
   }
 
   // Albedo (linear RGB in lanes 0-2, lane 3 = 0) at barycentrics (u, v) of a triangle.
@@ -688,6 +683,18 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     return w;
   };
 
+  // The buffers of pixel c that copy the hit mesh's data (class, instance,
+  // mesh id, IR albedo, material flags); their empty values for a miss.
+  auto store_mesh_copies = [&](const Wants& w, const RowOut& r, int c, unsigned geom) __attribute__((always_inline)) {
+    const bool hit = geom != RTC_INVALID_GEOMETRY_ID;
+    const Impl::MeshInfo* info = hit ? &impl.meshes[geom] : nullptr;
+    if (w.class_id) r.class_id[c] = hit ? info->class_id : 0;
+    if (w.instance) r.instance[c] = hit ? info->instance : 0;
+    if (w.mesh) r.mesh[c] = hit ? static_cast<int32_t>(geom) : -1;
+    if (w.ir) r.ir[c] = hit ? info->ir_albedo : 0.0f;
+    if (w.flags) r.flags[c] = hit ? info->flags : 0;
+  };
+
   auto shade_basics = [&](auto full, const RowOut& r, int c, const RTCRayHit16& packet, int lane) __attribute__((always_inline)) {
     const Wants w = wants_of(full);  // (a local: byte stores below cannot alias it, so it stays in registers)
     const float t = packet.ray.tfar[lane];
@@ -698,17 +705,12 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       if (w.point) std::fill_n(r.point + 3 * c, 3, 0.0f);
       if (w.normal) std::fill_n(r.normal + 3 * c, 3, 0.0f);
       if (w.albedo) std::fill_n(r.albedo + 3 * c, 3, 0.0f);
-      if (w.class_id) r.class_id[c] = 0;
-      if (w.instance) r.instance[c] = 0;
-      if (w.mesh) r.mesh[c] = -1;
-      if (w.ir) r.ir[c] = 0.0f;
-      if (w.flags) r.flags[c] = 0;
+      store_mesh_copies(w, r, c, geom);
       if (w.color) std::fill_n(r.bgr + 3 * c, 3, uint8_t{0});
       if (w.point_cam) std::fill_n(r.point_cam + 3 * c, 3, 0.0f);
       if (w.normal_cam) std::fill_n(r.normal_cam + 3 * c, 3, 0.0f);
       return false;
     }
-    const Impl::MeshInfo& info = impl.meshes[geom];
     const float* d = r.dirs + 4 * c;
     if (w.depth) r.depth[c] = t;  // the camera-frame ray is (x, y, 1): its parameter is the z-depth
     if (w.range) r.range[c] = t * d[3];
@@ -718,11 +720,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       float* point = r.point + 3 * c;
       point[0] = p.x(); point[1] = p.y(); point[2] = p.z();
     }
-    if (w.class_id) r.class_id[c] = info.class_id;
-    if (w.instance) r.instance[c] = info.instance;
-    if (w.mesh) r.mesh[c] = static_cast<int32_t>(geom);
-    if (w.ir) r.ir[c] = info.ir_albedo;
-    if (w.flags) r.flags[c] = info.flags;
+    store_mesh_copies(w, r, c, geom);
     if (w.point_cam) {
       float* point = r.point_cam + 3 * c;
       point[0] = t * d[0]; point[1] = t * d[1]; point[2] = t;
@@ -843,8 +841,8 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) rotation_row_major[3 * i + j] = rotation(i, j);
 
-  // A whole packet (all 16 lanes valid) the SIMD way: the basics per lane,
-  // the hit's triangle data gathered into lanes, then normals, texture
+  // A whole packet (all 16 lanes valid) the SIMD way: the mesh copies and
+  // the triangle records per lane, then the basics, normals, texture
   // coordinates and lighting eight lanes at a time; texels fetched per lane.
   auto shade_packet = [&](auto full, const RowOut* rows, const RTCRayHit16& packet, internal::PacketShading& s) {
     const Wants w = wants_of(full);
@@ -861,21 +859,10 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       textures[lane] = nullptr;
       infos[lane] = nullptr;
       records[lane] = impl.NoRecord();
-      if (geom == RTC_INVALID_GEOMETRY_ID) {
-        if (w.class_id) r.class_id[c] = 0;
-        if (w.instance) r.instance[c] = 0;
-        if (w.mesh) r.mesh[c] = -1;
-        if (w.ir) r.ir[c] = 0.0f;
-        if (w.flags) r.flags[c] = 0;
-        continue;
-      }
+      store_mesh_copies(w, r, c, geom);
+      if (geom == RTC_INVALID_GEOMETRY_ID) continue;
       hits |= 1 << lane;
       const Impl::MeshInfo& info = impl.meshes[geom];
-      if (w.class_id) r.class_id[c] = info.class_id;
-      if (w.instance) r.instance[c] = info.instance;
-      if (w.mesh) r.mesh[c] = static_cast<int32_t>(geom);
-      if (w.ir) r.ir[c] = info.ir_albedo;
-      if (w.flags) r.flags[c] = info.flags;
       infos[lane] = &info;
       records[lane] = impl.Record(geom, packet.hit.primID[lane]);
       if (w.need_albedo) textures[lane] = info.sampled_texture;
