@@ -1,5 +1,7 @@
 #include "core/file_io.h"
 
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -17,6 +19,15 @@ std::string ReadTextFile(const std::string& path) {
   text << in.rdbuf();
   if (in.bad()) ThrowInputError(path, "read failed");
   return text.str();
+}
+
+nlohmann::json ReadJsonFile(const std::string& path) {
+  const std::string text = ReadTextFile(path);
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    ThrowInputError(path, std::string("invalid JSON: ") + e.what());
+  }
 }
 
 void WriteTextFileAtomic(const std::string& path, const std::string& text) {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/camera.h"
+#include "core/depth_model.h"
 #include "core/pose.h"
 
 namespace wheelsight::core {
@@ -15,7 +16,11 @@ namespace wheelsight::core {
 struct Frame {
   double timestamp_s = 0.0;
   int64_t index = 0;        // position in its sequence, 0-based
-  std::string sensor;       // "ideal", "kinect_v1", "bumblebee2", "tum", "live:..."
+  std::string sensor;       // "ideal", "kinect_v1", "bumblebee2", "tum", "live:..." (a label, never a switch)
+  // What the depth source is: modality, noise law, range, frame rate
+  // (core/depth_model.h). The detectors derive their noise and time
+  // constants from it.
+  DepthModel depth_model;
 
   // Depth (z along the optical axis, metres, CV_32F, 0 = no reading) on the
   // grid of `depth_camera`. For the Kinect this is the IR camera, for stereo

@@ -135,6 +135,35 @@ void CheckRelative(const std::string& relative, const std::string& where) {
     if (part == "..") ThrowInputError(where, "path '" + relative + "' leaves the sequence folder");
 }
 
+// The baseline frames carry: the sensor's "baseline_m" parameter, else the
+// right stream's offset from the depth stream, else 0.
+double BaselineM(const SequenceManifest& m) {
+  const nlohmann::json& p = m.sensor_parameters;
+  if (p.is_object() && p.contains("baseline_m") && p.at("baseline_m").is_number()) {
+    return p.at("baseline_m").get<double>();
+  }
+  const StreamInfo* depth = m.FindStream("depth");
+  const StreamInfo* right = m.FindStream("right");
+  if (depth && right) return (depth->rig_from_stream.inverse() * right->rig_from_stream).translation().norm();
+  return 0.0;
+}
+
+// The depth model of a sequence.json written before it carried one: from
+// the sensor name, the depth camera, the baseline, fps and the sensor's own
+// range parameters where it recorded them.
+DepthModel ManifestLegacyDepthModel(const SequenceManifest& m) {
+  const StreamInfo* depth = m.FindStream("depth");
+  DepthModel model = LegacyDepthModel(m.sensor, depth ? depth->camera.fx : 0.0, BaselineM(m), m.fps);
+  const nlohmann::json& p = m.sensor_parameters;
+  auto number = [&](const char* key, double* out) {
+    if (p.is_object() && p.contains(key) && p.at(key).is_number()) *out = p.at(key).get<double>();
+  };
+  number("range_min_m", &model.range_min_m);
+  number("range_max_m", &model.range_max_m);
+  model.Validate("sequence.json (depth model from the sensor name '" + m.sensor + "')");
+  return model;
+}
+
 }  // namespace
 
 std::string FormatTimestamp(double timestamp_s) {
@@ -163,6 +192,7 @@ void to_json(nlohmann::json& j, const SequenceManifest& m) {
                      {"program_version", m.program_version},
                      {"sensor", m.sensor},
                      {"sensor_parameters", m.sensor_parameters},
+                     {"depth_model", m.depth_model},
                      {"streams", streams},
                      {"scene", {{"path", m.scene_path}, {"sha256", m.scene_sha256}}},
                      {"trajectory", m.trajectory},
@@ -227,6 +257,15 @@ void from_json(const nlohmann::json& j, SequenceManifest& m) {
       s.rig_from_stream = PoseFromJson(entry.at("rig_from_stream"), where + ": streams." + name + ".rig_from_stream");
     }
     m.streams.push_back(s);
+  }
+  if (j.contains("depth_model")) {
+    try {
+      m.depth_model = j.at("depth_model").get<DepthModel>();
+    } catch (const InputError& e) {
+      ThrowInputError(where, e.what());
+    }
+  } else {
+    m.depth_model = ManifestLegacyDepthModel(m);
   }
 }
 
@@ -366,6 +405,7 @@ SequenceReader::SequenceReader(std::string dir, std::optional<PinholeCamera> tum
     const PinholeCamera camera = tum_intrinsics.value_or(PinholeCamera{});
     camera.Validate("--intrinsics");
     manifest_.sensor = "tum";
+    manifest_.depth_model = TumDepthModel(camera.fx);
     manifest_.streams = {StreamInfo{"depth", camera, Rigid3d::Identity()}, StreamInfo{"rgb", camera, Rigid3d::Identity()}};
     for (const auto& entry : depth_list) {
       CheckRelative(entry.rest, (fs::path(dir_) / "depth.txt").string());
@@ -409,6 +449,7 @@ Frame SequenceReader::ReadFrame(int index) const {
   frame.index = index;
   frame.timestamp_s = timestamps_[index];
   frame.sensor = manifest_.sensor;
+  frame.depth_model = manifest_.depth_model;
   const std::string ts = FormatTimestamp(frame.timestamp_s);
   const StreamInfo* depth_stream = manifest_.FindStream("depth");
   const StreamInfo* rgb_stream = manifest_.FindStream("rgb");
@@ -457,13 +498,7 @@ Frame SequenceReader::ReadFrame(int index) const {
   frame.ir = optional_stream("ir").first;
   frame.left = optional_stream("left").first;
   frame.right = optional_stream("right").first;
-  if (const StreamInfo* right = manifest_.FindStream("right"); right && depth_stream) {
-    frame.baseline_m = (depth_stream->rig_from_stream.inverse() * right->rig_from_stream).translation().norm();
-  }
-  if (manifest_.sensor_parameters.is_object() && manifest_.sensor_parameters.contains("baseline_m") &&
-      manifest_.sensor_parameters.at("baseline_m").is_number()) {
-    frame.baseline_m = manifest_.sensor_parameters.at("baseline_m").get<double>();
-  }
+  frame.baseline_m = BaselineM(manifest_);
   frame.gravity_in_cam = gravity_in_cam_[index];
   return frame;
 }

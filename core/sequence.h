@@ -40,6 +40,9 @@ struct SequenceManifest {
   std::string program_version;
   std::string sensor;                      // "ideal", "kinect_v1", "bumblebee2", "tum"
   nlohmann::json sensor_parameters = nlohmann::json::object();
+  // The depth source (core/depth_model.h). A sequence.json without one (older
+  // sequences) gets LegacyDepthModel of its sensor name; a TUM folder TumDepthModel.
+  DepthModel depth_model;
   std::vector<StreamInfo> streams;
   std::string scene_path;                  // as given
   std::string scene_sha256;
@@ -93,6 +96,8 @@ class SequenceReader {
   int size() const { return static_cast<int>(timestamps_.size()); }
   double Timestamp(int index) const { return timestamps_.at(index); }
   bool IsTum() const { return is_tum_; }
+  // Replaces the depth model every frame carries (`--depth-model FILE.json`).
+  void SetDepthModel(const DepthModel& model) { manifest_.depth_model = model; }
 
   // Reads frame `index`; throws InputError naming the missing/corrupt file.
   Frame ReadFrame(int index) const;

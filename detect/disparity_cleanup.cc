@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::detect {
 
@@ -195,6 +196,19 @@ cv::Mat DepthFromDisparity(const cv::Mat& disparity_px, double fx, double baseli
     for (int x = 0; x < disparity_px.cols; ++x) z[x] = d[x] > 0.0f ? fb / d[x] : 0.0f;
   }
   return depth;
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, DisparityCleanupOptions* o, core::OptionRegistry* r) {
+  r->AddBool(prefix + "remove_small_regions", &o->remove_small_regions, "Small-region removal");
+  r->AddDouble(prefix + "region_max_step_px", &o->region_max_step_px, 0.0, 10000.0, "px", "Small-region removal");
+  r->AddInt(prefix + "min_region_px", &o->min_region_px, 1, 10000, "px", "Small-region removal");
+  r->AddBool(prefix + "fill_holes", &o->fill_holes, "Linear interpolation of holes between two known disparities (seed Fig");
+  r->AddInt(prefix + "max_hole_px", &o->max_hole_px, 0, 10000, "px", "Longest hole filled (px)");
+  r->AddBool(prefix + "median", &o->median, "Median over the valid pixels of a (median_size x median_size) window (seed");
+  r->AddInt(prefix + "median_size", &o->median_size, 1, 63, "", "Median over the valid pixels of a (median_size x median_size) window (seed");
+  r->AddInt(prefix + "median_quantum_per_px", &o->median_quantum_per_px, 1, 64, "px", "Disparities are quantised to 1/median_quantum_px for the histogram median");
 }
 
 }  // namespace wheelsight::detect

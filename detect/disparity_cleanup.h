@@ -8,6 +8,10 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 struct DisparityCleanupOptions {
@@ -27,6 +31,8 @@ struct DisparityCleanupOptions {
   int median_quantum_per_px = 16;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, DisparityCleanupOptions* options, core::OptionRegistry* registry);
 
 struct DisparityCleanupResult {
   cv::Mat disparity_px;   // CV_32F, 0 = no disparity

@@ -5,6 +5,7 @@
 #include <numeric>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -421,6 +422,47 @@ DoorResult DetectDoors(const DoorInput& input, const DoorOptions& options) {
     }
   }
   return result;
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, DoorOptions* o, core::OptionRegistry* r) {
+  r->AddBool(prefix + "geometric", &o->geometric, "true");
+  r->AddInt(prefix + "column_step_px", &o->column_step_px, 1, 10000, "px", "Wall-gap method");
+  r->AddInt(prefix + "min_band_points", &o->min_band_points, 1, 1000000, "", "Wall-gap method");
+  r->AddDouble(prefix + "band_min_height_m", &o->band_min_height_m, 0.0, 100.0, "m", "Wall-gap method");
+  r->AddDouble(prefix + "band_max_height_m", &o->band_max_height_m, 0.0, 100.0, "m", "Wall-gap method");
+  r->AddDouble(prefix + "wall_inlier_m", &o->wall_inlier_m, 0.0, 100.0, "m", "Walls");
+  r->AddDouble(prefix + "wall_inlier_per_m", &o->wall_inlier_per_m, 0.0, 1000000.0, "1/m", "Walls");
+  r->AddInt(prefix + "min_wall_columns", &o->min_wall_columns, 2, 1000000, "", "Walls");
+  r->AddInt(prefix + "max_walls", &o->max_walls, 1, 1000000, "", "Walls");
+  r->AddDouble(prefix + "max_wall_view_angle_deg", &o->max_wall_view_angle_deg, 0.0, 90.0, "deg", "Walls");
+  r->AddDouble(prefix + "min_gap_depth_m", &o->min_gap_depth_m, 0.0, 100.0, "m", "A gap");
+  r->AddDouble(prefix + "floor_band_m", &o->floor_band_m, 0.0, 100.0, "m", "A column with no reading in the band is seen behind the wall when its farthest floor point (|height| <= floor_band_m) lies min_gap_depth_m behind the wall line");
+  r->AddDouble(prefix + "min_deeper_fraction", &o->min_deeper_fraction, 0.0, 1.0, "", "A column with no reading in the band is seen behind the wall when its farthest floor point (|height| <= floor_band_m) lies min_gap_depth_m behind the wall line");
+  r->AddInt(prefix + "min_side_columns", &o->min_side_columns, 1, 1000000, "", "A column with no reading in the band is seen behind the wall when its farthest floor point (|height| <= floor_band_m) lies min_gap_depth_m behind the wall line");
+  r->AddDouble(prefix + "min_jamb_top_m", &o->min_jamb_top_m, 0.0, 100.0, "m", "The wall columns on either side of the gap reach at least this high (a wall beside a doorway does");
+  r->AddDouble(prefix + "edge_fattening_px", &o->edge_fattening_px, 0.0, 10000.0, "px", "Edges");
+  r->AddDouble(prefix + "max_tilt_deg", &o->max_tilt_deg, 0.0, 90.0, "deg", "Line method (geometric = false)");
+  r->AddDouble(prefix + "merge_angle_deg", &o->merge_angle_deg, 0.0, 90.0, "deg", "Merging (Fig");
+  r->AddDouble(prefix + "merge_distance_px", &o->merge_distance_px, 0.0, 10000.0, "px", "Merging (Fig");
+  r->AddDouble(prefix + "merge_gap_px", &o->merge_gap_px, 0.0, 10000.0, "px", "Merging (Fig");
+  r->AddInt(prefix + "side_offset_px", &o->side_offset_px, 1, 10000, "px", "Side bands for the depth of each side");
+  r->AddInt(prefix + "side_band_px", &o->side_band_px, 1, 10000, "px", "Side bands for the depth of each side");
+  r->AddInt(prefix + "side_reach_px", &o->side_reach_px, 0, 10000, "px", "Side bands for the depth of each side");
+  r->AddInt(prefix + "sample_step_px", &o->sample_step_px, 1, 10000, "px", "Side bands for the depth of each side");
+  r->AddDouble(prefix + "min_type_fraction", &o->min_type_fraction, 0.0, 1.0, "", "Share of samples that must agree on the type");
+  r->AddDouble(prefix + "min_step_m", &o->min_step_m, 0.0, 100.0, "m", "Depth step across a jamb (seed");
+  r->AddDouble(prefix + "max_step_m", &o->max_step_m, 0.0, 100.0, "m", "Depth step across a jamb (seed");
+  r->AddDouble(prefix + "max_wall_difference_m", &o->max_wall_difference_m, 0.0, 100.0, "m", "Both jambs' near sides on one wall");
+  r->AddDouble(prefix + "min_width_m", &o->min_width_m, 0.0, 100.0, "m", "Door-like widths and the wheelchair's clear-width minimum (a common accessibility minimum, e.g");
+  r->AddDouble(prefix + "max_width_m", &o->max_width_m, 0.0, 100.0, "m", "Door-like widths and the wheelchair's clear-width minimum (a common accessibility minimum, e.g");
+  r->AddDouble(prefix + "passable_width_m", &o->passable_width_m, 0.0, 100.0, "m", "Door-like widths and the wheelchair's clear-width minimum (a common accessibility minimum, e.g");
+  r->AddDouble(prefix + "min_jamb_height_m", &o->min_jamb_height_m, 0.0, 100.0, "m", "A jamb's visible part spans at least min_jamb_height_m and starts below max_jamb_bottom_m (it stands on the floor) unless it leaves the image");
+  r->AddDouble(prefix + "max_jamb_bottom_m", &o->max_jamb_bottom_m, 0.0, 100.0, "m", "A jamb's visible part spans at least min_jamb_height_m and starts below max_jamb_bottom_m (it stands on the floor) unless it leaves the image");
+  r->AddDouble(prefix + "max_distance_m", &o->max_distance_m, 0.0, 100.0, "m", "A jamb's visible part spans at least min_jamb_height_m and starts below max_jamb_bottom_m (it stands on the floor) unless it leaves the image");
+  r->AddDouble(prefix + "max_noise_to_wall_band", &o->max_noise_to_wall_band, 0.0, 1000000.0, "", "A gap is judged only where the sensor's depth noise (sigma_z = DoorInput::depth_noise_per_m * range^2) is at most this share of the wall's inlier band (wall_inl");
+  RegisterOptions(prefix + "memory.", &o->memory, r);
 }
 
 }  // namespace wheelsight::detect

@@ -22,6 +22,10 @@
 #include "detect/hazard_geometry.h"
 #include "detect/line_detector.h"
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 struct DoorOptions {
@@ -108,6 +112,8 @@ struct DoorOptions {
   DoorMemoryOptions memory;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, DoorOptions* options, core::OptionRegistry* registry);
 
 struct DoorInput {
   cv::Mat depth_m;                                 // CV_32F
@@ -115,9 +121,9 @@ struct DoorInput {
   const RayTable* rays = nullptr;
   const FloorFrame* floor = nullptr;
   std::vector<LineSegment2> discontinuity_lines;   // Hough lines of the depth-discontinuity map
-  // Depth noise sigma_z = depth_noise_per_m * z^2 (Kinect 1.425e-3,
-  // Khoshelham & Oude Elberink 2012; stereo sigma_d / (f B)).
-  double depth_noise_per_m = 1.425e-3;
+  // Depth noise k of sigma_z = k z^2 (1/m): the source's
+  // core::DepthModel::DepthNoisePerM; 0 = exact depth.
+  double depth_noise_per_m = 0.0;
 };
 
 struct DoorJamb {

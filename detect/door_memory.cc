@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include "core/check.h"
+#include "core/depth_model.h"
+#include "core/options.h"
 #include "detect/hazard_geometry.h"
 
 namespace wheelsight::detect {
@@ -80,7 +82,7 @@ Eigen::Vector3d OnFloor(Eigen::Vector3d p) {
 }  // namespace
 
 bool DoorMemoryOptions::Check(std::string* why) const {
-  if (max_age_frames < 0 || !(same_door_m > 0) || probe_px < 0) return Fail(why, "door memory age, radius or probe out of range");
+  if (!(max_age_s >= 0) || !(same_door_m > 0) || probe_px < 0) return Fail(why, "door memory age, radius or probe out of range");
   if (!(gap_depth_m > 0 && min_open_samples >= 1 && min_open_fraction > 0 && min_open_fraction <= 1))
     return Fail(why, "door memory opening options out of range");
   if (!(min_wall_samples >= 1 && min_wall_fraction > 0 && min_wall_fraction <= 1 && wall_tolerance_m > 0 &&
@@ -118,8 +120,9 @@ std::vector<Door> DoorMemory::Process(const DoorMemoryInput& in, const DoorMemor
                                }),
                 held_.end());
   }
+  const int max_age_frames = core::FramesIn(o.max_age_s, in.frame_rate_hz);
   held_.erase(std::remove_if(held_.begin(), held_.end(),
-                             [&](const Held& h) { return in.frame_index - h.measured_index > o.max_age_frames; }),
+                             [&](const Held& h) { return in.frame_index - h.measured_index > max_age_frames; }),
               held_.end());
   for (const Held& h : held_) {
     const Eigen::Vector3d a = OnFloor(in.floor->ToFloor(h.a_in_cam)), b = OnFloor(in.floor->ToFloor(h.b_in_cam));
@@ -137,6 +140,22 @@ std::vector<Door> DoorMemory::Process(const DoorMemoryInput& in, const DoorMemor
                      in.frame_index});
   }
   return out;
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, DoorMemoryOptions* o, core::OptionRegistry* r) {
+  r->AddBool(prefix + "enabled", &o->enabled, "Keep open doors measured before while a post is out of view");
+  r->AddDouble(prefix + "max_age_s", &o->max_age_s, 0.0, 3600.0, "s", "Held at most this long after the door was last measured (the approach's last metre at a walking pace), in frames of the source's nominal rate");
+  r->AddDouble(prefix + "same_door_m", &o->same_door_m, 0.0, 100.0, "m", "A measured door replaces a held one whose midpoint is within this (the scorer's matching radius, docs/metrics.md)");
+  r->AddInt(prefix + "probe_px", &o->probe_px, 0, 10000, "px", "A post counts as measured when a reading lies within probe_px of one of its projected points (heights probe_heights_m) inside the image");
+  r->AddDouble(prefix + "gap_depth_m", &o->gap_depth_m, 0.0, 100.0, "m", "Confirmation in this frame");
+  r->AddInt(prefix + "min_open_samples", &o->min_open_samples, 1, 1000000, "", "Confirmation in this frame");
+  r->AddDouble(prefix + "min_open_fraction", &o->min_open_fraction, 0.0, 1.0, "", "Confirmation in this frame");
+  r->AddInt(prefix + "min_wall_samples", &o->min_wall_samples, 1, 1000000, "", "Confirmation in this frame");
+  r->AddDouble(prefix + "min_wall_fraction", &o->min_wall_fraction, 0.0, 1.0, "", "Confirmation in this frame");
+  r->AddDouble(prefix + "wall_tolerance_m", &o->wall_tolerance_m, 0.0, 100.0, "m", "Confirmation in this frame");
+  r->AddDouble(prefix + "wall_tolerance_per_m", &o->wall_tolerance_per_m, 0.0, 1000000.0, "1/m", "Confirmation in this frame");
 }
 
 }  // namespace wheelsight::detect

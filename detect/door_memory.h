@@ -20,13 +20,17 @@
 #include "detect/detections.h"
 #include "detect/floor_frame.h"
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 struct DoorMemoryOptions {
   bool enabled = true;
-  // Held at most this many frames after the door was last measured (2 s at
-  // 30 Hz: the approach's last metre at a walking pace).
-  int max_age_frames = 60;
+  // Held at most this long after the door was last measured (the approach's
+  // last metre at a walking pace), in frames of the source's nominal rate.
+  double max_age_s = 2.0;
   // A measured door replaces a held one whose midpoint is within this
   // (the scorer's matching radius, docs/metrics.md).
   double same_door_m = 0.30;
@@ -48,6 +52,8 @@ struct DoorMemoryOptions {
   double wall_tolerance_per_m = 0.02;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, DoorMemoryOptions* options, core::OptionRegistry* registry);
 
 struct DoorMemoryInput {
   std::vector<Door> measured;                      // this frame's doors (floor frame)
@@ -56,6 +62,7 @@ struct DoorMemoryInput {
   cv::Mat depth_m;                                 // CV_32F, 0 = no reading
   std::optional<core::Rigid3d> prev_cam_from_cam;  // ego-motion since the previous frame
   int64_t frame_index = 0;
+  double frame_rate_hz = 30.0;                     // the source's nominal rate (core::DepthModel)
 };
 
 class DoorMemory {

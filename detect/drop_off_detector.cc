@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -593,6 +594,86 @@ DropOffResult DetectDropOffs(const DropOffInput& input, const DropOffOptions& op
     result.drop_offs.push_back(c.rep);
   }
   return result;
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, FrontierOptions* o, core::OptionRegistry* r) {
+  r->AddInt(prefix + "column_stride_px", &o->column_stride_px, 1, 10000, "px", "Scan every n-th image column");
+  r->AddDouble(prefix + "ground_tolerance_m", &o->ground_tolerance_m, 0.0, 100.0, "m", "Floor points");
+  r->AddDouble(prefix + "noise_sigmas", &o->noise_sigmas, 0.0, 1000000.0, "", "Floor points");
+  r->AddDouble(prefix + "min_drop_m", &o->min_drop_m, 0.0, 100.0, "m", "Beyond the lip");
+  r->AddInt(prefix + "min_ground_run_px", &o->min_ground_run_px, 1, 10000, "px", "A lip needs this many floor pixels below it in its column (holes of up to max_hole_px inside the run are bridged)");
+  r->AddInt(prefix + "max_hole_px", &o->max_hole_px, 0, 10000, "px", "A lip needs this many floor pixels below it in its column (holes of up to max_hole_px inside the run are bridged)");
+  r->AddInt(prefix + "beyond_samples", &o->beyond_samples, 1, 1000000, "", "The decision beyond the lip uses the median height of the first beyond_samples readings within max_gap_px rows above it");
+  r->AddInt(prefix + "max_gap_px", &o->max_gap_px, 1, 10000, "px", "The decision beyond the lip uses the median height of the first beyond_samples readings within max_gap_px rows above it");
+  r->AddBool(prefix + "no_return", &o->no_return, "The floor ended at the last floor pixel (rather than leaving the sensor's range) when, before the next reading, every row would have shown the floor plane withi");
+  r->AddDouble(prefix + "floor_visible_max_depth_m", &o->floor_visible_max_depth_m, 0.0, 100.0, "m", "The floor ended at the last floor pixel (rather than leaving the sensor's range) when, before the next reading, every row would have shown the floor plane withi");
+  r->AddInt(prefix + "no_return_min_rows", &o->no_return_min_rows, 1, 1000000, "", "The floor ended at the last floor pixel (rather than leaving the sensor's range) when, before the next reading, every row would have shown the floor plane withi");
+  r->AddDouble(prefix + "no_return_ramp_deg", &o->no_return_ramp_deg, 0.0, 90.0, "deg", "The floor ended at the last floor pixel (rather than leaving the sensor's range) when, before the next reading, every row would have shown the floor plane withi");
+  r->AddBool(prefix + "no_return_first_reading_below", &o->no_return_first_reading_below, "A lip with no reading beyond also needs the first reading farther up its column (if any) below the floor");
+  r->AddBool(prefix + "beyond_shape", &o->beyond_shape, "Readings beyond a lip below the floor must look like what lies past a real drop");
+  r->AddBool(prefix + "beyond_shape_seed_variants", &o->beyond_shape_seed_variants, "Readings beyond a lip below the floor must look like what lies past a real drop");
+  r->AddInt(prefix + "beyond_shape_samples", &o->beyond_shape_samples, 2, 1000000, "", "Readings beyond a lip below the floor must look like what lies past a real drop");
+  r->AddDouble(prefix + "beyond_max_descent_deg", &o->beyond_max_descent_deg, 0.0, 90.0, "deg", "Readings beyond a lip below the floor must look like what lies past a real drop");
+  r->AddInt(prefix + "beyond_hover_min_run", &o->beyond_hover_min_run, 1, 1000000, "", "Readings beyond a lip below the floor must look like what lies past a real drop");
+  r->AddDouble(prefix + "beyond_hover_margin_m", &o->beyond_hover_margin_m, 0.0, 100.0, "m", "Readings beyond a lip below the floor must look like what lies past a real drop");
+  r->AddBool(prefix + "truncated_lips", &o->truncated_lips, "A floor run that starts at the image's bottom row may be shorter than min_ground_run_px, and a column whose first reading lies below the floor gives a lip at th");
+  r->AddBool(prefix + "appearance", &o->appearance, "Appearance lip");
+  r->AddDouble(prefix + "appearance_min_drop_m", &o->appearance_min_drop_m, 0.0, 100.0, "m", "Appearance lip");
+  r->AddDouble(prefix + "appearance_min_beyond_m", &o->appearance_min_beyond_m, 0.0, 100.0, "m", "Appearance lip");
+  r->AddInt(prefix + "appearance_rows", &o->appearance_rows, 1, 1000000, "", "Appearance lip");
+  r->AddInt(prefix + "appearance_half_width_px", &o->appearance_half_width_px, 0, 10000, "px", "Appearance lip");
+  r->AddInt(prefix + "appearance_model_rows", &o->appearance_model_rows, 2, 1000000, "", "Appearance lip");
+  r->AddDouble(prefix + "appearance_min_delta", &o->appearance_min_delta, 0.0, 1000000.0, "", "BGR distance, 8-bit units");
+  r->AddDouble(prefix + "appearance_sigmas", &o->appearance_sigmas, 0.0, 1000000.0, "", "BGR distance, 8-bit units");
+  r->AddInt(prefix + "lip_extension_px", &o->lip_extension_px, 0, 10000, "px", "A depth sensor that loses readings next to a depth edge (the Kinect's 9x9 correlation window");
+  r->AddDouble(prefix + "max_distance_m", &o->max_distance_m, 0.0, 100.0, "m", "Lip points farther than this (horizontal) are ignored");
+  r->AddDouble(prefix + "fit_inlier_m", &o->fit_inlier_m, 0.0, 100.0, "m", "Line fit of the lip points in the floor's (x, z)");
+  r->AddDouble(prefix + "fit_inlier_per_m", &o->fit_inlier_per_m, 0.0, 1000000.0, "1/m", "Line fit of the lip points in the floor's (x, z)");
+  r->AddInt(prefix + "min_support", &o->min_support, 2, 1000000, "", "Line fit of the lip points in the floor's (x, z)");
+  r->AddDouble(prefix + "min_column_density", &o->min_column_density, 0.0, 1.0, "", "Inliers per scanned column over the line's column span");
+  r->AddDouble(prefix + "min_length_m", &o->min_length_m, 0.0, 100.0, "m", "Inliers per scanned column over the line's column span");
+  r->AddInt(prefix + "max_lines", &o->max_lines, 1, 1000000, "", "Inliers per scanned column over the line's column span");
+  r->AddInt(prefix + "ransac_iterations", &o->ransac_iterations, 1, 1000000, "", "Inliers per scanned column over the line's column span");
+  r->AddUInt64(prefix + "seed", &o->seed, "Inliers per scanned column over the line's column span");
+}
+
+void RegisterOptions(const std::string& prefix, SeedLineDropOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "max_slope_deg", &o->max_slope_deg, 0.0, 90.0, "deg", "Nearly horizontal");
+  r->AddInt(prefix + "band_px", &o->band_px, 1, 10000, "px", "Bands above and below the line (rows) and their offset from it");
+  r->AddInt(prefix + "offset_px", &o->offset_px, 0, 10000, "px", "Bands above and below the line (rows) and their offset from it");
+  r->AddDouble(prefix + "depth_ratio", &o->depth_ratio, 1.0, 1000000.0, "", "\"Depth above much greater than below\"");
+  r->AddDouble(prefix + "min_depth_jump_m", &o->min_depth_jump_m, 0.0, 100.0, "m", "\"Depth above much greater than below\"");
+  r->AddDouble(prefix + "min_jump_fraction", &o->min_jump_fraction, 0.0, 1.0, "", "Share of the line's samples that must show the jump");
+  r->AddDouble(prefix + "min_ground_fraction", &o->min_ground_fraction, 0.0, 1.0, "", "The seed's FP fix");
+  r->AddInt(prefix + "sample_step_px", &o->sample_step_px, 1, 10000, "px", "The seed's FP fix");
+}
+
+void RegisterOptions(const std::string& prefix, SeedMaskDropOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "max_slope_deg", &o->max_slope_deg, 0.0, 90.0, "deg", "Nearly horizontal: within this angle of the image rows");
+  r->AddInt(prefix + "band_px", &o->band_px, 1, 10000, "px", "Rows of the bands above and below the line");
+  r->AddInt(prefix + "offset_px", &o->offset_px, 0, 10000, "px", "Offset of the bands from the line (rows)");
+  r->AddDouble(prefix + "max_below_height_m", &o->max_below_height_m, 0.0, 100.0, "m", "Mean height of the band below must be within this of the floor");
+  r->AddBool(prefix + "require_drop_above", &o->require_drop_above, "Our addition");
+  r->AddDouble(prefix + "min_drop_m", &o->min_drop_m, 0.0, 100.0, "m", "Our addition");
+  r->AddDouble(prefix + "min_drop_fraction", &o->min_drop_fraction, 0.0, 1.0, "", "Our addition");
+  r->AddInt(prefix + "sample_step_px", &o->sample_step_px, 1, 10000, "px", "Our addition");
+  RegisterOptions(prefix + "hough.", &o->hough, r);
+}
+
+void RegisterOptions(const std::string& prefix, DropOffOptions* o, core::OptionRegistry* r) {
+  r->AddBool(prefix + "frontier", &o->frontier, "Run the floor-frontier drop-off detector");
+  r->AddBool(prefix + "lines", &o->lines, "needs ridge lines in the input");
+  r->AddBool(prefix + "mask", &o->mask, "needs ridge lines in the input");
+  RegisterOptions(prefix + "frontier_options.", &o->frontier_options, r);
+  RegisterOptions(prefix + "lines_options.", &o->lines_options, r);
+  RegisterOptions(prefix + "mask_options.", &o->mask_options, r);
+  r->AddDouble(prefix + "fuse_distance_m", &o->fuse_distance_m, 0.0, 100.0, "m", "Fusion (see the file comment)");
+  r->AddDouble(prefix + "fuse_angle_deg", &o->fuse_angle_deg, 0.0, 90.0, "deg", "Fusion (see the file comment)");
+  r->AddInt(prefix + "min_sources_without_frontier", &o->min_sources_without_frontier, 1, 1000000, "", "Fusion (see the file comment)");
+  r->AddBool(prefix + "require_frontier", &o->require_frontier, "Keep only clusters with a frontier member (min_sources_without_frontier then does not apply)");
+  r->AddDouble(prefix + "max_distance_m", &o->max_distance_m, 0.0, 100.0, "m", "Reported drop-offs only this close (horizontal, m)");
 }
 
 }  // namespace wheelsight::detect

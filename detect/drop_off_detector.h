@@ -32,6 +32,10 @@
 #include "detect/hazard_geometry.h"
 #include "detect/line_detector.h"
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 struct FrontierOptions {
@@ -149,6 +153,8 @@ struct FrontierOptions {
   uint64_t seed = 7;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, FrontierOptions* options, core::OptionRegistry* registry);
 
 struct SeedLineDropOptions {
   // Nearly horizontal: within this angle of the image rows.
@@ -167,6 +173,8 @@ struct SeedLineDropOptions {
   int sample_step_px = 4;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, SeedLineDropOptions* options, core::OptionRegistry* registry);
 
 struct SeedMaskDropOptions {
   double max_slope_deg = 20.0;
@@ -184,6 +192,8 @@ struct SeedMaskDropOptions {
   HoughOptions hough{1.0, 1.0, 25, 30.0, 6.0};
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, SeedMaskDropOptions* options, core::OptionRegistry* registry);
 
 struct DropOffOptions {
   bool frontier = true;
@@ -209,6 +219,8 @@ struct DropOffOptions {
   double max_distance_m = 4.5;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, DropOffOptions* options, core::OptionRegistry* registry);
 
 struct DropOffInput {
   cv::Mat depth_m;                 // CV_32F on the depth grid, 0 = none
@@ -216,8 +228,9 @@ struct DropOffInput {
   cv::Mat ground_mask;             // CV_8U, 255 = ground
   const RayTable* rays = nullptr;
   const FloorFrame* floor = nullptr;
-  // Depth noise sigma_z = depth_noise_per_m * z^2 (Kinect 1.425e-3; stereo sigma_d / (f B)).
-  double depth_noise_per_m = 1.425e-3;
+  // Depth noise k of sigma_z = k z^2 (1/m): the source's
+  // core::DepthModel::DepthNoisePerM; 0 = exact depth.
+  double depth_noise_per_m = 0.0;
   // Colour for the frontier's appearance lip (may be empty): BGR image on
   // color_camera's grid and the depth camera's pose in it.
   cv::Mat color_bgr;

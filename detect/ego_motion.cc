@@ -9,6 +9,7 @@
 #include <random>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -954,6 +955,63 @@ EgoMotionResult EgoMotionEstimator::Process(const EgoMotionInput& in) {
   last_tracked_timestamp_s_ = in.timestamp_s;
   result.tracks = static_cast<int>(tracks_.size());
   return result;
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, FeatureTrackerOptions* o, core::OptionRegistry* r) {
+  r->AddInt(prefix + "max_features", &o->max_features, 8, 1000000, "", "The seed defined a maximum and a minimum feature count (5.4.8) without giving them");
+  r->AddInt(prefix + "min_features", &o->min_features, 3, 1000000, "", "The seed defined a maximum and a minimum feature count (5.4.8) without giving them");
+  r->AddDouble(prefix + "corner_quality", &o->corner_quality, 0.0, 1.0, "", "Shi-Tomasi (Shi and Tomasi 1994, the seed's [66])");
+  r->AddDouble(prefix + "corner_min_distance_px", &o->corner_min_distance_px, 0.0, 10000.0, "px", "Shi-Tomasi (Shi and Tomasi 1994, the seed's [66])");
+  r->AddInt(prefix + "corner_block_size", &o->corner_block_size, 3, 1000000, "", "Shi-Tomasi (Shi and Tomasi 1994, the seed's [66])");
+  r->AddInt(prefix + "lk_window_px", &o->lk_window_px, 5, 10000, "px", "Pyramidal Lucas-Kanade (Bouguet 2000, the seed's [67])");
+  r->AddInt(prefix + "lk_max_level", &o->lk_max_level, 0, 6, "", "Pyramidal Lucas-Kanade (Bouguet 2000, the seed's [67])");
+  r->AddInt(prefix + "lk_max_iterations", &o->lk_max_iterations, 1, 1000000, "", "Pyramidal Lucas-Kanade (Bouguet 2000, the seed's [67])");
+  r->AddDouble(prefix + "lk_epsilon_px", &o->lk_epsilon_px, 0.0, 10000.0, "px", "Pyramidal Lucas-Kanade (Bouguet 2000, the seed's [67])");
+  r->AddDouble(prefix + "max_forward_backward_px", &o->max_forward_backward_px, 0.0, 10000.0, "px", "Forward-backward consistency (Kalal et al");
+  r->AddBool(prefix + "detect_at_half_resolution", &o->detect_at_half_resolution, "Detect the corners on the 2x downsampled image (4x cheaper");
+  r->AddInt(prefix + "border_px", &o->border_px, 0, 10000, "px", "Corners closer than this to the border are not detected");
+}
+
+void RegisterOptions(const std::string& prefix, FlowPruningOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "iqr_factor", &o->iqr_factor, 0.0, 1000000.0, "", "Seed 4.2.9 step 3");
+  r->AddDouble(prefix + "max_direction_deviation_deg", &o->max_direction_deviation_deg, 0.0, 180.0, "deg", "Step 6 removes vectors whose direction \"differs from the computed average\" of their region");
+  r->AddInt(prefix + "min_vectors_per_region", &o->min_vectors_per_region, 1, 1000000, "", "Regions with fewer vectors keep them all (no statistics)");
+  r->AddDouble(prefix + "min_length_for_direction_px", &o->min_length_for_direction_px, 0.0, 10000.0, "px", "Direction pruning needs flow");
+}
+
+void RegisterOptions(const std::string& prefix, RigidRansacOptions* o, core::OptionRegistry* r) {
+  r->AddInt(prefix + "iterations", &o->iterations, 1, 1000000, "", "At most this many samples");
+  r->AddInt(prefix + "min_iterations", &o->min_iterations, 1, 1000000, "", "At most this many samples");
+  r->AddDouble(prefix + "inlier_base_m", &o->inlier_base_m, 0.0, 100.0, "m", "Inlier test on the 3D residual");
+  r->AddDouble(prefix + "inlier_per_m2", &o->inlier_per_m2, 0.0, 1000000.0, "1/m^2", "Inlier test on the 3D residual");
+  r->AddInt(prefix + "min_inliers", &o->min_inliers, 3, 1000000, "", "Inlier test on the 3D residual");
+  r->AddInt(prefix + "refit_iterations", &o->refit_iterations, 0, 1000000, "", "Least-squares re-fits on the inliers (weights 1 / threshold^2)");
+  r->AddBool(prefix + "reprojection_refinement", &o->reprojection_refinement, "Gauss-Newton on the reprojection errors in both images after the 3D fit");
+  r->AddInt(prefix + "refinement_iterations", &o->refinement_iterations, 0, 1000000, "", "Gauss-Newton on the reprojection errors in both images after the 3D fit");
+  r->AddDouble(prefix + "huber_px", &o->huber_px, 0.0, 10000.0, "px", "Huber threshold and final inlier gate of the reprojection error (px)");
+  r->AddDouble(prefix + "max_reprojection_px", &o->max_reprojection_px, 0.0, 10000.0, "px", "Huber threshold and final inlier gate of the reprojection error (px)");
+  r->AddUInt64(prefix + "seed", &o->seed, "Huber threshold and final inlier gate of the reprojection error (px)");
+}
+
+void RegisterOptions(const std::string& prefix, EgoMotionOptions* o, core::OptionRegistry* r) {
+  r->AddBool(prefix + "enabled", &o->enabled, "Estimate the ego-motion");
+  r->AddEnum<EgoMotionMethod>(prefix + "primary", &o->primary, {{"seed_flow", EgoMotionMethod::kSeedFlow}, {"rigid_ransac", EgoMotionMethod::kRigid}, {"planar_ransac", EgoMotionMethod::kPlanar}}, "Estimator reported as ego_motion (the others go to ego_motion_alternatives)");
+  r->AddBool(prefix + "alternatives", &o->alternatives, "Reported as Detections::ego_motion");
+  r->AddInt(prefix + "track_every_n_frames", &o->track_every_n_frames, 1, 1000000, "", "Track every Nth frame (the seed");
+  r->AddBool(prefix + "keyframes", &o->keyframes, "Estimate against the keyframe (see the header comment)");
+  r->AddInt(prefix + "max_keyframe_age_frames", &o->max_keyframe_age_frames, 1, 1000000, "", "Estimate against the keyframe (see the header comment)");
+  r->AddDouble(prefix + "min_depth_m", &o->min_depth_m, 0.0, 100.0, "m", "Depth range of the points used (the seed pruned far flow points)");
+  r->AddDouble(prefix + "max_depth_m", &o->max_depth_m, 0.0, 100.0, "m", "Depth range of the points used (the seed pruned far flow points)");
+  r->AddDouble(prefix + "max_relative_depth_step", &o->max_relative_depth_step, 0.0, 1000000.0, "", "A point's depth is bilinear between its 4 neighbours, which must agree within this fraction (rejects depth edges, where a corner often sits)");
+  r->AddDouble(prefix + "max_gap_s", &o->max_gap_s, 0.0, 3600.0, "s", "A time step longer than this (or a frame index jump) restarts tracking");
+  r->AddDouble(prefix + "plane_average_frames", &o->plane_average_frames, 1.0, 1000000.0, "", "Planar");
+  r->AddDouble(prefix + "max_plane_change_deg", &o->max_plane_change_deg, 0.0, 90.0, "deg", "Planar");
+  r->AddBool(prefix + "stereo_raw_disparity", &o->stereo_raw_disparity, "Stereo");
+  RegisterOptions(prefix + "tracker.", &o->tracker, r);
+  RegisterOptions(prefix + "pruning.", &o->pruning, r);
+  RegisterOptions(prefix + "ransac.", &o->ransac, r);
 }
 
 }  // namespace wheelsight::detect

@@ -39,6 +39,10 @@
 #include "core/pose.h"
 #include "detect/detections.h"
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 enum class EgoMotionMethod { kSeedFlow, kRigid, kPlanar };
@@ -75,6 +79,8 @@ struct FeatureTrackerOptions {
   int border_px = 10;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, FeatureTrackerOptions* options, core::OptionRegistry* registry);
 
 struct FlowPruningOptions {
   // Seed 4.2.9 step 3: keep lengths in [LQ - k IQR, UQ + k IQR].
@@ -88,6 +94,8 @@ struct FlowPruningOptions {
   double min_length_for_direction_px = 1.0;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, FlowPruningOptions* options, core::OptionRegistry* registry);
 
 struct RigidRansacOptions {
   // At most this many samples; fewer when the inlier ratio found so far
@@ -111,6 +119,8 @@ struct RigidRansacOptions {
   uint64_t seed = 1;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, RigidRansacOptions* options, core::OptionRegistry* registry);
 
 struct EgoMotionOptions {
   bool enabled = true;
@@ -151,6 +161,8 @@ struct EgoMotionOptions {
   RigidRansacOptions ransac;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, EgoMotionOptions* options, core::OptionRegistry* registry);
 
 // What the estimator needs of one frame. Tracking runs on `gray` (the
 // colour camera's image for the Kinect, the left image for stereo); depth

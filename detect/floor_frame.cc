@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::detect {
 
@@ -70,6 +71,13 @@ cv::Mat ComputeFloorPoints(const cv::Mat& depth_m, const RayTable& rays, const F
     }
   });
   return points;
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, FloorPointsOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "min_depth_m", &o->min_depth_m, 0.0, 100.0, "m", "Depth range of the points converted (outside");
+  r->AddDouble(prefix + "max_depth_m", &o->max_depth_m, 0.0, 100.0, "m", "Depth range of the points converted (outside");
 }
 
 }  // namespace wheelsight::detect

@@ -12,6 +12,10 @@
 #include "detect/depth_geometry.h"
 #include "detect/detections.h"
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 class FloorFrame {
@@ -49,6 +53,8 @@ struct FloorPointsOptions {
   double max_depth_m = 10.0;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, FloorPointsOptions* options, core::OptionRegistry* registry);
 
 // Every pixel's position in the floor frame: CV_32FC3 (x, y = height, z),
 // NaN where there is no depth. O(pixels) with the cached rays.

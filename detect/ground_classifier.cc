@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -22,7 +23,7 @@ cv::Mat LabelCandidates(const GroundClassifierInput& in, const GroundClassifierO
   const cv::Mat& pts = in.points_in_floor;
   cv::Mat mask = cv::Mat::zeros(pts.size(), CV_8U);
   const float base = static_cast<float>(o.height_threshold_m);
-  const float noise = static_cast<float>(o.noise_sigmas * o.depth_noise_per_m);
+  const float noise = static_cast<float>(o.noise_sigmas * in.depth_noise_per_m);
   const float camera_height = static_cast<float>(in.plane.camera_height_m);
   const float tan_max = static_cast<float>(std::tan(o.max_slope_deg * kRadPerDeg));
   const float min_rise = static_cast<float>(o.slope_min_rise_m);
@@ -161,7 +162,6 @@ bool ManduchiOptions::Check(std::string* why) const {
 
 bool GroundClassifierOptions::Check(std::string* why) const {
   if (!(height_threshold_m > 0.0)) return Fail(why, "ground_classifier.height_threshold_m must be > 0");
-  if (!(depth_noise_per_m >= 0.0)) return Fail(why, "ground_classifier.depth_noise_per_m must be >= 0");
   if (!(noise_sigmas >= 0.0)) return Fail(why, "ground_classifier.noise_sigmas must be >= 0");
   if (!(slope_probe_m > 0.0)) return Fail(why, "ground_classifier.slope_probe_m must be > 0");
   if (!(max_slope_deg > 0.0 && max_slope_deg < 90.0)) return Fail(why, "ground_classifier.max_slope_deg must be in (0, 90)");
@@ -419,6 +419,55 @@ GroundClassifierResult ClassifyGround(const GroundClassifierInput& in, const Gro
   }
   result.mask = mask;
   return result;
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, WatershedOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "canny_low", &o->canny_low, 0.0, 1000000.0, "", "Canny thresholds on the grey image (the seed runs watershed on Canny edges, Fig");
+  r->AddDouble(prefix + "canny_high", &o->canny_high, 0.0, 1000000.0, "", "Canny thresholds on the grey image (the seed runs watershed on Canny edges, Fig");
+  r->AddDouble(prefix + "marker_min_edge_distance_px", &o->marker_min_edge_distance_px, 0.0, 10000.0, "px", "Markers");
+}
+
+void RegisterOptions(const std::string& prefix, KMeansOptions* o, core::OptionRegistry* r) {
+  r->AddInt(prefix + "hue_bins", &o->hue_bins, 2, 1000000, "", "Soquet et al.'s quantisation (seed 4.2.4)");
+  r->AddInt(prefix + "saturation_bins", &o->saturation_bins, 2, 1000000, "", "Soquet et al.'s quantisation (seed 4.2.4)");
+  r->AddInt(prefix + "value_bins", &o->value_bins, 1, 1000000, "", "Soquet et al.'s quantisation (seed 4.2.4)");
+  r->AddInt(prefix + "max_clusters", &o->max_clusters, 1, 1000000, "", "Upper bound on K and the distance (in bin units) below which no further centroid is added (Th_max)");
+  r->AddDouble(prefix + "min_centroid_distance", &o->min_centroid_distance, 0.0, 1000000.0, "", "Upper bound on K and the distance (in bin units) below which no further centroid is added (Th_max)");
+  r->AddInt(prefix + "max_iterations", &o->max_iterations, 1, 1000000, "", "Upper bound on K and the distance (in bin units) below which no further centroid is added (Th_max)");
+}
+
+void RegisterOptions(const std::string& prefix, ManduchiOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "theta_max_deg", &o->theta_max_deg, 0.0, 90.0, "deg", "Manduchi et al");
+  r->AddDouble(prefix + "h_min_m", &o->h_min_m, 0.0, 100.0, "m", "Manduchi et al");
+  r->AddDouble(prefix + "h_max_m", &o->h_max_m, 0.0, 100.0, "m", "Manduchi et al");
+  r->AddInt(prefix + "band_px", &o->band_px, 1, 10000, "px", "Only mask pixels this close (px) to its boundary are tested (the seed's simplification)");
+  r->AddInt(prefix + "scan_stride_px", &o->scan_stride_px, 1, 10000, "px", "Scan every n-th row and column of each projected cone (speed)");
+}
+
+void RegisterOptions(const std::string& prefix, GroundClassifierOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "height_threshold_m", &o->height_threshold_m, 0.0, 100.0, "m", "Height band of ground pixels");
+  r->AddDouble(prefix + "noise_sigmas", &o->noise_sigmas, 0.0, 1000000.0, "", "Height band of ground pixels");
+  r->AddBool(prefix + "slope_test", &o->slope_test, "Local slope test (a short-range cone test on every candidate)");
+  r->AddDouble(prefix + "slope_probe_m", &o->slope_probe_m, 0.0, 100.0, "m", "Local slope test (a short-range cone test on every candidate)");
+  r->AddDouble(prefix + "max_slope_deg", &o->max_slope_deg, 0.0, 90.0, "deg", "Manduchi's theta_max");
+  r->AddDouble(prefix + "slope_min_rise_m", &o->slope_min_rise_m, 0.0, 100.0, "m", "Manduchi's theta_max");
+  r->AddDouble(prefix + "slope_keep_height_m", &o->slope_keep_height_m, 0.0, 100.0, "m", "Manduchi's theta_max");
+  r->AddBool(prefix + "morphology", &o->morphology, "Morphology");
+  r->AddInt(prefix + "open_size_px", &o->open_size_px, 1, 10000, "px", "Morphology");
+  r->AddInt(prefix + "close_size_px", &o->close_size_px, 1, 10000, "px", "Morphology");
+  r->AddBool(prefix + "opening_ignores_holes", &o->opening_ignores_holes, "The opening's erosion treats pixels without depth as \"don't know\" (not as non-ground)");
+  r->AddBool(prefix + "untextured_edge_test", &o->untextured_edge_test, "Stereo edge fattening");
+  r->AddInt(prefix + "fattening_px", &o->fattening_px, 0, 10000, "px", "Stereo edge fattening");
+  r->AddInt(prefix + "texture_window_px", &o->texture_window_px, 1, 10000, "px", "Stereo edge fattening");
+  r->AddDouble(prefix + "min_texture_std", &o->min_texture_std, 0.0, 1000000.0, "", "Stereo edge fattening");
+  r->AddEnum<RegionRefinement>(prefix + "refinement", &o->refinement, {{"none", RegionRefinement::kNone}, {"watershed", RegionRefinement::kWatershed}, {"kmeans", RegionRefinement::kKMeans}}, "Region refinement on the colour image with the seed's rule");
+  r->AddDouble(prefix + "region_ground_fraction", &o->region_ground_fraction, 0.0, 1.0, "", "Region refinement on the colour image with the seed's rule");
+  RegisterOptions(prefix + "watershed.", &o->watershed, r);
+  RegisterOptions(prefix + "kmeans.", &o->kmeans, r);
+  r->AddBool(prefix + "manduchi", &o->manduchi, "Manduchi's cone test on the boundary band of the mask");
+  RegisterOptions(prefix + "manduchi_options.", &o->manduchi_options, r);
 }
 
 }  // namespace wheelsight::detect

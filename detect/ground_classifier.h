@@ -11,6 +11,10 @@
 
 #include "detect/detections.h"
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 enum class RegionRefinement { kNone, kWatershed, kKMeans };
@@ -25,6 +29,8 @@ struct WatershedOptions {
   double marker_min_edge_distance_px = 4.0;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, WatershedOptions* options, core::OptionRegistry* registry);
 
 struct KMeansOptions {
   // Soquet et al.'s quantisation (seed 4.2.4): 30 hue x 8 saturation x 8
@@ -38,6 +44,8 @@ struct KMeansOptions {
   int max_iterations = 20;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, KMeansOptions* options, core::OptionRegistry* registry);
 
 struct ManduchiOptions {
   // Manduchi et al. 2005 as used by the seed (4.3.2): two points are
@@ -52,14 +60,15 @@ struct ManduchiOptions {
   int scan_stride_px = 2;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, ManduchiOptions* options, core::OptionRegistry* registry);
 
 struct GroundClassifierOptions {
   // Height band of ground pixels: |height| <= max(height_threshold_m,
   // noise_sigmas * sigma_h), with the height noise of a depth reading
-  // sigma_h = depth_noise_per_m * z^2 * |dh/dz| (Kinect v1: sigma_z ~ 1.425e-3 z^2,
-  // Khoshelham & Elberink 2012; stereo: z^2 sigma_d / (f B)).
+  // sigma_h = k z^2 |dh/dz|, k = GroundClassifierInput::depth_noise_per_m
+  // (the source's core::DepthModel::DepthNoisePerM).
   double height_threshold_m = 0.02;
-  double depth_noise_per_m = 1.425e-3;
   double noise_sigmas = 3.0;
   // Local slope test (a short-range cone test on every candidate): compare
   // with the pixel `slope_probe_m` higher in the image's metric scale; reject
@@ -114,6 +123,8 @@ struct GroundClassifierOptions {
   ManduchiOptions manduchi_options;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, GroundClassifierOptions* options, core::OptionRegistry* registry);
 
 struct GroundClassifierInput {
   cv::Mat depth_m;          // CV_32F, the depth grid
@@ -124,6 +135,9 @@ struct GroundClassifierInput {
   double fx = 525.0, fy = 525.0;  // depth camera focal lengths (px)
   double cx = 319.5;
   GroundPlane plane;
+  // Depth noise k of sigma_z = k z^2 (1/m): core::DepthModel::DepthNoisePerM
+  // of the frame's source; 0 = exact depth.
+  double depth_noise_per_m = 0.0;
 };
 
 struct GroundClassifierResult {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -546,10 +547,10 @@ bool GroundPlaneOptions::Check(std::string* why) const {
     return Fail(why, "ground_plane.max_tilt_from_previous_deg must be in (0, 90)");
   if (!(max_height_change_from_previous_m > 0.0))
     return Fail(why, "ground_plane.max_height_change_from_previous_m must be > 0");
-  if (max_prior_age_frames < 0) return Fail(why, "ground_plane.max_prior_age_frames must be >= 0");
+  if (!(max_prior_age_s >= 0.0)) return Fail(why, "ground_plane.max_prior_age_s must be >= 0");
   if (!(max_height_change_from_reference_m > 0.0))
     return Fail(why, "ground_plane.max_height_change_from_reference_m must be > 0");
-  if (max_reference_age_frames < 0) return Fail(why, "ground_plane.max_reference_age_frames must be >= 0");
+  if (!(max_reference_age_s >= 0.0)) return Fail(why, "ground_plane.max_reference_age_s must be >= 0");
   if (!(max_tilt_from_reference_deg > 0.0 && max_tilt_from_reference_deg < 90.0))
     return Fail(why, "ground_plane.max_tilt_from_reference_deg must be in (0, 90)");
   if (!(reference_update_rate >= 0.0 && reference_update_rate <= 1.0))
@@ -742,6 +743,65 @@ GroundPlaneResult EstimateGroundPlaneVDisparity(const cv::Mat& disparity_px, con
   }
   result.failure = "v-disparity floor line gives no admissible plane";
   return result;
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, RansacOptions* o, core::OptionRegistry* r) {
+  r->AddInt(prefix + "sample_points", &o->sample_points, 3, 1000000, "", "N points drawn at random from the subsampled cloud to score hypotheses (the seed's step 1");
+  r->AddInt(prefix + "max_iterations", &o->max_iterations, 1, 1000000, "", "Hypothesis budget");
+  r->AddDouble(prefix + "confidence", &o->confidence, 0.0, 1.0, "", "Stop when the chance of having missed an all-floor triple falls below 1 - confidence");
+  r->AddDouble(prefix + "early_exit_inlier_fraction", &o->early_exit_inlier_fraction, 0.0, 1.0, "", "Early exit as soon as a hypothesis explains this fraction of the sample (the seed's \"number of fitting points greater than a specified threshold\")");
+  r->AddInt(prefix + "hypotheses_refined", &o->hypotheses_refined, 1, 1000000, "", "The strongest distinct hypotheses kept and refined in turn");
+  r->AddInt(prefix + "local_radius_cells", &o->local_radius_cells, 0, 1000000, "", "Every other hypothesis draws its 2nd and 3rd points within this many grid cells of the 1st (local sampling, NAPSAC, Torr et al");
+  r->AddUInt64(prefix + "seed", &o->seed, "Seed of the hypothesis generator (combined with the frame index)");
+}
+
+void RegisterOptions(const std::string& prefix, VDisparityOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "bin_px", &o->bin_px, 0.0, 10000.0, "px", "Disparity bin width of the v-disparity image in pixels");
+  r->AddDouble(prefix + "min_disparity_px", &o->min_disparity_px, 0.0, 10000.0, "px", "Ignore disparities below this (far points");
+  r->AddDouble(prefix + "hough_theta_step_deg", &o->hough_theta_step_deg, 0.0, 10.0, "deg", "Hough accumulator resolution");
+  r->AddDouble(prefix + "hough_rho_step_px", &o->hough_rho_step_px, 0.0, 10000.0, "px", "Hough accumulator resolution");
+  r->AddDouble(prefix + "line_tolerance_px", &o->line_tolerance_px, 0.0, 10000.0, "px", "A pixel belongs to the floor line when its disparity is within this of the line");
+  r->AddInt(prefix + "min_cell_count", &o->min_cell_count, 1, 1000000, "", "Cells of the v-disparity image below this count are treated as empty");
+  r->AddInt(prefix + "max_lines_tried", &o->max_lines_tried, 1, 1000000, "", "Strongest Hough lines tried in turn until one yields an admissible floor");
+}
+
+void RegisterOptions(const std::string& prefix, GroundPlaneOptions* o, core::OptionRegistry* r) {
+  r->AddEnum<GroundPlaneMethod>(prefix + "method", &o->method, {{"ransac", GroundPlaneMethod::kRansac}, {"v_disparity", GroundPlaneMethod::kVDisparity}}, "Plane fit: RANSAC on the depth points, or v-disparity (stereo)");
+  r->AddInt(prefix + "grid_stride_px", &o->grid_stride_px, 1, 10000, "px", "Subsampling grid of the depth image (every n-th pixel in u and v)");
+  r->AddDouble(prefix + "min_depth_m", &o->min_depth_m, 0.0, 100.0, "m", "Depth range of the points used for the fit (Kinect v1 works from ~0.5 m");
+  r->AddDouble(prefix + "max_depth_m", &o->max_depth_m, 0.0, 100.0, "m", "Depth range of the points used for the fit (Kinect v1 works from ~0.5 m");
+  r->AddDouble(prefix + "inlier_threshold_m", &o->inlier_threshold_m, 0.0, 100.0, "m", "Inlier distance to the plane");
+  r->AddDouble(prefix + "max_tilt_from_gravity_deg", &o->max_tilt_from_gravity_deg, 0.0, 90.0, "deg", "Up-direction constraint (walls are large planes too");
+  r->AddDouble(prefix + "max_tilt_from_previous_deg", &o->max_tilt_from_previous_deg, 0.0, 90.0, "deg", "With a plane from the previous frame");
+  r->AddDouble(prefix + "max_height_change_from_previous_m", &o->max_height_change_from_previous_m, 0.0, 100.0, "m", "With a plane from the previous frame");
+  r->AddDouble(prefix + "max_prior_age_s", &o->max_prior_age_s, 0.0, 3600.0, "s", "A previous plane older than this is not used as a prior (s");
+  r->AddDouble(prefix + "max_height_change_from_reference_m", &o->max_height_change_from_reference_m, 0.0, 100.0, "m", "Reference camera height");
+  r->AddDouble(prefix + "max_reference_age_s", &o->max_reference_age_s, 0.0, 3600.0, "s", "Reference camera height");
+  r->AddDouble(prefix + "max_tilt_from_reference_deg", &o->max_tilt_from_reference_deg, 0.0, 90.0, "deg", "The reference is a whole plane (normal and height of the floor under the chair in the camera frame, fixed by the rigid mount");
+  r->AddDouble(prefix + "reference_update_rate", &o->reference_update_rate, 0.0, 1.0, "", "The reference follows well-supported planes (inliers spanning at least weak_support_forward_extent_m ahead) that lie within reference_update_max_tilt_deg and re");
+  r->AddDouble(prefix + "reference_update_max_tilt_deg", &o->reference_update_max_tilt_deg, 0.0, 90.0, "deg", "The reference follows well-supported planes (inliers spanning at least weak_support_forward_extent_m ahead) that lie within reference_update_max_tilt_deg and re");
+  r->AddDouble(prefix + "reference_update_max_height_m", &o->reference_update_max_height_m, 0.0, 100.0, "m", "The reference follows well-supported planes (inliers spanning at least weak_support_forward_extent_m ahead) that lie within reference_update_max_tilt_deg and re");
+  r->AddBool(prefix + "keep_reference_plane", &o->keep_reference_plane, "The reference plane itself is scored as a hypothesis in every frame (with the previous plane), and where its refinement fails (a 5 deg ramp filling the view");
+  r->AddDouble(prefix + "weak_support_forward_extent_m", &o->weak_support_forward_extent_m, 0.0, 100.0, "m", "Weak support");
+  r->AddDouble(prefix + "min_pitch_deg", &o->min_pitch_deg, -90.0, 90.0, "deg", "Without any prior");
+  r->AddDouble(prefix + "max_pitch_deg", &o->max_pitch_deg, -90.0, 90.0, "deg", "Without any prior");
+  r->AddDouble(prefix + "max_abs_roll_deg", &o->max_abs_roll_deg, 0.0, 90.0, "deg", "Without any prior");
+  r->AddDouble(prefix + "min_camera_height_m", &o->min_camera_height_m, 0.0, 100.0, "m", "Camera height range of a wheelchair mount (table tops under a low camera are rejected)");
+  r->AddDouble(prefix + "max_camera_height_m", &o->max_camera_height_m, 0.0, 100.0, "m", "Camera height range of a wheelchair mount (table tops under a low camera are rejected)");
+  r->AddDouble(prefix + "min_inlier_fraction", &o->min_inlier_fraction, 0.0, 1.0, "", "Minimum support");
+  r->AddInt(prefix + "min_inliers", &o->min_inliers, 3, 1000000, "", "Minimum support");
+  r->AddInt(prefix + "refine_iterations", &o->refine_iterations, 1, 1000000, "", "Least-squares (PCA) re-fits on the inliers of the grid, each with a fresh inlier set (>= 1");
+  r->AddInt(prefix + "tighten_iterations", &o->tighten_iterations, 0, 1000000, "", "Then re-fits with the band tightened to tighten_sigmas x the inliers' rms distance (not below min_inlier_threshold_m)");
+  r->AddDouble(prefix + "tighten_sigmas", &o->tighten_sigmas, 0.0, 1000000.0, "", "Then re-fits with the band tightened to tighten_sigmas x the inliers' rms distance (not below min_inlier_threshold_m)");
+  r->AddDouble(prefix + "min_inlier_threshold_m", &o->min_inlier_threshold_m, 0.0, 100.0, "m", "Then re-fits with the band tightened to tighten_sigmas x the inliers' rms distance (not below min_inlier_threshold_m)");
+  r->AddDouble(prefix + "max_normal_deviation_deg", &o->max_normal_deviation_deg, 0.0, 90.0, "deg", "A point supports a plane only if its local normal (grid neighbours) is within this angle of the plane's");
+  r->AddDouble(prefix + "normal_check_max_depth_m", &o->normal_check_max_depth_m, 0.0, 100.0, "m", "A point supports a plane only if its local normal (grid neighbours) is within this angle of the plane's");
+  r->AddDouble(prefix + "max_below_to_inlier_ratio", &o->max_below_to_inlier_ratio, 0.0, 1000000.0, "", "Without a gravity or previous-plane prior");
+  r->AddDouble(prefix + "below_distance_m", &o->below_distance_m, 0.0, 100.0, "m", "Without a gravity or previous-plane prior");
+  RegisterOptions(prefix + "ransac.", &o->ransac, r);
+  RegisterOptions(prefix + "v_disparity.", &o->v_disparity, r);
 }
 
 }  // namespace wheelsight::detect

@@ -13,6 +13,10 @@
 #include "detect/depth_geometry.h"
 #include "detect/detections.h"
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 struct RansacOptions {
@@ -36,6 +40,8 @@ struct RansacOptions {
   uint64_t seed = 0x5eed;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, RansacOptions* options, core::OptionRegistry* registry);
 
 struct VDisparityOptions {
   // Disparity bin width of the v-disparity image in pixels.
@@ -53,6 +59,8 @@ struct VDisparityOptions {
   int max_lines_tried = 5;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, VDisparityOptions* options, core::OptionRegistry* registry);
 
 enum class GroundPlaneMethod { kRansac, kVDisparity };
 const char* ToString(GroundPlaneMethod method);
@@ -77,8 +85,9 @@ struct GroundPlaneOptions {
   // the camera height between frames (a wheelchair at 30 fps moves little).
   double max_tilt_from_previous_deg = 8.0;
   double max_height_change_from_previous_m = 0.15;
-  // A previous plane older than this many frames is not used as a prior.
-  int max_prior_age_frames = 5;
+  // A previous plane older than this is not used as a prior (s; in frames of
+  // the source's nominal rate: 5 at 30 Hz).
+  double max_prior_age_s = 0.17;
   // Reference camera height: the camera sits at a fixed height above the
   // floor under the wheels (ramps included), so a plane much lower than the
   // height of the last well-supported floor is the lower floor beyond a
@@ -86,9 +95,9 @@ struct GroundPlaneOptions {
   // lower floor is the largest plane), not the floor we stand on. Gate on
   // the reference height; 0.08 m is below the suite's smallest drop-off and
   // above the plane noise of a thin floor strip. The reference expires after
-  // max_reference_age_frames frames without any plane (10 s at 30 fps).
+  // max_reference_age_s without any plane.
   double max_height_change_from_reference_m = 0.05;
-  int max_reference_age_frames = 300;
+  double max_reference_age_s = 10.0;
   // The reference is a whole plane (normal and height of the floor under
   // the chair in the camera frame, fixed by the rigid mount; on a ramp the
   // chair tilts with the floor it stands on, so it stays the same): a plane
@@ -163,6 +172,8 @@ struct GroundPlaneOptions {
   VDisparityOptions v_disparity;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, GroundPlaneOptions* options, core::OptionRegistry* registry);
 
 // What the pipeline knows before looking at the frame.
 struct PlanePrior {

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
+#include "core/options.h"
 #include "detect/pipeline.h"
 
 namespace wheelsight::detect {
@@ -20,47 +21,12 @@ double MsSince(Clock::time_point start) {
 }  // namespace
 
 bool HazardOptions::Check(std::string* why) const {
-  if (held_floor_max_frames < 0) {
-    if (why) *why = "hazards.held_floor_max_frames must be >= 0";
+  if (!(held_floor_max_s >= 0.0)) {
+    if (why) *why = "hazards.held_floor_max_s must be >= 0";
     return false;
   }
   return lines.Check(why) && depth_discontinuity.Check(why) && drop_off.Check(why) && stairs_up.Check(why) &&
          door.Check(why);
-}
-
-HazardOptions HazardOptions::ForSensor(const std::string& sensor) {
-  HazardOptions options;
-  if (sensor == "kinect_v1" || sensor == "tum" || sensor.rfind("live:kinect", 0) == 0 ||
-      sensor.rfind("live:openni", 0) == 0) {
-    options.drop_off.lines = false;
-    options.drop_off.frontier_options.floor_visible_max_depth_m = 3.3;
-    options.drop_off.frontier_options.lip_extension_px = 4;
-    // Door edges: the 9x9 correlation window, shiftable by 1 px
-    // (sensors/kinect_block_matcher.h), fattens the wall by about 4 - 1 px.
-    options.door.edge_fattening_px = 3.0;
-  }
-  if (sensor == "bumblebee2" || sensor.rfind("live:stereo", 0) == 0) {
-    // Door edges: block matching fattens the wall into the opening by up to
-    // half its window (sensors/stereo_matcher.h mask_size 11: 5 px); the
-    // walls' ends measured 2.5-3.5 px into the opening at 2.5-4 m.
-    options.door.edge_fattening_px = 3.0;
-    // Stereo returns nothing on texture-less surfaces (the white corridor's
-    // walls): no reading beyond a floor edge is no evidence of a drop there.
-    options.drop_off.frontier_options.no_return = false;
-    // The matcher one period off on a ramp's repetitive anti-slip dots gives
-    // readings sinking along the rays past the ramp's foot, mixed with true
-    // ramp readings above the floor: FrontierOptions::beyond_shape refuses
-    // them, and only the frontier applies it, so a drop-off needs a frontier
-    // member (the seed's two variants read the same wrong depth and agree):
-    // ramp FP 35% -> 2.3%, 40 cm TP 96.7% / FP 1.3%, curb 100% / 0
-    // (docs/hazards.md, session 4). With the frontier required, the seed's
-    // ridge-line variant adds nothing but a label, for the cost of running
-    // the ridge line detector: off. Drop-offs, stairs and doors are on.
-    options.drop_off.frontier_options.beyond_shape = true;
-    options.drop_off.require_frontier = true;
-    options.drop_off.lines = false;
-  }
-  return options;
 }
 
 void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, Detections* detections,
@@ -159,6 +125,20 @@ void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, D
     detections->doors = last->doors.doors;
     detections->timing_ms["doors"] = doors_ms;
   }
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, HazardOptions* o, core::OptionRegistry* r) {
+  r->AddBool(prefix + "drop_offs", &o->drop_offs, "Run the drop-off stage");
+  r->AddBool(prefix + "stairs", &o->stairs, "Run the stairs-up stage");
+  r->AddBool(prefix + "doors", &o->doors, "Run the open-door stage");
+  RegisterOptions(prefix + "lines.", &o->lines, r);
+  RegisterOptions(prefix + "depth_discontinuity.", &o->depth_discontinuity, r);
+  RegisterOptions(prefix + "drop_off.", &o->drop_off, r);
+  r->AddDouble(prefix + "held_floor_max_s", &o->held_floor_max_s, 0.0, 3600.0, "s", "Frames without a floor plane");
+  RegisterOptions(prefix + "stairs_up.", &o->stairs_up, r);
+  RegisterOptions(prefix + "door.", &o->door, r);
 }
 
 }  // namespace wheelsight::detect

@@ -1,4 +1,4 @@
-// The hazard stages of the pipeline (issue 7), run after the obstacles:
+// The hazard stages of the pipeline, run after the obstacles:
 //   lines      ridge lines on the colour image (resampled onto the depth
 //              grid), the depth-discontinuity map and its Hough lines
 //   drop_off   DetectDropOffs (frontier + the seed's two variants, fused)
@@ -20,6 +20,10 @@
 #include "detect/line_detector.h"
 #include "detect/stairs_detector.h"
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 struct HazardOptions {
@@ -36,20 +40,15 @@ struct HazardOptions {
   // camera is rigidly mounted, so the floor the chair stands on is where it
   // was; at a drop-off's edge that floor has left the view and only the floor
   // below is seen, which the plane's reference-height gate rightly refuses;
-  // stopped 1 m before stairs no floor is in view at all). 150 = 5 s at 30
-  // fps. 0 = off.
-  int held_floor_max_frames = 150;
+  // stopped 1 m before stairs no floor is in view at all). In frames of the
+  // source's nominal rate. 0 = off.
+  double held_floor_max_s = 5.0;
   StairsOptions stairs_up;
   DoorOptions door;
   bool Check(std::string* why) const;
-
-  // Defaults per sensor. kinect_v1: no ridge lines (its seed variant used
-  // depth only: "mask"), the frontier's floor is trusted to 3.3 m of depth
-  // (the simulated Kinect's floor readings fade out at about 3.45 m at the
-  // usual 20 degree pitch) and lips are extended by the 9x9 matcher's half
-  // window (4 px). Stereo (bumblebee2): ridge lines on the left image.
-  static HazardOptions ForSensor(const std::string& sensor);
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, HazardOptions* options, core::OptionRegistry* registry);
 
 struct HazardStageInput {
   const core::Frame* frame = nullptr;
@@ -58,7 +57,7 @@ struct HazardStageInput {
   cv::Mat ground_mask;        // CV_8U
   const RayTable* rays = nullptr;
   const FloorFrame* floor = nullptr;
-  double depth_noise_per_m = 1.425e-3;  // sigma_z = k z^2
+  double depth_noise_per_m = 0.0;  // k of sigma_z = k z^2 (core::DepthModel::DepthNoisePerM)
   cv::Mat color_on_depth;     // CV_8UC3 on the depth grid; empty = computed here when needed
   // After the lines, drop-offs, stairs and doors run side by side on the TBB
   // pool (they share only the lines); the results are the same as one after

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -274,6 +275,40 @@ cv::Mat DepthDiscontinuityMap(const cv::Mat& depth_m, const DepthDiscontinuityOp
     }
   });
   return out;
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, HoughOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "rho_px", &o->rho_px, 0.0, 10000.0, "px", "cv::HoughLinesP resolution");
+  r->AddDouble(prefix + "theta_deg", &o->theta_deg, 0.0, 90.0, "deg", "cv::HoughLinesP resolution");
+  r->AddInt(prefix + "votes", &o->votes, 1, 1000000, "", "Accumulator votes needed (pixels on the line), minimum segment length and the largest gap bridged within one segment (pixels of the full-size grid)");
+  r->AddDouble(prefix + "min_length_px", &o->min_length_px, 0.0, 10000.0, "px", "Accumulator votes needed (pixels on the line), minimum segment length and the largest gap bridged within one segment (pixels of the full-size grid)");
+  r->AddDouble(prefix + "max_gap_px", &o->max_gap_px, 0.0, 10000.0, "px", "Accumulator votes needed (pixels on the line), minimum segment length and the largest gap bridged within one segment (pixels of the full-size grid)");
+}
+
+void RegisterOptions(const std::string& prefix, RidgeLineOptions* o, core::OptionRegistry* r) {
+  r->AddInt(prefix + "scale_k", &o->scale_k, 2, 64, "", "Scale k of the detector (Hidayat & Green's k");
+  r->AddInt(prefix + "downsample", &o->downsample, 1, 8, "", "Work on the image shrunk by this factor (the seed ran at 320x240");
+  r->AddDouble(prefix + "boundary_threshold", &o->boundary_threshold, 0.0, 1000000.0, "", "Binarisation of the boundary image b_k (CIELAB units, like s_k)");
+  r->AddInt(prefix + "min_edge_length_px", &o->min_edge_length_px, 0, 10000, "px", "Edges (8-connected skeleton components) with fewer pixels than this are removed (\"edges with short lengths were removed\"), working-grid pixels");
+  RegisterOptions(prefix + "hough.", &o->hough, r);
+}
+
+void RegisterOptions(const std::string& prefix, CannyLineOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "low", &o->low, 0.0, 1000000.0, "", "The baseline");
+  r->AddDouble(prefix + "high", &o->high, 0.0, 1000000.0, "", "The baseline");
+  r->AddDouble(prefix + "blur_sigma_px", &o->blur_sigma_px, 0.0, 10000.0, "px", "Gaussian pre-blur sigma in pixels (0 = none)");
+  RegisterOptions(prefix + "hough.", &o->hough, r);
+}
+
+void RegisterOptions(const std::string& prefix, DepthDiscontinuityOptions* o, core::OptionRegistry* r) {
+  r->AddInt(prefix + "probe_px", &o->probe_px, 1, 32, "px", "A pixel is a discontinuity when a neighbour `probe_px` away differs in depth by more than threshold_m + threshold_per_m * z (the seed's map marks changes > 0.5 ");
+  r->AddInt(prefix + "max_hole_px", &o->max_hole_px, 0, 64, "px", "Sensors lose readings next to depth edges (the Kinect projector's shadow, 10-40 px wide beside a door jamb at 2-4 m, and its correlation window)");
+  r->AddDouble(prefix + "threshold_m", &o->threshold_m, 0.0, 100.0, "m", "Sensors lose readings next to depth edges (the Kinect projector's shadow, 10-40 px wide beside a door jamb at 2-4 m, and its correlation window)");
+  r->AddDouble(prefix + "threshold_per_m", &o->threshold_per_m, 0.0, 1000000.0, "1/m", "Sensors lose readings next to depth edges (the Kinect projector's shadow, 10-40 px wide beside a door jamb at 2-4 m, and its correlation window)");
+  r->AddBool(prefix + "mark_holes", &o->mark_holes, "Sensors lose readings next to depth edges (the Kinect projector's shadow, 10-40 px wide beside a door jamb at 2-4 m, and its correlation window)");
+  RegisterOptions(prefix + "hough.", &o->hough, r);
 }
 
 }  // namespace wheelsight::detect

@@ -14,6 +14,10 @@
 #include <string>
 #include <vector>
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 // An image segment in pixels of the grid it was found on.
@@ -35,6 +39,8 @@ struct HoughOptions {
   double max_gap_px = 5.0;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, HoughOptions* options, core::OptionRegistry* registry);
 
 struct RidgeLineOptions {
   // Scale k of the detector (Hidayat & Green's k; the seed's Fig. 4.13 uses
@@ -52,6 +58,8 @@ struct RidgeLineOptions {
   HoughOptions hough;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, RidgeLineOptions* options, core::OptionRegistry* registry);
 
 struct CannyLineOptions {
   // The baseline: cv::Canny on the grey image (3x3 Sobel, L1 gradient),
@@ -63,6 +71,8 @@ struct CannyLineOptions {
   HoughOptions hough;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, CannyLineOptions* options, core::OptionRegistry* registry);
 
 struct RidgeLineResult {
   std::vector<LineSegment2> segments;   // on the input grid
@@ -119,6 +129,8 @@ struct DepthDiscontinuityOptions {
   HoughOptions hough{1.0, 1.0, 25, 25.0, 6.0};
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, DepthDiscontinuityOptions* options, core::OptionRegistry* registry);
 
 // CV_8U map, 255 = discontinuity, marked on the NEAR side of each jump (the
 // foreground pixel), so a line in it lies on the occluding edge.

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -728,6 +729,56 @@ cv::Mat RenderTopDown(const cv::Mat& image, const core::PinholeCamera& image_cam
     cv::line(map, {right, 0}, {right, rows - 1}, cv::Scalar(0, 255, 255), 1);
   }
   return map;
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, ObstacleOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "cell_size_m", &o->cell_size_m, 0.0, 20000.0, "m", "Occupancy grid in the floor frame");
+  r->AddDouble(prefix + "grid_ahead_m", &o->grid_ahead_m, 0.0, 100.0, "m", "Occupancy grid in the floor frame");
+  r->AddDouble(prefix + "grid_half_width_m", &o->grid_half_width_m, 0.0, 100.0, "m", "Occupancy grid in the floor frame");
+  r->AddDouble(prefix + "min_height_m", &o->min_height_m, 0.0, 100.0, "m", "Obstacle points");
+  r->AddDouble(prefix + "max_height_m", &o->max_height_m, 0.0, 100.0, "m", "Obstacle points");
+  r->AddDouble(prefix + "corridor_half_width_m", &o->corridor_half_width_m, 0.0, 100.0, "m", "The drive corridor");
+  r->AddDouble(prefix + "corridor_ahead_m", &o->corridor_ahead_m, 0.0, 100.0, "m", "The drive corridor");
+  r->AddInt(prefix + "stride_px", &o->stride_px, 1, 10000, "px", "Region growing runs on every n-th pixel (O(pixels / n^2))");
+  r->AddDouble(prefix + "region_tolerance_m", &o->region_tolerance_m, 0.0, 100.0, "m", "Neighbours join a region when their depths differ by less than tolerance_m + tolerance_per_m * z (depth closeness, seed 4.3.3");
+  r->AddDouble(prefix + "region_tolerance_per_m", &o->region_tolerance_per_m, 0.0, 1000000.0, "1/m", "Neighbours join a region when their depths differ by less than tolerance_m + tolerance_per_m * z (depth closeness, seed 4.3.3");
+  r->AddInt(prefix + "min_region_pixels", &o->min_region_pixels, 1, 1000000, "", "Regions smaller than this many grid pixels are noise (\"contours with small area are removed\")");
+  r->AddDouble(prefix + "min_region_growth_per_m", &o->min_region_growth_per_m, 0.0, 1000000.0, "1/m", "Regions smaller than min_region_pixels * (1 + min_region_growth_per_m * d) at their median distance d are noise");
+  r->AddInt(prefix + "nearest_rank", &o->nearest_rank, 1, 1000000, "", "An obstacle's distance is its k-th nearest point (robust to k-1 stray pixels)");
+  r->AddInt(prefix + "min_points_per_cell", &o->min_points_per_cell, 1, 1000000, "", "A grid cell is occupied with at least this many points");
+  r->AddBool(prefix + "contours", &o->contours, "Image contours of the obstacles (cv::findContours on each region)");
+}
+
+void RegisterOptions(const std::string& prefix, ObstacleTemporalOptions* o, core::OptionRegistry* r) {
+  r->AddBool(prefix + "confirm", &o->confirm, "Report only obstacle regions an earlier depth image confirms");
+  r->AddBool(prefix + "confirm_drop_without_history", &o->confirm_drop_without_history, "Drop unconfirmed regions on frames without history (else report them)");
+  r->AddInt(prefix + "confirm_history_frames", &o->confirm_history_frames, 1, 1000000, "", "1/6 s at 30 fps");
+  r->AddDouble(prefix + "confirm_tolerance_m", &o->confirm_tolerance_m, 0.0, 100.0, "m", "depth agreement");
+  r->AddDouble(prefix + "confirm_tolerance_per_m2", &o->confirm_tolerance_per_m2, 0.0, 1000000.0, "1/m^2", "~Kinect quantisation at 1/8 px (Khoshelham & Elberink 2012)");
+  r->AddDouble(prefix + "confirm_tolerance_px", &o->confirm_tolerance_px, 0.0, 10000.0, "px", "Stereo (disparity_scale = f B > 0)");
+  r->AddDouble(prefix + "confirm_min_fraction", &o->confirm_min_fraction, 0.0, 1.0, "", "Stereo (disparity_scale = f B > 0)");
+  r->AddInt(prefix + "confirm_min_points", &o->confirm_min_points, 1, 1000000, "", "fewer checked points");
+  r->AddBool(prefix + "confirm_persistence", &o->confirm_persistence, "Persistence");
+  r->AddBool(prefix + "memory", &o->memory, "Persistence");
+  r->AddInt(prefix + "memory_max_age_frames", &o->memory_max_age_frames, 0, 1000000, "", "1.5 s at 30 fps");
+  r->AddInt(prefix + "memory_stride_px", &o->memory_stride_px, 1, 10000, "px", "memory keeps every n-th obstacle pixel");
+  r->AddInt(prefix + "memory_view_margin_px", &o->memory_view_margin_px, 0, 10000, "px", "A remembered point up to this far outside the image still counts as in view");
+  r->AddInt(prefix + "memory_interpolated_max_age_frames", &o->memory_interpolated_max_age_frames, 0, 1000000, "", "Over a pixel whose depth the stereo cleanup interpolated (hole filling");
+  r->AddBool(prefix + "confirm_by_memory", &o->confirm_by_memory, "Hysteresis");
+}
+
+void RegisterOptions(const std::string& prefix, TopDownOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "cell_size_m", &o->cell_size_m, 0.0, 8192.0, "m", "Map extent and resolution (one map pixel per cell, like the occupancy grid)");
+  r->AddDouble(prefix + "ahead_m", &o->ahead_m, 0.0, 100.0, "m", "Map extent and resolution (one map pixel per cell, like the occupancy grid)");
+  r->AddDouble(prefix + "half_width_m", &o->half_width_m, 0.0, 100.0, "m", "Map extent and resolution (one map pixel per cell, like the occupancy grid)");
+  r->AddDouble(prefix + "homography_half_width_m", &o->homography_half_width_m, 0.0, 100.0, "m", "The four ground points of the homography");
+  r->AddDouble(prefix + "homography_near_m", &o->homography_near_m, 0.0, 100.0, "m", "The four ground points of the homography");
+  r->AddDouble(prefix + "homography_far_m", &o->homography_far_m, 0.0, 100.0, "m", "The four ground points of the homography");
+  r->AddBool(prefix + "draw_occupancy", &o->draw_occupancy, "Overlays");
+  r->AddBool(prefix + "draw_corridor", &o->draw_corridor, "Overlays");
+  r->AddDouble(prefix + "corridor_half_width_m", &o->corridor_half_width_m, 0.0, 100.0, "m", "Overlays");
 }
 
 }  // namespace wheelsight::detect

@@ -17,6 +17,10 @@
 #include "detect/detections.h"
 #include "detect/floor_frame.h"
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 struct ObstacleOptions {
@@ -55,6 +59,8 @@ struct ObstacleOptions {
   bool contours = true;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, ObstacleOptions* options, core::OptionRegistry* registry);
 
 struct ObstacleResult {
   std::vector<Obstacle> obstacles;
@@ -140,6 +146,8 @@ struct ObstacleTemporalOptions {
   bool confirm_by_memory = true;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, ObstacleTemporalOptions* options, core::OptionRegistry* registry);
 
 struct ObstacleTemporalInput {
   cv::Mat depth_m;                          // CV_32F, the depth the obstacle stage used
@@ -201,6 +209,8 @@ struct TopDownOptions {
   double corridor_half_width_m = 0.40;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, TopDownOptions* options, core::OptionRegistry* registry);
 
 // The homography mapping image pixels (of `image_camera`, whose pose is
 // image_cam_from_depth_cam relative to the depth camera) to top-down map pixels.

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -35,48 +36,9 @@ core::Rigid3d PrevCamFromCam(const EgoMotion& e) {
 }  // namespace
 
 bool PipelineOptions::Check(std::string* why) const {
-  if (!(stereo_disparity_sigma_px >= 0.0)) {
-    if (why) *why = "stereo_disparity_sigma_px must be >= 0";
-    return false;
-  }
   return disparity_cleanup.Check(why) && ground_plane.Check(why) && floor_points.Check(why) &&
-         ground_classifier.Check(why) && obstacles.Check(why) && obstacle_tracking.Check(why) && top_down_map.Check(why) && ego_motion.Check(why) &&
-         time_to_contact.Check(why) && hazards.Check(why);
-}
-
-PipelineOptions PipelineOptions::ForSensor(const std::string& sensor) {
-  PipelineOptions options;
-  if (sensor == "bumblebee2" || sensor.rfind("stereo", 0) == 0) {
-    // Stereo: noisier depth, a wider inlier band for the plane fit.
-    options.ground_plane.inlier_threshold_m = 0.03;
-    // The truth's ground band is 2 cm (a 5 deg ramp's foot); the stereo
-    // height noise is below 1 cm within 3 m, the noise term widens it beyond:
-    // 2.5 cm labelled 2-5 mm more of the ramp (FP 1.7 % on ramp, 0.3 % at 2 cm).
-    options.ground_classifier.height_threshold_m = 0.02;
-    // Window matching puts the floor's disparity on the untextured wall base.
-    options.ground_classifier.untextured_edge_test = true;
-    options.ground_classifier.slope_keep_height_m = 0.0;
-    // Stereo mismatch blobs flicker at near-constant disparity: nothing
-    // unconfirmed is reported (ObstacleTemporalOptions).
-    options.obstacle_tracking.confirm_drop_without_history = true;
-  } else if (sensor == "tum" || sensor.rfind("live", 0) == 0) {
-    // Real, uncalibrated Kinect depth (TUM RGB-D at the default intrinsics, a
-    // live device): its systematic depth distortion bends the floor by
-    // several cm towards the image edges (Smisek et al. 2011; Herrera et al.
-    // 2012), beyond the simulated sensor's random noise.
-    options.ground_classifier.height_threshold_m = 0.05;
-    options.ground_plane.inlier_threshold_m = 0.03;
-    // With a 5 cm band the slope test is what keeps furniture feet off the
-    // floor: test every candidate (with the exemption near the plane, TUM's
-    // desk and chairs took 0.3-0.4 % ground, NYU's box and table 4-5 %).
-    options.ground_classifier.slope_keep_height_m = 0.0;
-    // The hole-tolerant opening keeps the simulated Kinect's far-floor dots;
-    // on real frames the holes sit at object edges, and keeping the islands
-    // there left slivers on TUM's desk (0.19 % of it ground; plain opening 0).
-    options.ground_classifier.opening_ignores_holes = false;
-  }
-  options.hazards = HazardOptions::ForSensor(sensor);
-  return options;
+         ground_classifier.Check(why) && obstacles.Check(why) && obstacle_tracking.Check(why) &&
+         top_down_map.Check(why) && ego_motion.Check(why) && time_to_contact.Check(why) && hazards.Check(why);
 }
 
 Pipeline::Pipeline(PipelineOptions options) : options_(std::move(options)) {
@@ -97,11 +59,21 @@ void Pipeline::Reset() {
   door_memory_.Reset();
 }
 
-bool Pipeline::RunEgoMotion(const core::Frame& frame, Detections* detections) {
+template <typename A, typename B>
+void Pipeline::RunBoth(const A& a, const B& b) const {
+  if (options_.concurrent_stages) {
+    tbb::parallel_invoke(a, b);
+  } else {
+    a();
+    b();
+  }
+}
+
+bool Pipeline::RunEgoMotion(const FrameContext& c, Detections* detections) {
   if (!options_.ego_motion.enabled) return false;
   const auto t = Clock::now();
-  const bool stereo = !frame.disparity_px.empty() && frame.baseline_m > 0.0;
-  const cv::Mat depth_override = stereo && !options_.ego_motion.stereo_raw_disparity ? last_.depth_m : cv::Mat();
+  const core::Frame& frame = *c.frame;
+  const cv::Mat depth_override = c.stereo && !options_.ego_motion.stereo_raw_disparity ? last_.depth_m : cv::Mat();
   const std::optional<EgoMotionInput> input =
       TryMakeEgoMotionInput(frame, detections->ground_plane, options_.ego_motion, depth_override, nullptr);
   if (!input) {
@@ -181,24 +153,24 @@ cv::Mat ColorOnDepthGrid(const core::Frame& frame, const cv::Mat& depth_m, const
   return out;
 }
 
-Detections Pipeline::Process(const core::Frame& frame) {
-  const auto start = Clock::now();
-  const std::string where = "frame " + std::to_string(frame.index) + " (t=" + std::to_string(frame.timestamp_s) + ")";
-  Detections detections;
-  detections.timestamp_s = frame.timestamp_s;
-  last_ = PipelineIntermediates();
+Pipeline::FrameContext Pipeline::PrepareDepth(const core::Frame& frame, Detections* detections) {
+  FrameContext c;
+  c.frame = &frame;
+  c.where = "frame " + std::to_string(frame.index) + " (t=" + std::to_string(frame.timestamp_s) + ")";
   const core::PinholeCamera& camera = frame.depth_camera;
-  camera.Validate(where + " depth camera");
-
-  // --- depth (stereo: cleanup of the disparity, then z = f B / d) -----------
-  const bool stereo = !frame.disparity_px.empty() && frame.baseline_m > 0.0;
-  GroundClassifierOptions classifier_options = options_.ground_classifier;
-  if (stereo) {
-    if (frame.disparity_px.type() != CV_32F || frame.disparity_px.cols != camera.width ||
-        frame.disparity_px.rows != camera.height) {
-      core::ThrowInputError(where, "disparity is not CV_32F on the depth camera's " + std::to_string(camera.width) +
-                                       "x" + std::to_string(camera.height) + " grid");
+  camera.Validate(c.where + " depth camera");
+  frame.depth_model.Validate(c.where);
+  c.depth_noise_per_m = frame.depth_model.DepthNoisePerM();
+  c.frame_rate_hz = frame.depth_model.frame_rate_hz;
+  c.stereo = !frame.disparity_px.empty() && frame.baseline_m > 0.0;
+  auto check_grid = [&](const cv::Mat& image, const char* what) {
+    if (image.type() != CV_32F || image.cols != camera.width || image.rows != camera.height) {
+      core::ThrowInputError(c.where, std::string(what) + " is not CV_32F on the depth camera's " +
+                                         std::to_string(camera.width) + "x" + std::to_string(camera.height) + " grid");
     }
+  };
+  if (c.stereo) {
+    check_grid(frame.disparity_px, "disparity");
     const auto t = Clock::now();
     if (options_.clean_disparity) {
       last_.cleanup = CleanDisparity(frame.disparity_px, options_.disparity_cleanup);
@@ -207,204 +179,219 @@ Detections Pipeline::Process(const core::Frame& frame) {
       last_.disparity_px = frame.disparity_px;
     }
     last_.depth_m = DepthFromDisparity(last_.disparity_px, camera.fx, frame.baseline_m);
-    classifier_options.depth_noise_per_m = options_.stereo_disparity_sigma_px / (camera.fx * frame.baseline_m);
-    detections.timing_ms["disparity_cleanup"] = MsSince(t);
+    detections->timing_ms["disparity_cleanup"] = MsSince(t);
   } else {
-    if (frame.depth_m.empty()) core::ThrowInputError(where, "has neither depth nor stereo disparity");
-    if (frame.depth_m.type() != CV_32F || frame.depth_m.cols != camera.width || frame.depth_m.rows != camera.height) {
-      core::ThrowInputError(where, "depth is not CV_32F on the depth camera's " + std::to_string(camera.width) + "x" +
-                                       std::to_string(camera.height) + " grid");
-    }
+    if (frame.depth_m.empty()) core::ThrowInputError(c.where, "has neither depth nor stereo disparity");
+    check_grid(frame.depth_m, "depth");
     last_.depth_m = frame.depth_m;
   }
-  const cv::Mat& depth = last_.depth_m;
-  const RayTable& rays = Rays(camera);
+  c.rays = &Rays(camera);
+  return c;
+}
 
-  // --- ground plane ---------------------------------------------------------
-  auto t = Clock::now();
+void Pipeline::EstimatePlane(const FrameContext& c, Detections* detections) {
+  const core::Frame& frame = *c.frame;
+  const auto t = Clock::now();
   PlanePrior prior;
   if (frame.gravity_in_cam && frame.gravity_in_cam->norm() > 1e-9) {
     prior.up_from_gravity_in_cam = -frame.gravity_in_cam->normalized();
   }
+  const GroundPlaneOptions& o = options_.ground_plane;
   if (previous_plane_ && frame.index > previous_index_ &&
-      frame.index - previous_index_ <= options_.ground_plane.max_prior_age_frames) {
+      frame.index - previous_index_ <= core::FramesIn(o.max_prior_age_s, c.frame_rate_hz)) {
     prior.previous = previous_plane_;
   }
   if (reference_height_m_ && frame.index > reference_index_ &&
-      frame.index - reference_index_ <= options_.ground_plane.max_reference_age_frames) {
+      frame.index - reference_index_ <= core::FramesIn(o.max_reference_age_s, c.frame_rate_hz)) {
     prior.reference_height_m = reference_height_m_;
     prior.reference_normal_in_cam = reference_normal_in_cam_;
   }
-  if (stereo && options_.ground_plane.method == GroundPlaneMethod::kVDisparity) {
-    last_.ground_plane = EstimateGroundPlaneVDisparity(last_.disparity_px, depth, rays, prior, options_.ground_plane);
+  if (c.stereo && o.method == GroundPlaneMethod::kVDisparity) {
+    last_.ground_plane = EstimateGroundPlaneVDisparity(last_.disparity_px, last_.depth_m, *c.rays, prior, o);
   } else {
-    last_.ground_plane = EstimateGroundPlaneRansac(depth, rays, prior, frame.index, options_.ground_plane);
+    last_.ground_plane = EstimateGroundPlaneRansac(last_.depth_m, *c.rays, prior, frame.index, o);
   }
-  detections.timing_ms["ground_plane"] = MsSince(t);
-  detections.ground_plane = last_.ground_plane.plane;
-  if (detections.ground_plane) {
-    previous_plane_ = detections.ground_plane;
+  detections->timing_ms["ground_plane"] = MsSince(t);
+  detections->ground_plane = last_.ground_plane.plane;
+  if (detections->ground_plane) {
+    previous_plane_ = detections->ground_plane;
     previous_index_ = frame.index;
     // The reference plane follows well-supported planes only, slowly; any plane keeps it alive.
-    UpdatePlaneReference(last_.ground_plane, options_.ground_plane, &reference_height_m_, &reference_normal_in_cam_);
+    UpdatePlaneReference(last_.ground_plane, o, &reference_height_m_, &reference_normal_in_cam_);
     reference_index_ = frame.index;
   }
+}
 
-  if (!detections.ground_plane) {
-    // No floor in view: no ground, no floor frame, no obstacles in it.
-    detections.ground_mask = cv::Mat::zeros(depth.size(), CV_8U);
-    obstacle_tracker_.Reset();  // no floor frame to keep the obstacles in
-    // Drop-offs and stairs on the last plane found
-    // (HazardOptions::held_floor_max_frames; rigid mount): at the edge only
-    // the floor below is in view, and stopped 1 m before stairs no floor at
-    // all (the Kinect's lowest ray meets the floor 1.02 m ahead).
-    if (previous_plane_ && (options_.hazards.drop_offs || options_.hazards.stairs) && frame.index > previous_index_ &&
-        frame.index - previous_index_ <= options_.hazards.held_floor_max_frames) {
-      const FloorFrame held(*previous_plane_);
-      HazardStageInput hazard_input;
-      hazard_input.frame = &frame;
-      hazard_input.depth_m = depth;
-      hazard_input.points_in_floor = ComputeFloorPoints(depth, rays, held, options_.floor_points);
-      hazard_input.ground_mask = detections.ground_mask;
-      hazard_input.rays = &rays;
-      hazard_input.floor = &held;
-      hazard_input.depth_noise_per_m = classifier_options.depth_noise_per_m;
-      HazardOptions held_options = options_.hazards;
-      held_options.doors = false;  // a doorway needs its wall beside it, in view with the floor
-      RunHazardStages(hazard_input, held_options, &detections, &last_.hazards);
-    }
-    if (RunEgoMotion(frame, &detections)) RunTimeToContact(&detections);
-    detections.timing_ms["total"] = MsSince(start);
-    return detections;
+HazardStageInput Pipeline::MakeHazardInput(const FrameContext& c, const FloorFrame& floor,
+                                           const cv::Mat& points_in_floor, const cv::Mat& ground_mask) const {
+  HazardStageInput input;
+  input.frame = c.frame;
+  input.depth_m = last_.depth_m;
+  input.points_in_floor = points_in_floor;
+  input.ground_mask = ground_mask;
+  input.rays = c.rays;
+  input.floor = &floor;
+  input.depth_noise_per_m = c.depth_noise_per_m;
+  return input;
+}
+
+void Pipeline::ProcessWithoutFloor(const FrameContext& c, Detections* detections) {
+  const core::Frame& frame = *c.frame;
+  detections->ground_mask = cv::Mat::zeros(last_.depth_m.size(), CV_8U);
+  obstacle_tracker_.Reset();  // no floor frame to keep the obstacles in
+  // Drop-offs and stairs on the last plane found
+  // (HazardOptions::held_floor_max_s; rigid mount): at the edge only the
+  // floor below is in view, and stopped 1 m before stairs no floor at all
+  // (the Kinect's lowest ray meets the floor 1.02 m ahead).
+  const HazardOptions& hazards = options_.hazards;
+  if (previous_plane_ && (hazards.drop_offs || hazards.stairs) && frame.index > previous_index_ &&
+      frame.index - previous_index_ <= core::FramesIn(hazards.held_floor_max_s, c.frame_rate_hz)) {
+    const FloorFrame held(*previous_plane_);
+    const cv::Mat points = ComputeFloorPoints(last_.depth_m, *c.rays, held, options_.floor_points);
+    HazardOptions held_options = hazards;
+    held_options.doors = false;  // a doorway needs its wall beside it, in view with the floor
+    RunHazardStages(MakeHazardInput(c, held, points, detections->ground_mask), held_options, detections,
+                    &last_.hazards);
   }
+  if (RunEgoMotion(c, detections)) RunTimeToContact(detections);
+}
 
+void Pipeline::ClassifyFloor(const FrameContext& c, Detections* detections) {
+  const core::Frame& frame = *c.frame;
+  const cv::Mat& depth = last_.depth_m;
+  auto t = Clock::now();
+  last_.floor.emplace(*detections->ground_plane);
+  last_.points_in_floor = ComputeFloorPoints(depth, *c.rays, *last_.floor, options_.floor_points);
+  detections->timing_ms["floor_frame"] = MsSince(t);
+
+  t = Clock::now();
+  const GroundClassifierOptions& o = options_.ground_classifier;
+  GroundClassifierInput input;
+  input.depth_m = depth;
+  input.points_in_floor = last_.points_in_floor;
+  input.fx = frame.depth_camera.fx;
+  input.fy = frame.depth_camera.fy;
+  input.cx = frame.depth_camera.cx;
+  input.plane = *detections->ground_plane;
+  input.depth_noise_per_m = c.depth_noise_per_m;
+  if (o.refinement != RegionRefinement::kNone) input.color_bgr = ColorOnDepthGrid(frame, depth, *c.rays);
+  if (c.stereo && o.untextured_edge_test && frame.left.size() == depth.size()) {
+    // The edge-fattening test: the left image and where the matcher itself found a disparity.
+    if (frame.left.type() == CV_8UC3) cv::cvtColor(frame.left, input.grey, cv::COLOR_BGR2GRAY);
+    else if (frame.left.type() == CV_8U) input.grey = frame.left;
+    input.measured = frame.disparity_px > 0.0f;
+  }
+  last_.ground = ClassifyGround(input, o);
+  last_.color_on_depth = input.color_bgr;
+  detections->ground_mask = last_.ground.mask;
+  detections->timing_ms["ground_classification"] = MsSince(t);
+
+  t = Clock::now();
+  last_.obstacles = DetectObstacles(depth, last_.points_in_floor, detections->ground_mask, options_.obstacles);
+  detections->obstacles = last_.obstacles.obstacles;
+  detections->nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
+  detections->timing_ms["obstacles"] = MsSince(t);
+}
+
+void Pipeline::TrackObstacles(const FrameContext& c, Detections* detections) {
+  if (!options_.obstacle_temporal) return;
+  const auto t = Clock::now();
+  ObstacleTemporalInput temporal;
+  temporal.depth_m = last_.depth_m;
+  temporal.points_in_floor = last_.points_in_floor;
+  temporal.rays = c.rays;
+  temporal.floor = &*last_.floor;
+  if (detections->ego_motion) temporal.prev_cam_from_cam = PrevCamFromCam(*detections->ego_motion);
+  if (c.stereo) {
+    temporal.disparity_scale = c.frame->depth_camera.fx * c.frame->baseline_m;
+    if (options_.clean_disparity) temporal.measured = last_.cleanup.measured;
+  }
+  obstacle_tracker_.Process(temporal, options_.obstacles, &last_.obstacles);
+  detections->obstacles = last_.obstacles.obstacles;
+  detections->nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
+  detections->timing_ms["obstacle_temporal"] = MsSince(t);
+}
+
+void Pipeline::RenderTopDownMap(const FrameContext& c, Detections* detections) {
+  if (!options_.top_down) return;
+  const auto t = Clock::now();
+  const core::Frame& frame = *c.frame;
+  const cv::Mat& occupancy = last_.obstacles.occupancy;
+  if (!frame.color_bgr.empty() && frame.color_bgr.type() == CV_8UC3) {
+    detections->top_down = RenderTopDown(frame.color_bgr, frame.color_camera, frame.depth_from_color.inverse(),
+                                         *last_.floor, occupancy, options_.top_down_map);
+  } else {
+    // Stereo: the left image on the depth camera; no image: the occupancy alone.
+    detections->top_down = RenderTopDown(frame.left, frame.depth_camera,
+                                         core::Rigid3d::Identity(), *last_.floor, occupancy, options_.top_down_map);
+  }
+  detections->timing_ms["top_down"] = MsSince(t);
+}
+
+void Pipeline::RememberDoors(const FrameContext& c, Detections* detections, Detections* hazard_out) {
+  if (!options_.hazards.doors) return;
+  // A door measured before stays while a post is out of what the sensor measures (detect/door_memory.h).
+  const auto t = Clock::now();
+  DoorMemoryInput memory;
+  memory.measured = std::move(detections->doors);
+  memory.floor = &*last_.floor;
+  memory.rays = c.rays;
+  memory.depth_m = last_.depth_m;
+  memory.frame_index = c.frame->index;
+  memory.frame_rate_hz = c.frame_rate_hz;
+  if (detections->ego_motion) memory.prev_cam_from_cam = PrevCamFromCam(*detections->ego_motion);
+  detections->doors = door_memory_.Process(memory, options_.hazards.door.memory);
+  hazard_out->timing_ms["doors"] += MsSince(t);
+}
+
+void Pipeline::ProcessWithFloor(const FrameContext& c, Detections* detections) {
   // Two branches at a time on the TBB pool (PipelineOptions::concurrent_stages):
   // [floor frame, ground classification, obstacles] beside [ego-motion], then
   // [lines, drop-offs, stairs, doors] beside [obstacles across frames, time to
   // contact, top-down map]. Each branch writes its own Detections (merged
   // below) and its own members of last_; the results do not depend on the order.
-  auto run_both = [&](const auto& a, const auto& b) {
-    if (options_.concurrent_stages) {
-      tbb::parallel_invoke(a, b);
-    } else {
-      a();
-      b();
-    }
-  };
-  GroundClassifierInput input;
   Detections ego_out;  // RunEgoMotion reads the ground plane from it
-  ego_out.ground_plane = detections.ground_plane;
+  ego_out.ground_plane = detections->ground_plane;
   bool ego_motion_ran = false;
-  run_both(
-      [&] {
-        // --- floor frame ----------------------------------------------------------
-        auto t = Clock::now();
-        last_.floor.emplace(*detections.ground_plane);
-        last_.points_in_floor = ComputeFloorPoints(depth, rays, *last_.floor, options_.floor_points);
-        detections.timing_ms["floor_frame"] = MsSince(t);
-
-        // --- ground classification -----------------------------------------------
-        t = Clock::now();
-        input.depth_m = depth;
-        input.points_in_floor = last_.points_in_floor;
-        input.fx = camera.fx;
-        input.fy = camera.fy;
-        input.cx = camera.cx;
-        input.plane = *detections.ground_plane;
-        if (classifier_options.refinement != RegionRefinement::kNone) input.color_bgr = ColorOnDepthGrid(frame, depth, rays);
-        if (stereo && classifier_options.untextured_edge_test && frame.left.size() == depth.size()) {
-          // The edge-fattening test: the left image and where the matcher itself found a disparity.
-          if (frame.left.type() == CV_8UC3) cv::cvtColor(frame.left, input.grey, cv::COLOR_BGR2GRAY);
-          else if (frame.left.type() == CV_8U) input.grey = frame.left;
-          input.measured = frame.disparity_px > 0.0f;
-        }
-        last_.ground = ClassifyGround(input, classifier_options);
-        detections.ground_mask = last_.ground.mask;
-        detections.timing_ms["ground_classification"] = MsSince(t);
-
-        // --- obstacles ------------------------------------------------------------
-        t = Clock::now();
-        last_.obstacles = DetectObstacles(depth, last_.points_in_floor, detections.ground_mask, options_.obstacles);
-        detections.obstacles = last_.obstacles.obstacles;
-        detections.nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
-        detections.timing_ms["obstacles"] = MsSince(t);
-      },
-      // --- ego-motion (needs only the depth, the images and the ground plane) ---
-      [&] { ego_motion_ran = RunEgoMotion(frame, &ego_out); });
-  detections.ego_motion = ego_out.ego_motion;
-  detections.ego_motion_alternatives = std::move(ego_out.ego_motion_alternatives);
-  for (const auto& [stage, ms] : ego_out.timing_ms) detections.timing_ms[stage] = ms;
+  RunBoth([&] { ClassifyFloor(c, detections); },
+          // The ego-motion needs only the depth, the images and the ground plane.
+          [&] { ego_motion_ran = RunEgoMotion(c, &ego_out); });
+  detections->ego_motion = ego_out.ego_motion;
+  detections->ego_motion_alternatives = std::move(ego_out.ego_motion_alternatives);
+  for (const auto& [stage, ms] : ego_out.timing_ms) detections->timing_ms[stage] = ms;
 
   Detections hazard_out;
-  run_both(
+  RunBoth(
       [&] {
-        // --- drop-offs, stairs up, open doors (issue 7) -----------------------------
-        HazardStageInput hazard_input;
-        hazard_input.frame = &frame;
-        hazard_input.depth_m = depth;
-        hazard_input.points_in_floor = last_.points_in_floor;
-        hazard_input.ground_mask = detections.ground_mask;
-        hazard_input.rays = &rays;
-        hazard_input.floor = &*last_.floor;
-        hazard_input.depth_noise_per_m = classifier_options.depth_noise_per_m;
-        if (!input.color_bgr.empty()) hazard_input.color_on_depth = input.color_bgr;
-        hazard_input.concurrent = options_.concurrent_stages;
-        RunHazardStages(hazard_input, options_.hazards, &hazard_out, &last_.hazards);
+        HazardStageInput input = MakeHazardInput(c, *last_.floor, last_.points_in_floor, detections->ground_mask);
+        if (!last_.color_on_depth.empty()) input.color_on_depth = last_.color_on_depth;
+        input.concurrent = options_.concurrent_stages;
+        RunHazardStages(input, options_.hazards, &hazard_out, &last_.hazards);
       },
       [&] {
-        // --- obstacles across frames (needs this frame's ego-motion) ---------------
-        if (options_.obstacle_temporal) {
-          const auto t = Clock::now();
-          ObstacleTemporalInput temporal;
-          temporal.depth_m = depth;
-          temporal.points_in_floor = last_.points_in_floor;
-          temporal.rays = &rays;
-          temporal.floor = &*last_.floor;
-          if (detections.ego_motion) temporal.prev_cam_from_cam = PrevCamFromCam(*detections.ego_motion);
-          if (stereo) {
-      temporal.disparity_scale = camera.fx * frame.baseline_m;
-      if (options_.clean_disparity) temporal.measured = last_.cleanup.measured;
-    }
-          obstacle_tracker_.Process(temporal, options_.obstacles, &last_.obstacles);
-          detections.obstacles = last_.obstacles.obstacles;
-          detections.nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
-          detections.timing_ms["obstacle_temporal"] = MsSince(t);
-        }
-        if (ego_motion_ran) RunTimeToContact(&detections);
-
-        // --- top-down map ---------------------------------------------------------
-        if (options_.top_down) {
-          const auto t = Clock::now();
-          if (!frame.color_bgr.empty() && frame.color_bgr.type() == CV_8UC3) {
-            detections.top_down = RenderTopDown(frame.color_bgr, frame.color_camera, frame.depth_from_color.inverse(),
-                                                *last_.floor, last_.obstacles.occupancy, options_.top_down_map);
-          } else if (!frame.left.empty()) {
-            detections.top_down = RenderTopDown(frame.left, camera, core::Rigid3d::Identity(), *last_.floor,
-                                                last_.obstacles.occupancy, options_.top_down_map);
-          } else {
-            detections.top_down = RenderTopDown(cv::Mat(), camera, core::Rigid3d::Identity(), *last_.floor,
-                                                last_.obstacles.occupancy, options_.top_down_map);
-          }
-          detections.timing_ms["top_down"] = MsSince(t);
-        }
+        TrackObstacles(c, detections);
+        if (ego_motion_ran) RunTimeToContact(detections);
+        RenderTopDownMap(c, detections);
       });
-  detections.drop_offs = std::move(hazard_out.drop_offs);
-  detections.stairs_up = std::move(hazard_out.stairs_up);
-  detections.doors = std::move(hazard_out.doors);
-  if (options_.hazards.doors) {
-    // A door measured before stays while a post is out of what the sensor measures (detect/door_memory.h).
-    const auto t = Clock::now();
-    DoorMemoryInput memory;
-    memory.measured = std::move(detections.doors);
-    memory.floor = &*last_.floor;
-    memory.rays = &rays;
-    memory.depth_m = depth;
-    memory.frame_index = frame.index;
-    if (detections.ego_motion) memory.prev_cam_from_cam = PrevCamFromCam(*detections.ego_motion);
-    detections.doors = door_memory_.Process(memory, options_.hazards.door.memory);
-    hazard_out.timing_ms["doors"] += MsSince(t);
+  detections->drop_offs = std::move(hazard_out.drop_offs);
+  detections->stairs_up = std::move(hazard_out.stairs_up);
+  detections->doors = std::move(hazard_out.doors);
+  RememberDoors(c, detections, &hazard_out);
+  for (const auto& [stage, ms] : hazard_out.timing_ms) detections->timing_ms[stage] = ms;
+}
+
+Detections Pipeline::Process(const core::Frame& frame) {
+  const auto start = Clock::now();
+  Detections detections;
+  detections.timestamp_s = frame.timestamp_s;
+  last_ = PipelineIntermediates();
+  const FrameContext context = PrepareDepth(frame, &detections);
+  EstimatePlane(context, &detections);
+  if (detections.ground_plane) {
+    ProcessWithFloor(context, &detections);
+  } else {
+    ProcessWithoutFloor(context, &detections);
   }
-  for (const auto& [stage, ms] : hazard_out.timing_ms) detections.timing_ms[stage] = ms;
   detections.timing_ms["total"] = MsSince(start);
   return detections;
 }
@@ -429,6 +416,25 @@ cv::Mat RenderOverlay(const cv::Mat& base_bgr, const cv::Mat& ground_mask, const
   tint(ground_mask, cv::Vec3b(0, 255, 0));
   tint(obstacle_mask, cv::Vec3b(0, 0, 255));
   return out;
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, PipelineOptions* o, core::OptionRegistry* r) {
+  r->AddBool(prefix + "clean_disparity", &o->clean_disparity, "Stereo: clean the disparity (small regions, holes, median) before depth");
+  RegisterOptions(prefix + "disparity_cleanup.", &o->disparity_cleanup, r);
+  RegisterOptions(prefix + "ground_plane.", &o->ground_plane, r);
+  RegisterOptions(prefix + "floor_points.", &o->floor_points, r);
+  RegisterOptions(prefix + "ground_classifier.", &o->ground_classifier, r);
+  RegisterOptions(prefix + "obstacles.", &o->obstacles, r);
+  r->AddBool(prefix + "obstacle_temporal", &o->obstacle_temporal, "Obstacles across frames (confirmation against the earlier depth images, memory where the sensor has no depth now), moved by the ego-motion");
+  RegisterOptions(prefix + "obstacle_tracking.", &o->obstacle_tracking, r);
+  r->AddBool(prefix + "top_down", &o->top_down, "Render the inverse-perspective top-down map");
+  RegisterOptions(prefix + "top_down_map.", &o->top_down_map, r);
+  RegisterOptions(prefix + "ego_motion.", &o->ego_motion, r);
+  RegisterOptions(prefix + "time_to_contact.", &o->time_to_contact, r);
+  RegisterOptions(prefix + "hazards.", &o->hazards, r);
+  r->AddBool(prefix + "concurrent_stages", &o->concurrent_stages, "Independent stages run two at a time on the TBB pool");
 }
 
 }  // namespace wheelsight::detect

@@ -1,8 +1,10 @@
 // The detection pipeline: core::Frame in, detect::Detections out. One
-// Options struct per stage, aggregated by PipelineOptions; per-stage timing
-// into Detections::timing_ms; state across frames (the previous ground plane
-// as a temporal prior, cached rays per calibration). Later stages (drop-offs,
-// stairs, doors, ego-motion: issues 7-8) plug in after the obstacles.
+// Options struct per stage, aggregated by PipelineOptions (every member
+// settable by name through the option registry, core/options.h); per-stage
+// timing into Detections::timing_ms; state across frames (the previous
+// ground plane as a temporal prior, cached rays per calibration). The depth
+// noise and the frame rate come from each frame's core::DepthModel; the
+// defaults per kind of source from detect/presets.h.
 //
 // Stages, in order (timing keys in brackets):
 //   stereo only: disparity cleanup, depth = f B / d        [disparity_cleanup]
@@ -36,15 +38,16 @@
 #include "detect/obstacles.h"
 #include "detect/time_to_contact.h"
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 struct PipelineOptions {
   // Stereo frames (Frame::disparity_px non-empty): clean the disparity first.
   bool clean_disparity = true;
   DisparityCleanupOptions disparity_cleanup;
-  // Stereo: disparity noise (px) used to set the ground classifier's depth
-  // noise to sigma_d / (f B) for the frame's own calibration.
-  double stereo_disparity_sigma_px = 0.25;
   GroundPlaneOptions ground_plane;
   FloorPointsOptions floor_points;
   GroundClassifierOptions ground_classifier;
@@ -62,8 +65,8 @@ struct PipelineOptions {
   // the nearest corridor obstacle in ego_motion.time_to_contact_s.
   EgoMotionOptions ego_motion;
   TimeToContactOptions time_to_contact;
-  // Drop-offs, stairs up, open doors and the lines they use (issue 7,
-  // detect/hazard_stages.h), after the obstacles: [lines] [drop_off]
+  // Drop-offs, stairs up, open doors and the lines they use
+  // (detect/hazard_stages.h), after the obstacles: [lines] [drop_off]
   // [stairs_up] [doors].
   HazardOptions hazards;
   // Independent stages run two at a time on the TBB pool: [floor frame,
@@ -75,12 +78,11 @@ struct PipelineOptions {
   // little while [total] falls (docs/live.md). false: one after the other.
   bool concurrent_stages = true;
   bool Check(std::string* why) const;
-
-  // Defaults per sensor name ("kinect_v1", "bumblebee2", "ideal", "tum", ...):
-  // stereo sensors get v-disparity-free RANSAC on the cleaned disparity and a
-  // larger height noise; everything else the Kinect defaults.
-  static PipelineOptions ForSensor(const std::string& sensor);
 };
+// Registers every member under `prefix` ("detect."): the names
+// `--set detect.<path>=value` takes, `wheelsight options` lists and
+// detections.json records.
+void RegisterOptions(const std::string& prefix, PipelineOptions* options, core::OptionRegistry* registry);
 
 // What the stages produced for the last frame (diagnostics, overlays, tests).
 struct PipelineIntermediates {
@@ -94,6 +96,7 @@ struct PipelineIntermediates {
   ObstacleResult obstacles;
   EgoMotionResult ego_motion;
   HazardIntermediates hazards;
+  cv::Mat color_on_depth;        // colour on the depth grid, when the ground refinement made it
 };
 
 class Pipeline {
@@ -110,13 +113,50 @@ class Pipeline {
   const PipelineIntermediates& last() const { return last_; }
 
  private:
+  // What the stages of one frame share.
+  struct FrameContext {
+    const core::Frame* frame = nullptr;
+    std::string where;              // "frame 12 (t=0.400000)", for errors
+    bool stereo = false;            // disparity given: depth is f B / d of the cleaned disparity
+    const RayTable* rays = nullptr;
+    double depth_noise_per_m = 0.0; // k of sigma_z = k z^2, from the frame's depth model
+    double frame_rate_hz = 30.0;    // the source's nominal rate, for the time windows
+  };
+
   const RayTable& Rays(const core::PinholeCamera& camera);
+  // Checks the frame's depth (or disparity) and fills last_.depth_m; stereo:
+  // the disparity cleanup first [disparity_cleanup].
+  FrameContext PrepareDepth(const core::Frame& frame, Detections* detections);
+  // The ground plane with the temporal priors, which it updates [ground_plane].
+  void EstimatePlane(const FrameContext& context, Detections* detections);
+  // No floor in view: no ground or obstacles; drop-offs and stairs on the
+  // last plane found for a while (the mount is rigid); ego-motion.
+  void ProcessWithoutFloor(const FrameContext& context, Detections* detections);
+  // The floor frame, ground and obstacles beside the ego-motion, then the
+  // hazards beside the obstacle memory, time to contact and the top-down
+  // map, then the door memory.
+  void ProcessWithFloor(const FrameContext& context, Detections* detections);
+  // Floor points, ground classification and obstacles
+  // [floor_frame] [ground_classification] [obstacles].
+  void ClassifyFloor(const FrameContext& context, Detections* detections);
+  // Obstacles across frames (needs this frame's ego-motion) [obstacle_temporal].
+  void TrackObstacles(const FrameContext& context, Detections* detections);
+  // The inverse-perspective top-down map [top_down].
+  void RenderTopDownMap(const FrameContext& context, Detections* detections);
+  // Open doors measured before, kept while a post is out of view (time in [doors]).
+  void RememberDoors(const FrameContext& context, Detections* detections, Detections* hazard_out);
+  // The hazard stages' input on a floor frame.
+  HazardStageInput MakeHazardInput(const FrameContext& context, const FloorFrame& floor,
+                                   const cv::Mat& points_in_floor, const cv::Mat& ground_mask) const;
   // The ego-motion stage (also on frames without a floor); false when it did
   // not run (disabled, or nothing to track on: tracking restarted).
-  bool RunEgoMotion(const core::Frame& frame, Detections* detections);
+  bool RunEgoMotion(const FrameContext& context, Detections* detections);
   // Time to contact with the nearest corridor obstacle (after the obstacles are
   // final); only after RunEgoMotion returned true.
   void RunTimeToContact(Detections* detections);
+  // Runs a and b on the TBB pool (PipelineOptions::concurrent_stages) or in turn.
+  template <typename A, typename B>
+  void RunBoth(const A& a, const B& b) const;
 
   PipelineOptions options_;
   RayTable rays_;

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -411,6 +412,56 @@ StairsResult DetectStairsUp(const StairsInput& input, const StairsOptions& optio
       break;
   }
   return result;
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, GeometricStairsOptions* o, core::OptionRegistry* r) {
+  r->AddInt(prefix + "stride_px", &o->stride_px, 1, 10000, "px", "Normals from neighbours probe_px away, on every stride_px-th pixel");
+  r->AddInt(prefix + "probe_px", &o->probe_px, 1, 10000, "px", "Normals from neighbours probe_px away, on every stride_px-th pixel");
+  r->AddDouble(prefix + "max_neighbour_gap_m", &o->max_neighbour_gap_m, 0.0, 100.0, "m", "Neighbours farther apart than max_neighbour_gap_m + neighbour_gap_per_m * depth (3D) are across an edge");
+  r->AddDouble(prefix + "neighbour_gap_per_m", &o->neighbour_gap_per_m, 0.0, 1000000.0, "1/m", "Neighbours farther apart than max_neighbour_gap_m + neighbour_gap_per_m * depth (3D) are across an edge");
+  r->AddDouble(prefix + "horizontal_max_tilt_deg", &o->horizontal_max_tilt_deg, 0.0, 90.0, "deg", "Horizontal");
+  r->AddDouble(prefix + "vertical_max_tilt_deg", &o->vertical_max_tilt_deg, 0.0, 90.0, "deg", "Horizontal");
+  r->AddDouble(prefix + "min_rise_m", &o->min_rise_m, 0.0, 100.0, "m", "Rise of a step (issue 7");
+  r->AddDouble(prefix + "max_rise_m", &o->max_rise_m, 0.0, 100.0, "m", "Rise of a step (issue 7");
+  r->AddDouble(prefix + "level_tolerance_m", &o->level_tolerance_m, 0.0, 100.0, "m", "Level k must sit within this of k * rise");
+  r->AddDouble(prefix + "level_bin_m", &o->level_bin_m, 0.0, 100.0, "m", "Histogram of tread heights");
+  r->AddInt(prefix + "min_level_samples", &o->min_level_samples, 1, 1000000, "", "Histogram of tread heights");
+  r->AddInt(prefix + "min_levels", &o->min_levels, 1, 1000000, "", "Two steps at least (one step up is a curb, an obstacle)");
+  r->AddDouble(prefix + "min_run_m", &o->min_run_m, 0.0, 100.0, "m", "Each tread's median offset beyond the first riser grows by at least this");
+  r->AddDouble(prefix + "max_run_m", &o->max_run_m, 0.0, 100.0, "m", "Each tread's median offset beyond the first riser grows by at least this");
+  r->AddDouble(prefix + "riser_inlier_m", &o->riser_inlier_m, 0.0, 100.0, "m", "Riser line fit (floor x, z) of the vertical samples in the band from 0.02 m to min_rise_m - 0.02 m (every first riser covers it)");
+  r->AddInt(prefix + "min_riser_support", &o->min_riser_support, 2, 1000000, "", "Riser line fit (floor x, z) of the vertical samples in the band from 0.02 m to min_rise_m - 0.02 m (every first riser covers it)");
+  r->AddDouble(prefix + "min_riser_length_m", &o->min_riser_length_m, 0.0, 100.0, "m", "Riser line fit (floor x, z) of the vertical samples in the band from 0.02 m to min_rise_m - 0.02 m (every first riser covers it)");
+  r->AddInt(prefix + "max_riser_candidates", &o->max_riser_candidates, 1, 1000000, "", "Riser line fit (floor x, z) of the vertical samples in the band from 0.02 m to min_rise_m - 0.02 m (every first riser covers it)");
+  r->AddInt(prefix + "max_riser_points", &o->max_riser_points, 0, 1000000, "", "Riser line fit (floor x, z) of the vertical samples in the band from 0.02 m to min_rise_m - 0.02 m (every first riser covers it)");
+  r->AddDouble(prefix + "max_riser_view_angle_deg", &o->max_riser_view_angle_deg, 0.0, 90.0, "deg", "Riser line fit (floor x, z) of the vertical samples in the band from 0.02 m to min_rise_m - 0.02 m (every first riser covers it)");
+  r->AddDouble(prefix + "riser_facing_max_deg", &o->riser_facing_max_deg, 0.0, 90.0, "deg", "Samples of riser k");
+  r->AddDouble(prefix + "max_riser_overrun_fraction", &o->max_riser_overrun_fraction, 0.0, 1000000.0, "", "A riser ends at its top (a tread follows)");
+  r->AddInt(prefix + "ransac_iterations", &o->ransac_iterations, 1, 1000000, "", "A riser ends at its top (a tread follows)");
+  r->AddUInt64(prefix + "seed", &o->seed, "A riser ends at its top (a tread follows)");
+  r->AddDouble(prefix + "max_distance_m", &o->max_distance_m, 0.0, 100.0, "m", "Only this close (horizontal) and this high");
+  r->AddDouble(prefix + "max_height_m", &o->max_height_m, 0.0, 100.0, "m", "Only this close (horizontal) and this high");
+}
+
+void RegisterOptions(const std::string& prefix, LineStairsOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "max_slope_deg", &o->max_slope_deg, 0.0, 90.0, "deg", "Nearly horizontal segments: within this angle of the image rows");
+  r->AddInt(prefix + "band_px", &o->band_px, 1, 10000, "px", "Bands above/below a segment (rows) for its depth and ground tests");
+  r->AddInt(prefix + "offset_px", &o->offset_px, 0, 10000, "px", "Bands above/below a segment (rows) for its depth and ground tests");
+  r->AddDouble(prefix + "max_depth_jump_m", &o->max_depth_jump_m, 0.0, 100.0, "m", "\"Large change in depth around them\"");
+  r->AddDouble(prefix + "ground_fraction", &o->ground_fraction, 0.0, 1.0, "", "On the floor");
+  r->AddDouble(prefix + "endpoint_tolerance_px", &o->endpoint_tolerance_px, 0.0, 10000.0, "px", "Adjacent segments");
+  r->AddDouble(prefix + "endpoint_tolerance_fraction", &o->endpoint_tolerance_fraction, 0.0, 1000000.0, "", "Adjacent segments");
+  r->AddDouble(prefix + "max_vertical_gap_px", &o->max_vertical_gap_px, 0.0, 10000.0, "px", "Adjacent segments");
+  r->AddDouble(prefix + "min_depth_step_m", &o->min_depth_step_m, 0.0, 100.0, "m", "Adjacent segments");
+  r->AddInt(prefix + "min_lines", &o->min_lines, 2, 1000000, "", "Lines in a staircase, the starting line included");
+}
+
+void RegisterOptions(const std::string& prefix, StairsOptions* o, core::OptionRegistry* r) {
+  r->AddEnum<StairsMethod>(prefix + "method", &o->method, {{"geometric", StairsMethod::kGeometric}, {"lines", StairsMethod::kLines}, {"both", StairsMethod::kBoth}}, "Stairs detector: the geometric riser test, the seed's lines, or both");
+  RegisterOptions(prefix + "geometric.", &o->geometric, r);
+  RegisterOptions(prefix + "lines.", &o->lines, r);
 }
 
 }  // namespace wheelsight::detect

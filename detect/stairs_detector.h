@@ -27,6 +27,10 @@
 #include "detect/hazard_geometry.h"
 #include "detect/line_detector.h"
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 enum class StairsMethod { kGeometric, kLines, kBoth };
@@ -85,6 +89,8 @@ struct GeometricStairsOptions {
   double max_height_m = 1.6;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, GeometricStairsOptions* options, core::OptionRegistry* registry);
 
 struct LineStairsOptions {
   double max_slope_deg = 15.0;
@@ -107,6 +113,8 @@ struct LineStairsOptions {
   int min_lines = 3;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, LineStairsOptions* options, core::OptionRegistry* registry);
 
 struct StairsOptions {
   StairsMethod method = StairsMethod::kGeometric;
@@ -114,6 +122,8 @@ struct StairsOptions {
   LineStairsOptions lines;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, StairsOptions* options, core::OptionRegistry* registry);
 
 struct StairsInput {
   cv::Mat depth_m;

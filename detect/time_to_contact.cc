@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::detect {
 
@@ -65,6 +66,14 @@ std::optional<double> TimeToContactEstimator::Update(const std::optional<EgoMoti
   input.nearest_in_floor = nearest_in_floor;
   input.velocity_in_floor = velocity_;
   return TimeToContact(input, options_);
+}
+
+// ------------------------------------------------------------ options
+
+void RegisterOptions(const std::string& prefix, TimeToContactOptions* o, core::OptionRegistry* r) {
+  r->AddDouble(prefix + "velocity_time_constant_s", &o->velocity_time_constant_s, 0.0, 3600.0, "s", "Time constant of the exponential smoothing of the velocity (s)");
+  r->AddDouble(prefix + "min_closing_speed_mps", &o->min_closing_speed_mps, 0.0, 1000000.0, "m/s", "Closing slower than this (m/s) means no contact");
+  r->AddDouble(prefix + "max_time_s", &o->max_time_s, 0.0, 3600.0, "s", "TTC longer than this (s) is reported as null (nothing imminent)");
 }
 
 }  // namespace wheelsight::detect

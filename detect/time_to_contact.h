@@ -14,6 +14,10 @@
 
 #include "detect/detections.h"
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::detect {
 
 struct TimeToContactOptions {
@@ -26,6 +30,8 @@ struct TimeToContactOptions {
   double max_time_s = 60.0;
   bool Check(std::string* why) const;
 };
+// Registers every member under `prefix` ("detect.<path>."; core/options.h).
+void RegisterOptions(const std::string& prefix, TimeToContactOptions* options, core::OptionRegistry* registry);
 
 struct TimeToContactInput {
   std::optional<double> distance_m;              // nearest obstacle ahead, horizontal

@@ -7,6 +7,7 @@
 #include "core/check.h"
 #include "core/sequence.h"
 #include "detect/pipeline.h"
+#include "detect/presets.h"
 #include "eval/ground_truth_reader.h"
 
 namespace wheelsight::eval {
@@ -165,7 +166,8 @@ CleanupEvalResult RunCleanupEval(const std::string& sequence_dir, const CleanupE
   CleanupEvalResult result;
   result.sequence_dir = sequence_dir;
   result.sensor = reader.manifest().sensor;
-  result.cleanup = options.cleanup.value_or(detect::PipelineOptions::ForSensor(result.sensor).disparity_cleanup);
+  result.cleanup =
+      options.cleanup.value_or(detect::OptionsForDepthModel(reader.manifest().depth_model).disparity_cleanup);
   if (!result.cleanup.Check(&why)) core::ThrowInputError("disparity cleanup options", why);
   const int n = options.max_frames > 0 ? std::min(options.max_frames, reader.size()) : reader.size();
   for (int i = 0; i < n; ++i) {

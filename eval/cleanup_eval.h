@@ -31,7 +31,8 @@ struct CleanupEvalOptions {
   double bridge_min_depth_gap_m = 0.3;
   // Frames used (from the first); 0 = all.
   int max_frames = 0;
-  // The step parameters; by default PipelineOptions::ForSensor(sensor).disparity_cleanup.
+  // The step parameters; by default the preset's (detect::OptionsForDepthModel
+  // of the sequence's depth model).
   // Every step is measured whether switched on there or not (`enabled` says).
   std::optional<detect::DisparityCleanupOptions> cleanup;
   bool Check(std::string* why) const;

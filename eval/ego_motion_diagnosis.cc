@@ -13,6 +13,7 @@
 #include "detect/disparity_cleanup.h"
 #include "detect/floor_frame.h"
 #include "detect/pipeline.h"
+#include "detect/presets.h"
 #include "eval/ground_truth_reader.h"
 #include "eval/metrics.h"
 
@@ -66,14 +67,18 @@ EgoMotionDiagnosis DiagnoseEgoMotion(const std::string& sequence_dir, const std:
   }
   EgoMotionDiagnosis out;
   out.sensor = reader.manifest().sensor;
-  const detect::PipelineOptions pipeline_options = detect::PipelineOptions::ForSensor(out.sensor);
-  detect::EgoMotionOptions ego = options.ego_motion ? *options.ego_motion : pipeline_options.ego_motion;
-  ego.alternatives = true;
-
   std::optional<detect::DetectionsReader> detections;
   std::map<int64_t, int> detection_of_timestamp_us;
-  if (!detections_dir.empty()) {
-    detections.emplace(detections_dir);
+  if (!detections_dir.empty()) detections.emplace(detections_dir);
+  // The options the detections ran with where they are recorded, else the preset.
+  const detect::PipelineOptions pipeline_options =
+      detections && detections->summary().contains("options")
+          ? detect::OptionsFromJson(detections->summary().at("options"), detections_dir + "/detections.json",
+                                    detect::PipelineOptions())
+          : detect::OptionsForDepthModel(reader.manifest().depth_model);
+  detect::EgoMotionOptions ego = options.ego_motion ? *options.ego_motion : pipeline_options.ego_motion;
+  ego.alternatives = true;
+  if (detections) {
     for (int k = 0; k < detections->size(); ++k) {
       detection_of_timestamp_us[std::llround(detections->frame(k).timestamp_s * 1e6)] = k;
     }

@@ -27,7 +27,8 @@
 namespace wheelsight::eval {
 
 struct EgoMotionDiagnosisOptions {
-  // Unset = detect::PipelineOptions::ForSensor(sensor).ego_motion.
+  // Unset = what the detections folder's detections.json records as used,
+  // else the preset of the sequence's depth model (detect::OptionsForDepthModel).
   std::optional<detect::EgoMotionOptions> ego_motion;
   double rpe_delta_s = 1.0;           // the contract's RPE window
   int max_frames = -1;                // -1 = all

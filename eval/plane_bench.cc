@@ -11,6 +11,7 @@
 #include "core/check.h"
 #include "core/sequence.h"
 #include "detect/disparity_cleanup.h"
+#include "detect/presets.h"
 #include "eval/ground_truth_reader.h"
 #include "eval/metrics.h"
 #include "eval/svg_plot.h"
@@ -87,7 +88,8 @@ PlaneBenchResult RunPlaneBench(const std::string& sequence_dir, const PlaneBench
   PlaneBenchResult result;
   result.sequence_dir = sequence_dir;
   result.sensor = reader.IsTum() ? std::string("tum") : reader.manifest().sensor;
-  const detect::PipelineOptions pipeline = options.pipeline.value_or(detect::PipelineOptions::ForSensor(result.sensor));
+  const detect::PipelineOptions pipeline =
+      options.pipeline.value_or(detect::OptionsForDepthModel(reader.manifest().depth_model));
   result.ground_plane = pipeline.ground_plane;
   if (!result.ground_plane.Check(&why)) core::ThrowInputError("ground plane options", why);
   const int n = options.max_frames > 0 ? std::min(options.max_frames, reader.size()) : reader.size();

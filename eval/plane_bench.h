@@ -28,7 +28,8 @@ struct PlaneBenchOptions {
   // Accuracy is taken on frames whose true ground mask covers at least this
   // share of the image ("floor in view"; issue 6 asks no plane elsewhere).
   double min_true_ground_fraction = 0.05;
-  // The fit and the cleanup, by default PipelineOptions::ForSensor(sensor).
+  // The fit and the cleanup, by default the preset of the sequence's depth
+  // model (detect::OptionsForDepthModel).
   std::optional<detect::PipelineOptions> pipeline;
   bool Check(std::string* why) const;
 };

@@ -6,6 +6,7 @@
 #include "core/check.h"
 #include "core/sequence.h"
 #include "detect/detections_io.h"
+#include "detect/presets.h"
 #include "scenes/scene_builder.h"
 #include "sensors/sensor.h"
 #include "sensors/simulate.h"
@@ -47,7 +48,10 @@ int DetectSequence(const std::string& sequence_dir, const std::string& detection
     writer.Write(pipeline.Process(frame));
     if (progress) progress(i + 1, sequence.size());
   }
-  writer.Finish({{"sensor", sequence.manifest().sensor}, {"frames_in_sequence", sequence.size()}});
+  nlohmann::json summary = detect::DetectionConfigJson(sequence.manifest().depth_model, options);
+  summary["sensor"] = sequence.manifest().sensor;
+  summary["frames_in_sequence"] = sequence.size();
+  writer.Finish(summary);
   return writer.frame_count();
 }
 
@@ -73,9 +77,11 @@ RunResult RunJob(const RunOptions& options) {
              kFallbackRunSensor + "' instead");
     }
   }
-  sensors::MakeSensor(result.sensor, options.sensor_options);  // throws InputError naming a bad option
+  // Throws InputError naming a bad option.
+  const core::DepthModel depth_model = sensors::MakeSensor(result.sensor, options.sensor_options)->DescribeDepth();
   const detect::PipelineOptions pipeline_options =
-      options.pipeline ? *options.pipeline : detect::PipelineOptions::ForSensor(result.sensor);
+      options.pipeline ? detect::OptionsFromJson(options.detect_overrides, "--set", *options.pipeline)
+                       : detect::ResolveOptions(depth_model, options.detect_overrides);
   if (!pipeline_options.Check(&why)) core::ThrowInputError("pipeline options", why);
 
   const fs::path out(options.out_dir);
@@ -158,7 +164,9 @@ RunResult RunJob(const RunOptions& options) {
                        {"trajectory", trajectory_path},
                        {"sensor", result.sensor},
                        {"sensor options", options.sensor_options.dump()},
-                       {"seed", options.seed}};
+                       {"seed", options.seed},
+                       {"detection preset", detect::PresetName(depth_model)}};
+    if (!options.detect_overrides.empty()) report.run_info["detection overrides"] = options.detect_overrides.dump();
     if (result.default_scene) report.run_info["scene note"] = "the built-in default scene (40 cm drop-off corridor)";
     for (const std::string& n : result.notices) report.run_info["notice"] = n;
     result.report_path = (out / "report.html").string();

@@ -49,8 +49,11 @@ struct RunOptions {
   bool write_report = true;
   ReportOptions report;
   EvaluateOptions evaluate;
-  // Detection options; unset = detect::PipelineOptions::ForSensor(sensor).
+  // Detection options; unset = the preset of the sensor's depth model
+  // (detect::OptionsForDepthModel). detect_overrides (flat
+  // {"detect.<name>": value}, --set detect.*) apply on top of either.
   std::optional<detect::PipelineOptions> pipeline;
+  nlohmann::json detect_overrides = nlohmann::json::object();
   // Progress of a stage ("simulate", "detect"); optional.
   std::function<void(const std::string& stage, int done, int total)> progress;
   // Called with each notice as it happens (e.g. the sensor fallback); optional.
@@ -73,7 +76,8 @@ struct RunResult {
 RunResult RunJob(const RunOptions& options);
 
 // Runs the detection pipeline over every frame of a sequence folder into a
-// detections folder (what `run` does between simulate and evaluate).
+// detections folder (what `run` does between simulate and evaluate);
+// detections.json records the depth model, the preset and every option.
 // Returns the number of frames processed.
 int DetectSequence(const std::string& sequence_dir, const std::string& detections_dir,
                    const detect::PipelineOptions& options,

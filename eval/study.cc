@@ -11,6 +11,7 @@
 
 #include "core/check.h"
 #include "core/file_io.h"
+#include "detect/presets.h"
 #include "eval/svg_plot.h"
 #include "sensors/sensor.h"
 
@@ -19,6 +20,9 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
+
+// A swept "detect.<name>" is a detection option; any other name a sensor parameter.
+bool IsDetectOption(const std::string& param) { return param.rfind("detect.", 0) == 0; }
 
 bool ParseDouble(const std::string& s, double* out) {
   if (s.empty()) return false;
@@ -96,7 +100,7 @@ std::vector<StudyJob> ListStudyJobs(const StudyOptions& options) {
   std::set<std::string> params;
   for (const Sweep& s : options.sweeps) {
     if (!params.insert(s.param).second) core::ThrowInputError("--sweep " + s.param, "swept twice");
-    if (options.suite.sensor_options.contains(s.param)) {
+    if (options.suite.sensor_options.contains(s.param) || options.suite.detect_overrides.contains(s.param)) {
       core::ThrowInputError("--sweep " + s.param, "also given with --set; give it one way");
     }
   }
@@ -155,6 +159,7 @@ json StudyConfig(const StudyOptions& options, const std::vector<StudyJob>& jobs)
           {"scenes", std::vector<std::string>(scene_set.begin(), scene_set.end())},
           {"frames", options.suite.max_frames},
           {"sensor_options", options.suite.sensor_options},
+          {"detect_options", options.suite.detect_overrides},
           {"seed", options.suite.seed},
           {"jobs", ids}};
 }
@@ -260,9 +265,13 @@ StudyResult RunStudy(const StudyOptions& options, const std::string& out_dir) {
   std::set<std::pair<std::string, int>> checked;
   for (const StudyJob& job : jobs) {
     if (!checked.insert({job.sensor, job.grid_index}).second) continue;
-    json sensor_options = options.suite.sensor_options;
-    for (size_t s = 0; s < options.sweeps.size(); ++s) sensor_options[options.sweeps[s].param] = job.values[s];
-    sensors::MakeSensor(job.sensor, sensor_options);
+    json sensor_options = options.suite.sensor_options, detect_overrides = options.suite.detect_overrides;
+    for (size_t s = 0; s < options.sweeps.size(); ++s) {
+      (IsDetectOption(options.sweeps[s].param) ? detect_overrides : sensor_options)[options.sweeps[s].param] =
+          job.values[s];
+    }
+    const auto sensor = sensors::MakeSensor(job.sensor, sensor_options);
+    detect::ResolveOptions(sensor->DescribeDepth(), detect_overrides);
   }
   std::error_code ec;
   fs::create_directories(out_dir, ec);
@@ -284,9 +293,11 @@ StudyResult RunStudy(const StudyOptions& options, const std::string& out_dir) {
     run.trajectory_path = job.scene.trajectory_path;
     run.sensor = job.sensor;
     run.sensor_options = options.suite.sensor_options;
+    run.detect_overrides = options.suite.detect_overrides;
     json values = json::array();
     for (size_t s = 0; s < options.sweeps.size(); ++s) {
-      run.sensor_options[options.sweeps[s].param] = job.values[s];
+      (IsDetectOption(options.sweeps[s].param) ? run.detect_overrides : run.sensor_options)[options.sweeps[s].param] =
+          job.values[s];
       values.push_back(job.values[s]);
     }
     run.seed = options.suite.seed;

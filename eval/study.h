@@ -1,12 +1,14 @@
 // Sensor-noise studies, `wheelsight study`: sweep numeric sensor parameters
-// over the suite and record chosen metrics.
+// or detection options over the suite and record chosen metrics.
 //   --sweep PARAM=FROM:TO:STEPS   STEPS values from FROM to TO inclusive
 //                                 (linear; STEPS = 1 gives FROM); several
 //                                 sweeps form their Cartesian product
 //   --metric NAME                 a JSON path into metrics.json ("drop_off.tp_rate", "ground.fp")
 // Each parameter reaches the sensor by name through sensors::MakeSensor's
 // options JSON (PARAM = value); a sensor that has no such parameter refuses
-// it, naming it, before any job runs.
+// it, naming it, before any job runs. A PARAM "detect.<name>" is a detection
+// option (the option registry, `wheelsight options`) set over each sensor's
+// preset, checked the same way.
 //
 // Jobs: sensors x scenes x grid points, sorted (sensor, scene, grid index),
 // each a RunJob into DIR/jobs/<scene>__<sensor>__<grid index, 3 digits>/

@@ -9,6 +9,7 @@
 
 #include "core/check.h"
 #include "core/file_io.h"
+#include "detect/presets.h"
 #include "sensors/sensor.h"
 
 namespace wheelsight::eval {
@@ -192,6 +193,7 @@ json SuiteConfig(const SuiteOptions& options, const std::vector<SuiteJob>& jobs)
           {"scenes", scenes},
           {"frames", options.max_frames},
           {"sensor_options", options.sensor_options},
+          {"detect_options", options.detect_overrides},
           {"seed", options.seed},
           {"reports", options.write_reports},
           {"jobs", ids}};
@@ -205,7 +207,11 @@ std::string SuiteSummaryMarkdown(const json& config, const json& rows, const jso
     out << (i ? ", " : "") << config["sensors"][i].get<std::string>();
   }
   out << "; frames per job: " << (config.at("frames").get<int>() < 0 ? std::string("all") : config["frames"].dump())
-      << "; sensor options: " << config.at("sensor_options").dump() << "; seed " << config.at("seed").dump() << ".\n";
+      << "; sensor options: " << config.at("sensor_options").dump();
+  if (config.contains("detect_options") && !config.at("detect_options").empty()) {
+    out << "; detection options: " << config.at("detect_options").dump();
+  }
+  out << "; seed " << config.at("seed").dump() << ".\n";
   if (!shard.is_null()) {
     out << "Shard " << shard.at("index").get<int>() << "/" << shard.at("count").get<int>() << ": " << rows.size()
         << " of " << config.at("jobs").size() << " jobs.\n";
@@ -242,7 +248,10 @@ SuiteResult RunSuite(const SuiteOptions& options, const std::string& out_dir) {
   const std::vector<SuiteJob> jobs = ListSuiteJobs(options);
   // Every sensor and its options are checked before any job runs.
   const json config = SuiteConfig(options, jobs);
-  for (const json& sensor : config.at("sensors")) sensors::MakeSensor(sensor.get<std::string>(), options.sensor_options);
+  for (const json& sensor : config.at("sensors")) {
+    const auto made = sensors::MakeSensor(sensor.get<std::string>(), options.sensor_options);
+    detect::ResolveOptions(made->DescribeDepth(), options.detect_overrides);
+  }
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) core::ThrowInputError(out_dir, "cannot create the output folder: " + ec.message());
@@ -264,6 +273,7 @@ SuiteResult RunSuite(const SuiteOptions& options, const std::string& out_dir) {
     run.trajectory_path = job.scene.trajectory_path;
     run.sensor = job.sensor;
     run.sensor_options = options.sensor_options;
+    run.detect_overrides = options.detect_overrides;
     run.seed = options.seed;
     run.max_frames = options.max_frames;
     run.out_dir = (fs::path(out_dir) / "jobs" / job.id).string();

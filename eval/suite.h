@@ -51,6 +51,9 @@ struct SuiteOptions {
   int max_frames = -1;            // per job; -1 = whole trajectories
   // Sensor options of every job ("mode" and --set values).
   nlohmann::json sensor_options = nlohmann::json::object();
+  // Detection options of every job (--set detect.<name>=value), over each
+  // sensor's preset (RunOptions::detect_overrides).
+  nlohmann::json detect_overrides = nlohmann::json::object();
   uint64_t seed = 0;
   Shard shard;
   bool write_reports = true;

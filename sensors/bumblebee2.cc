@@ -136,6 +136,26 @@ std::vector<core::StreamInfo> Bumblebee2Sensor::Streams() const {
           {"rgb", rectified_, core::Rigid3d::Identity()}};
 }
 
+core::DepthModel Bumblebee2Sensor::DescribeDepth() const {
+  core::DepthModel m;
+  m.modality = core::DepthModality::kPassiveStereo;
+  m.simulated = true;
+  m.baseline_m = options_.baseline_m;
+  m.focal_px = rectified_.fx;
+  // sigma_z = sigma_d z^2 / (f B) with the correlation matcher's one-sigma
+  // disparity error, mismatches included: 0.25 px, above FLIR's 0.10-0.18 px
+  // sub-pixel figure for a clean match (docs/sensors/bumblebee2.md).
+  m.noise_law = core::DepthNoiseLaw::kDisparity;
+  m.disparity_sigma_px = 0.25;
+  m.subpixel_step_px = options_.matcher.subpixel ? 1.0 / 16.0 : 1.0;  // StereoBM/SGBM's fixed point
+  m.range_min_m = options_.range_min_m;
+  m.range_max_m = options_.range_max_m;
+  m.frame_rate_hz = 30.0;
+  // No match means no texture (or an occlusion), not "nothing there".
+  m.no_return = core::NoReturnMeaning::kUnknown;
+  return m;
+}
+
 nlohmann::json Bumblebee2Sensor::Parameters() const {
   const Bumblebee2Options& o = options_;
   nlohmann::json matcher = matcher_;
@@ -281,6 +301,7 @@ core::Frame Bumblebee2Sensor::CaptureImpl(const CaptureContext& context, sim::Re
   frame.timestamp_s = context.timestamp_s;
   frame.index = context.frame_index;
   frame.sensor = Name();
+  frame.depth_model = DescribeDepth();
   frame.depth_camera = rectified_;
   frame.color_camera = rectified_;
   frame.color_bgr = left_bgr;

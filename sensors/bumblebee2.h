@@ -96,6 +96,7 @@ class Bumblebee2Sensor : public Sensor, public TruthViewSensor {
   double RangeMaxM() const override { return options_.range_max_m; }
   std::vector<core::StreamInfo> Streams() const override;
   nlohmann::json Parameters() const override;
+  core::DepthModel DescribeDepth() const override;
   double DisparityScale() const override { return options_.disparity_scale; }
   core::Frame Capture(const CaptureContext& context) const override;
   // The left view's render is the truth's view when there is no lens

@@ -20,6 +20,18 @@ nlohmann::json IdealSensor::Parameters() const {
           {"ambient", options_.render.ambient.x()}};
 }
 
+core::DepthModel IdealSensor::DescribeDepth() const {
+  core::DepthModel m;
+  m.modality = core::DepthModality::kIdeal;
+  m.simulated = true;
+  m.focal_px = options_.camera.fx;
+  m.noise_law = core::DepthNoiseLaw::kNone;  // exact z, quantised only by the depth PNG
+  m.range_min_m = options_.range_min_m;
+  m.range_max_m = options_.range_max_m;
+  m.no_return = core::NoReturnMeaning::kFar;  // no hit within range_max_m
+  return m;
+}
+
 namespace {
 
 // The frame from a render holding depth_m and color_bgr.
@@ -52,7 +64,9 @@ core::Frame IdealSensor::Capture(const CaptureContext& context) const {
   sim::RenderOptions render = options_.render;
   render.buffers = sim::kBufferDepth;  // plus colour: all the frame holds
   const sim::RenderBuffers buffers = context.caster->Render(options_.camera, context.world_from_rig, render);
-  return FrameFromRender(options_, Name(), context, buffers);
+  core::Frame frame = FrameFromRender(options_, Name(), context, buffers);
+  frame.depth_model = DescribeDepth();
+  return frame;
 }
 
 bool IdealSensor::CaptureWithTruthView(const CaptureContext& context, core::Frame* frame,
@@ -66,6 +80,7 @@ bool IdealSensor::CaptureWithTruthView(const CaptureContext& context, core::Fram
   }
   context.caster->Render(options_.camera, context.world_from_rig, render, view);
   *frame = FrameFromRender(options_, Name(), context, *view);
+  frame->depth_model = DescribeDepth();
   return true;
 }
 

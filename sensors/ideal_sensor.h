@@ -27,6 +27,7 @@ class IdealSensor : public Sensor, public TruthViewSensor {
   double RangeMaxM() const override { return options_.range_max_m; }
   std::vector<core::StreamInfo> Streams() const override;
   nlohmann::json Parameters() const override;
+  core::DepthModel DescribeDepth() const override;
   core::Frame Capture(const CaptureContext& context) const override;
   // Renders once for the frame and the truth (the ideal camera is the
   // truth's camera; shares unless options_.render sees through glass).

@@ -263,6 +263,28 @@ nlohmann::json KinectOptionsToJson(const KinectOptions& options) {
   return j;
 }
 
+core::DepthModel KinectV1Sensor::DescribeDepth() const {
+  const KinectCalibration& cal = options_.calibration;
+  core::DepthModel m;
+  m.modality = core::DepthModality::kStructuredLight;
+  m.simulated = true;
+  m.baseline_m = cal.baseline_m;
+  m.focal_px = cal.ir_camera.fx;
+  // The measured law (Khoshelham & Oude Elberink 2012) that the simulated
+  // matcher reproduces (docs/sensors/kinect.md); sigma_d is its disparity form.
+  m.noise_law = core::DepthNoiseLaw::kQuadratic;
+  m.noise_per_m = core::kKinectV1DepthNoisePerM;
+  m.disparity_sigma_px = core::kKinectV1DepthNoisePerM * cal.FocalBaseline();
+  m.subpixel_step_px = 1.0 / cal.raw_per_px;  // one raw code
+  m.range_min_m = cal.range_min_m;
+  m.range_max_m = cal.range_max_m;
+  m.frame_rate_hz = 30.0;
+  // An active sensor: no reading = nothing within range, or a surface that
+  // returns too little of the pattern (dark, specular, grazing).
+  m.no_return = core::NoReturnMeaning::kFar;
+  return m;
+}
+
 double SeedThesisRawToDepthM(double raw) {
   if (raw >= kNoReading) return 0.0;
   return 0.1236 * std::tan(raw / 2842.5 + 1.1863);
@@ -556,6 +578,7 @@ core::Frame KinectV1Sensor::Capture(const CaptureContext& context, KinectStageTi
   frame.timestamp_s = context.timestamp_s;
   frame.index = context.frame_index;
   frame.sensor = Name();
+  frame.depth_model = DescribeDepth();
   frame.depth_camera = cal.ir_camera;
   // The depth chain (IR render, the disparity model, registration to the RGB camera) and the colour
   // chain (RGB render, then its noise) are independent: they run as two

@@ -167,6 +167,7 @@ class KinectV1Sensor : public Sensor {
   double RangeMaxM() const override { return options_.calibration.range_max_m; }
   std::vector<core::StreamInfo> Streams() const override;
   nlohmann::json Parameters() const override;
+  core::DepthModel DescribeDepth() const override;
   core::Frame Capture(const CaptureContext& context) const override;
   // Same frame, with the time of each stage in *times (may be null).
   core::Frame Capture(const CaptureContext& context, KinectStageTimes* times) const;

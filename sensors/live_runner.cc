@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "core/check.h"
+#include "detect/presets.h"
 #include "core/image_io.h"
 #include "core/sequence.h"
 #include "detect/detections_io.h"
@@ -205,7 +206,8 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
   LiveRunResult result;
   result.pipeline_sensor = options.pipeline_sensor.empty() ? source.SensorModel() : options.pipeline_sensor;
   const detect::PipelineOptions pipeline_options =
-      options.pipeline ? *options.pipeline : detect::PipelineOptions::ForSensor(result.pipeline_sensor);
+      options.pipeline ? *options.pipeline
+                       : detect::OptionsForDepthModel(core::LegacyDepthModel(result.pipeline_sensor, 0.0, 0.0, 30.0));
   std::string why;
   if (!pipeline_options.Check(&why)) core::ThrowInputError("pipeline options", why);
   detect::Pipeline pipeline(pipeline_options);

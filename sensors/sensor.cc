@@ -41,4 +41,23 @@ std::unique_ptr<Sensor> MakeSensor(const std::string& name, const nlohmann::json
   return it->second(options);
 }
 
+std::vector<core::OptionInfo> SensorOptionInfo(const std::string& name, const nlohmann::json& options) {
+  const std::unique_ptr<Sensor> sensor = MakeSensor(name, options);
+  std::vector<core::OptionInfo> list;
+  const nlohmann::json parameters = sensor->Parameters();
+  for (const auto& [key, value] : parameters.items()) {
+    core::OptionInfo info;
+    info.name = key;
+    info.value = value;
+    info.type = value.is_boolean()            ? core::OptionType::kBool
+                : value.is_number_unsigned() ? core::OptionType::kUInt64
+                : value.is_number_integer()  ? core::OptionType::kInt
+                : value.is_number()          ? core::OptionType::kDouble
+                                             : core::OptionType::kString;
+    info.doc = "see docs/sensors/" + name + ".md";
+    list.push_back(info);
+  }
+  return list;
+}
+
 }  // namespace wheelsight::sensors

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/frame.h"
+#include "core/options.h"
 #include "core/sequence.h"
 #include "sim/raycaster.h"
 
@@ -36,6 +37,11 @@ class Sensor {
   // Working range for the truth's "within range" rule.
   virtual double RangeMinM() const = 0;
   virtual double RangeMaxM() const = 0;
+  // What the depth source is (core/depth_model.h), for sequence.json and
+  // every frame: the detection pipeline picks its preset and derives its
+  // noise and time constants from it. frame_rate_hz is the sensor's nominal
+  // rate; Simulate replaces it by the trajectory's.
+  virtual core::DepthModel DescribeDepth() const = 0;
   // Streams with their cameras and rig poses, for sequence.json.
   virtual std::vector<core::StreamInfo> Streams() const = 0;
   // Every parameter (for sequence.json and studies).
@@ -52,6 +58,9 @@ class Sensor {
 // Unknown names or keys throw core::InputError naming them.
 std::unique_ptr<Sensor> MakeSensor(const std::string& name, const nlohmann::json& options);
 std::vector<std::string> SensorNames();
+// Every parameter the named sensor takes by name, with the values `options`
+// give it (`wheelsight options --sensor S`). Throws like MakeSensor.
+std::vector<core::OptionInfo> SensorOptionInfo(const std::string& name, const nlohmann::json& options);
 
 // Registry used by MakeSensor; each sensor's .cc registers its factory.
 using SensorFactory = std::unique_ptr<Sensor> (*)(const nlohmann::json& options);

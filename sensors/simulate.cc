@@ -30,6 +30,9 @@ SimulateResult Simulate(const sim::Trajectory& trajectory, const SimulateOptions
   manifest.program_version = WHEELSIGHT_VERSION;
   manifest.sensor = sensor->Name();
   manifest.sensor_parameters = sensor->Parameters();
+  // The device runs at the rate the trajectory is sampled at.
+  manifest.depth_model = sensor->DescribeDepth();
+  manifest.depth_model.frame_rate_hz = trajectory.fps;
   manifest.streams = sensor->Streams();
   manifest.scene_path = scene_path;
   manifest.scene_sha256 = scene.sha256;
@@ -104,6 +107,7 @@ SimulateResult Simulate(const sim::Trajectory& trajectory, const SimulateOptions
             }
             job->frame.timestamp_s = t;
             job->frame.index = i;
+            job->frame.depth_model = manifest.depth_model;
             if (options.write_ground_truth) {
               job->truth = have_view ? sim::ComputeGroundTruth(caster, sensor->DepthCamera(), context.world_from_rig,
                                                                floor_height_m, t, truth_options, view)

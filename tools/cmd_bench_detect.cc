@@ -20,7 +20,9 @@
 #include "core/check.h"
 #include "core/sequence.h"
 #include "detect/pipeline.h"
+#include "detect/presets.h"
 #include "tools/command.h"
+#include "tools/sensor_flags.h"
 
 namespace wheelsight::tools {
 namespace {
@@ -55,7 +57,7 @@ int Run(const BenchDetectFlags& flags, const GlobalFlags& global) {
 
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(flags.threads));
   cv::setNumThreads(flags.threads);
-  detect::PipelineOptions options = detect::PipelineOptions::ForSensor(sensor);
+  detect::PipelineOptions options = detect::OptionsForDepthModel(DepthModelFor(reader, flags.sensor));
   std::map<std::string, std::vector<double>> stage_ms;
   std::vector<double> path_ms, hazard_ms;
   bool stereo = false;

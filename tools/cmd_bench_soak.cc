@@ -16,7 +16,9 @@
 #include "core/check.h"
 #include "core/sequence.h"
 #include "detect/pipeline.h"
+#include "detect/presets.h"
 #include "tools/command.h"
+#include "tools/sensor_flags.h"
 
 namespace wheelsight::tools {
 namespace {
@@ -60,7 +62,7 @@ int Run(const BenchSoakFlags& flags, const GlobalFlags& global) {
       sequence.size() > 1 ? (frames.back().timestamp_s - frames.front().timestamp_s) / (sequence.size() - 1) : 1.0 / 30;
   const double loop_s = period_s * sequence.size();
 
-  detect::Pipeline pipeline(detect::PipelineOptions::ForSensor(sensor));
+  detect::Pipeline pipeline(detect::OptionsForDepthModel(DepthModelFor(sequence, flags.sensor)));
   using Clock = std::chrono::steady_clock;
   const long start_kb = ResidentKb();
   long warm_kb = start_kb, peak_kb = start_kb;

@@ -11,6 +11,7 @@
 #include "core/check.h"
 #include "core/sequence.h"
 #include "detect/pipeline.h"
+#include "detect/presets.h"
 #include "eval/ego_motion_diagnosis.h"
 #include "tools/command.h"
 
@@ -30,7 +31,7 @@ int RunEgoMotion(const EgoMotionFlags& flags, const GlobalFlags& global) {
   if (flags.every != 0 || flags.no_keyframes) {
     if (flags.every < 0) core::ThrowInputError("--every", "must be >= 1");
     const core::SequenceReader reader(flags.sequence);
-    detect::EgoMotionOptions ego = detect::PipelineOptions::ForSensor(reader.manifest().sensor).ego_motion;
+    detect::EgoMotionOptions ego = detect::OptionsForDepthModel(reader.manifest().depth_model).ego_motion;
     if (flags.every > 0) ego.track_every_n_frames = flags.every;
     if (flags.no_keyframes) ego.keyframes = false;
     options.ego_motion = ego;

@@ -1,5 +1,5 @@
 // wheelsight run [--scene S.gltf] [--trajectory T.json] [--sensor kinect_v1|bumblebee2|ideal]
-//                [--mode physical|analytic] [--seed N] [--frames N] --out DIR
+//                [--mode physical|analytic] [--set K=V ...] [--seed N] [--frames N] --out DIR
 // Simulate + detect + evaluate + report (eval::RunJob); with no scene, the
 // built-in default (a corridor with a drop-off, Kinect).
 #include <cstdio>
@@ -28,6 +28,7 @@ int Run(const RunFlags& flags, const GlobalFlags& global, const CLI::App& app) {
   // An explicit --sensor is never replaced; the default may fall back (with a notice).
   options.sensor = app.count("--sensor") > 0 ? flags.sensor.sensor : "";
   options.sensor_options = flags.sensor.OptionsJson();
+  options.detect_overrides = flags.sensor.DetectOverrides();
   options.seed = flags.seed;
   options.max_frames = flags.frames;
   options.out_dir = flags.out;

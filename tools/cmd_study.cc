@@ -32,6 +32,7 @@ int RunStudyCommand(const StudyFlags& flags, const GlobalFlags& global) {
   sensor.mode = flags.mode;
   sensor.settings = flags.settings;
   options.suite.sensor_options = sensor.OptionsJson();
+  options.suite.detect_overrides = sensor.DetectOverrides();
   options.suite.seed = flags.seed;
   if (!flags.shard.empty()) options.suite.shard = eval::ParseShard(flags.shard);
   options.suite.notice = [](const std::string& text) { std::fprintf(stderr, "notice: %s\n", text.c_str()); };

@@ -33,6 +33,7 @@ int RunSuiteCommand(const SuiteFlags& flags, const GlobalFlags& global) {
   sensor.mode = flags.mode;
   sensor.settings = flags.settings;
   options.sensor_options = sensor.OptionsJson();
+  options.detect_overrides = sensor.DetectOverrides();
   options.seed = flags.seed;
   if (!flags.shard.empty()) options.shard = eval::ParseShard(flags.shard);
   options.write_reports = !flags.no_reports;

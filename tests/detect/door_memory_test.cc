@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/depth_model.h"
 #include "detect/door_detector.h"
 #include "tests/detect/hazard_scene.h"
 
@@ -126,11 +127,12 @@ TEST(DoorMemory, ForgetsWhatTheFrameContradictsOrCannotPlace) {
     EXPECT_TRUE(Remember(&memory, Render(Doorway(2.0, -0.45, 0.45, true), kBand), 1, std::nullopt).empty());
   }
   {
-    // Older than max_age_frames.
+    // Older than max_age_s: 2 s at the input's 30 Hz, 60 frames.
     DoorMemory memory;
     Remember(&memory, full, 0);
     const View band = Render(Doorway(2.0, -0.45, 0.45, true), kBand);
-    const int max_age = DoorMemoryOptions().max_age_frames;
+    const int max_age = core::FramesIn(DoorMemoryOptions().max_age_s, DoorMemoryInput().frame_rate_hz);
+    EXPECT_EQ(max_age, 60);
     for (int i = 1; i <= max_age; ++i) ASSERT_EQ(Remember(&memory, band, i).size(), 1u) << i;
     EXPECT_TRUE(Remember(&memory, band, max_age + 1).empty());
   }
@@ -143,7 +145,7 @@ TEST(DoorMemory, OptionsAreChecked) {
   bad.min_open_fraction = 1.5;
   EXPECT_FALSE(bad.Check(&why));
   DoorOptions door;
-  door.memory.max_age_frames = -1;
+  door.memory.max_age_s = -1.0;
   EXPECT_FALSE(door.Check(&why));
 }
 

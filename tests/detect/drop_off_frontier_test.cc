@@ -11,6 +11,7 @@
 #include "detect/drop_off_detector.h"
 #include "detect/pipeline.h"
 #include "tests/detect/hazard_scene.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -51,9 +52,9 @@ DropOffResult Detect(const HazardFrame& hf, const DropOffOptions& options, bool 
   return DetectDropOffs(in, options);
 }
 
-// The Kinect's frontier settings (HazardOptions::ForSensor("kinect_v1")).
+// The Kinect's frontier settings (PresetFor("kinect_v1").hazards).
 DropOffOptions KinectLike() {
-  DropOffOptions o = HazardOptions::ForSensor("kinect_v1").drop_off;
+  DropOffOptions o = PresetFor("kinect_v1").hazards.drop_off;
   o.mask = false;
   return o;
 }
@@ -154,10 +155,10 @@ TEST(DropOffFrontier, CurbWithNoReturnBeyondIsPlacedAtItsLip) {
   EXPECT_TRUE(Detect(hf_flat, KinectLike()).drop_offs.empty());
 }
 
-// Stereo's frontier settings (HazardOptions::ForSensor("bumblebee2"), whose
+// Stereo's frontier settings (PresetFor("bumblebee2").hazards, whose
 // beyond_shape is on), the frontier alone.
 DropOffOptions StereoLike() {
-  DropOffOptions o = HazardOptions::ForSensor("bumblebee2").drop_off;
+  DropOffOptions o = PresetFor("bumblebee2").hazards.drop_off;
   o.frontier_options.beyond_shape = true;
   o.lines = o.mask = false;
   return o;
@@ -241,7 +242,7 @@ TEST(DropOffFrontier, BeyondShapeRefusesASurfaceFallingAwayFromTheLip) {
 }
 
 TEST(DropOffFrontier, StereoDefaultsRunDropOffsAndRequireTheFrontier) {
-  const HazardOptions stereo = HazardOptions::ForSensor("bumblebee2");
+  const HazardOptions stereo = PresetFor("bumblebee2").hazards;
   EXPECT_TRUE(stereo.drop_offs);
   EXPECT_TRUE(stereo.drop_off.require_frontier);
   EXPECT_TRUE(stereo.drop_off.frontier && stereo.drop_off.frontier_options.beyond_shape);
@@ -269,7 +270,7 @@ core::Frame FrameAt(const HazardScene& s, int index) {
 }
 
 TEST(DropOffFrontier, PipelineKeepsReportingOnTheLastPlaneWhenNoFloorIsInView) {
-  PipelineOptions options = PipelineOptions::ForSensor("kinect_v1");
+  PipelineOptions options = PresetFor("kinect_v1");
   options.ego_motion.enabled = false;
   options.hazards.stairs = options.hazards.doors = false;
   Pipeline pipeline(options);
@@ -291,7 +292,7 @@ TEST(DropOffFrontier, PipelineKeepsReportingOnTheLastPlaneWhenNoFloorIsInView) {
   ASSERT_EQ(d1.drop_offs.size(), 1u);
   EXPECT_NEAR(d1.drop_offs[0].distance_m, 0.913, 0.01);
   // Switched off: nothing without a plane.
-  options.hazards.held_floor_max_frames = 0;
+  options.hazards.held_floor_max_s = 0.0;
   Pipeline no_hold(options);
   no_hold.Process(FrameAt(near, 0));
   const Detections d2 = no_hold.Process(FrameAt(edge, 1));

@@ -19,6 +19,7 @@
 #include "sim/raycaster.h"
 #include "sim/trajectory.h"
 #include "tests/detect/sim_capture.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -35,7 +36,7 @@ TEST(DropOffPlane, KinectKeepsTheUpperFloorNearTheEdge) {
   const auto sensor = sensors::MakeSensor("kinect_v1", nlohmann::json::object());
   const sim::GroundTruthOptions truth_options = testing::TruthOptionsFor(*sensor);
 
-  Pipeline pipeline(PipelineOptions::ForSensor("kinect_v1"));
+  Pipeline pipeline(PresetFor("kinect_v1"));
   // Every 5th frame (the temporal prior's reach) from a full floor view to
   // the lower floor only; the demo has 232 frames, the strip thins from ~185.
   int with_plane = 0, without_plane = 0;

@@ -16,6 +16,7 @@
 #include "sensors/sensor.h"
 #include "sim/raycaster.h"
 #include "sim/trajectory.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -45,7 +46,7 @@ TEST(EgoMotionOptions, DefaultsAreValid) {
   std::string why;
   EXPECT_TRUE(EgoMotionOptions().Check(&why)) << why;
   EXPECT_TRUE(PipelineOptions().Check(&why)) << why;
-  EXPECT_TRUE(PipelineOptions::ForSensor("bumblebee2").Check(&why)) << why;
+  EXPECT_TRUE(PresetFor("bumblebee2").Check(&why)) << why;
 }
 
 TEST(EgoMotionOptions, BadValuesAreRefusedNamingTheField) {

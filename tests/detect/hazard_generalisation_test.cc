@@ -15,6 +15,7 @@
 #include "sim/raycaster.h"
 #include "sim/trajectory.h"
 #include "tests/detect/sim_capture.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -46,7 +47,7 @@ int RunDrive(const Drive& drive, int first, int last, int stride, Check check, c
   const sim::RayCaster caster(drive.scene);
   const auto sensor = sensors::MakeSensor(sensor_name, nlohmann::json::object());
   const sim::GroundTruthOptions truth_options = testing::TruthOptionsFor(*sensor);
-  Pipeline pipeline(PipelineOptions::ForSensor(sensor_name));
+  Pipeline pipeline(PresetFor(sensor_name));
   int checked = 0;
   for (int i = first; i <= last && i < drive.trajectory.FrameCount(); i += every_frame ? 1 : stride) {
     const testing::SimulatedFrame simulated =

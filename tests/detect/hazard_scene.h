@@ -16,6 +16,7 @@
 #include "detect/depth_geometry.h"
 #include "detect/detections.h"
 #include "detect/floor_frame.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight::detect::testing {
 
@@ -54,6 +55,7 @@ inline HazardFrame RenderHazardScene(const HazardScene& s) {
   const core::PinholeCamera& cam = s.camera;
   core::Frame& f = out.frame;
   f.sensor = "ideal";
+  f.depth_model = TestDepthModel();
   f.depth_camera = f.color_camera = cam;
   f.depth_m = cv::Mat::zeros(cam.height, cam.width, CV_32F);
   f.color_bgr = cv::Mat::zeros(cam.height, cam.width, CV_8UC3);

@@ -14,6 +14,7 @@
 #include "detect/obstacles.h"
 #include "detect/pipeline.h"
 #include "tests/detect/synthetic_scene.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -78,7 +79,7 @@ constexpr int kKinds[] = {0, 0, 0, 1, 1, 1, 0, 0};
 
 TEST(ObstacleOverhang, TableEdgeHeldThroughInterpolatedFramesAndReconfirmed) {
   const ObstacleOptions options;
-  const ObstacleTemporalOptions temporal = PipelineOptions::ForSensor("bumblebee2").obstacle_tracking;
+  const ObstacleTemporalOptions temporal = PresetFor("bumblebee2").obstacle_tracking;
   ObstacleTracker tracker(temporal);
   for (int i = 0; i < 8; ++i) {
     const std::optional<double> nearest = Step(Render(kKinds[i]), options, i == 0, &tracker);
@@ -95,7 +96,7 @@ TEST(ObstacleOverhang, WithoutHysteresisAndInterpolatedMemoryTheEdgeIsLost) {
   // The behaviour before: memory dropped wherever the cleanup put a depth,
   // regions confirmed by the hole-filled history alone.
   const ObstacleOptions options;
-  ObstacleTemporalOptions temporal = PipelineOptions::ForSensor("bumblebee2").obstacle_tracking;
+  ObstacleTemporalOptions temporal = PresetFor("bumblebee2").obstacle_tracking;
   temporal.confirm_by_memory = false;
   temporal.memory_interpolated_max_age_frames = 0;
   ObstacleTracker tracker(temporal);
@@ -109,7 +110,7 @@ TEST(ObstacleOverhang, WithoutHysteresisAndInterpolatedMemoryTheEdgeIsLost) {
 
 TEST(ObstacleOverhang, MeasuredMaskIsChecked) {
   const ObstacleOptions options;
-  ObstacleTracker tracker(PipelineOptions::ForSensor("bumblebee2").obstacle_tracking);
+  ObstacleTracker tracker(PresetFor("bumblebee2").obstacle_tracking);
   StereoFrame f = Render(0);
   f.measured = cv::Mat::zeros(10, 10, CV_8U);
   EXPECT_DEATH(Step(f, options, true, &tracker), "measured mask");

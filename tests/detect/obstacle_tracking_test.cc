@@ -12,6 +12,7 @@
 #include "detect/obstacles.h"
 #include "detect/pipeline.h"
 #include "tests/detect/synthetic_scene.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -64,7 +65,7 @@ TEST(ObstacleNearest, LayoutWithinTheKinectToleranceAndTableTopAtItsFootprint) {
   const std::optional<double> truth = TrueNearest(exact);
   ASSERT_TRUE(truth);
   EXPECT_NEAR(*truth, 1.35, 0.05);  // the table top's front edge
-  Pipeline pipeline(PipelineOptions::ForSensor("kinect_v1"));
+  Pipeline pipeline(PresetFor("kinect_v1"));
   for (uint64_t seed = 1; seed <= 3; ++seed) {
     const SyntheticFrame noisy = RenderSynthetic(Layout(seed, kKinectNoise));
     const Detections d = pipeline.Process(noisy.frame);
@@ -82,7 +83,7 @@ TEST(ObstacleNearest, LayoutWithinTheKinectToleranceAndTableTopAtItsFootprint) {
 }
 
 TEST(ObstacleNearest, EmptyNoisyFloorHasNoObstacle) {
-  Pipeline pipeline(PipelineOptions::ForSensor("kinect_v1"));
+  Pipeline pipeline(PresetFor("kinect_v1"));
   for (uint64_t seed = 1; seed <= 4; ++seed) {
     SyntheticScene s;
     s.camera_height_m = 0.9;

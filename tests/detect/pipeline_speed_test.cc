@@ -14,6 +14,7 @@
 #include "sensors/sensor.h"
 #include "sim/raycaster.h"
 #include "sim/trajectory.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -32,7 +33,7 @@ void CheckConcurrentEqualsSerial(const std::string& sensor_name, int first, int 
       sim::LoadTrajectory(std::string(WS_SOURCE_DIR) + "/scenes/suite/drive_turn.traj.json");
   const sim::RayCaster caster(scene);
   const std::unique_ptr<sensors::Sensor> sensor = sensors::MakeSensor(sensor_name, nlohmann::json::object());
-  PipelineOptions concurrent = PipelineOptions::ForSensor(sensor_name);
+  PipelineOptions concurrent = PresetFor(sensor_name);
   concurrent.concurrent_stages = true;
   PipelineOptions serial = concurrent;
   serial.concurrent_stages = false;

@@ -5,6 +5,7 @@
 
 #include "core/check.h"
 #include "tests/detect/synthetic_scene.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -35,7 +36,7 @@ TEST(Pipeline, DefaultOptionsAreValid) {
   std::string why;
   EXPECT_TRUE(PipelineOptions().Check(&why)) << why;
   for (const char* sensor : {"kinect_v1", "bumblebee2", "ideal", "tum"}) {
-    EXPECT_TRUE(PipelineOptions::ForSensor(sensor).Check(&why)) << sensor << ": " << why;
+    EXPECT_TRUE(PresetFor(sensor).Check(&why)) << sensor << ": " << why;
   }
   EXPECT_TRUE(FloorPointsOptions().Check(&why)) << why;
   EXPECT_TRUE(DisparityCleanupOptions().Check(&why)) << why;
@@ -46,7 +47,7 @@ TEST(Pipeline, DefaultOptionsAreValid) {
 
 TEST(Pipeline, SyntheticRoomGroundObstaclesAndFrame) {
   const auto synthetic = RenderSynthetic(Room(11));
-  Pipeline pipeline(PipelineOptions::ForSensor("kinect_v1"));
+  Pipeline pipeline(PresetFor("kinect_v1"));
   const Detections d = pipeline.Process(synthetic.frame);
   ASSERT_TRUE(d.ground_plane) << pipeline.last().ground_plane.failure;
   EXPECT_NEAR(d.ground_plane->camera_height_m, 0.9, 0.02);
@@ -169,7 +170,7 @@ TEST(Pipeline, StereoFrameRunsCleanupAndFindsTheFloor) {
     }
   frame.depth_m.release();
   for (GroundPlaneMethod method : {GroundPlaneMethod::kRansac, GroundPlaneMethod::kVDisparity}) {
-    PipelineOptions options = PipelineOptions::ForSensor("bumblebee2");
+    PipelineOptions options = PresetFor("bumblebee2");
     options.ground_plane.method = method;
     Pipeline pipeline(options);
     const Detections d = pipeline.Process(frame);

@@ -9,6 +9,7 @@
 #include "detect/ground_plane.h"
 #include "detect/pipeline.h"
 #include "tests/detect/synthetic_scene.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -42,7 +43,7 @@ core::Frame CurbFrame(double edge_z_m, double curb_m, uint64_t seed, int64_t ind
 // remains. Every plane reported must be the upper floor (0.90 m, -20 deg),
 // never the lower one (1.02 m) or a plane tilted between them.
 TEST(PlaneReference, CurbApproachKeepsTheFloorUnderTheChair) {
-  Pipeline pipeline(PipelineOptions::ForSensor("kinect_v1"));
+  Pipeline pipeline(PresetFor("kinect_v1"));
   int planes = 0, frames = 0;
   int64_t index = 0;
   for (double edge = 3.5; edge >= 1.10; edge -= 0.15) {
@@ -70,7 +71,7 @@ TEST(PlaneReference, CurbApproachKeepsTheFloorUnderTheChair) {
 // Without the reference (a fresh pipeline) the lower floor is the largest
 // plane of the edge frame; the reference is what keeps the upper one.
 TEST(PlaneReference, FreshPipelineAtTheEdgeTakesTheLargestPlane) {
-  Pipeline pipeline(PipelineOptions::ForSensor("kinect_v1"));
+  Pipeline pipeline(PresetFor("kinect_v1"));
   const Detections d = pipeline.Process(CurbFrame(1.15, 0.12, 7, 0));
   ASSERT_TRUE(d.ground_plane);
   EXPECT_NEAR(d.ground_plane->camera_height_m, 1.02, 0.02);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/frame.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight::detect::testing {
 
@@ -65,6 +66,7 @@ inline SyntheticFrame RenderSynthetic(const SyntheticScene& s) {
   const core::PinholeCamera& cam = s.camera;
   core::Frame& f = out.frame;
   f.sensor = "synthetic";
+  f.depth_model = TestDepthModel();
   f.depth_camera = cam;
   f.color_camera = cam;
   f.depth_m = cv::Mat::zeros(cam.height, cam.width, CV_32F);

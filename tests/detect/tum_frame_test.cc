@@ -10,6 +10,7 @@
 #include "core/image_io.h"
 #include "core/sequence.h"
 #include "detect/pipeline.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -20,6 +21,7 @@ core::Frame LoadTumFrame() {
   core::Frame frame;
   frame.sensor = "tum";
   frame.depth_camera = core::PinholeCamera{};  // TUM defaults: 640x480, 525, 525, 319.5, 239.5
+  frame.depth_model = core::TumDepthModel(frame.depth_camera.fx);
   frame.color_camera = frame.depth_camera;
   const cv::Mat raw = core::ReadImage(kDir + "/depth.png");
   raw.convertTo(frame.depth_m, CV_32F, 1.0 / core::kTumDepthScale);
@@ -58,7 +60,7 @@ cv::Mat Polygons(const std::vector<std::vector<cv::Point>>& polygons) {
 TEST(TumDeskFrame, GroundCoversTheFloorAndNoneOfTheFurniture) {
   if (!std::filesystem::exists(kDir + "/depth.png")) GTEST_SKIP() << "real data absent: " << kDir;
   const core::Frame frame = LoadTumFrame();
-  Pipeline pipeline(PipelineOptions::ForSensor("tum"));
+  Pipeline pipeline(PresetFor("tum"));
   const Detections d = pipeline.Process(frame);
   cv::imwrite(::testing::TempDir() + "wheelsight_tum_overlay.png",
               RenderOverlay(frame.color_bgr, d.ground_mask, pipeline.last().obstacles.obstacle_mask));

@@ -15,6 +15,7 @@
 #include "detect/detections_io.h"
 #include "detect/pipeline.h"
 #include "tests/sensors/live_test_util.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight {
 namespace {
@@ -51,7 +52,7 @@ TempDir* LiveFakenectSim::dir_ = nullptr;
 // what `wheelsight detect` and `run` do (eval::DetectSequence).
 std::vector<detect::Detections> Offline(const std::string& sequence_dir, const std::string& sensor) {
   const core::SequenceReader reader(sequence_dir);
-  detect::Pipeline pipeline(detect::PipelineOptions::ForSensor(sensor));
+  detect::Pipeline pipeline(detect::PresetFor(sensor));
   std::vector<detect::Detections> out;
   for (int i = 0; i < reader.size(); ++i) out.push_back(pipeline.Process(reader.ReadFrame(i)));
   return out;

@@ -26,6 +26,7 @@
 #include "sensors/live_stereo.h"
 #include "tests/detect/synthetic_scene.h"
 #include "tests/tools/cli_runner.h"
+#include "tests/detect/preset_for.h"
 
 namespace wheelsight {
 namespace {
@@ -155,7 +156,7 @@ TEST_F(BadInput, MissingGroundTruthStopsEvaluateNamingTheFile) {
 // --- NaN / inf / all-invalid depth -------------------------------------------
 
 detect::Detections Process(const core::Frame& frame) {
-  detect::Pipeline pipeline(detect::PipelineOptions::ForSensor("kinect_v1"));
+  detect::Pipeline pipeline(detect::PresetFor("kinect_v1"));
   return pipeline.Process(frame);
 }
 
