@@ -47,6 +47,7 @@ add_subdirectory(scenes)
 add_subdirectory(sim)
 add_subdirectory(sensors)
 add_subdirectory(detect)
+add_subdirectory(live)
 add_subdirectory(eval)
 add_subdirectory(tools)
 

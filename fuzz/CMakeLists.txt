@@ -28,14 +28,15 @@ ws_fuzz_target(fuzz_detections_jsonl
                SOURCES ${PROJECT_SOURCE_DIR}/detect/detections.cc ${PROJECT_SOURCE_DIR}/detect/detections_io.cc)
 
 
-# Live-source readers (sensors/live_*.cc): these need the whole sensors
-# library, which clang 14 cannot compile yet (sensors/kinect_v1.cc captures a
-# structured binding in a lambda, a C++20 feature clang supports from 16):
+# Live-source readers (live/*.cc): these need the whole live library and
+# the sensors library under it, which clang 14 cannot compile yet
+# (sensors/kinect_v1.cc captures a structured binding in a lambda, a C++20
+# feature clang supports from 16):
 # opt in with -DWHEELSIGHT_FUZZ_LIVE=ON (make fuzz FUZZ_LIVE=1) once it does.
 option(WHEELSIGHT_FUZZ_LIVE "Also build the live-source reader fuzz targets" OFF)
 if(WHEELSIGHT_FUZZ_LIVE)
-  ws_fuzz_target(fuzz_stereo_calib LIBS wheelsight_sensors)
-  ws_fuzz_target(fuzz_fakenect_index LIBS wheelsight_sensors)
+  ws_fuzz_target(fuzz_stereo_calib LIBS wheelsight_live)
+  ws_fuzz_target(fuzz_fakenect_index LIBS wheelsight_live)
 endif()
 
 add_custom_target(fuzz_all DEPENDS ${WS_FUZZ_TARGETS})

@@ -2,14 +2,14 @@
 // dumps d-1.0-1.pgm (depth), r-1.0-1.ppm (colour) and a-1.0-1.dump
 // (accelerometer), so the index can list fuzzed dumps; the folder also holds
 // valid dumps d-2.0-2.pgm, r-2.0-2.ppm and a-2.0-2.dump. The check throws
-// sensors::LiveFault (one line naming the file) for a bad recording: that
+// live::LiveFault (one line naming the file) for a bad recording: that
 // and InputError are the normal outcomes.
 #include <libfreenect.h>
 
 #include <string>
 
 #include "fuzz/fuzz_util.h"
-#include "sensors/live_freenect.h"
+#include "live/freenect.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace wheelsight;
@@ -24,8 +24,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::WriteParts(parts, {"rec/INDEX.txt", "rec/d-1.0-1.pgm", "rec/r-1.0-1.ppm", "rec/a-1.0-1.dump"});
   return fuzz::RunAcceptingInputError([&] {
     try {
-      sensors::FreenectSource::CheckFakenectRecording((fuzz::WorkDir() / "rec").string());
-    } catch (const sensors::LiveFault& e) {
+      live::FreenectSource::CheckFakenectRecording((fuzz::WorkDir() / "rec").string());
+    } catch (const live::LiveFault& e) {
       const std::string message = e.what();
       if (message.empty() || message.find('\n') != std::string::npos) {
         std::fprintf(stderr, "LiveFault message is not one line: '%s'\n", e.what());

@@ -1,5 +1,5 @@
 // Stereo calibration (CALIB.yml, the cv::FileStorage YAML/XML subset read by
-// sensors/opencv_storage_reader.h, no longer OpenCV's own parser): the input
+// live/opencv_storage_reader.h, no longer OpenCV's own parser): the input
 // is calib.yml (YAML, or XML when it starts with '<'). An accepted
 // calibration must hold only finite numbers, and its rectification is
 // computed (for image sizes up to 1280x1024, so the maps stay small; absurd
@@ -10,19 +10,19 @@
 #include <opencv2/core.hpp>
 
 #include "fuzz/fuzz_util.h"
-#include "sensors/live_stereo.h"
+#include "live/stereo.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace wheelsight;
   const std::string path = fuzz::WriteInput("calib.yml", {reinterpret_cast<const char*>(data), size});
   return fuzz::RunAcceptingInputError([&] {
-    const sensors::StereoCalibration calibration = sensors::ReadStereoCalibration(path);
+    const live::StereoCalibration calibration = live::ReadStereoCalibration(path);
     for (const cv::Mat* m : {&calibration.k1, &calibration.d1, &calibration.k2, &calibration.d2, &calibration.r,
                              &calibration.t}) {
       if (m->empty() || m->type() != CV_64F || !cv::checkRange(*m)) std::abort();
     }
     if (calibration.image_size.area() <= 1280 * 1024) {
-      const sensors::StereoRectification rect = sensors::ComputeRectification(calibration);
+      const live::StereoRectification rect = live::ComputeRectification(calibration);
       if (!(rect.baseline_m > 0) || !std::isfinite(rect.rectified.fx)) std::abort();
     }
     const std::string again = (fuzz::WorkDir() / "again.yml").string();
@@ -31,9 +31,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       fs << "image_size" << calibration.image_size << "K1" << calibration.k1 << "D1" << calibration.d1 << "K2"
          << calibration.k2 << "D2" << calibration.d2 << "R" << calibration.r << "T" << calibration.t;
     }
-    sensors::StereoCalibration reread;
+    live::StereoCalibration reread;
     try {
-      reread = sensors::ReadStereoCalibration(again);
+      reread = live::ReadStereoCalibration(again);
     } catch (const core::InputError& e) {  // refusing our own write-back is a finding, not a refusal
       std::fprintf(stderr, "write-back refused: %s\n", e.what());
       std::abort();

@@ -7,11 +7,5 @@ else()  # a module whose sources have not landed yet
   set(WS_SENSORS_SCOPE INTERFACE)
 endif()
 target_include_directories(wheelsight_sensors ${WS_SENSORS_SCOPE} ${PROJECT_SOURCE_DIR})
+# The simulated sensor models only: camera drivers and the live runner are in live/.
 target_link_libraries(wheelsight_sensors ${WS_SENSORS_SCOPE} wheelsight_sim opencv_calib3d)
-# Live sources (sensors/live_*.cc): libfreenect, OpenNI2, V4L2 through
-# OpenCV videoio, the OpenCV window, and the detection pipeline for the runner.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(WS_FREENECT REQUIRED IMPORTED_TARGET libfreenect)
-pkg_check_modules(WS_OPENNI2 REQUIRED IMPORTED_TARGET libopenni2)
-target_link_libraries(wheelsight_sensors ${WS_SENSORS_SCOPE} wheelsight_detect opencv_videoio opencv_highgui
-                      PkgConfig::WS_FREENECT PkgConfig::WS_OPENNI2 Threads::Threads)

@@ -7,8 +7,9 @@ set(WS_TEST_LIBS_scenes wheelsight_scenes)
 set(WS_TEST_LIBS_sim wheelsight_sim)
 set(WS_TEST_LIBS_sensors wheelsight_sensors)
 set(WS_TEST_LIBS_detect wheelsight_detect wheelsight_sensors)
+set(WS_TEST_LIBS_live wheelsight_live)
 set(WS_TEST_LIBS_eval wheelsight_eval wheelsight_detect wheelsight_sensors)
-set(WS_TEST_LIBS_tools wheelsight_eval wheelsight_detect wheelsight_sensors)
+set(WS_TEST_LIBS_tools wheelsight_eval wheelsight_live wheelsight_detect wheelsight_sensors)
 # Every test's scratch files (::testing::TempDir() and
 # std::filesystem::temp_directory_path() both follow TMPDIR) go to one folder
 # in the build tree, emptied when a ctest run starts (fixture ws_test_tmp):
@@ -17,7 +18,7 @@ set(WS_TEST_TMPDIR ${PROJECT_BINARY_DIR}/test-tmp)
 add_test(NAME ws_test_tmp_fresh
          COMMAND ${CMAKE_COMMAND} -DDIR=${WS_TEST_TMPDIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/fresh_dir.cmake)
 set_tests_properties(ws_test_tmp_fresh PROPERTIES FIXTURES_SETUP ws_test_tmp)
-foreach(module core scenes sim sensors detect eval tools)
+foreach(module core scenes sim sensors detect live eval tools)
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cc)
   if(sources)
     add_executable(${module}_tests ${sources})

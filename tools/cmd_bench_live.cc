@@ -9,8 +9,8 @@
 #include <unistd.h>
 
 #include "core/check.h"
-#include "sensors/live_runner.h"
-#include "sensors/live_sequence.h"
+#include "live/runner.h"
+#include "live/sequence.h"
 #include "tools/command.h"
 
 namespace wheelsight::tools {
@@ -24,19 +24,19 @@ struct BenchLiveFlags {
   bool warm_up = true;
 };
 
-sensors::LiveRunResult RunOnce(const BenchLiveFlags& f, bool realtime, const std::string& out) {
-  sensors::LiveSourceOptions source_options;
+live::LiveRunResult RunOnce(const BenchLiveFlags& f, bool realtime, const std::string& out) {
+  live::LiveSourceOptions source_options;
   source_options.realtime = realtime;
   source_options.preload = f.preload;
-  sensors::SequenceSource source(f.sequence, source_options);
-  sensors::LiveRunOptions options;
+  live::SequenceSource source(f.sequence, source_options);
+  live::LiveRunOptions options;
   options.out_dir = out;
   options.max_frames = f.frames;
   options.lossless = !realtime;
   options.pipeline_sensor = f.pipeline_sensor;
   options.queue_capacity = f.queue;
   options.warm_up = f.warm_up;
-  return sensors::RunLive(source, options);
+  return live::RunLive(source, options);
 }
 
 std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
@@ -58,8 +58,8 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
     const bool scratch = f->out.empty();
     const fs::path out = scratch ? fs::temp_directory_path() / ("wheelsight-bench-live-" + std::to_string(::getpid()))
                                  : fs::path(f->out);
-    const sensors::LiveRunResult paced = RunOnce(*f, true, (out / "paced").string());
-    const sensors::LiveRunResult full = RunOnce(*f, false, (out / "full_speed").string());
+    const live::LiveRunResult paced = RunOnce(*f, true, (out / "paced").string());
+    const live::LiveRunResult full = RunOnce(*f, false, (out / "full_speed").string());
     if (scratch) fs::remove_all(out);
     for (const auto* r : {&paced, &full})
       if (!r->fault.empty()) core::ThrowInputError(f->sequence, r->fault);

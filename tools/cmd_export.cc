@@ -4,7 +4,7 @@
 #include <memory>
 
 #include "core/check.h"
-#include "sensors/kinect_fakenect.h"
+#include "live/kinect_fakenect.h"
 #include "tools/command.h"
 
 namespace wheelsight::tools {
@@ -23,9 +23,9 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
   app->add_flag("--no-accelerometer", flags->no_accelerometer, "Do not write a-*.dump accelerometer records");
   return [flags, global]() {
     if (flags->format != "fakenect") core::ThrowInputError("--format", "unknown format '" + flags->format + "' (known: fakenect)");
-    sensors::FakenectExportOptions options;
+    live::FakenectExportOptions options;
     options.accelerometer = !flags->no_accelerometer;
-    const sensors::FakenectExportResult r = sensors::ExportFakenect(flags->sequence, flags->out, options);
+    const live::FakenectExportResult r = live::ExportFakenect(flags->sequence, flags->out, options);
     std::printf("fakenect recording %s: %d depth, %d rgb, %d accelerometer records\n", flags->out.c_str(),
                 r.depth_frames, r.rgb_frames, r.accel_records);
     (void)global;

@@ -5,8 +5,8 @@
 #include <cstdio>
 
 #include "core/check.h"
-#include "sensors/live_runner.h"
-#include "sensors/live_source.h"
+#include "live/runner.h"
+#include "live/source.h"
 #include "tools/command.h"
 
 namespace wheelsight::tools {
@@ -74,16 +74,16 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
   app->add_option("--right", f->right, "stereo: right camera")->capture_default_str();
   app->add_option("--side-by-side", f->side_by_side, "stereo: one camera delivering left|right in one image");
   return [f, global]() {
-    sensors::LiveSourceOptions source_options;
+    live::LiveSourceOptions source_options;
     source_options.realtime = !f->fast;
     source_options.preload = f->preload;
     source_options.kinect_device = f->kinect_device;
     source_options.stereo_left = f->left;
     source_options.stereo_right = f->right;
     source_options.stereo_side_by_side = f->side_by_side;
-    std::unique_ptr<sensors::LiveSource> source = sensors::MakeLiveSource(f->source, source_options);
+    std::unique_ptr<live::LiveSource> source = live::MakeLiveSource(f->source, source_options);
 
-    sensors::LiveRunOptions options;
+    live::LiveRunOptions options;
     options.out_dir = f->out;
     options.record_dir = f->record;
     options.max_frames = f->frames;
@@ -98,7 +98,7 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
     options.stop = &g_stop_requested;
     std::signal(SIGINT, OnStopSignal);
     std::signal(SIGTERM, OnStopSignal);
-    const sensors::LiveRunResult result = sensors::RunLive(*source, options);
+    const live::LiveRunResult result = live::RunLive(*source, options);
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
 

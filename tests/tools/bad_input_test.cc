@@ -23,7 +23,7 @@
 #include "core/sequence.h"
 #include "detect/detections_io.h"
 #include "detect/pipeline.h"
-#include "sensors/live_stereo.h"
+#include "live/stereo.h"
 #include "tests/detect/synthetic_scene.h"
 #include "tests/tools/cli_runner.h"
 
@@ -332,7 +332,7 @@ TEST_F(BadInput, UnknownKeysInConfigFilesAreRefusedNamingTheKey) {
   WriteText(dir.path() / "calib.yml",
             "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\nbaseline_mm: 120\n");
   try {
-    sensors::ReadStereoCalibration(dir / "calib.yml");
+    live::ReadStereoCalibration(dir / "calib.yml");
     ADD_FAILURE() << "calibration with an unknown key accepted";
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("baseline_mm"), std::string::npos) << e.what();

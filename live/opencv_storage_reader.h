@@ -38,7 +38,7 @@
 #include <string_view>
 #include <vector>
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 inline constexpr size_t kMaxStorageListElements = 4096;
 
@@ -87,4 +87,4 @@ bool ParseStorageNumber(std::string_view text, double* value);
 // numbers. InputError naming the file, line and key otherwise.
 cv::Mat StorageMatrix(const std::string& path, const StorageEntry& entry);
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

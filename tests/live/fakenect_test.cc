@@ -14,7 +14,7 @@
 #include "core/sequence.h"
 #include "detect/detections_io.h"
 #include "detect/pipeline.h"
-#include "tests/sensors/live_test_util.h"
+#include "tests/live/test_util.h"
 
 namespace wheelsight {
 namespace {

@@ -10,7 +10,7 @@
 
 #include <string>
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 struct FakenectExportOptions {
   // Write a-*.dump records from the sequence's gravity direction.
@@ -35,4 +35,4 @@ FakenectExportResult ExportFakenect(const std::string& sequence_dir, const std::
 // FREENECT_COUNTS_PER_G).
 inline constexpr double kFakenectCountsPerG = 819.0;
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

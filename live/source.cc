@@ -1,14 +1,14 @@
-#include "sensors/live_source.h"
+#include "live/source.h"
 
 #include <cmath>
 
 #include "core/check.h"
-#include "sensors/live_freenect.h"
-#include "sensors/live_openni2.h"
-#include "sensors/live_sequence.h"
-#include "sensors/live_stereo.h"
+#include "live/freenect.h"
+#include "live/openni2.h"
+#include "live/sequence.h"
+#include "live/stereo.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 LiveResult LiveResult::Frame(core::Frame frame) {
   LiveResult r;
@@ -56,7 +56,7 @@ std::unique_ptr<LiveSource> MakeLiveSource(const std::string& spec, const LiveSo
                                         "' (expected kinect, openni2[:FILE.oni], stereo:CALIB.yml or sequence:SEQ)");
 }
 
-KinectRawToDepth::KinectRawToDepth(const KinectCalibration& calibration, double depth_scale) {
+KinectRawToDepth::KinectRawToDepth(const sensors::KinectCalibration& calibration, double depth_scale) {
   for (int raw = 0; raw < 2048; ++raw) {
     const double z = raw == core::kKinectNoReading ? 0.0 : calibration.RawToDepthM(raw);
     // Exactly what SequenceWriter (round to units) and SequenceReader
@@ -80,4 +80,4 @@ cv::Mat KinectRawToDepth::Convert(const cv::Mat& raw) const {
   return depth;
 }
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

@@ -11,9 +11,9 @@
 #include <vector>
 
 #include "core/sequence.h"
-#include "sensors/live_source.h"
+#include "live/source.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 class SequenceSource : public LiveSource {
  public:
@@ -42,4 +42,4 @@ class SequenceSource : public LiveSource {
   std::string failure_;
 };
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

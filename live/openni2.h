@@ -11,9 +11,9 @@
 #include <memory>
 #include <string>
 
-#include "sensors/live_source.h"
+#include "live/source.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 class OpenNi2Source : public LiveSource {
  public:
@@ -34,4 +34,4 @@ class OpenNi2Source : public LiveSource {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

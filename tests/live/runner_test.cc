@@ -12,9 +12,9 @@
 
 #include "core/sequence.h"
 #include "detect/detections_io.h"
-#include "sensors/live_runner.h"
-#include "sensors/live_sequence.h"
-#include "tests/sensors/live_test_util.h"
+#include "live/runner.h"
+#include "live/sequence.h"
+#include "tests/live/test_util.h"
 
 namespace wheelsight {
 namespace {
@@ -46,25 +46,25 @@ std::vector<nlohmann::json> Results(const std::string& det_dir) {
   return rows;
 }
 
-sensors::LiveRunResult Replay(const std::string& seq, const std::string& out, bool warm_up, bool lossless,
+live::LiveRunResult Replay(const std::string& seq, const std::string& out, bool warm_up, bool lossless,
                               int queue) {
-  sensors::LiveSourceOptions source_options;
+  live::LiveSourceOptions source_options;
   source_options.realtime = false;
   source_options.preload = true;
-  sensors::SequenceSource source(seq, source_options);
-  sensors::LiveRunOptions options;
+  live::SequenceSource source(seq, source_options);
+  live::LiveRunOptions options;
   options.out_dir = out;
   options.warm_up = warm_up;
   options.lossless = lossless;
   options.queue_capacity = queue;
-  return sensors::RunLive(source, options);
+  return live::RunLive(source, options);
 }
 
 TEST(LiveRunner, WarmUpLeavesTheDetectionsBitIdentical) {
   TempDir dir("live_runner_warm");
   const std::string seq = Simulate(dir, 5);
-  const sensors::LiveRunResult cold = Replay(seq, dir / "cold", false, true, 2);
-  const sensors::LiveRunResult warm = Replay(seq, dir / "warm", true, true, 2);
+  const live::LiveRunResult cold = Replay(seq, dir / "cold", false, true, 2);
+  const live::LiveRunResult warm = Replay(seq, dir / "warm", true, true, 2);
   EXPECT_EQ(cold.warm_up_ms, 0.0);
   EXPECT_GT(warm.warm_up_ms, 0.0);
   for (const auto* r : {&cold, &warm}) {
@@ -96,7 +96,7 @@ TEST(LiveRunner, DroppedIndicesMatchTheCountsWhateverTheTiming) {
   TempDir dir("live_runner_drops");
   const std::string seq = Simulate(dir, 12);
   for (const int queue : {1, 2}) {
-    const sensors::LiveRunResult r = Replay(seq, dir / ("q" + std::to_string(queue)), true, false, queue);
+    const live::LiveRunResult r = Replay(seq, dir / ("q" + std::to_string(queue)), true, false, queue);
     EXPECT_TRUE(r.fault.empty()) << r.fault;
     EXPECT_EQ(r.captured, 12);
     EXPECT_EQ(r.processed + r.dropped, r.captured) << "queue " << queue;
@@ -125,21 +125,21 @@ TEST(LiveRunner, DroppedIndicesMatchTheCountsWhateverTheTiming) {
 TEST(LiveSequence, ResyncReanchorsThePacedClockAfterTheWarmUp) {
   TempDir dir("live_runner_resync");
   const std::string seq = Simulate(dir, 3);
-  sensors::LiveSourceOptions source_options;
+  live::LiveSourceOptions source_options;
   source_options.realtime = true;
   source_options.preload = true;
-  sensors::SequenceSource source(seq, source_options);
+  live::SequenceSource source(seq, source_options);
   source.Open();
-  ASSERT_EQ(source.Next(1.0).kind, sensors::LiveResult::Kind::kFrame);
+  ASSERT_EQ(source.Next(1.0).kind, live::LiveResult::Kind::kFrame);
   // The consumer is busy for 4 frame periods (a warm-up) ...
   std::this_thread::sleep_for(std::chrono::milliseconds(140));
   EXPECT_EQ(source.Resync(false), 0);
   // ... and frame 1 is then due one frame period (1/30 s) later, not at once
   // (sleep_until never returns early, so this bound holds on any machine).
   const auto t0 = std::chrono::steady_clock::now();
-  const sensors::LiveResult r = source.Next(1.0);
+  const live::LiveResult r = source.Next(1.0);
   const double waited_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  ASSERT_EQ(r.kind, sensors::LiveResult::Kind::kFrame);
+  ASSERT_EQ(r.kind, live::LiveResult::Kind::kFrame);
   EXPECT_EQ(r.frame.index, 1);
   EXPECT_GE(waited_s, 1.0 / 30.0 - 0.002);
 }

@@ -1,4 +1,4 @@
-#include "sensors/live_freenect.h"
+#include "live/freenect.h"
 
 #include <libfreenect.h>
 
@@ -11,7 +11,7 @@
 
 #include "core/check.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 namespace fs = std::filesystem;
 
 namespace {
@@ -289,7 +289,7 @@ void FreenectSource::Close() {
 }
 
 core::SequenceManifest FreenectSource::RecordingManifest() const {
-  const KinectCalibration& cal = options_.calibration;
+  const sensors::KinectCalibration& cal = options_.calibration;
   core::SequenceManifest m;
   m.sensor = SensorModel();
   m.fps = 30.0;
@@ -316,4 +316,4 @@ std::string FreenectSource::StatusLine() const {
   return s.str();
 }
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

@@ -1,4 +1,4 @@
-#include "sensors/opencv_storage_reader.h"
+#include "live/opencv_storage_reader.h"
 
 #include <charconv>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include "core/check.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 namespace {
 
@@ -643,4 +643,4 @@ cv::Mat StorageMatrix(const std::string& path, const StorageEntry& entry) {
   return m;
 }
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

@@ -14,12 +14,12 @@
 #include "core/check.h"
 #include "core/image_io.h"
 #include "core/sequence.h"
-#include "sensors/kinect_fakenect.h"
+#include "live/kinect_fakenect.h"
 #include "sensors/kinect_v1.h"
 #include "sim/raycaster.h"
 #include "tests/sim/test_scenes.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 namespace {
 
 namespace fs = std::filesystem;
@@ -48,14 +48,14 @@ fs::path WriteKinectSequence(const fs::path& dir) {
   sim::testing::AddBox(&scene, Eigen::Vector3f(-0.3f, -0.3f, -2.0f), Eigen::Vector3f(0.3f, 0.3f, -1.6f),
                        scenes::SemanticClass::kObstacle, 2, 0);
   const sim::RayCaster caster(scene);
-  const KinectV1Sensor sensor{KinectOptions{}};
+  const sensors::KinectV1Sensor sensor{sensors::KinectOptions{}};
   core::SequenceManifest manifest;
   manifest.sensor = sensor.Name();
   manifest.sensor_parameters = sensor.Parameters();
   manifest.streams = sensor.Streams();
   core::SequenceWriter writer(dir.string(), manifest);
   for (int i = 0; i < 3; ++i) {
-    CaptureContext context;
+    sensors::CaptureContext context;
     context.caster = &caster;
     context.world_from_rig = sim::testing::CameraPose(Eigen::Vector3d(0.05 * i, 0, 0), 2.0 * i);
     context.frame_index = i;
@@ -113,7 +113,7 @@ TEST(KinectFakenect, DebianFakenectReplaysExactlyTheRawFrames) {
   ExportFakenect(seq.string(), out.string());
   const std::string program = (work / "fakenect_dump").string();
   const std::string compile = "cc -O1 -o " + program + " " + std::string(WS_SOURCE_DIR) +
-                              "/tests/sensors/data/fakenect_dump.c -lfreenect 2>" + (work / "cc.log").string();
+                              "/tests/live/data/fakenect_dump.c -lfreenect 2>" + (work / "cc.log").string();
   ASSERT_EQ(std::system(compile.c_str()), 0) << "compiling the libfreenect program failed: " << compile;
   fs::create_directories(work / "frames");
   const std::string run = "timeout 120 fakenect " + out.string() + " " + program + " " + (work / "frames").string() +
@@ -141,4 +141,4 @@ TEST(KinectFakenect, DebianFakenectReplaysExactlyTheRawFrames) {
 }
 
 }  // namespace
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

@@ -1,4 +1,4 @@
-#include "sensors/live_runner.h"
+#include "live/runner.h"
 
 #include <algorithm>
 #include <chrono>
@@ -19,7 +19,7 @@
 #include "core/sequence.h"
 #include "detect/detections_io.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 namespace {
 
@@ -470,4 +470,4 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
   return result;
 }
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

@@ -25,9 +25,9 @@
 #include <vector>
 
 #include "detect/pipeline.h"
-#include "sensors/live_source.h"
+#include "live/source.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 struct LiveRunOptions {
   std::string out_dir;            // detections folder (required)
@@ -113,4 +113,4 @@ class LiveViewRenderer {
 // p in [0, 100] of the values (nearest rank); 0 for none.
 double Percentile(std::vector<double> values, double p);
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

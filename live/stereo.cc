@@ -1,4 +1,4 @@
-#include "sensors/live_stereo.h"
+#include "live/stereo.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,9 +10,9 @@
 #include "core/check.h"
 #include "core/file_io.h"
 #include "core/image_io.h"
-#include "sensors/opencv_storage_reader.h"
+#include "live/opencv_storage_reader.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 namespace {
 
@@ -83,7 +83,7 @@ bool IsDigits(const std::string& s) {
 
 StereoCalibration ReadStereoCalibration(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) core::ThrowInputError(path, "stereo calibration file not found");
-  // Our own strict reader (sensors/opencv_storage_reader.h), not
+  // Our own strict reader (live/opencv_storage_reader.h), not
   // cv::FileStorage: OpenCV 4.6's YAML parser hangs on some inputs, binary
   // (fuzz_stereo_calib timeout-a0aa663a) and plain ASCII alike
   // (timeout-efe09880), and throws non-OpenCV exceptions on others
@@ -176,7 +176,7 @@ StereoRectification ComputeRectification(const StereoCalibration& c) {
 }
 
 core::Frame StereoFrame(const cv::Mat& left_bgr, const cv::Mat& right_bgr, const StereoRectification& rect,
-                        const StereoMatcherOptions& matcher) {
+                        const sensors::StereoMatcherOptions& matcher) {
   core::Frame frame;
   frame.sensor = "stereo";
   cv::Mat left, right;
@@ -193,7 +193,7 @@ core::Frame StereoFrame(const cv::Mat& left_bgr, const cv::Mat& right_bgr, const
   frame.depth_camera = rect.rectified;
   frame.color_camera = rect.rectified;
   frame.baseline_m = rect.baseline_m;
-  frame.disparity_px = MatchStereo(frame.left, frame.right, matcher);
+  frame.disparity_px = sensors::MatchStereo(frame.left, frame.right, matcher);
   const float fb = static_cast<float>(rect.rectified.fx * rect.baseline_m);
   frame.depth_m = cv::Mat(frame.disparity_px.size(), CV_32F, cv::Scalar(0));
   for (int v = 0; v < frame.depth_m.rows; ++v) {
@@ -310,4 +310,4 @@ core::SequenceManifest StereoSource::RecordingManifest() const {
   return m;
 }
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

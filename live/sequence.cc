@@ -1,11 +1,11 @@
-#include "sensors/live_sequence.h"
+#include "live/sequence.h"
 
 #include <filesystem>
 #include <thread>
 
 #include "core/check.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 SequenceSource::SequenceSource(std::string dir, const LiveSourceOptions& options)
     : dir_(std::move(dir)), options_(options) {}
@@ -101,4 +101,4 @@ core::SequenceManifest SequenceSource::RecordingManifest() const {
   return m;
 }
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

@@ -3,7 +3,7 @@
 // calibration, matched by the project's stereo matcher (sensors/stereo_matcher.h).
 //
 // CALIB.yml (cv::FileStorage YAML or XML, what cv::stereoCalibrate gives; read
-// by the strict reader of sensors/opencv_storage_reader.h, not by OpenCV):
+// by the strict reader of live/opencv_storage_reader.h, not by OpenCV):
 //   K1, D1, K2, D2   3x3 camera matrices and distortion vectors (1x4..1x14)
 //   R, T             rotation and translation of the right camera from the
 //                    left (x_right = R x_left + T), T in metres
@@ -19,10 +19,10 @@
 #include <opencv2/videoio.hpp>
 #include <string>
 
-#include "sensors/live_source.h"
+#include "live/source.h"
 #include "sensors/stereo_matcher.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 struct StereoCalibration {
   cv::Mat k1, d1, k2, d2, r, t;  // CV_64F
@@ -43,7 +43,7 @@ StereoRectification ComputeRectification(const StereoCalibration& calibration);
 // A rectified pair to a Frame (the Bumblebee2 sensor's layout): left/right
 // grey, colour = rectified left, disparity from MatchStereo, depth = f B / d.
 core::Frame StereoFrame(const cv::Mat& left_bgr, const cv::Mat& right_bgr, const StereoRectification& rect,
-                        const StereoMatcherOptions& matcher);
+                        const sensors::StereoMatcherOptions& matcher);
 
 class StereoSource : public LiveSource {
  public:
@@ -61,7 +61,7 @@ class StereoSource : public LiveSource {
   LiveSourceOptions options_;
   StereoCalibration calibration_;
   StereoRectification rect_;
-  StereoMatcherOptions matcher_;
+  sensors::StereoMatcherOptions matcher_;
   cv::VideoCapture left_, right_;
   bool side_by_side_ = false;
   bool from_file_ = false;
@@ -69,4 +69,4 @@ class StereoSource : public LiveSource {
   std::chrono::steady_clock::time_point start_;
 };
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

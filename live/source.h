@@ -1,12 +1,12 @@
 // Live frame sources: real cameras (and recordings replayed through the real
 // drivers) delivering the one core::Frame type to the one pipeline.
 //
-//   kinect             libfreenect async API (sensors/live_freenect.h)
-//   openni2[:FILE.oni] OpenNI2 device or .oni recording (sensors/live_openni2.h)
+//   kinect             libfreenect async API (live/freenect.h)
+//   openni2[:FILE.oni] OpenNI2 device or .oni recording (live/openni2.h)
 //   stereo:CALIB.yml   two V4L2 cameras or one side-by-side camera, rectified
-//                      with an OpenCV stereo calibration (sensors/live_stereo.h)
+//                      with an OpenCV stereo calibration (live/stereo.h)
 //   sequence:SEQ       a recorded or simulated sequence, or a plain TUM folder
-//                      (sensors/live_sequence.h)
+//                      (live/sequence.h)
 //
 // Protocol: Open() once (throws LiveFault when the camera is absent, InputError
 // for bad user input), then Next(timeout) until it returns kEndOfStream or
@@ -23,7 +23,7 @@
 #include "core/sequence.h"
 #include "sensors/kinect_v1.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 // A camera or recording fault (absent, unplugged, empty, wrong frame size):
 // the message is one line naming the source.
@@ -106,7 +106,7 @@ std::unique_ptr<LiveSource> MakeLiveSource(const std::string& spec, const LiveSo
 // live session replays bit-identically. 2047 and raw >= doff give 0.
 class KinectRawToDepth {
  public:
-  explicit KinectRawToDepth(const KinectCalibration& calibration, double depth_scale = core::kTumDepthScale);
+  explicit KinectRawToDepth(const sensors::KinectCalibration& calibration, double depth_scale = core::kTumDepthScale);
   // raw: CV_16U, values > 2047 are treated as no reading.
   cv::Mat Convert(const cv::Mat& raw) const;
   float operator()(uint16_t raw) const { return raw < 2048 ? lut_[raw] : 0.0f; }
@@ -115,4 +115,4 @@ class KinectRawToDepth {
   float lut_[2048] = {};
 };
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

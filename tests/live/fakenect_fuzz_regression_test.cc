@@ -7,7 +7,7 @@
 #include <fstream>
 #include <string>
 
-#include "sensors/live_freenect.h"
+#include "live/freenect.h"
 #include "tests/tools/cli_runner.h"
 
 namespace wheelsight {
@@ -21,9 +21,9 @@ TEST(LiveFakenectFuzzRegression, OverlongFileNameInIndexIsAFault) {
   const std::string name = "d-2.0-2.pg" + std::string(300, 'x');
   std::ofstream(dir / "INDEX.txt") << name << "\n";
   try {
-    sensors::FreenectSource::CheckFakenectRecording(dir.path().string());
+    live::FreenectSource::CheckFakenectRecording(dir.path().string());
     ADD_FAILURE() << "accepted";
-  } catch (const sensors::LiveFault& e) {
+  } catch (const live::LiveFault& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find("INDEX.txt line 1"), std::string::npos) << what;
     EXPECT_NE(what.find("cannot be read"), std::string::npos) << what;

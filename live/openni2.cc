@@ -1,4 +1,4 @@
-#include "sensors/live_openni2.h"
+#include "live/openni2.h"
 
 #include <OpenNI.h>
 
@@ -8,7 +8,7 @@
 
 #include "core/check.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 namespace {
 
@@ -203,4 +203,4 @@ core::SequenceManifest OpenNi2Source::RecordingManifest() const {
   return m;
 }
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

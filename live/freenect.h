@@ -26,19 +26,19 @@
 #include <string>
 #include <thread>
 
+#include "live/source.h"
 #include "sensors/kinect_v1.h"
-#include "sensors/live_source.h"
 
 // libfreenect's opaque types (libfreenect.h is included only in the .cc).
 struct _freenect_context;
 struct _freenect_device;
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 
 struct FreenectOptions {
   // The Kinect model's calibration (intrinsics, baseline, doff): the same
   // numbers the simulator uses (sensors/kinect_v1.h).
-  KinectCalibration calibration;
+  sensors::KinectCalibration calibration;
   // Accelerometer axes to the depth camera's axes. The KXSD9 reads +1 g on
   // the axis pointing up; libfreenect's y reads ~ +819 counts (1 g) with the
   // Kinect standing level (OpenKinect glview's printout), i.e. accelerometer
@@ -108,4 +108,4 @@ class FreenectSource : public LiveSource {
   std::optional<Eigen::Vector3d> last_accel_;
 };
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

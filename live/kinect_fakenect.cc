@@ -1,4 +1,4 @@
-#include "sensors/kinect_fakenect.h"
+#include "live/kinect_fakenect.h"
 
 #include <cmath>
 #include <cstdint>
@@ -12,7 +12,7 @@
 #include "core/image_io.h"
 #include "core/sequence.h"
 
-namespace wheelsight::sensors {
+namespace wheelsight::live {
 namespace {
 
 namespace fs = std::filesystem;
@@ -113,4 +113,4 @@ FakenectExportResult ExportFakenect(const std::string& sequence_dir, const std::
   return result;
 }
 
-}  // namespace wheelsight::sensors
+}  // namespace wheelsight::live

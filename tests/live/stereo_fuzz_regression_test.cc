@@ -9,7 +9,7 @@
 #include <string>
 
 #include "core/check.h"
-#include "sensors/live_stereo.h"
+#include "live/stereo.h"
 #include "tests/tools/cli_runner.h"
 
 namespace wheelsight {
@@ -33,13 +33,13 @@ TEST(LiveStereoFuzzRegression, GarbledOrHugeMatrixHeaderIsRefusedBeforeAllocatin
   testing::TempDir dir("live_stereo_fuzz");
   {
     std::ofstream(dir / "ok.yml") << Calibration("3");
-    EXPECT_EQ(sensors::ReadStereoCalibration(dir / "ok.yml").image_size, cv::Size(640, 480));
+    EXPECT_EQ(live::ReadStereoCalibration(dir / "ok.yml").image_size, cv::Size(640, 480));
   }
   for (const std::string rows : {std::string(117, 'Z') + "3", std::string("2147483650"), std::string("100000"),
                                  std::string("0"), std::string("-3")}) {
     std::ofstream(dir / "bad.yml") << Calibration(rows);
     try {
-      (void)sensors::ReadStereoCalibration(dir / "bad.yml");
+      (void)live::ReadStereoCalibration(dir / "bad.yml");
       ADD_FAILURE() << "accepted rows: " << rows;
     } catch (const core::InputError& e) {
       const std::string what = e.what();
@@ -50,16 +50,16 @@ TEST(LiveStereoFuzzRegression, GarbledOrHugeMatrixHeaderIsRefusedBeforeAllocatin
   }
   // The fuzzer's input itself, from the seed corpus.
   const std::string seed = std::string(WS_SOURCE_DIR) + "/fuzz/corpus/fuzz_stereo_calib/regress_huge_rows.yml";
-  EXPECT_THROW((void)sensors::ReadStereoCalibration(seed), core::InputError);
+  EXPECT_THROW((void)live::ReadStereoCalibration(seed), core::InputError);
   // crash-a4482a21: a malformed key ("   : 1") made OpenCV's YAML parser
   // throw std::length_error out of FileStorage::open.
-  EXPECT_THROW((void)sensors::ReadStereoCalibration(std::string(WS_SOURCE_DIR) +
+  EXPECT_THROW((void)live::ReadStereoCalibration(std::string(WS_SOURCE_DIR) +
                                                     "/fuzz/corpus/fuzz_stereo_calib/regress_empty_key.yml"),
                core::InputError);
   // crash-f98a2ccb: "image_size: [image_width 320, 240]" (a string in the
   // sequence) made OpenCV's vector reader throw cv::Exception out of the reader.
   try {
-    (void)sensors::ReadStereoCalibration(std::string(WS_SOURCE_DIR) +
+    (void)live::ReadStereoCalibration(std::string(WS_SOURCE_DIR) +
                                          "/fuzz/corpus/fuzz_stereo_calib/regress_image_size_not_numbers.yml");
     ADD_FAILURE() << "accepted a non-numeric image_size";
   } catch (const core::InputError& e) {
@@ -68,7 +68,7 @@ TEST(LiveStereoFuzzRegression, GarbledOrHugeMatrixHeaderIsRefusedBeforeAllocatin
   // timeout-a0aa663a: 38 bytes with 0xD1/0xFF after the YAML header hung
   // OpenCV's parser; non-text bytes are refused before it, naming the offset.
   try {
-    (void)sensors::ReadStereoCalibration(std::string(WS_SOURCE_DIR) +
+    (void)live::ReadStereoCalibration(std::string(WS_SOURCE_DIR) +
                                          "/fuzz/corpus/fuzz_stereo_calib/regress_parser_hang.yml");
     ADD_FAILURE() << "accepted binary input";
   } catch (const core::InputError& e) {
@@ -80,8 +80,8 @@ TEST(LiveStereoFuzzRegression, GarbledOrHugeMatrixHeaderIsRefusedBeforeAllocatin
   const std::string degenerate =
       std::string(WS_SOURCE_DIR) + "/fuzz/corpus/fuzz_stereo_calib/regress_degenerate_rectification.yml";
   try {
-    const sensors::StereoCalibration c = sensors::ReadStereoCalibration(degenerate);
-    const sensors::StereoRectification rect = sensors::ComputeRectification(c);
+    const live::StereoCalibration c = live::ReadStereoCalibration(degenerate);
+    const live::StereoRectification rect = live::ComputeRectification(c);
     EXPECT_GT(rect.baseline_m, 0.0);
     EXPECT_GT(rect.rectified.fx, 0.0);
     EXPECT_TRUE(std::isfinite(rect.rectified.fx));

@@ -12,8 +12,8 @@
 #include "core/check.h"
 #include "core/sequence.h"
 #include "detect/detections_io.h"
-#include "sensors/live_stereo.h"
-#include "tests/sensors/live_test_util.h"
+#include "live/stereo.h"
+#include "tests/live/test_util.h"
 
 namespace wheelsight {
 namespace {
@@ -114,9 +114,9 @@ TEST(LiveStereo, CalibrationFileIsStrict) {
   TempDir dir("live_stereo_calib");
   const core::PinholeCamera camera{640, 480, 500, 500, 319.5, 239.5};
   WriteCalibration(dir / "ok.yml", camera, 0.12);
-  const sensors::StereoCalibration ok = sensors::ReadStereoCalibration(dir / "ok.yml");
+  const live::StereoCalibration ok = live::ReadStereoCalibration(dir / "ok.yml");
   EXPECT_EQ(ok.image_size, cv::Size(640, 480));
-  const sensors::StereoRectification rect = sensors::ComputeRectification(ok);
+  const live::StereoRectification rect = live::ComputeRectification(ok);
   EXPECT_NEAR(rect.baseline_m, 0.12, 1e-12);
   EXPECT_NEAR(rect.rectified.fx, 500, 1e-6);  // identity rectification of an already rectified pair
 
@@ -128,14 +128,14 @@ TEST(LiveStereo, CalibrationFileIsStrict) {
   for (const std::string key : {"T", "D2", "image_width"}) {
     WriteCalibration(dir / "missing.yml", camera, 0.12, "", key);
     EXPECT_THROW(
-        try { sensors::ReadStereoCalibration(dir / "missing.yml"); } catch (const core::InputError& e) {
+        try { live::ReadStereoCalibration(dir / "missing.yml"); } catch (const core::InputError& e) {
           EXPECT_NE(std::string(e.what()).find("missing key '" + key + "'"), std::string::npos) << e.what();
           throw;
         },
         core::InputError);
   }
   WriteCalibration(dir / "mm.yml", camera, 120.0);  // baseline in millimetres
-  EXPECT_THROW(sensors::ReadStereoCalibration(dir / "mm.yml"), core::InputError);
+  EXPECT_THROW(live::ReadStereoCalibration(dir / "mm.yml"), core::InputError);
 }
 
 TEST(LiveStereo, SideBySideVideoOfASimulatedPairFindsTheFloor) {

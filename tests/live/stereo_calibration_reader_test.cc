@@ -1,5 +1,5 @@
-// The stereo calibration reader (sensors/opencv_storage_reader.h, used by
-// sensors::ReadStereoCalibration): files written by cv::FileStorage read back
+// The stereo calibration reader (live/opencv_storage_reader.h, used by
+// live::ReadStereoCalibration): files written by cv::FileStorage read back
 // exactly, the documented YAML forms (multi-line lists, comments, CRLF), and
 // every malformed case refused with one line naming the file, line and key.
 #include <gtest/gtest.h>
@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "core/check.h"
-#include "sensors/live_stereo.h"
-#include "sensors/opencv_storage_reader.h"
+#include "live/opencv_storage_reader.h"
+#include "live/stereo.h"
 #include "tests/tools/cli_runner.h"
 
 namespace wheelsight {
@@ -37,8 +37,8 @@ double MaxDiff(const cv::Mat& a, const cv::Mat& b) {
 // A realistic calibration, not a rectified pair: skew-free K with
 // non-round entries, five- and eight-coefficient distortion, a small
 // rotation and a 12 cm baseline with a little vertical offset.
-sensors::StereoCalibration KnownCalibration() {
-  sensors::StereoCalibration c;
+live::StereoCalibration KnownCalibration() {
+  live::StereoCalibration c;
   c.k1 = (cv::Mat_<double>(3, 3) << 702.3456789012345, 0, 319.12345678901234, 0, 701.9876543210987, 241.98765432109876,
           0, 0, 1);
   c.d1 = (cv::Mat_<double>(1, 5) << -0.123456789012345, 0.0456789012345678, 1.23456789e-4, -9.87654321e-5,
@@ -54,7 +54,7 @@ sensors::StereoCalibration KnownCalibration() {
 
 // What a stereo calibration program writes (cv::stereoCalibrate's outputs
 // plus cv::stereoRectify's), through cv::FileStorage itself.
-void WriteWithFileStorage(const std::string& path, const sensors::StereoCalibration& c, bool image_size_as_list) {
+void WriteWithFileStorage(const std::string& path, const live::StereoCalibration& c, bool image_size_as_list) {
   cv::FileStorage fs(path, cv::FileStorage::WRITE);
   ASSERT_TRUE(fs.isOpened()) << path;
   if (image_size_as_list) {
@@ -71,7 +71,7 @@ void WriteWithFileStorage(const std::string& path, const sensors::StereoCalibrat
   fs << "E" << cv::Mat::eye(3, 3, CV_64F) << "F" << cv::Mat::eye(3, 3, CV_64F);
 }
 
-void ExpectSame(const sensors::StereoCalibration& a, const sensors::StereoCalibration& b, double tolerance) {
+void ExpectSame(const live::StereoCalibration& a, const live::StereoCalibration& b, double tolerance) {
   EXPECT_LE(MaxDiff(a.k1, b.k1), tolerance);
   EXPECT_LE(MaxDiff(a.d1, b.d1), tolerance);
   EXPECT_LE(MaxDiff(a.k2, b.k2), tolerance);
@@ -83,12 +83,12 @@ void ExpectSame(const sensors::StereoCalibration& a, const sensors::StereoCalibr
 
 TEST(StereoCalibrationReader, ReadsWhatFileStorageWritesExactly) {
   TempDir dir("stereo_calib_roundtrip");
-  const sensors::StereoCalibration known = KnownCalibration();
+  const live::StereoCalibration known = KnownCalibration();
   for (const std::string name : {"calib.yml", "calib.yaml", "calib.xml"}) {
     for (const bool as_list : {false, true}) {
       SCOPED_TRACE(name + (as_list ? " image_size" : " image_width/height"));
       WriteWithFileStorage(dir / name, known, as_list);
-      const sensors::StereoCalibration read = sensors::ReadStereoCalibration(dir / name);
+      const live::StereoCalibration read = live::ReadStereoCalibration(dir / name);
       ExpectSame(read, known, 1e-12);
       for (const cv::Mat* m : {&read.k1, &read.d1, &read.k2, &read.d2, &read.r, &read.t}) {
         EXPECT_EQ(m->type(), CV_64F);
@@ -96,19 +96,19 @@ TEST(StereoCalibrationReader, ReadsWhatFileStorageWritesExactly) {
       EXPECT_EQ(read.t.size(), cv::Size(1, 3));
       EXPECT_EQ(read.d2.size(), cv::Size(8, 1));
       // The rectification agrees with one computed from the original numbers.
-      const sensors::StereoRectification rect = sensors::ComputeRectification(read);
-      const sensors::StereoRectification truth = sensors::ComputeRectification(known);
+      const live::StereoRectification rect = live::ComputeRectification(read);
+      const live::StereoRectification truth = live::ComputeRectification(known);
       EXPECT_NEAR(rect.baseline_m, cv::norm(known.t), 1e-12);
       EXPECT_NEAR(rect.rectified.fx, truth.rectified.fx, 1e-9);
       EXPECT_NEAR(rect.rectified.cy, truth.rectified.cy, 1e-9);
     }
   }
   // Float matrices (dt: f) load as OpenCV loads them: each value rounded to float.
-  sensors::StereoCalibration as_float = known;
+  live::StereoCalibration as_float = known;
   known.d1.convertTo(as_float.d1, CV_32F);
   known.t.convertTo(as_float.t, CV_32F);
   WriteWithFileStorage(dir / "float.yml", as_float, false);
-  const sensors::StereoCalibration read = sensors::ReadStereoCalibration(dir / "float.yml");
+  const live::StereoCalibration read = live::ReadStereoCalibration(dir / "float.yml");
   EXPECT_EQ(MaxDiff(read.t, as_float.t), 0.0);
   EXPECT_EQ(MaxDiff(read.d1, as_float.d1), 0.0);
   EXPECT_GT(MaxDiff(read.t, known.t), 0.0);  // float rounding did happen
@@ -119,7 +119,7 @@ TEST(StereoCalibrationReader, AgreesWithFileStorageOnTheSeedFiles) {
   for (const std::string seed : {"wh.yml", "size_f.yml", "calib.xml"}) {
     SCOPED_TRACE(seed);
     const std::string path = std::string(WS_SOURCE_DIR) + "/fuzz/corpus/fuzz_stereo_calib/" + seed;
-    const sensors::StereoCalibration ours = sensors::ReadStereoCalibration(path);
+    const live::StereoCalibration ours = live::ReadStereoCalibration(path);
     cv::FileStorage fs(path, cv::FileStorage::READ);
     ASSERT_TRUE(fs.isOpened());
     auto read = [&](const char* key) {
@@ -186,7 +186,7 @@ TEST(StereoCalibrationReader, HandWrittenYamlWithCommentsAndMultiLineLists) {
       "...\n"
       "# trailing comment\n";
   WriteText(dir / "hand.yml", text);
-  const sensors::StereoCalibration c = sensors::ReadStereoCalibration(dir / "hand.yml");
+  const live::StereoCalibration c = live::ReadStereoCalibration(dir / "hand.yml");
   EXPECT_EQ(c.image_size, cv::Size(752, 480));
   EXPECT_EQ(MaxDiff(c.k1, (cv::Mat_<double>(3, 3) << 510, 0, 375.5, 0, 510, 239.75, 0, 0, 1)), 0.0);
   EXPECT_EQ(MaxDiff(c.d1, (cv::Mat_<double>(1, 5) << -0.25, 0.125, 0, 0, -0.0625)), 0.0);  // column read as a row
@@ -197,32 +197,32 @@ TEST(StereoCalibrationReader, HandWrittenYamlWithCommentsAndMultiLineLists) {
 
 // The parser itself on the forms the calibration does not use.
 TEST(StereoCalibrationReader, ParserKindsAndNumbers) {
-  const sensors::StorageFile file = sensors::ParseOpenCvStorage(
+  const live::StorageFile file = live::ParseOpenCvStorage(
       "x.yml", "%YAML:1.0\n---\na: 1\nb: [ ]\nc: [ .Inf, -.Inf, .Nan, 1.5 ]\nd: word\n");
   ASSERT_EQ(file.entries.size(), 4u);
   EXPECT_EQ(file.format, "YAML");
-  EXPECT_EQ(file.entries[1].kind, sensors::StorageEntry::Kind::kList);
+  EXPECT_EQ(file.entries[1].kind, live::StorageEntry::Kind::kList);
   EXPECT_TRUE(file.entries[1].values.empty());
   EXPECT_EQ(file.entries[2].values.size(), 4u);
   EXPECT_EQ(file.entries[3].values[0].text, "word");
   EXPECT_EQ(file.entries[3].line, 6);
   double v = 0;
-  EXPECT_TRUE(sensors::ParseStorageNumber(".Inf", &v) && std::isinf(v) && v > 0);
-  EXPECT_TRUE(sensors::ParseStorageNumber("-.Inf", &v) && std::isinf(v) && v < 0);
-  EXPECT_TRUE(sensors::ParseStorageNumber(".Nan", &v) && std::isnan(v));
-  EXPECT_TRUE(sensors::ParseStorageNumber("0.", &v) && v == 0.0);
-  EXPECT_TRUE(sensors::ParseStorageNumber("-.5", &v) && v == -0.5);
-  EXPECT_TRUE(sensors::ParseStorageNumber("5.1234567890123446e+02", &v) && v == 5.1234567890123446e+02);
+  EXPECT_TRUE(live::ParseStorageNumber(".Inf", &v) && std::isinf(v) && v > 0);
+  EXPECT_TRUE(live::ParseStorageNumber("-.Inf", &v) && std::isinf(v) && v < 0);
+  EXPECT_TRUE(live::ParseStorageNumber(".Nan", &v) && std::isnan(v));
+  EXPECT_TRUE(live::ParseStorageNumber("0.", &v) && v == 0.0);
+  EXPECT_TRUE(live::ParseStorageNumber("-.5", &v) && v == -0.5);
+  EXPECT_TRUE(live::ParseStorageNumber("5.1234567890123446e+02", &v) && v == 5.1234567890123446e+02);
   for (const char* bad : {"", ".", "-", "1e", "1e+", "0x10", "010", "1.2.3", "1,5", "inf", "nan", "1e309", "e5",
                           "1 2", "--1"}) {
-    EXPECT_FALSE(sensors::ParseStorageNumber(bad, &v)) << bad;
+    EXPECT_FALSE(live::ParseStorageNumber(bad, &v)) << bad;
   }
   int i = 0;
-  EXPECT_TRUE(sensors::ParseStorageInt("640", &i) && i == 640);
-  EXPECT_TRUE(sensors::ParseStorageInt("-3", &i) && i == -3);
-  EXPECT_TRUE(sensors::ParseStorageInt("0", &i) && i == 0);
+  EXPECT_TRUE(live::ParseStorageInt("640", &i) && i == 640);
+  EXPECT_TRUE(live::ParseStorageInt("-3", &i) && i == -3);
+  EXPECT_TRUE(live::ParseStorageInt("0", &i) && i == 0);
   for (const char* bad : {"", "0640", "640.", "6e2", "1234567890", "+", "0x280", "64O"}) {
-    EXPECT_FALSE(sensors::ParseStorageInt(bad, &i)) << bad;
+    EXPECT_FALSE(live::ParseStorageInt(bad, &i)) << bad;
   }
 }
 
@@ -281,7 +281,7 @@ void ExpectRefused(const TempDir& dir, const std::string& text, const std::vecto
                    const std::string& name = "bad.yml") {
   WriteText(dir / name, text);
   try {
-    (void)sensors::ReadStereoCalibration(dir / name);
+    (void)live::ReadStereoCalibration(dir / name);
     ADD_FAILURE() << "accepted:\n" << text;
   } catch (const core::InputError& e) {
     const std::string what = e.what();
@@ -294,7 +294,7 @@ void ExpectRefused(const TempDir& dir, const std::string& text, const std::vecto
 TEST(StereoCalibrationReader, BaseIsAccepted) {
   TempDir dir("stereo_calib_base");
   WriteText(dir / "base.yml", kBase);
-  EXPECT_EQ(sensors::ReadStereoCalibration(dir / "base.yml").image_size, cv::Size(640, 480));
+  EXPECT_EQ(live::ReadStereoCalibration(dir / "base.yml").image_size, cv::Size(640, 480));
 }
 
 TEST(StereoCalibrationReader, MalformedYamlIsRefusedNamingLineAndKey) {
@@ -398,7 +398,7 @@ TEST(StereoCalibrationReader, MalformedXmlIsRefusedNamingLineAndKey) {
   ExpectRefused(dir, seed + "<K1/>", {"after '</opencv_storage>'"}, "bad.xml");
   // Comments and other white space are fine.
   WriteText(dir / "ok.xml", mutate("<opencv_storage>", "<!-- rig 3 -->\n<opencv_storage>\n<!-- sizes -->\n"));
-  EXPECT_EQ(sensors::ReadStereoCalibration(dir / "ok.xml").image_size, cv::Size(64, 48));
+  EXPECT_EQ(live::ReadStereoCalibration(dir / "ok.xml").image_size, cv::Size(64, 48));
 }
 
 // fuzz_stereo_calib timeout-efe09880: 583 bytes of plain ASCII (a broken
@@ -410,7 +410,7 @@ TEST(StereoCalibrationReader, FuzzHangInputIsRefusedAtOnce) {
   const std::string seed =
       std::string(WS_SOURCE_DIR) + "/fuzz/corpus/fuzz_stereo_calib/regress_parser_hang_ascii.yml";
   try {
-    (void)sensors::ReadStereoCalibration(seed);
+    (void)live::ReadStereoCalibration(seed);
     ADD_FAILURE() << "accepted";
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find(seed + ": line 2: expected '---'"), std::string::npos) << e.what();
