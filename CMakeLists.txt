@@ -8,7 +8,8 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-# Layers point one way (core -> scenes -> sim -> sensors; detect sees only core).
+# Layers point one way (core -> scenes -> sim -> sensors; detect sees only core;
+# live and jobs sit above sensors and detect; docs/architecture.md).
 set_property(GLOBAL PROPERTY GLOBAL_DEPENDS_NO_CYCLES ON)
 
 option(WHEELSIGHT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
@@ -49,6 +50,7 @@ add_subdirectory(sensors)
 add_subdirectory(detect)
 add_subdirectory(live)
 add_subdirectory(eval)
+add_subdirectory(jobs)
 add_subdirectory(tools)
 
 enable_testing()

@@ -7,5 +7,6 @@ else()  # a module whose sources have not landed yet
   set(WS_EVAL_SCOPE INTERFACE)
 endif()
 target_include_directories(wheelsight_eval ${WS_EVAL_SCOPE} ${PROJECT_SOURCE_DIR})
-# run_job, suite and study drive the simulator (sensors -> sim -> scenes) and the detectors.
-target_link_libraries(wheelsight_eval ${WS_EVAL_SCOPE} wheelsight_core wheelsight_detect wheelsight_sensors wheelsight_scenes)
+# The scorer reads sequence and detections folders only: it never links the
+# simulator (sensors, sim, scenes); the jobs that drive it are in jobs/.
+target_link_libraries(wheelsight_eval ${WS_EVAL_SCOPE} wheelsight_core wheelsight_detect)

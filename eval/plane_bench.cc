@@ -13,7 +13,6 @@
 #include "detect/disparity_cleanup.h"
 #include "eval/ground_truth_reader.h"
 #include "eval/metrics.h"
-#include "eval/svg_plot.h"
 
 namespace wheelsight::eval {
 namespace fs = std::filesystem;

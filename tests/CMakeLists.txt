@@ -8,8 +8,11 @@ set(WS_TEST_LIBS_sim wheelsight_sim)
 set(WS_TEST_LIBS_sensors wheelsight_sensors)
 set(WS_TEST_LIBS_detect wheelsight_detect wheelsight_sensors)
 set(WS_TEST_LIBS_live wheelsight_live)
-set(WS_TEST_LIBS_eval wheelsight_eval wheelsight_detect wheelsight_sensors)
-set(WS_TEST_LIBS_tools wheelsight_eval wheelsight_live wheelsight_detect wheelsight_sensors)
+# eval's tests simulate their inputs (sensors); the ego-motion diagnosis test
+# makes its detections with jobs::RunJob.
+set(WS_TEST_LIBS_eval wheelsight_eval wheelsight_detect wheelsight_sensors wheelsight_jobs)
+set(WS_TEST_LIBS_jobs wheelsight_jobs)
+set(WS_TEST_LIBS_tools wheelsight_jobs wheelsight_eval wheelsight_live wheelsight_detect wheelsight_sensors)
 # Every test's scratch files (::testing::TempDir() and
 # std::filesystem::temp_directory_path() both follow TMPDIR) go to one folder
 # in the build tree, emptied when a ctest run starts (fixture ws_test_tmp):
@@ -18,7 +21,7 @@ set(WS_TEST_TMPDIR ${PROJECT_BINARY_DIR}/test-tmp)
 add_test(NAME ws_test_tmp_fresh
          COMMAND ${CMAKE_COMMAND} -DDIR=${WS_TEST_TMPDIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/fresh_dir.cmake)
 set_tests_properties(ws_test_tmp_fresh PROPERTIES FIXTURES_SETUP ws_test_tmp)
-foreach(module core scenes sim sensors detect live eval tools)
+foreach(module core scenes sim sensors detect live eval jobs tools)
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cc)
   if(sources)
     add_executable(${module}_tests ${sources})

@@ -1,7 +1,7 @@
 // wheelsight merge DIR... --out DIR: combine the shard folders of a suite or study.
 #include <cstdio>
 
-#include "eval/merge.h"
+#include "jobs/merge.h"
 #include "tools/command.h"
 
 namespace wheelsight::tools {
@@ -19,7 +19,7 @@ const CommandRegistrar kRegistrar(Command{
       app->add_option("dirs", flags->inputs, "Shard output folders")->required();
       app->add_option("--out", flags->out, "Output folder")->required();
       return [flags, global] {
-        const eval::MergeResult result = eval::MergeShards(flags->inputs, flags->out);
+        const jobs::MergeResult result = jobs::MergeShards(flags->inputs, flags->out);
         std::printf("merge: %d %s shards, %d jobs -> %s\n", result.shards, result.kind.c_str(), result.jobs,
                     flags->out.c_str());
         return 0;

@@ -1,11 +1,11 @@
 // wheelsight run [--scene S.gltf] [--trajectory T.json] [--sensor kinect_v1|bumblebee2|ideal]
 //                [--mode physical|analytic] [--seed N] [--frames N] --out DIR
-// Simulate + detect + evaluate + report (eval::RunJob); with no scene, the
+// Simulate + detect + evaluate + report (jobs::RunJob); with no scene, the
 // built-in default (a corridor with a drop-off, Kinect).
 #include <cstdio>
 
-#include "eval/run_job.h"
 #include "eval/thesis_tables.h"
+#include "jobs/run_job.h"
 #include "tools/command.h"
 #include "tools/progress.h"
 #include "tools/sensor_flags.h"
@@ -22,7 +22,7 @@ struct RunFlags {
 };
 
 int Run(const RunFlags& flags, const GlobalFlags& global, const CLI::App& app) {
-  eval::RunOptions options;
+  jobs::RunOptions options;
   options.scene_path = flags.scene;
   options.trajectory_path = flags.trajectory;
   // An explicit --sensor is never replaced; the default may fall back (with a notice).
@@ -43,7 +43,7 @@ int Run(const RunFlags& flags, const GlobalFlags& global, const CLI::App& app) {
     }
     bar->Update(done, total);
   };
-  const eval::RunResult result = eval::RunJob(options);
+  const jobs::RunResult result = jobs::RunJob(options);
   bar.reset();
   std::fputs(eval::ThesisTablesMarkdown(result.metrics, options.evaluate).c_str(), stdout);
   std::printf("\nrun: %d frames of %s through %s%s\n", result.frames, result.scene_path.c_str(), result.sensor.c_str(),
@@ -61,7 +61,7 @@ const CommandRegistrar kRegistrar(Command{
       app->add_option("--scene", flags->scene, "Scene (.gltf/.glb); default: the built-in drop-off corridor");
       app->add_option("--trajectory", flags->trajectory,
                       "Trajectory (JSON); default: <scene>.traj.json next to the scene");
-      AddSensorFlags(app, &flags->sensor, eval::kDefaultRunSensor);
+      AddSensorFlags(app, &flags->sensor, jobs::kDefaultRunSensor);
       app->add_option("--seed", flags->seed, "Random seed of the sensor noise")->capture_default_str();
       app->add_option("--frames", flags->frames, "Run at most N frames (default: all)");
       app->add_flag("--no-report", flags->no_report, "Do not write report.html");

@@ -2,7 +2,7 @@
 //                  [--sensors ...] [--scenes DIR] [--frames N] [--mode ...] [--shard i/N] --out DIR
 #include <cstdio>
 
-#include "eval/study.h"
+#include "jobs/study.h"
 #include "tools/command.h"
 #include "tools/progress.h"
 #include "tools/sensor_flags.h"
@@ -21,8 +21,8 @@ struct StudyFlags {
 };
 
 int RunStudyCommand(const StudyFlags& flags, const GlobalFlags& global) {
-  eval::StudyOptions options;
-  for (const std::string& s : flags.sweeps) options.sweeps.push_back(eval::ParseSweep(s));
+  jobs::StudyOptions options;
+  for (const std::string& s : flags.sweeps) options.sweeps.push_back(jobs::ParseSweep(s));
   options.metrics = flags.metrics;
   options.suite.sensors = flags.sensors;
   options.suite.scenes_dir = flags.scenes;
@@ -33,14 +33,14 @@ int RunStudyCommand(const StudyFlags& flags, const GlobalFlags& global) {
   sensor.settings = flags.settings;
   options.suite.sensor_options = sensor.OptionsJson();
   options.suite.seed = flags.seed;
-  if (!flags.shard.empty()) options.suite.shard = eval::ParseShard(flags.shard);
+  if (!flags.shard.empty()) options.suite.shard = jobs::ParseShard(flags.shard);
   options.suite.notice = [](const std::string& text) { std::fprintf(stderr, "notice: %s\n", text.c_str()); };
   ProgressBar bar("study", global.quiet);
   options.suite.progress = [&](const std::string& id, int done, int total) {
     bar.Update(done, total);
     if (!global.quiet && !id.empty()) std::fprintf(stderr, "\rstudy: job %d/%d %s\n", done + 1, total, id.c_str());
   };
-  const eval::StudyResult result = eval::RunStudy(options, flags.out);
+  const jobs::StudyResult result = jobs::RunStudy(options, flags.out);
   std::printf("study: %zu of %d jobs%s -> %s, %s\n", result.rows.size(), result.jobs_total,
               options.suite.shard.IsWhole() ? "" : (" (shard " + flags.shard + ")").c_str(), result.csv_path.c_str(),
               result.html_path.c_str());

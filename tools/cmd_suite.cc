@@ -4,7 +4,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "eval/suite.h"
+#include "jobs/suite.h"
 #include "tools/command.h"
 #include "tools/progress.h"
 #include "tools/sensor_flags.h"
@@ -24,7 +24,7 @@ struct SuiteFlags {
 };
 
 int RunSuiteCommand(const SuiteFlags& flags, const GlobalFlags& global) {
-  eval::SuiteOptions options;
+  jobs::SuiteOptions options;
   options.sensors = flags.sensors;
   options.scenes_dir = flags.scenes;
   options.scene_names = flags.scene_names;
@@ -34,7 +34,7 @@ int RunSuiteCommand(const SuiteFlags& flags, const GlobalFlags& global) {
   sensor.settings = flags.settings;
   options.sensor_options = sensor.OptionsJson();
   options.seed = flags.seed;
-  if (!flags.shard.empty()) options.shard = eval::ParseShard(flags.shard);
+  if (!flags.shard.empty()) options.shard = jobs::ParseShard(flags.shard);
   options.write_reports = !flags.no_reports;
   options.notice = [](const std::string& text) { std::fprintf(stderr, "notice: %s\n", text.c_str()); };
   ProgressBar bar("suite", global.quiet);
@@ -42,7 +42,7 @@ int RunSuiteCommand(const SuiteFlags& flags, const GlobalFlags& global) {
     bar.Update(done, total);
     if (!global.quiet && !id.empty()) std::fprintf(stderr, "\rsuite: job %d/%d %s\n", done + 1, total, id.c_str());
   };
-  const eval::SuiteResult result = eval::RunSuite(options, flags.out);
+  const jobs::SuiteResult result = jobs::RunSuite(options, flags.out);
   std::ifstream md(result.summary_md);
   std::stringstream text;
   text << md.rdbuf();

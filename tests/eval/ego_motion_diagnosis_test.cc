@@ -6,7 +6,7 @@
 
 #include "core/check.h"
 #include "eval/ego_motion_diagnosis.h"
-#include "eval/run_job.h"
+#include "jobs/run_job.h"
 #include "tests/eval/run_test_util.h"
 
 namespace wheelsight::eval {
@@ -14,6 +14,9 @@ namespace {
 
 using testing_util::FreshDir;
 using testing_util::WriteSmallScene;
+using jobs::RunJob;
+using jobs::RunOptions;
+using jobs::RunResult;
 
 TEST(EgoMotionDiagnosis, IdealSensorDepthIsTheTruthAndTheSoundEstimatorsAreExact) {
   const std::string dir = FreshDir("ego_diag");

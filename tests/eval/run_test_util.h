@@ -1,6 +1,6 @@
-// Helpers of the run/report/suite tests: fresh temporary folders and small
-// procedural scenes written to disk (scenes::BuildScene), so a job runs in
-// seconds with the ideal sensor.
+// Helpers of the eval and jobs tests (tests/eval/, tests/jobs/): fresh
+// temporary folders and small procedural scenes written to disk
+// (scenes::BuildScene), so a job runs in seconds with the ideal sensor.
 #pragma once
 
 #include <gtest/gtest.h>

@@ -48,7 +48,7 @@ class LiveFakenectSim : public ::testing::Test {
 TempDir* LiveFakenectSim::dir_ = nullptr;
 
 // The offline reference: the pipeline over the sequence's frames, exactly
-// what `wheelsight detect` and `run` do (eval::DetectSequence).
+// what `wheelsight detect` and `run` do (jobs::DetectSequence).
 std::vector<detect::Detections> Offline(const std::string& sequence_dir, const std::string& sensor) {
   const core::SequenceReader reader(sequence_dir);
   detect::Pipeline pipeline(detect::PipelineOptions::ForSensor(sensor));

@@ -1,4 +1,4 @@
-#include "eval/suite.h"
+#include "jobs/suite.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -11,9 +11,12 @@
 #include "core/file_io.h"
 #include "sensors/sensor.h"
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
+using eval::EvaluateOptions;
+using eval::MetricsAccumulator;
+using eval::MetricsToJson;
 
 namespace {
 
@@ -287,4 +290,4 @@ SuiteResult RunSuite(const SuiteOptions& options, const std::string& out_dir) {
   return result;
 }
 
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

@@ -1,4 +1,4 @@
-#include "eval/suite.h"
+#include "jobs/suite.h"
 
 #include <gtest/gtest.h>
 
@@ -9,19 +9,19 @@
 #include <set>
 
 #include "core/check.h"
-#include "eval/merge.h"
-#include "eval/study.h"
+#include "jobs/merge.h"
+#include "jobs/study.h"
 #include "scenes/scene_builder.h"
 #include "tests/eval/run_test_util.h"
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
-using testing_util::FreshDir;
-using testing_util::ReadFile;
-using testing_util::WriteSmallScene;
+using eval::testing_util::FreshDir;
+using eval::testing_util::ReadFile;
+using eval::testing_util::WriteSmallScene;
 
 std::vector<std::string> RelativeFiles(const std::string& root) {
   std::vector<std::string> files;
@@ -319,4 +319,4 @@ TEST(SuiteRegression, ReducedSuiteMeetsTheAccuracyThresholds) {
 }
 
 }  // namespace
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

@@ -23,9 +23,9 @@
 #include <string>
 #include <vector>
 
-#include "eval/suite.h"
+#include "jobs/suite.h"
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 
 inline constexpr const char* kStudyFormat = "wheelsight-study/1";
 
@@ -67,4 +67,4 @@ struct StudyResult {
 };
 StudyResult RunStudy(const StudyOptions& options, const std::string& out_dir);
 
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

@@ -1,4 +1,4 @@
-#include "eval/svg_plot.h"
+#include "jobs/svg_plot.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <limits>
 #include <sstream>
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 namespace {
 
 bool Finite(double v) { return std::isfinite(v); }
@@ -196,4 +196,4 @@ std::string SvgLinePlot(const std::vector<PlotSeries>& series, const PlotOptions
   return s.str();
 }
 
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

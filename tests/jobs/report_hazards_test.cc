@@ -10,16 +10,23 @@
 #include "core/sequence.h"
 #include "detect/detections_io.h"
 #include "detect/floor_frame.h"
-#include "eval/report.h"
+#include "jobs/report.h"
 #include "sensors/simulate.h"
 #include "sim/trajectory.h"
 #include "tests/eval/run_test_util.h"
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 namespace {
 
-using testing_util::FreshDir;
-using testing_util::WriteSmallScene;
+using eval::testing_util::FreshDir;
+using eval::testing_util::WriteSmallScene;
+using eval::Evaluate;
+using eval::EvaluateInput;
+using eval::EvaluateOptions;
+using eval::GroundTruthFrame;
+using eval::Metrics;
+using eval::OracleDetections;
+using eval::ReadGroundTruthFrame;
 
 std::string Base64Decode(const std::string& text) {
   static const std::string alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -239,4 +246,4 @@ TEST_F(ReportHazards, PageCarriesTheTimelineCountsAndTheHazardOverlays) {
 }
 
 }  // namespace
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

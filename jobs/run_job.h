@@ -7,7 +7,7 @@
 //   sequence/         the sequence folder (contract "Sequence folder")
 //   detections/       the detections folder (contract "Detections folder")
 //   metrics.json      eval::WriteMetricsJson
-//   report.html       eval::WriteReport (unless write_report is false)
+//   report.html       jobs::WriteReport (unless write_report is false)
 // Each output is removed before the job starts and written completely
 // (each writer finishes with its marker file), so an interrupted job never
 // leaves a folder that looks complete: report.html (or metrics.json without a
@@ -22,9 +22,9 @@
 
 #include "detect/pipeline.h"
 #include "eval/metrics.h"
-#include "eval/report.h"
+#include "jobs/report.h"
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 
 // The sensor `run` uses when none is named (contract: the Kinect).
 inline constexpr const char* kDefaultRunSensor = "kinect_v1";
@@ -48,7 +48,7 @@ struct RunOptions {
   std::string out_dir;        // required
   bool write_report = true;
   ReportOptions report;
-  EvaluateOptions evaluate;
+  eval::EvaluateOptions evaluate;
   // Detection options; unset = detect::PipelineOptions::ForSensor(sensor).
   std::optional<detect::PipelineOptions> pipeline;
   // Progress of a stage ("simulate", "detect"); optional.
@@ -65,7 +65,7 @@ struct RunResult {
   bool default_scene = false;          // the built-in default was built
   int frames = 0;
   std::string sequence_dir, detections_dir, metrics_path, report_path;  // report_path "" when not written
-  Metrics metrics;
+  eval::Metrics metrics;
 };
 
 // Throws core::InputError for bad user input (scene, trajectory, sensor,
@@ -83,4 +83,4 @@ int DetectSequence(const std::string& sequence_dir, const std::string& detection
 // next to it ("" when the scene has no .gltf/.glb extension).
 std::string TrajectoryNextToScene(const std::string& scene_path);
 
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

@@ -1,4 +1,4 @@
-#include "eval/run_job.h"
+#include "jobs/run_job.h"
 
 #include <algorithm>
 #include <filesystem>
@@ -11,9 +11,12 @@
 #include "sensors/simulate.h"
 #include "sim/trajectory.h"
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
+using eval::Evaluate;
+using eval::EvaluateInput;
+using eval::WriteMetricsJson;
 
 namespace {
 
@@ -167,4 +170,4 @@ RunResult RunJob(const RunOptions& options) {
   return result;
 }
 
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 
 struct PlotSeries {
   std::string label;
@@ -44,4 +44,4 @@ std::string HtmlEscape(const std::string& text);
 // Shortest round-trip-safe spelling of a number for SVG/CSV ("%.6g" style, no "-0").
 std::string FormatNumber(double value, int significant = 6);
 
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

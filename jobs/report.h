@@ -34,7 +34,7 @@
 
 #include "eval/metrics.h"
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 
 inline constexpr const char* kReportTimingBegin = "<!-- timing:begin -->";
 inline constexpr const char* kReportTimingEnd = "<!-- timing:end -->";
@@ -55,8 +55,8 @@ struct ReportOptions {
 struct ReportInput {
   std::string sequence_dir;
   std::string detections_dir;
-  const Metrics* metrics = nullptr;     // required
-  EvaluateOptions evaluate;             // the options the metrics were computed with
+  const eval::Metrics* metrics = nullptr;  // required
+  eval::EvaluateOptions evaluate;          // the options the metrics were computed with
   std::string title = "wheelsight run";
   // Shown as the run's description (key -> value), e.g. scene, sensor, seed.
   nlohmann::json run_info = nlohmann::json::object();
@@ -106,7 +106,7 @@ struct ReportData {
 // Reads the sequence's truth (gt.json only) and the detections and computes
 // the timeline and the distance samples with the scorer's own rules.
 ReportData CollectReportData(const std::string& sequence_dir, const std::string& detections_dir,
-                             const EvaluateOptions& options);
+                             const eval::EvaluateOptions& options);
 
 // The whole page. Throws core::InputError naming the file on unreadable input.
 std::string RenderReportHtml(const ReportInput& input, const ReportOptions& options);
@@ -125,4 +125,4 @@ std::vector<int> SampleFrames(int count, int wanted);
 // Depth (CV_32F m, 0 = none) as a colour image: TURBO-like map over (0, max_m], black where none.
 cv::Mat ColorMapDepth(const cv::Mat& depth_m, double max_m);
 
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

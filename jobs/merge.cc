@@ -1,4 +1,4 @@
-#include "eval/merge.h"
+#include "jobs/merge.h"
 
 #include <filesystem>
 #include <fstream>
@@ -8,10 +8,10 @@
 #include <sstream>
 
 #include "core/check.h"
-#include "eval/study.h"
-#include "eval/suite.h"
+#include "jobs/study.h"
+#include "jobs/suite.h"
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
@@ -144,4 +144,4 @@ MergeResult MergeShards(const std::vector<std::string>& shard_dirs, const std::s
   return result;
 }
 
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

@@ -1,4 +1,4 @@
-#include "eval/report.h"
+#include "jobs/report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -20,12 +20,28 @@
 #include "detect/pipeline.h"
 #include "eval/ego_motion_diagnosis.h"
 #include "eval/ground_truth_reader.h"
-#include "eval/svg_plot.h"
 #include "eval/thesis_tables.h"
+#include "jobs/svg_plot.h"
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
+using eval::DiagnoseEgoMotion;
+using eval::EgoMotionDiagnosis;
+using eval::EgoMotionDiagnosisMarkdown;
+using eval::EgoMotionDiagnosisOptions;
+using eval::EvaluateOptions;
+using eval::FrameInput;
+using eval::GroundTruthFrame;
+using eval::GtHazard;
+using eval::HazardMetrics;
+using eval::HazardVisible;
+using eval::Metrics;
+using eval::MetricsAccumulator;
+using eval::MidpointDistanceM;
+using eval::ReadGroundTruthFrame;
+using eval::SegmentsMatch;
+using eval::ThesisTablesMarkdown;
 
 namespace {
 
@@ -788,4 +804,4 @@ void WriteReport(const ReportInput& input, const ReportOptions& options, const s
   core::WriteTextFileAtomic(path, RenderReportHtml(input, options));
 }
 
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

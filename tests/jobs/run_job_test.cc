@@ -1,4 +1,4 @@
-#include "eval/run_job.h"
+#include "jobs/run_job.h"
 
 #include <gtest/gtest.h>
 
@@ -11,14 +11,14 @@
 #include "sensors/sensor.h"
 #include "tests/eval/run_test_util.h"
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
-using testing_util::FreshDir;
-using testing_util::ReadFile;
-using testing_util::WriteSmallScene;
+using eval::testing_util::FreshDir;
+using eval::testing_util::ReadFile;
+using eval::testing_util::WriteSmallScene;
 
 json WithoutTiming(json metrics) {
   metrics.erase("timing_ms");
@@ -179,4 +179,4 @@ TEST(RunJob, TrajectoryNextToScene) {
 }
 
 }  // namespace
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

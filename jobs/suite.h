@@ -6,7 +6,7 @@
 // Batch scale: the job list is sorted (scene, then sensor, byte order) and
 // shard i/N runs the jobs k (0-based) with k % N == i - 1. Each shard writes
 // the same files for its own jobs, with "shard" in summary.json; `merge`
-// (eval/merge.h) combines shard folders into exactly what the unsharded run
+// (jobs/merge.h) combines shard folders into exactly what the unsharded run
 // writes.
 //
 // Determinism: summary.json and summary.md hold no timing, no timestamps and
@@ -19,9 +19,9 @@
 #include <string>
 #include <vector>
 
-#include "eval/run_job.h"
+#include "jobs/run_job.h"
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 
 inline constexpr const char* kSuiteFormat = "wheelsight-suite/1";
 
@@ -54,7 +54,7 @@ struct SuiteOptions {
   uint64_t seed = 0;
   Shard shard;
   bool write_reports = true;
-  EvaluateOptions evaluate;
+  eval::EvaluateOptions evaluate;
   ReportOptions report;
   // Called before each job of this shard (done = jobs finished so far).
   std::function<void(const std::string& job_id, int done, int total)> progress;
@@ -100,4 +100,4 @@ nlohmann::json MetricAt(const nlohmann::json& metrics, const std::string& path);
 const nlohmann::json* FindMetric(const nlohmann::json& metrics, const std::string& path);  // nullptr when absent
 bool ValidMetricPath(const std::string& path);
 
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

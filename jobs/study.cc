@@ -1,4 +1,4 @@
-#include "eval/study.h"
+#include "jobs/study.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,10 +11,10 @@
 
 #include "core/check.h"
 #include "core/file_io.h"
-#include "eval/svg_plot.h"
+#include "jobs/svg_plot.h"
 #include "sensors/sensor.h"
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
@@ -315,4 +315,4 @@ StudyResult RunStudy(const StudyOptions& options, const std::string& out_dir) {
   return result;
 }
 
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

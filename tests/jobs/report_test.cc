@@ -1,4 +1,4 @@
-#include "eval/report.h"
+#include "jobs/report.h"
 
 #include <gtest/gtest.h>
 
@@ -10,19 +10,27 @@
 
 #include "core/sequence.h"
 #include "detect/detections_io.h"
-#include "eval/run_job.h"
-#include "eval/svg_plot.h"
+#include "jobs/run_job.h"
+#include "jobs/svg_plot.h"
 #include "sensors/simulate.h"
 #include "sim/trajectory.h"
 #include "tests/eval/run_test_util.h"
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 namespace {
 
 namespace fs = std::filesystem;
-using testing_util::FreshDir;
-using testing_util::ReadFile;
-using testing_util::WriteSmallScene;
+using eval::testing_util::FreshDir;
+using eval::testing_util::ReadFile;
+using eval::testing_util::WriteSmallScene;
+using eval::Evaluate;
+using eval::EvaluateInput;
+using eval::EvaluateOptions;
+using eval::GroundTruthFrame;
+using eval::Metrics;
+using eval::OracleDetections;
+using eval::ReadGroundTruthFrame;
+using eval::StampedPose;
 
 std::string Base64Decode(const std::string& text) {
   static const std::string alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -289,4 +297,4 @@ TEST(ReportBrowser, RendersInHeadlessChromium) {
 }
 
 }  // namespace
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace wheelsight::eval {
+namespace wheelsight::jobs {
 
 struct MergeResult {
   std::string kind;                 // "suite" or "study"
@@ -23,4 +23,4 @@ struct MergeResult {
 
 MergeResult MergeShards(const std::vector<std::string>& shard_dirs, const std::string& out_dir);
 
-}  // namespace wheelsight::eval
+}  // namespace wheelsight::jobs
