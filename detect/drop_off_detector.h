@@ -95,7 +95,7 @@ struct FrontierOptions {
   // (stereo one period off on a ramp's repetitive anti-slip dots: a smooth
   // surface sinking along the viewing rays, mixed with true ramp readings
   // above the floor) fails one or the other; a lower floor seen past a drop
-  // passes both. Default off (on for stereo in HazardOptions::ForSensor).
+  // passes both. Default off (on in the passive-stereo preset, detect/presets.h).
   // beyond_shape_seed_variants: the seed's "lines" and "mask" variants apply
   // the same test to each sample they pass (off; measured in session 3 with
   // the least-squares slope: stereo 40 cm TP 97.5% -> 35.5%, ramp FP 35% ->
@@ -212,7 +212,7 @@ struct DropOffOptions {
   // depth is wrong (stereo one period off on a ramp's repetitive anti-slip
   // dots: 35% of its frames); only the frontier checks that the readings
   // beyond look like what lies past a drop (FrontierOptions::beyond_shape).
-  // Default off (the seed's fusion); on for stereo (HazardOptions::ForSensor).
+  // Default off (the seed's fusion); on in the passive-stereo preset (detect/presets.h).
   bool require_frontier = false;
   // Reported drop-offs only this close (horizontal, m): far lips carry the
   // sensor's large depth error (stereo at 7 m) and the scoring stops at 4 m.

@@ -14,7 +14,6 @@
 #include "detect/presets.h"
 #include "eval/ground_truth_reader.h"
 #include "eval/metrics.h"
-#include "eval/svg_plot.h"
 
 namespace wheelsight::eval {
 namespace fs = std::filesystem;
