@@ -187,6 +187,7 @@ void FreenectSource::OnDepth(const void* data, uint32_t timestamp) {
   frame.index = next_index_++;
   frame.timestamp_s = TicksToSeconds(timestamp);
   frame.sensor = SensorModel();
+  frame.depth_model = DescribeDepth();
   frame.depth_camera = options_.calibration.ir_camera;
   frame.color_camera = options_.calibration.rgb_camera;
   frame.depth_from_color = options_.calibration.DepthFromColor();
@@ -288,10 +289,15 @@ void FreenectSource::Close() {
   }
 }
 
+core::DepthModel FreenectSource::DescribeDepth() const {
+  return sensors::KinectV1DepthModel(options_.calibration, /*simulated=*/false);
+}
+
 core::SequenceManifest FreenectSource::RecordingManifest() const {
   const sensors::KinectCalibration& cal = options_.calibration;
   core::SequenceManifest m;
   m.sensor = SensorModel();
+  m.depth_model = DescribeDepth();
   m.fps = 30.0;
   m.streams = {{"depth", cal.ir_camera, core::Rigid3d::Identity()},
                {"raw", cal.ir_camera, core::Rigid3d::Identity()},

@@ -60,6 +60,7 @@ class FreenectSource : public LiveSource {
   ~FreenectSource() override;
   std::string Name() const override { return "kinect"; }
   std::string SensorModel() const override { return "live:kinect"; }
+  core::DepthModel DescribeDepth() const override;
   void Open() override;
   LiveResult Next(double timeout_s) override;
   void Close() override;

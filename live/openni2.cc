@@ -164,6 +164,7 @@ LiveResult OpenNi2Source::Next(double timeout_s) {
     }
     frame.timestamp_s = (ref.getTimestamp() - s.first_timestamp_us) * 1e-6;
     frame.sensor = SensorModel();
+    frame.depth_model = DescribeDepth();
     frame.depth_camera = s.depth_camera;
     mm.convertTo(frame.depth_m, CV_32F, scale);
     if (s.has_color && !s.last_color.empty()) {
@@ -191,9 +192,16 @@ void OpenNi2Source::Close() {
   impl_.reset();
 }
 
+core::DepthModel OpenNi2Source::DescribeDepth() const {
+  // OpenNI2 devices (Kinect v1 through the freenect driver, Asus Xtion,
+  // PrimeSense Carmine) are structured light of the Kinect v1's class.
+  return core::TumDepthModel(impl_ ? impl_->depth_camera.fx : core::PinholeCamera().fx);
+}
+
 core::SequenceManifest OpenNi2Source::RecordingManifest() const {
   core::SequenceManifest m;
   m.sensor = SensorModel();
+  m.depth_model = DescribeDepth();
   m.fps = 30.0;
   if (impl_) {
     m.streams = {{"depth", impl_->depth_camera, core::Rigid3d::Identity()}};

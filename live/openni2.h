@@ -22,6 +22,7 @@ class OpenNi2Source : public LiveSource {
   ~OpenNi2Source() override;
   std::string Name() const override { return file_.empty() ? "openni2" : "openni2:" + file_; }
   std::string SensorModel() const override { return "live:openni2"; }
+  core::DepthModel DescribeDepth() const override;
   void Open() override;
   LiveResult Next(double timeout_s) override;
   void Close() override;

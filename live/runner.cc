@@ -204,13 +204,9 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
     if (a == b) core::ThrowInputError("--record", "must differ from --out");
   }
   LiveRunResult result;
-  result.pipeline_sensor = options.pipeline_sensor.empty() ? source.SensorModel() : options.pipeline_sensor;
-  const detect::PipelineOptions pipeline_options =
-      options.pipeline ? *options.pipeline
-                       : detect::OptionsForDepthModel(core::LegacyDepthModel(result.pipeline_sensor, 0.0, 0.0, 30.0));
-  std::string why;
-  if (!pipeline_options.Check(&why)) core::ThrowInputError("pipeline options", why);
-  detect::Pipeline pipeline(pipeline_options);
+  // Option names and values are checked before the device is touched; the
+  // preset needs the source's depth model, known once it is open.
+  detect::OptionsFromJson(options.detect_overrides, "--set", options.pipeline.value_or(detect::PipelineOptions()));
 
   try {
     source.Open();
@@ -219,6 +215,24 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
     result.fault = e.what();
     return result;
   }
+  result.pipeline_sensor = options.pipeline_sensor.empty() ? source.SensorModel() : options.pipeline_sensor;
+  // A depth model other than the source's replaces the one its frames carry.
+  std::optional<core::DepthModel> model_override = options.depth_model;
+  if (!model_override && !options.pipeline_sensor.empty()) {
+    const core::DepthModel m = source.DescribeDepth();
+    model_override = core::LegacyDepthModel(options.pipeline_sensor, m.focal_px, m.baseline_m, m.frame_rate_hz);
+  }
+  const core::DepthModel depth_model = model_override.value_or(source.DescribeDepth());
+  const detect::PipelineOptions pipeline_options =
+      options.pipeline ? detect::OptionsFromJson(options.detect_overrides, "--set", *options.pipeline)
+                       : detect::ResolveOptions(depth_model, options.detect_overrides);
+  std::string why;
+  if (!pipeline_options.Check(&why)) core::ThrowInputError("pipeline options", why);
+  detect::Pipeline pipeline(pipeline_options);
+  auto process = [&](core::Frame* frame) {
+    if (model_override) frame->depth_model = *model_override;
+    return pipeline.Process(*frame);
+  };
 
   detect::DetectionsWriter detections_writer(options.out_dir);
   std::optional<core::SequenceWriter> recorder;
@@ -290,7 +304,7 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
       const auto t0 = Clock::now();
       Processed out;
       try {
-        out.detections = pipeline.Process(item->frame);
+        out.detections = process(&item->frame);
       } catch (const std::exception& e) {
         set_fault("detect: frame " + std::to_string(item->frame.index) + ": " + e.what());
         continue;
@@ -377,7 +391,7 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
         // (nothing queued yet), so the pipeline is ours for this call.
         const auto w0 = Clock::now();
         try {
-          (void)pipeline.Process(r.frame);
+          (void)process(&r.frame);
         } catch (const std::exception&) {
           // The frame's own turn below reports it as a detection fault.
         }
@@ -467,7 +481,10 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
 
   // Finish both folders whatever happened: what was captured is complete.
   if (recorder) recorder->Finish();
-  nlohmann::json summary = {{"sensor", result.pipeline_sensor}, {"source", source.Name()}, {"live", result.ToJson()}};
+  nlohmann::json summary = detect::DetectionConfigJson(depth_model, pipeline_options);
+  summary["sensor"] = result.pipeline_sensor;
+  summary["source"] = source.Name();
+  summary["live"] = result.ToJson();
   detections_writer.Finish(summary);
   return result;
 }

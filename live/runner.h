@@ -59,9 +59,15 @@ struct LiveRunOptions {
   double frame_timeout_s = 5.0;
   // Recorder queue bound (frames); beyond it capture waits for the disk.
   int record_queue_frames = 64;
-  // Detection defaults by sensor name ("" = the source's SensorModel()).
+  // The depth model detection runs with: the source's (DescribeDepth), or
+  // that of a sensor name (core::LegacyDepthModel), or a given one
+  // (--depth-model), which also replaces the one the frames carry.
   std::string pipeline_sensor;
-  std::optional<detect::PipelineOptions> pipeline;  // overrides pipeline_sensor
+  std::optional<core::DepthModel> depth_model;
+  // Detection options: the preset of that depth model, or these; then
+  // detect_overrides (flat {"detect.<name>": value}, --set detect.*).
+  std::optional<detect::PipelineOptions> pipeline;
+  nlohmann::json detect_overrides = nlohmann::json::object();
   bool window = false;            // OpenCV window with overlays and the top-down map
   std::string overlay_dir;        // "" = none; else the window's picture per frame as PNG
   std::atomic<bool>* stop = nullptr;  // set from a signal handler

@@ -14,6 +14,10 @@ std::string SequenceSource::SensorModel() const {
   return reader_ && !reader_->manifest().sensor.empty() ? reader_->manifest().sensor : "tum";
 }
 
+core::DepthModel SequenceSource::DescribeDepth() const {
+  return reader_ ? reader_->manifest().depth_model : core::TumDepthModel(core::PinholeCamera().fx);
+}
+
 void SequenceSource::Open() {
   if (!std::filesystem::is_directory(dir_)) throw LiveFault("sequence: " + dir_ + " is not a folder");
   try {

@@ -20,6 +20,8 @@ class SequenceSource : public LiveSource {
   SequenceSource(std::string dir, const LiveSourceOptions& options);
   std::string Name() const override { return "sequence:" + dir_; }
   std::string SensorModel() const override;
+  // The sequence's (sequence.json, or the TUM default); before Open, TUM's.
+  core::DepthModel DescribeDepth() const override;
   // Throws LiveFault for a missing, malformed or empty folder.
   void Open() override;
   LiveResult Next(double timeout_s) override;

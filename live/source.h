@@ -48,8 +48,13 @@ class LiveSource {
   virtual ~LiveSource() = default;
   // "kinect", "openni2", "openni2:FILE.oni", "stereo:CALIB.yml", "sequence:SEQ".
   virtual std::string Name() const = 0;
-  // Sensor model whose detection defaults apply (detect::PipelineOptions::ForSensor).
+  // The source's label in frames and recordings ("live:kinect", "live:openni2",
+  // "stereo", a sequence's sensor name). A label only: the detection
+  // defaults come from DescribeDepth().
   virtual std::string SensorModel() const = 0;
+  // What the depth source is (core/depth_model.h); valid after Open() (a
+  // calibration or a recording is read there). Every frame carries it.
+  virtual core::DepthModel DescribeDepth() const = 0;
   // Starts the device / opens the recording. Throws LiveFault (camera absent,
   // recording empty or malformed) or core::InputError (bad user input).
   virtual void Open() = 0;

@@ -276,6 +276,7 @@ LiveResult StereoSource::Next(double timeout_s) {
     }
   }
   core::Frame frame = StereoFrame(left, right, rect_, matcher_);
+  frame.depth_model = DescribeDepth();
   frame.index = next_index_++;
   if (from_file_) {
     const double fps = left_.get(cv::CAP_PROP_FPS);
@@ -291,9 +292,30 @@ void StereoSource::Close() {
   right_.release();
 }
 
+core::DepthModel StereoSource::DescribeDepth() const {
+  core::DepthModel m;
+  m.modality = core::DepthModality::kPassiveStereo;
+  m.simulated = false;
+  m.baseline_m = rect_.baseline_m;
+  m.focal_px = rect_.rectified.fx;
+  // Correlation stereo without a measurement of this rig: the one-sigma
+  // disparity error the detectors assume for block matching (the Bumblebee2
+  // model's, docs/sensors/bumblebee2.md); --depth-model replaces it.
+  m.disparity_sigma_px = 0.25;
+  m.noise_law = m.baseline_m > 0.0 && m.focal_px > 0.0 ? core::DepthNoiseLaw::kDisparity : core::DepthNoiseLaw::kNone;
+  m.subpixel_step_px = matcher_.subpixel ? 1.0 / 16.0 : 1.0;  // StereoBM/SGBM's fixed point
+  // Nearest depth the disparity search reaches; the far limit is the scene's.
+  const int max_disparity = matcher_.min_disparity_px + matcher_.num_disparities - 1;
+  m.range_min_m = max_disparity > 0 && m.focal_px > 0.0 ? m.focal_px * m.baseline_m / max_disparity : 0.0;
+  m.frame_rate_hz = 30.0;
+  m.no_return = core::NoReturnMeaning::kUnknown;  // no match = no texture, not "nothing there"
+  return m;
+}
+
 core::SequenceManifest StereoSource::RecordingManifest() const {
   core::SequenceManifest m;
   m.sensor = SensorModel();
+  m.depth_model = DescribeDepth();
   m.fps = 30.0;
   core::Rigid3d right_in_rig = core::Rigid3d::Identity();
   right_in_rig.translation() = Eigen::Vector3d(rect_.baseline_m, 0, 0);

@@ -50,6 +50,7 @@ class StereoSource : public LiveSource {
   StereoSource(std::string calibration_path, const LiveSourceOptions& options);
   std::string Name() const override { return "stereo:" + calibration_path_; }
   std::string SensorModel() const override { return "stereo"; }
+  core::DepthModel DescribeDepth() const override;
   void Open() override;
   LiveResult Next(double timeout_s) override;
   void Close() override;

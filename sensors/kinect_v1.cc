@@ -263,11 +263,10 @@ nlohmann::json KinectOptionsToJson(const KinectOptions& options) {
   return j;
 }
 
-core::DepthModel KinectV1Sensor::DescribeDepth() const {
-  const KinectCalibration& cal = options_.calibration;
+core::DepthModel KinectV1DepthModel(const KinectCalibration& cal, bool simulated) {
   core::DepthModel m;
   m.modality = core::DepthModality::kStructuredLight;
-  m.simulated = true;
+  m.simulated = simulated;
   m.baseline_m = cal.baseline_m;
   m.focal_px = cal.ir_camera.fx;
   // The measured law (Khoshelham & Oude Elberink 2012) that the simulated
@@ -284,6 +283,8 @@ core::DepthModel KinectV1Sensor::DescribeDepth() const {
   m.no_return = core::NoReturnMeaning::kFar;
   return m;
 }
+
+core::DepthModel KinectV1Sensor::DescribeDepth() const { return KinectV1DepthModel(options_.calibration, true); }
 
 double SeedThesisRawToDepthM(double raw) {
   if (raw >= kNoReading) return 0.0;

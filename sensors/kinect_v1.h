@@ -158,6 +158,10 @@ double SeedThesisRawToDepthM(double raw);
 // The OpenKinect wiki's inverse-linear fit: z = 1 / (3.3309495161 - 0.0030711016 raw).
 double OpenKinectRawToDepthM(double raw);
 
+// The depth model of a Kinect v1 with this calibration (structured light,
+// sigma_z = 1.425e-3 z^2, 30 Hz, no return = far), simulated or a real device.
+core::DepthModel KinectV1DepthModel(const KinectCalibration& calibration, bool simulated);
+
 class KinectV1Sensor : public Sensor {
  public:
   explicit KinectV1Sensor(const KinectOptions& options);

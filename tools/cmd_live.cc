@@ -8,6 +8,7 @@
 #include "live/runner.h"
 #include "live/source.h"
 #include "tools/command.h"
+#include "tools/sensor_flags.h"
 
 namespace wheelsight::tools {
 namespace {
@@ -42,7 +43,8 @@ extern "C" void OnStopSignal(int signal_number) {
 constexpr int kExitSourceFault = 4;
 
 struct LiveFlags {
-  std::string source, record, out, pipeline_sensor, overlay_dir;
+  std::string source, record, out, pipeline_sensor, overlay_dir, depth_model;
+  std::vector<std::string> settings;  // --set detect.<name>=value
   std::string left = "/dev/video0", right = "/dev/video1", side_by_side;
   bool no_window = false, lossless = false, fast = false, preload = false, no_warm_up = false;
   int frames = -1, queue = 2, kinect_device = 0;
@@ -66,8 +68,12 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
   app->add_option("--frame-timeout", f->frame_timeout_s, "Seconds without a frame before it is a fault")
       ->capture_default_str();
   app->add_option("--pipeline-sensor", f->pipeline_sensor,
-                  "Detection defaults of this sensor (default: the source's: live:kinect, live:openni2, stereo, "
-                  "or the sequence's sensor)");
+                  "Detect with the depth model of this sensor name (default: the source's own: a Kinect v1 class "
+                  "structured-light device, the stereo rig's calibration, or the sequence's)");
+  app->add_option("--depth-model", f->depth_model,
+                  "Detect with this depth model (JSON; or a sequence.json / detections.json holding one)");
+  app->add_option("--set", f->settings,
+                  "Detection option detect.<name>=value (repeatable; `wheelsight options` lists them)");
   app->add_option("--overlay-dir", f->overlay_dir, "Also write the window's picture per frame as PNG here");
   app->add_option("--kinect-device", f->kinect_device, "libfreenect device index")->capture_default_str();
   app->add_option("--left", f->left, "stereo: left camera (V4L2 device or index; a video file)")->capture_default_str();
@@ -92,6 +98,8 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
     options.warm_up = !f->no_warm_up;
     options.frame_timeout_s = f->frame_timeout_s;
     options.pipeline_sensor = f->pipeline_sensor;
+    if (!f->depth_model.empty()) options.depth_model = core::LoadDepthModel(f->depth_model);
+    options.detect_overrides = DetectOverrides(f->settings, true);
     options.window = !f->no_window;
     options.overlay_dir = f->overlay_dir;
     g_stop_requested = false;
