@@ -192,6 +192,112 @@ void InArena(int threads, const Body& body) {
   }
 }
 
+// Creates every buffer `options` asks for on the camera's pixel grid and
+// releases the others. create() keeps the memory when size and type already
+// match, so a sequence loop does not reallocate.
+void PrepareBuffers(const core::PinholeCamera& camera, const RenderOptions& options, RenderBuffers* buffers) {
+  const int width = camera.width, height = camera.height;
+  RenderBuffers& out = *buffers;
+  const uint32_t wanted = options.buffers;
+  auto prepare = [&](cv::Mat* mat, bool want, int type) {
+    if (want) {
+      mat->create(height, width, type);
+    } else {
+      mat->release();
+    }
+  };
+  prepare(&out.depth_m, wanted & kBufferDepth, CV_32F);
+  prepare(&out.range_m, wanted & kBufferRange, CV_32F);
+  prepare(&out.point_in_world, wanted & kBufferPoint, CV_32FC3);
+  prepare(&out.normal_in_world, wanted & kBufferNormal, CV_32FC3);
+  prepare(&out.class_id, wanted & kBufferClass, CV_8U);
+  prepare(&out.instance_id, wanted & kBufferInstance, CV_16U);
+  prepare(&out.mesh_id, wanted & kBufferMesh, CV_32S);
+  prepare(&out.albedo, wanted & kBufferAlbedo, CV_32FC3);
+  prepare(&out.ir_albedo, wanted & kBufferIrAlbedo, CV_32F);
+  prepare(&out.material_flags, wanted & kBufferMaterialFlags, CV_8U);
+  prepare(&out.color_bgr, options.compute_color, CV_8UC3);
+  prepare(&out.point_in_camera, wanted & kBufferPointInCamera, CV_32FC3);
+  prepare(&out.normal_in_camera, wanted & kBufferNormalInCamera, CV_32FC3);
+  prepare(&out.visible, wanted & kBufferVisible, CV_8U);
+}
+
+// Pointers to pixel (u0, v) of every buffer (nullptr: not filled), taken
+// once per packet row instead of per pixel and per buffer.
+struct RowOut {
+  float* depth = nullptr;
+  float* range = nullptr;
+  float* point = nullptr;
+  float* normal = nullptr;
+  uint8_t* class_id = nullptr;
+  uint16_t* instance = nullptr;
+  int32_t* mesh = nullptr;
+  float* albedo = nullptr;
+  float* ir = nullptr;
+  uint8_t* flags = nullptr;
+  uint8_t* bgr = nullptr;
+  float* point_cam = nullptr;
+  float* normal_cam = nullptr;
+  uint8_t* visible = nullptr;
+  const float* dirs = nullptr;  // grid.dirs of pixel (u0, v)
+};
+
+// The RowOut of pixel (u0, v): into `out`, whose buffers PrepareBuffers made
+// on `grid`'s camera.
+inline RowOut RowPointers(RenderBuffers& out, const RayGrid& grid, int u0, int v) {
+  RowOut r;
+  auto at = [&](cv::Mat& m, int channels, auto* type) {
+    using T = std::remove_pointer_t<decltype(type)>;
+    return m.data ? m.ptr<T>(v) + static_cast<size_t>(channels) * u0 : static_cast<T*>(nullptr);  // (empty() is not inlined)
+  };
+  r.depth = at(out.depth_m, 1, static_cast<float*>(nullptr));
+  r.range = at(out.range_m, 1, static_cast<float*>(nullptr));
+  r.point = at(out.point_in_world, 3, static_cast<float*>(nullptr));
+  r.normal = at(out.normal_in_world, 3, static_cast<float*>(nullptr));
+  r.class_id = at(out.class_id, 1, static_cast<uint8_t*>(nullptr));
+  r.instance = at(out.instance_id, 1, static_cast<uint16_t*>(nullptr));
+  r.mesh = at(out.mesh_id, 1, static_cast<int32_t*>(nullptr));
+  r.albedo = at(out.albedo, 3, static_cast<float*>(nullptr));
+  r.ir = at(out.ir_albedo, 1, static_cast<float*>(nullptr));
+  r.flags = at(out.material_flags, 1, static_cast<uint8_t*>(nullptr));
+  r.bgr = at(out.color_bgr, 3, static_cast<uint8_t*>(nullptr));
+  r.point_cam = at(out.point_in_camera, 3, static_cast<float*>(nullptr));
+  r.normal_cam = at(out.normal_in_camera, 3, static_cast<float*>(nullptr));
+  r.visible = at(out.visible, 1, static_cast<uint8_t*>(nullptr));
+  r.dirs = &grid.dirs[(static_cast<size_t>(v) * grid.camera.width + u0) * 4];
+  return r;
+}
+
+// Which buffers a pixel's shading stores, and what it needs for them.
+struct Wants {
+  bool depth, range, point, normal, class_id, instance, mesh, albedo, ir, flags, point_cam, normal_cam, color;
+  bool need_normal, need_albedo;
+};
+
+// The Wants of the buffer mask `wanted` (RenderBuffer bits) and of
+// compute_color. kFull: the full render (every buffer of kAllBuffers), which
+// is compiled as its own specialisation so it pays no per-pixel mask tests.
+template <bool kFull>
+__attribute__((always_inline)) inline Wants WantsOf(uint32_t wanted, bool compute_color) {
+  Wants w;
+  w.depth = kFull || (wanted & kBufferDepth);
+  w.range = kFull || (wanted & kBufferRange);
+  w.point = kFull || (wanted & kBufferPoint);
+  w.normal = kFull || (wanted & kBufferNormal);
+  w.class_id = kFull || (wanted & kBufferClass);
+  w.instance = kFull || (wanted & kBufferInstance);
+  w.mesh = kFull || (wanted & kBufferMesh);
+  w.albedo = kFull || (wanted & kBufferAlbedo);
+  w.ir = kFull || (wanted & kBufferIrAlbedo);
+  w.flags = kFull || (wanted & kBufferMaterialFlags);
+  w.point_cam = !kFull && (wanted & kBufferPointInCamera);
+  w.normal_cam = !kFull && (wanted & kBufferNormalInCamera);
+  w.color = compute_color;
+  w.need_normal = w.normal || w.normal_cam || w.color;
+  w.need_albedo = w.albedo || w.color;
+  return w;
+}
+
 }  // namespace
 
 void RetainFreedMemoryForReuse() {
@@ -414,6 +520,8 @@ struct RayCaster::Impl {
   Eigen::Vector3f Albedo(const scenes::Mesh& mesh, const MeshInfo& info, int triangle, float u, float v) const {
     return Albedo4(mesh, info, triangle, u, v).head<3>().matrix();
   }
+
+  struct FrameRenderer;  // one Render call (defined with Render)
 };
 
 RayCaster::RayCaster(const scenes::Scene& scene) : scene_(scene), impl_(std::make_unique<Impl>()) {
@@ -554,138 +662,286 @@ RenderBuffers RayCaster::Render(const core::PinholeCamera& camera, const core::R
   return out;
 }
 
-void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam,
-                       const RenderOptions& options, RenderBuffers* buffers) const {
-  camera.Validate("Render camera");
-  const int width = camera.width, height = camera.height;
-  RenderBuffers& out = *buffers;
-  const uint32_t wanted = options.buffers;
-  // create() keeps the memory when size and type already match; buffers
-  // not asked for are released.
-  auto prepare = [&](cv::Mat* mat, bool want, int type) {
-    if (want) {
-      mat->create(height, width, type);
-    } else {
-      mat->release();
-    }
-  };
-  prepare(&out.depth_m, wanted & kBufferDepth, CV_32F);
-  prepare(&out.range_m, wanted & kBufferRange, CV_32F);
-  prepare(&out.point_in_world, wanted & kBufferPoint, CV_32FC3);
-  prepare(&out.normal_in_world, wanted & kBufferNormal, CV_32FC3);
-  prepare(&out.class_id, wanted & kBufferClass, CV_8U);
-  prepare(&out.instance_id, wanted & kBufferInstance, CV_16U);
-  prepare(&out.mesh_id, wanted & kBufferMesh, CV_32S);
-  prepare(&out.albedo, wanted & kBufferAlbedo, CV_32FC3);
-  prepare(&out.ir_albedo, wanted & kBufferIrAlbedo, CV_32F);
-  prepare(&out.material_flags, wanted & kBufferMaterialFlags, CV_8U);
-  prepare(&out.color_bgr, options.compute_color, CV_8UC3);
-  prepare(&out.point_in_camera, wanted & kBufferPointInCamera, CV_32FC3);
-  prepare(&out.normal_in_camera, wanted & kBufferNormalInCamera, CV_32FC3);
-  prepare(&out.visible, wanted & kBufferVisible, CV_8U);
-  const bool want_visible = wanted & kBufferVisible;
-  const Eigen::Vector3f visibility_origin = options.visibility_origin_in_world;
-  const float visibility_t_far = 1.0f - options.visibility_epsilon;
-  // The full render (every buffer) is compiled as its own specialisation
-  // (kFull), so it pays no per-pixel mask tests; other masks test per buffer.
-  const bool all_buffers = wanted == kAllBuffers;
-
-  const std::shared_ptr<const RayGrid> grid = impl_->Grid(camera);
-  const Eigen::Matrix3f rotation = world_from_cam.linear().cast<float>();
-  const Eigen::Vector3f origin = world_from_cam.translation().cast<float>();
-  const Impl& impl = *impl_;
-  const Tiling tiling(camera);
-
+// One Render call: its constants (pose, lights, the buffers wanted) and the
+// steps that trace and shade a range of tiles. Read-only once built, shared
+// by the TBB tasks; each task's packets are a RenderTiles local (TileTask).
+struct RayCaster::Impl::FrameRenderer {
+  const Impl& impl;
+  const scenes::Scene& scene;
+  const RenderOptions& options;
+  RenderBuffers& out;
+  const RayGrid& grid;
+  const int width, height;
+  const uint32_t wanted;
+  const bool want_visible;
+  const Eigen::Vector3f visibility_origin;
+  const float visibility_t_far;
+  const Eigen::Matrix3f rotation;
+  const Eigen::Vector3f origin;
+  const Tiling tiling;
   // Light directions towards the light (unit), evaluated once.
-  std::vector<Eigen::Vector3f> to_light(options.lights.size());
-  for (size_t i = 0; i < options.lights.size(); ++i) to_light[i] = -options.lights[i].direction_in_world.normalized();
-
+  std::vector<Eigen::Vector3f> to_light;
   // Lit colour terms as 4-lane arrays (lane 3 unused): the same per-channel
   // float operations as 3-vectors.
-  const Eigen::Array4f ambient4(options.ambient.x(), options.ambient.y(), options.ambient.z(), 0.0f);
-  std::vector<Eigen::Array4f> light_color4(options.lights.size());
-  for (size_t i = 0; i < options.lights.size(); ++i) {
-    const Eigen::Vector3f& c = options.lights[i].color;
-    light_color4[i] = Eigen::Array4f(c.x(), c.y(), c.z(), 0.0f);
+  Eigen::Array4f ambient4;
+  std::vector<Eigen::Array4f> light_color4;
+  // SIMD shading (packet_shading.h, the same bits as ShadePixel) where the
+  // CPU has AVX2 and the colour, if any, needs no shadow rays: directional
+  // lights only, no cast_shadows.
+  bool simd_shading = false;
+  std::vector<float> to_light_flat, light_color_flat;
+  internal::ShadingConstants constants;
+  float rotation_row_major[9];
+  const float* tfar_cached;  // grid.tfar when it was computed for options.max_distance_m, else nullptr
+
+  FrameRenderer(const Impl& impl, const scenes::Scene& scene, const RayGrid& grid, const core::Rigid3d& world_from_cam,
+                const RenderOptions& options, RenderBuffers* buffers)
+      : impl(impl),
+        scene(scene),
+        options(options),
+        out(*buffers),
+        grid(grid),
+        width(grid.camera.width),
+        height(grid.camera.height),
+        wanted(options.buffers),
+        want_visible(options.buffers & kBufferVisible),
+        visibility_origin(options.visibility_origin_in_world),
+        visibility_t_far(1.0f - options.visibility_epsilon),
+        rotation(world_from_cam.linear().cast<float>()),
+        origin(world_from_cam.translation().cast<float>()),
+        tiling(grid.camera),
+        tfar_cached(options.max_distance_m == grid.tfar_max_distance_m ? grid.tfar.data() : nullptr) {
+    to_light.resize(options.lights.size());
+    for (size_t i = 0; i < options.lights.size(); ++i) to_light[i] = -options.lights[i].direction_in_world.normalized();
+    ambient4 = Eigen::Array4f(options.ambient.x(), options.ambient.y(), options.ambient.z(), 0.0f);
+    light_color4.resize(options.lights.size());
+    for (size_t i = 0; i < options.lights.size(); ++i) {
+      const Eigen::Vector3f& c = options.lights[i].color;
+      light_color4[i] = Eigen::Array4f(c.x(), c.y(), c.z(), 0.0f);
+    }
+    simd_shading = options.simd && CpuHasAvx2() && !impl.records.empty();
+    if (options.compute_color) {
+      simd_shading = simd_shading && !options.cast_shadows;
+      for (const Light& l : options.lights) simd_shading = simd_shading && !l.point;
+    }
+    for (size_t i = 0; i < options.lights.size(); ++i) {
+      to_light_flat.insert(to_light_flat.end(), to_light[i].data(), to_light[i].data() + 3);
+      light_color_flat.insert(light_color_flat.end(), options.lights[i].color.data(), options.lights[i].color.data() + 3);
+    }
+    for (int a = 0; a < 3; ++a) constants.ambient[a] = options.ambient[a];
+    constants.lights = static_cast<int>(options.lights.size());
+    constants.to_light = to_light_flat.data();
+    constants.light_color = light_color_flat.data();
+    constants.srgb_threshold = impl.srgb_encode.threshold.data();
+    constants.srgb_bucket_byte = impl.srgb_encode.bucket_byte32.data();
+    constants.srgb_buckets = impl.srgb_encode.buckets;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) rotation_row_major[3 * i + j] = rotation(i, j);
+  }
+  FrameRenderer(const FrameRenderer&) = delete;
+  FrameRenderer& operator=(const FrameRenderer&) = delete;
+
+  template <bool kFull>
+  __attribute__((always_inline)) Wants WantsHere() const { return WantsOf<kFull>(wanted, options.compute_color); }
+
+  // One TBB task's packets: the primary packet and the visibility packet
+  // with the fields Embree does not write (it writes only tfar and the hit)
+  // set once, their query contexts, the packet's RowOuts and SIMD shading
+  // state, and the frame's constants as SSE registers.
+  struct TileTask {
+    QueryContext context;
+    alignas(64) RTCRayHit16 packet;
+    alignas(64) int valid[kPacket];
+    QueryContext shadow_context;
+    alignas(64) RTCRay16 shadow;
+    alignas(64) int shadow_valid[kPacket];
+    RowOut rows[kPacketRows];
+    internal::PacketShading shading;  // (aligned by its members)
+    __m128 r00, r01, r02, r10, r11, r12, r20, r21, r22;
+    __m128 max_distance, origin_x, origin_y, origin_z, vis_x, vis_y, vis_z;
+    __m128i invalid_id, all_valid;
+
+    explicit TileTask(const FrameRenderer& f) {
+      const Eigen::Matrix3f& rotation = f.rotation;
+      const Eigen::Vector3f& origin = f.origin;
+      const Eigen::Vector3f& visibility_origin = f.visibility_origin;
+      InitContext(&context, true, f.options.skip_transparent);
+      InitContext(&shadow_context, true, f.options.skip_transparent);
+      for (int lane = 0; lane < kPacket; ++lane) {
+        packet.ray.org_x[lane] = origin.x();
+        packet.ray.org_y[lane] = origin.y();
+        packet.ray.org_z[lane] = origin.z();
+        packet.ray.tnear[lane] = 0.0f;
+        packet.ray.time[lane] = 0.0f;
+        packet.ray.mask[lane] = 0xFFFFFFFFu;
+        packet.ray.id[lane] = lane;
+        packet.ray.flags[lane] = 0;
+      }
+      r00 = _mm_set1_ps(rotation(0, 0)), r01 = _mm_set1_ps(rotation(0, 1)), r02 = _mm_set1_ps(rotation(0, 2));
+      r10 = _mm_set1_ps(rotation(1, 0)), r11 = _mm_set1_ps(rotation(1, 1)), r12 = _mm_set1_ps(rotation(1, 2));
+      r20 = _mm_set1_ps(rotation(2, 0)), r21 = _mm_set1_ps(rotation(2, 1)), r22 = _mm_set1_ps(rotation(2, 2));
+      max_distance = _mm_set1_ps(f.options.max_distance_m);
+      origin_x = _mm_set1_ps(origin.x()), origin_y = _mm_set1_ps(origin.y()), origin_z = _mm_set1_ps(origin.z());
+      vis_x = _mm_set1_ps(visibility_origin.x()), vis_y = _mm_set1_ps(visibility_origin.y()),
+      vis_z = _mm_set1_ps(visibility_origin.z());
+      for (int lane = 0; lane < kPacket; ++lane) {  // visibility packet: the fields Embree does not write
+        shadow.tnear[lane] = 0.0f;
+        shadow.time[lane] = 0.0f;
+        shadow.mask[lane] = 0xFFFFFFFFu;
+        shadow.id[lane] = lane;
+        shadow.flags[lane] = 0;
+        shadow.org_x[lane] = visibility_origin.x();
+        shadow.org_y[lane] = visibility_origin.y();
+        shadow.org_z[lane] = visibility_origin.z();
+      }
+      invalid_id = _mm_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID)), all_valid = _mm_set1_epi32(-1);
+    }
+  };
+
+  // Traces and shades tiles [range.begin(), range.end()) into the buffers,
+  // packet by packet (two rows of a tile).
+  template <bool kFull>
+  void RenderTiles(const tbb::blocked_range<int>& range) const {
+    TileTask task(*this);
+    for (int tile = range.begin(); tile < range.end(); ++tile) {
+      const int u0 = (tile % tiling.tiles_x) * kTile;
+      const int v0 = (tile / tiling.tiles_x) * kTile;
+      const bool whole_tile = u0 + kTile <= width && v0 + kTile <= height;
+      for (int row = 0; row < kTile; row += kPacketRows) {
+        for (int k = 0; k < kPacketRows; ++k) {
+          if (v0 + row + k < height) task.rows[k] = RowPointers(out, grid, u0, v0 + row + k);
+        }
+        if (whole_tile) {
+          SetUpWholePacket(tile, u0, v0, row, &task);
+        } else {
+          SetUpEdgePacket(u0, v0, row, &task);
+        }
+        rtcIntersect16(task.valid, impl.rtc_scene, &task.context.base, &task.packet);
+        if (simd_shading && whole_tile) {
+          ShadePacket<kFull>(task.rows, task.packet, task.shading);
+        } else {
+          for (int lane = 0; lane < kPacket; ++lane) {
+            if (task.valid[lane]) ShadePixel<kFull>(task.rows[lane / kTile], lane % kTile, task.packet, lane);
+          }
+        }
+        if (want_visible) TraceVisibility(&task);
+      }
+    }
   }
 
-  // Pointers to pixel (u0, v) of every buffer (nullptr: not filled), taken
-  // once per packet row instead of per pixel and per buffer.
-  struct RowOut {
-    float* depth = nullptr;
-    float* range = nullptr;
-    float* point = nullptr;
-    float* normal = nullptr;
-    uint8_t* class_id = nullptr;
-    uint16_t* instance = nullptr;
-    int32_t* mesh = nullptr;
-    float* albedo = nullptr;
-    float* ir = nullptr;
-    uint8_t* flags = nullptr;
-    uint8_t* bgr = nullptr;
-    float* point_cam = nullptr;
-    float* normal_cam = nullptr;
-    uint8_t* visible = nullptr;
-    const float* dirs = nullptr;  // grid->dirs of pixel (u0, v)
-  };
-  auto row_out = [&](int u0, int v) {
-    RowOut r;
-    auto at = [&](cv::Mat& m, int channels, auto* type) {
-      using T = std::remove_pointer_t<decltype(type)>;
-      return m.data ? m.ptr<T>(v) + static_cast<size_t>(channels) * u0 : static_cast<T*>(nullptr);  // (empty() is not inlined)
-    };
-    r.depth = at(out.depth_m, 1, static_cast<float*>(nullptr));
-    r.range = at(out.range_m, 1, static_cast<float*>(nullptr));
-    r.point = at(out.point_in_world, 3, static_cast<float*>(nullptr));
-    r.normal = at(out.normal_in_world, 3, static_cast<float*>(nullptr));
-    r.class_id = at(out.class_id, 1, static_cast<uint8_t*>(nullptr));
-    r.instance = at(out.instance_id, 1, static_cast<uint16_t*>(nullptr));
-    r.mesh = at(out.mesh_id, 1, static_cast<int32_t*>(nullptr));
-    r.albedo = at(out.albedo, 3, static_cast<float*>(nullptr));
-    r.ir = at(out.ir_albedo, 1, static_cast<float*>(nullptr));
-    r.flags = at(out.material_flags, 1, static_cast<uint8_t*>(nullptr));
-    r.bgr = at(out.color_bgr, 3, static_cast<uint8_t*>(nullptr));
-    r.point_cam = at(out.point_in_camera, 3, static_cast<float*>(nullptr));
-    r.normal_cam = at(out.normal_in_camera, 3, static_cast<float*>(nullptr));
-    r.visible = at(out.visible, 1, static_cast<uint8_t*>(nullptr));
-    r.dirs = &grid->dirs[(static_cast<size_t>(v) * width + u0) * 4];
-    return r;
-  };
+  // The primary rays of packet rows v0 + row, v0 + row + 1 of a tile inside
+  // the image, four pixels at a time: the camera-frame rays (x, y, 1, |.|)
+  // of a row transposed to lanes, rotated as Eigen's rotation * (x, y, 1)
+  // does per coefficient (R(i,0) x + (R(i,1) y + R(i,2) 1)); their t_far,
+  // the hit ids reset, every lane valid (and the camera-frame rays in
+  // task->shading for the SIMD shading).
+  __attribute__((always_inline)) void SetUpWholePacket(int tile, int u0, int v0, int row, TileTask* task) const {
+    TileTask& t = *task;
+    for (int group = 0; group < kPacket; group += 4) {
+      const int k = group / kTile, c = group % kTile;
+      __m128 x, y, one, length;
+      const size_t pixel = static_cast<size_t>(v0 + row + k) * width + u0 + c;
+      if (grid.separable) {
+        x = _mm_loadu_ps(&grid.x_of_u[u0 + c]);
+        y = _mm_set1_ps(grid.y_of_v[v0 + row + k]);
+        one = _mm_set1_ps(1.0f);
+        length = _mm_loadu_ps(&grid.tile_length[(static_cast<size_t>(tile) * kTile + row + k) * kTile + c]);
+      } else {
+        const float* d = t.rows[k].dirs + 4 * c;
+        x = _mm_loadu_ps(d), y = _mm_loadu_ps(d + 4), one = _mm_loadu_ps(d + 8), length = _mm_loadu_ps(d + 12);
+        _MM_TRANSPOSE4_PS(x, y, one, length);
+      }
+      if (simd_shading) {
+        _mm_store_ps(t.shading.cam[0] + group, x);
+        _mm_store_ps(t.shading.cam[1] + group, y);
+        _mm_store_ps(t.shading.cam[2] + group, length);
+      }
+      _mm_store_ps(t.packet.ray.dir_x + group,
+                   _mm_add_ps(_mm_mul_ps(t.r00, x), _mm_add_ps(_mm_mul_ps(t.r01, y), _mm_mul_ps(t.r02, one))));
+      _mm_store_ps(t.packet.ray.dir_y + group,
+                   _mm_add_ps(_mm_mul_ps(t.r10, x), _mm_add_ps(_mm_mul_ps(t.r11, y), _mm_mul_ps(t.r12, one))));
+      _mm_store_ps(t.packet.ray.dir_z + group,
+                   _mm_add_ps(_mm_mul_ps(t.r20, x), _mm_add_ps(_mm_mul_ps(t.r21, y), _mm_mul_ps(t.r22, one))));
+      const __m128 tfar = tfar_cached && !grid.separable ? _mm_loadu_ps(tfar_cached + pixel)
+                                                         : _mm_div_ps(t.max_distance, length);
+      _mm_store_ps(t.packet.ray.tfar + group, tfar);
+      _mm_store_si128(reinterpret_cast<__m128i*>(t.packet.hit.geomID + group), t.invalid_id);
+      _mm_store_si128(reinterpret_cast<__m128i*>(t.packet.hit.instID[0] + group), t.invalid_id);
+      _mm_store_si128(reinterpret_cast<__m128i*>(t.valid + group), t.all_valid);
+    }
+  }
 
-  // Pixel c (0-7) of a packet row whose buffers start at `r`: every buffer
-  // that is a copy of the hit (depth, range, points, ids, IR albedo, flags),
-  // and zeros in every wanted buffer where nothing was hit. Returns whether
-  // something was hit. Shared by the scalar and the SIMD shading.
-  // Which buffers a pixel's shading stores (all of kAllBuffers in the full
-  // render, which is compiled as its own specialisation), and what it needs.
-  struct Wants {
-    bool depth, range, point, normal, class_id, instance, mesh, albedo, ir, flags, point_cam, normal_cam, color;
-    bool need_normal, need_albedo;
-  };
-  auto wants_of = [&](auto full) __attribute__((always_inline)) {
-    constexpr bool kFull = decltype(full)::value;
-    Wants w;
-    w.depth = kFull || (wanted & kBufferDepth);
-    w.range = kFull || (wanted & kBufferRange);
-    w.point = kFull || (wanted & kBufferPoint);
-    w.normal = kFull || (wanted & kBufferNormal);
-    w.class_id = kFull || (wanted & kBufferClass);
-    w.instance = kFull || (wanted & kBufferInstance);
-    w.mesh = kFull || (wanted & kBufferMesh);
-    w.albedo = kFull || (wanted & kBufferAlbedo);
-    w.ir = kFull || (wanted & kBufferIrAlbedo);
-    w.flags = kFull || (wanted & kBufferMaterialFlags);
-    w.point_cam = !kFull && (wanted & kBufferPointInCamera);
-    w.normal_cam = !kFull && (wanted & kBufferNormalInCamera);
-    w.color = options.compute_color;
-    w.need_normal = w.normal || w.normal_cam || w.color;
-    w.need_albedo = w.albedo || w.color;
-    return w;
-  };
+  // The primary rays of packet rows v0 + row, v0 + row + 1 of a tile that
+  // crosses the image edge, lane by lane: pixels outside the image are
+  // invalid lanes (and get a harmless ray).
+  __attribute__((always_inline)) void SetUpEdgePacket(int u0, int v0, int row, TileTask* task) const {
+    RTCRayHit16& packet = task->packet;
+    int* valid = task->valid;
+    for (int lane = 0; lane < kPacket; ++lane) {
+      const int u = u0 + lane % kTile, v = v0 + row + lane / kTile;
+      packet.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
+      packet.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
+      if (u < width && v < height) {
+        const float* d = task->rows[lane / kTile].dirs + 4 * (lane % kTile);
+        const Eigen::Vector3f dir = rotation * Eigen::Vector3f(d[0], d[1], 1.0f);
+        packet.ray.dir_x[lane] = dir.x();
+        packet.ray.dir_y[lane] = dir.y();
+        packet.ray.dir_z[lane] = dir.z();
+        packet.ray.tfar[lane] =
+            tfar_cached ? tfar_cached[static_cast<size_t>(v) * width + u] : options.max_distance_m / d[3];
+        valid[lane] = -1;
+      } else {
+        packet.ray.dir_x[lane] = packet.ray.dir_y[lane] = 0.0f;
+        packet.ray.dir_z[lane] = 1.0f;
+        packet.ray.tfar[lane] = -kInf;
+        valid[lane] = 0;
+      }
+    }
+  }
+
+  // The visible buffer of the traced packet in `task`: segments from the
+  // visibility origin to the packet's hits (the same hit point
+  // p = origin + t dir as the point buffer, per coefficient o + t d, then
+  // minus the visibility origin), four lanes at a time, tested with one
+  // rtcOccluded16; the squared length is summed as Eigen's squaredNorm does
+  // (x^2 + (y^2 + z^2)). A zero-length segment is visible.
+  __attribute__((always_inline)) void TraceVisibility(TileTask* task) const {
+    TileTask& t = *task;
+    const RTCRayHit16& packet = t.packet;
+    RTCRay16& shadow = t.shadow;
+    int tested_bits = 0, zero_length_bits = 0;
+    for (int group = 0; group < kPacket; group += 4) {
+      const __m128i geom = _mm_load_si128(reinterpret_cast<const __m128i*>(packet.hit.geomID + group));
+      const __m128 hit = _mm_andnot_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(geom, t.invalid_id)),
+                                       _mm_castsi128_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(t.valid + group))));
+      const __m128 tf = _mm_load_ps(packet.ray.tfar + group);
+      const __m128 dx = _mm_sub_ps(_mm_add_ps(t.origin_x, _mm_mul_ps(tf, _mm_load_ps(packet.ray.dir_x + group))), t.vis_x);
+      const __m128 dy = _mm_sub_ps(_mm_add_ps(t.origin_y, _mm_mul_ps(tf, _mm_load_ps(packet.ray.dir_y + group))), t.vis_y);
+      const __m128 dz = _mm_sub_ps(_mm_add_ps(t.origin_z, _mm_mul_ps(tf, _mm_load_ps(packet.ray.dir_z + group))), t.vis_z);
+      const __m128 squared = _mm_add_ps(_mm_mul_ps(dx, dx), _mm_add_ps(_mm_mul_ps(dy, dy), _mm_mul_ps(dz, dz)));
+      const __m128 zero_length = _mm_cmpeq_ps(squared, _mm_setzero_ps());
+      const __m128 test = _mm_andnot_ps(zero_length, hit);
+      auto select = [](__m128 mask, __m128 a, __m128 b) { return _mm_or_ps(_mm_and_ps(mask, a), _mm_andnot_ps(mask, b)); };
+      _mm_store_ps(shadow.dir_x + group, select(test, dx, _mm_setzero_ps()));
+      _mm_store_ps(shadow.dir_y + group, select(test, dy, _mm_setzero_ps()));
+      _mm_store_ps(shadow.dir_z + group, select(test, dz, _mm_set1_ps(1.0f)));
+      _mm_store_ps(shadow.tfar + group, select(test, _mm_set1_ps(visibility_t_far), _mm_set1_ps(-kInf)));
+      _mm_store_si128(reinterpret_cast<__m128i*>(t.shadow_valid + group), _mm_castps_si128(test));
+      tested_bits |= _mm_movemask_ps(test) << group;
+      zero_length_bits |= _mm_movemask_ps(_mm_and_ps(zero_length, hit)) << group;
+    }
+    rtcOccluded16(t.shadow_valid, impl.rtc_scene, &t.shadow_context.base, &shadow);
+    for (int lane = 0; lane < kPacket; ++lane) {
+      if (!t.valid[lane]) continue;
+      const bool visible = ((zero_length_bits >> lane) & 1) || (((tested_bits >> lane) & 1) && shadow.tfar[lane] != -kInf);
+      t.rows[lane / kTile].visible[lane % kTile] = visible ? 1 : 0;
+    }
+  }
 
   // The buffers of pixel c that copy the hit mesh's data (class, instance,
   // mesh id, IR albedo, material flags); their empty values for a miss.
-  auto store_mesh_copies = [&](const Wants& w, const RowOut& r, int c, unsigned geom) __attribute__((always_inline)) {
+  // Shared by the scalar and the SIMD shading.
+  __attribute__((always_inline)) void StoreMeshCopies(const Wants& w, const RowOut& r, int c, unsigned geom) const {
     const bool hit = geom != RTC_INVALID_GEOMETRY_ID;
     const Impl::MeshInfo* info = hit ? &impl.meshes[geom] : nullptr;
     if (w.class_id) r.class_id[c] = hit ? info->class_id : 0;
@@ -693,10 +949,15 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
     if (w.mesh) r.mesh[c] = hit ? static_cast<int32_t>(geom) : -1;
     if (w.ir) r.ir[c] = hit ? info->ir_albedo : 0.0f;
     if (w.flags) r.flags[c] = hit ? info->flags : 0;
-  };
+  }
 
-  auto shade_basics = [&](auto full, const RowOut& r, int c, const RTCRayHit16& packet, int lane) __attribute__((always_inline)) {
-    const Wants w = wants_of(full);  // (a local: byte stores below cannot alias it, so it stays in registers)
+  // Pixel c (0-7) of a packet row whose buffers start at `r`: every buffer
+  // that is a copy of the hit (depth, range, points, ids, IR albedo, flags),
+  // and zeros in every wanted buffer where nothing was hit. Returns whether
+  // something was hit.
+  template <bool kFull>
+  __attribute__((always_inline)) bool ShadeBasics(const RowOut& r, int c, const RTCRayHit16& packet, int lane) const {
+    const Wants w = WantsHere<kFull>();  // (a local: byte stores below cannot alias it, so it stays in registers)
     const float t = packet.ray.tfar[lane];
     const unsigned geom = packet.hit.geomID[lane];
     if (geom == RTC_INVALID_GEOMETRY_ID) {
@@ -705,7 +966,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       if (w.point) std::fill_n(r.point + 3 * c, 3, 0.0f);
       if (w.normal) std::fill_n(r.normal + 3 * c, 3, 0.0f);
       if (w.albedo) std::fill_n(r.albedo + 3 * c, 3, 0.0f);
-      store_mesh_copies(w, r, c, geom);
+      StoreMeshCopies(w, r, c, geom);
       if (w.color) std::fill_n(r.bgr + 3 * c, 3, uint8_t{0});
       if (w.point_cam) std::fill_n(r.point_cam + 3 * c, 3, 0.0f);
       if (w.normal_cam) std::fill_n(r.normal_cam + 3 * c, 3, 0.0f);
@@ -720,22 +981,83 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       float* point = r.point + 3 * c;
       point[0] = p.x(); point[1] = p.y(); point[2] = p.z();
     }
-    store_mesh_copies(w, r, c, geom);
+    StoreMeshCopies(w, r, c, geom);
     if (w.point_cam) {
       float* point = r.point_cam + 3 * c;
       point[0] = t * d[0]; point[1] = t * d[1]; point[2] = t;
     }
     return true;
-  };
+  }
+
+  // The shading normal of a hit on triangle `prim` at barycentrics (bu, bv)
+  // along world ray direction `dir`: the geometric normal
+  // (p1 - p0) x (p2 - p0) turned to face the ray, or the interpolated vertex
+  // normal on its side when the mesh has vertex normals; unit length.
+  static Eigen::Vector3f ShadingNormal(const scenes::Mesh& mesh, const Impl::MeshInfo& info, unsigned prim, float bu,
+                                       float bv, const Eigen::Vector3f& dir) {
+    Eigen::Vector3f n = Eigen::Vector3f::Zero();
+    Eigen::Vector3f ng = info.face_normal[prim];
+    const bool flip = ng.dot(dir) > 0;
+    if (mesh.normals.empty()) {
+      n = info.unit_face_normal[prim];
+      if (flip) n = -n;
+    } else {
+      if (flip) ng = -ng;
+      n = ng;
+      const Eigen::Vector3i& tri = mesh.triangles[prim];
+      const Eigen::Vector3f ns = (1 - bu - bv) * mesh.normals[tri[0]] + bu * mesh.normals[tri[1]] + bv * mesh.normals[tri[2]];
+      if (ns.squaredNorm() > 0) n = ns.dot(ng) < 0 ? -ns : ns;
+      n.normalize();
+    }
+    return n;
+  }
+
+  // The light reaching surface point p with unit normal n: the ambient term
+  // plus, per light on n's side (and not shadowed, with cast_shadows), its
+  // colour times the cosine; linear RGB in lanes 0-2.
+  Eigen::Array4f Irradiance(const Eigen::Vector3f& p, const Eigen::Vector3f& n) const {
+    Eigen::Array4f light = ambient4;
+    for (size_t i = 0; i < options.lights.size(); ++i) {
+      const Light& l = options.lights[i];
+      Eigen::Vector3f towards = to_light[i];
+      float distance = kInf;
+      if (l.point) {
+        towards = l.position_in_world - p;
+        distance = towards.norm();
+        if (distance <= 0) continue;
+        towards /= distance;
+      }
+      const float cosine = n.dot(towards);
+      if (cosine <= 0) continue;
+      if (options.cast_shadows) {
+        QueryContext context;
+        InitContext(&context, false, options.skip_transparent);
+        RTCRay shadow{};
+        const float offset = 1e-4f * std::max(1.0f, p.cwiseAbs().maxCoeff());
+        const Eigen::Vector3f start = p + offset * n;
+        shadow.org_x = start.x(); shadow.org_y = start.y(); shadow.org_z = start.z();
+        shadow.dir_x = towards.x(); shadow.dir_y = towards.y(); shadow.dir_z = towards.z();
+        shadow.tnear = 0.0f;
+        shadow.tfar = l.point ? distance - offset : kInf;
+        shadow.mask = 0xFFFFFFFFu;
+        shadow.flags = 0;
+        rtcOccluded1(impl.rtc_scene, &context.base, &shadow);
+        if (shadow.tfar == -kInf) continue;
+      }
+      light += cosine * light_color4[i];
+    }
+    return light;
+  }
 
   // The scalar shading of pixel c: the basics, then the normal, albedo and colour.
-  auto shade_pixel = [&](auto full, const RowOut& r, int c, const RTCRayHit16& packet, int lane) {
-    if (!shade_basics(full, r, c, packet, lane)) return;
-    const Wants w = wants_of(full);
+  template <bool kFull>
+  void ShadePixel(const RowOut& r, int c, const RTCRayHit16& packet, int lane) const {
+    if (!ShadeBasics<kFull>(r, c, packet, lane)) return;
+    const Wants w = WantsHere<kFull>();
     if (!w.need_normal && !w.need_albedo) return;
     const float t = packet.ray.tfar[lane];
     const unsigned geom = packet.hit.geomID[lane];
-    const scenes::Mesh& mesh = scene_.meshes[geom];
+    const scenes::Mesh& mesh = scene.meshes[geom];
     const Impl::MeshInfo& info = impl.meshes[geom];
     const unsigned prim = packet.hit.primID[lane];
     const float bu = packet.hit.u[lane], bv = packet.hit.v[lane];
@@ -744,21 +1066,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
 
     Eigen::Vector3f n = Eigen::Vector3f::Zero();
     if (w.need_normal) {
-      // The geometric normal (p1 - p0) x (p2 - p0), turned to face the ray;
-      // the interpolated vertex normal on its side when there is one; unit.
-      Eigen::Vector3f ng = info.face_normal[prim];
-      const bool flip = ng.dot(dir) > 0;
-      if (mesh.normals.empty()) {
-        n = info.unit_face_normal[prim];
-        if (flip) n = -n;
-      } else {
-        if (flip) ng = -ng;
-        n = ng;
-        const Eigen::Vector3i& tri = mesh.triangles[prim];
-        const Eigen::Vector3f ns = (1 - bu - bv) * mesh.normals[tri[0]] + bu * mesh.normals[tri[1]] + bv * mesh.normals[tri[2]];
-        if (ns.squaredNorm() > 0) n = ns.dot(ng) < 0 ? -ns : ns;
-        n.normalize();
-      }
+      n = ShadingNormal(mesh, info, prim, bu, bv, dir);
       if (w.normal) {
         float* normal = r.normal + 3 * c;
         normal[0] = n.x(); normal[1] = n.y(); normal[2] = n.z();
@@ -776,82 +1084,23 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       float* albedo = r.albedo + 3 * c;
       albedo[0] = a[0]; albedo[1] = a[1]; albedo[2] = a[2];
     }
-
     if (w.color) {
-      Eigen::Array4f light = ambient4;
-      for (size_t i = 0; i < options.lights.size(); ++i) {
-        const Light& l = options.lights[i];
-        Eigen::Vector3f towards = to_light[i];
-        float distance = kInf;
-        if (l.point) {
-          towards = l.position_in_world - p;
-          distance = towards.norm();
-          if (distance <= 0) continue;
-          towards /= distance;
-        }
-        const float cosine = n.dot(towards);
-        if (cosine <= 0) continue;
-        if (options.cast_shadows) {
-          QueryContext context;
-          InitContext(&context, false, options.skip_transparent);
-          RTCRay shadow{};
-          const float offset = 1e-4f * std::max(1.0f, p.cwiseAbs().maxCoeff());
-          const Eigen::Vector3f start = p + offset * n;
-          shadow.org_x = start.x(); shadow.org_y = start.y(); shadow.org_z = start.z();
-          shadow.dir_x = towards.x(); shadow.dir_y = towards.y(); shadow.dir_z = towards.z();
-          shadow.tnear = 0.0f;
-          shadow.tfar = l.point ? distance - offset : kInf;
-          shadow.mask = 0xFFFFFFFFu;
-          shadow.flags = 0;
-          rtcOccluded1(impl.rtc_scene, &context.base, &shadow);
-          if (shadow.tfar == -kInf) continue;
-        }
-        light += cosine * light_color4[i];
-      }
-      const Eigen::Array4f lit = a * light;
+      const Eigen::Array4f lit = a * Irradiance(p, n);
       uint8_t* bgr = r.bgr + 3 * c;
       bgr[0] = impl.srgb_encode(lit[2]);
       bgr[1] = impl.srgb_encode(lit[1]);
       bgr[2] = impl.srgb_encode(lit[0]);
     }
-  };
-
-  // SIMD shading (packet_shading.h, the same bits as shade_pixel) where the
-  // CPU has AVX2 and the colour, if any, needs no shadow rays: directional
-  // lights only, no cast_shadows.
-  bool simd_shading = options.simd && CpuHasAvx2() && !impl.records.empty();
-  if (options.compute_color) {
-    simd_shading = simd_shading && !options.cast_shadows;
-    for (const Light& l : options.lights) simd_shading = simd_shading && !l.point;
   }
-  std::vector<float> to_light_flat, light_color_flat;
-  for (size_t i = 0; i < options.lights.size(); ++i) {
-    to_light_flat.insert(to_light_flat.end(), to_light[i].data(), to_light[i].data() + 3);
-    light_color_flat.insert(light_color_flat.end(), options.lights[i].color.data(), options.lights[i].color.data() + 3);
-  }
-  internal::ShadingConstants constants;
-  for (int a = 0; a < 3; ++a) constants.ambient[a] = options.ambient[a];
-  constants.lights = static_cast<int>(options.lights.size());
-  constants.to_light = to_light_flat.data();
-  constants.light_color = light_color_flat.data();
-  constants.srgb_threshold = impl.srgb_encode.threshold.data();
-  constants.srgb_bucket_byte = impl.srgb_encode.bucket_byte32.data();
-  constants.srgb_buckets = impl.srgb_encode.buckets;
-  float rotation_row_major[9];
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) rotation_row_major[3 * i + j] = rotation(i, j);
 
-  // A whole packet (all 16 lanes valid) the SIMD way: the mesh copies and
-  // the triangle records per lane, then the basics, normals, texture
-  // coordinates and lighting eight lanes at a time; texels fetched per lane.
-  auto shade_packet = [&](auto full, const RowOut* rows, const RTCRayHit16& packet, internal::PacketShading& s) {
-    const Wants w = wants_of(full);
-    // Per lane: the copies of the hit's mesh (ids, IR albedo, flags) and
-    // where its triangle's record is; zeros for misses.
+  // Per lane of a traced packet: the copies of the hit's mesh (ids, IR
+  // albedo, flags) stored, and the hit's mesh info, sampled texture (when the
+  // albedo is needed) and triangle record; nullptrs and the zero record for
+  // misses. Returns the bit mask of the lanes that hit.
+  __attribute__((always_inline)) int GatherPacketMeshes(const Wants& w, const RowOut* rows, const RTCRayHit16& packet,
+                                                        const Impl::MeshInfo** infos, const Impl::LinearTexture** textures,
+                                                        const float** records) const {
     int hits = 0;
-    const Impl::MeshInfo* infos[kPacket];
-    const Impl::LinearTexture* textures[kPacket];
-    const float* records[kPacket];
     for (int lane = 0; lane < kPacket; ++lane) {
       const RowOut& r = rows[lane / kTile];
       const int c = lane % kTile;
@@ -859,7 +1108,7 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       textures[lane] = nullptr;
       infos[lane] = nullptr;
       records[lane] = impl.NoRecord();
-      store_mesh_copies(w, r, c, geom);
+      StoreMeshCopies(w, r, c, geom);
       if (geom == RTC_INVALID_GEOMETRY_ID) continue;
       hits |= 1 << lane;
       const Impl::MeshInfo& info = impl.meshes[geom];
@@ -867,6 +1116,19 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       records[lane] = impl.Record(geom, packet.hit.primID[lane]);
       if (w.need_albedo) textures[lane] = info.sampled_texture;
     }
+    return hits;
+  }
+
+  // A whole packet (all 16 lanes valid) the SIMD way: the mesh copies and
+  // the triangle records per lane, then the basics, normals, texture
+  // coordinates and lighting eight lanes at a time; texels fetched per lane.
+  template <bool kFull>
+  void ShadePacket(const RowOut* rows, const RTCRayHit16& packet, internal::PacketShading& s) const {
+    const Wants w = WantsHere<kFull>();
+    const Impl::MeshInfo* infos[kPacket];
+    const Impl::LinearTexture* textures[kPacket];
+    const float* records[kPacket];
+    const int hits = GatherPacketMeshes(w, rows, packet, infos, textures, records);
     // Eight lanes at a time: depth, range, points (s.cam was filled with the packet's rays).
     std::copy_n(packet.ray.tfar, kPacket, s.t);
     std::copy_n(packet.ray.dir_x, kPacket, s.dir[0]);
@@ -918,167 +1180,21 @@ void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& w
       const bool hit = (hits >> lane) & 1;
       for (int k = 0; k < 3; ++k) bgr[k] = hit ? static_cast<uint8_t>(s.bgr[k][lane]) : uint8_t{0};
     }
-  };
+  }
+};
 
-  const float* tfar_cached = options.max_distance_m == grid->tfar_max_distance_m ? grid->tfar.data() : nullptr;
-  auto render_tiles = [&](auto full, const tbb::blocked_range<int>& range) {
-    QueryContext context;
-    InitContext(&context, true, options.skip_transparent);
-    alignas(64) RTCRayHit16 packet;
-    alignas(64) int valid[kPacket];
-    QueryContext shadow_context;
-    InitContext(&shadow_context, true, options.skip_transparent);
-    alignas(64) RTCRay16 shadow;
-    alignas(64) int shadow_valid[kPacket];
-    RowOut rows[kPacketRows];
-    internal::PacketShading shading;  // (aligned by its members)
-    // Fields Embree does not write (it writes only tfar and the hit) are
-    // set once per task; per packet only direction, tfar and the hit ids.
-    for (int lane = 0; lane < kPacket; ++lane) {
-      packet.ray.org_x[lane] = origin.x();
-      packet.ray.org_y[lane] = origin.y();
-      packet.ray.org_z[lane] = origin.z();
-      packet.ray.tnear[lane] = 0.0f;
-      packet.ray.time[lane] = 0.0f;
-      packet.ray.mask[lane] = 0xFFFFFFFFu;
-      packet.ray.id[lane] = lane;
-      packet.ray.flags[lane] = 0;
-    }
-    const __m128 r00 = _mm_set1_ps(rotation(0, 0)), r01 = _mm_set1_ps(rotation(0, 1)), r02 = _mm_set1_ps(rotation(0, 2));
-    const __m128 r10 = _mm_set1_ps(rotation(1, 0)), r11 = _mm_set1_ps(rotation(1, 1)), r12 = _mm_set1_ps(rotation(1, 2));
-    const __m128 r20 = _mm_set1_ps(rotation(2, 0)), r21 = _mm_set1_ps(rotation(2, 1)), r22 = _mm_set1_ps(rotation(2, 2));
-    const __m128 max_distance = _mm_set1_ps(options.max_distance_m);
-    const __m128 origin_x = _mm_set1_ps(origin.x()), origin_y = _mm_set1_ps(origin.y()), origin_z = _mm_set1_ps(origin.z());
-    const __m128 vis_x = _mm_set1_ps(visibility_origin.x()), vis_y = _mm_set1_ps(visibility_origin.y()),
-                 vis_z = _mm_set1_ps(visibility_origin.z());
-    for (int lane = 0; lane < kPacket; ++lane) {  // visibility packet: the fields Embree does not write
-      shadow.tnear[lane] = 0.0f;
-      shadow.time[lane] = 0.0f;
-      shadow.mask[lane] = 0xFFFFFFFFu;
-      shadow.id[lane] = lane;
-      shadow.flags[lane] = 0;
-      shadow.org_x[lane] = visibility_origin.x();
-      shadow.org_y[lane] = visibility_origin.y();
-      shadow.org_z[lane] = visibility_origin.z();
-    }
-    const __m128i invalid_id = _mm_set1_epi32(static_cast<int>(RTC_INVALID_GEOMETRY_ID)), all_valid = _mm_set1_epi32(-1);
-    for (int tile = range.begin(); tile < range.end(); ++tile) {
-      const int u0 = (tile % tiling.tiles_x) * kTile;
-      const int v0 = (tile / tiling.tiles_x) * kTile;
-      const bool whole_tile = u0 + kTile <= width && v0 + kTile <= height;
-      for (int row = 0; row < kTile; row += kPacketRows) {
-        for (int k = 0; k < kPacketRows; ++k) {
-          if (v0 + row + k < height) rows[k] = row_out(u0, v0 + row + k);
-        }
-        if (whole_tile) {
-          // Four pixels at a time: the camera-frame rays (x, y, 1, |.|) of a
-          // row transposed to lanes, rotated as Eigen's rotation * (x, y, 1)
-          // does per coefficient (R(i,0) x + (R(i,1) y + R(i,2) 1)).
-          for (int group = 0; group < kPacket; group += 4) {
-            const int k = group / kTile, c = group % kTile;
-            __m128 x, y, one, length;
-            const size_t pixel = static_cast<size_t>(v0 + row + k) * width + u0 + c;
-            if (grid->separable) {
-              x = _mm_loadu_ps(&grid->x_of_u[u0 + c]);
-              y = _mm_set1_ps(grid->y_of_v[v0 + row + k]);
-              one = _mm_set1_ps(1.0f);
-              length = _mm_loadu_ps(&grid->tile_length[(static_cast<size_t>(tile) * kTile + row + k) * kTile + c]);
-            } else {
-              const float* d = rows[k].dirs + 4 * c;
-              x = _mm_loadu_ps(d), y = _mm_loadu_ps(d + 4), one = _mm_loadu_ps(d + 8), length = _mm_loadu_ps(d + 12);
-              _MM_TRANSPOSE4_PS(x, y, one, length);
-            }
-            if (simd_shading) {
-              _mm_store_ps(shading.cam[0] + group, x);
-              _mm_store_ps(shading.cam[1] + group, y);
-              _mm_store_ps(shading.cam[2] + group, length);
-            }
-            _mm_store_ps(packet.ray.dir_x + group,
-                         _mm_add_ps(_mm_mul_ps(r00, x), _mm_add_ps(_mm_mul_ps(r01, y), _mm_mul_ps(r02, one))));
-            _mm_store_ps(packet.ray.dir_y + group,
-                         _mm_add_ps(_mm_mul_ps(r10, x), _mm_add_ps(_mm_mul_ps(r11, y), _mm_mul_ps(r12, one))));
-            _mm_store_ps(packet.ray.dir_z + group,
-                         _mm_add_ps(_mm_mul_ps(r20, x), _mm_add_ps(_mm_mul_ps(r21, y), _mm_mul_ps(r22, one))));
-            const __m128 tfar = tfar_cached && !grid->separable ? _mm_loadu_ps(tfar_cached + pixel)
-                                                                : _mm_div_ps(max_distance, length);
-            _mm_store_ps(packet.ray.tfar + group, tfar);
-            _mm_store_si128(reinterpret_cast<__m128i*>(packet.hit.geomID + group), invalid_id);
-            _mm_store_si128(reinterpret_cast<__m128i*>(packet.hit.instID[0] + group), invalid_id);
-            _mm_store_si128(reinterpret_cast<__m128i*>(valid + group), all_valid);
-          }
-        } else {
-          for (int lane = 0; lane < kPacket; ++lane) {
-            const int u = u0 + lane % kTile, v = v0 + row + lane / kTile;
-            packet.hit.geomID[lane] = RTC_INVALID_GEOMETRY_ID;
-            packet.hit.instID[0][lane] = RTC_INVALID_GEOMETRY_ID;
-            if (u < width && v < height) {
-              const float* d = rows[lane / kTile].dirs + 4 * (lane % kTile);
-              const Eigen::Vector3f dir = rotation * Eigen::Vector3f(d[0], d[1], 1.0f);
-              packet.ray.dir_x[lane] = dir.x();
-              packet.ray.dir_y[lane] = dir.y();
-              packet.ray.dir_z[lane] = dir.z();
-              packet.ray.tfar[lane] =
-                  tfar_cached ? tfar_cached[static_cast<size_t>(v) * width + u] : options.max_distance_m / d[3];
-              valid[lane] = -1;
-            } else {
-              packet.ray.dir_x[lane] = packet.ray.dir_y[lane] = 0.0f;
-              packet.ray.dir_z[lane] = 1.0f;
-              packet.ray.tfar[lane] = -kInf;
-              valid[lane] = 0;
-            }
-          }
-        }
-        rtcIntersect16(valid, impl.rtc_scene, &context.base, &packet);
-        if (simd_shading && whole_tile) {
-          shade_packet(full, rows, packet, shading);
-        } else {
-          for (int lane = 0; lane < kPacket; ++lane) {
-            if (valid[lane]) shade_pixel(full, rows[lane / kTile], lane % kTile, packet, lane);
-          }
-        }
-        if (want_visible) {
-          // Segments from the visibility origin to this packet's hits (the
-          // same hit point p = origin + t dir as the point buffer, per
-          // coefficient o + t d, then minus the visibility origin), four
-          // lanes at a time; the squared length is summed as Eigen's
-          // squaredNorm does (x^2 + (y^2 + z^2)).
-          int tested_bits = 0, zero_length_bits = 0;
-          for (int group = 0; group < kPacket; group += 4) {
-            const __m128i geom = _mm_load_si128(reinterpret_cast<const __m128i*>(packet.hit.geomID + group));
-            const __m128 hit = _mm_andnot_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(geom, invalid_id)),
-                                             _mm_castsi128_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(valid + group))));
-            const __m128 t = _mm_load_ps(packet.ray.tfar + group);
-            const __m128 dx = _mm_sub_ps(_mm_add_ps(origin_x, _mm_mul_ps(t, _mm_load_ps(packet.ray.dir_x + group))), vis_x);
-            const __m128 dy = _mm_sub_ps(_mm_add_ps(origin_y, _mm_mul_ps(t, _mm_load_ps(packet.ray.dir_y + group))), vis_y);
-            const __m128 dz = _mm_sub_ps(_mm_add_ps(origin_z, _mm_mul_ps(t, _mm_load_ps(packet.ray.dir_z + group))), vis_z);
-            const __m128 squared = _mm_add_ps(_mm_mul_ps(dx, dx), _mm_add_ps(_mm_mul_ps(dy, dy), _mm_mul_ps(dz, dz)));
-            const __m128 zero_length = _mm_cmpeq_ps(squared, _mm_setzero_ps());
-            const __m128 test = _mm_andnot_ps(zero_length, hit);
-            auto select = [](__m128 mask, __m128 a, __m128 b) { return _mm_or_ps(_mm_and_ps(mask, a), _mm_andnot_ps(mask, b)); };
-            _mm_store_ps(shadow.dir_x + group, select(test, dx, _mm_setzero_ps()));
-            _mm_store_ps(shadow.dir_y + group, select(test, dy, _mm_setzero_ps()));
-            _mm_store_ps(shadow.dir_z + group, select(test, dz, _mm_set1_ps(1.0f)));
-            _mm_store_ps(shadow.tfar + group, select(test, _mm_set1_ps(visibility_t_far), _mm_set1_ps(-kInf)));
-            _mm_store_si128(reinterpret_cast<__m128i*>(shadow_valid + group), _mm_castps_si128(test));
-            tested_bits |= _mm_movemask_ps(test) << group;
-            zero_length_bits |= _mm_movemask_ps(_mm_and_ps(zero_length, hit)) << group;
-          }
-          rtcOccluded16(shadow_valid, impl.rtc_scene, &shadow_context.base, &shadow);
-          for (int lane = 0; lane < kPacket; ++lane) {
-            if (!valid[lane]) continue;
-            const bool visible = ((zero_length_bits >> lane) & 1) || (((tested_bits >> lane) & 1) && shadow.tfar[lane] != -kInf);
-            rows[lane / kTile].visible[lane % kTile] = visible ? 1 : 0;
-          }
-        }
-      }
-    }
-  };
+void RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam,
+                       const RenderOptions& options, RenderBuffers* buffers) const {
+  camera.Validate("Render camera");
+  PrepareBuffers(camera, options, buffers);
+  const std::shared_ptr<const RayGrid> grid = impl_->Grid(camera);
+  const Impl::FrameRenderer renderer(*impl_, scene_, *grid, world_from_cam, options, buffers);
   InArena(options.threads, [&] {
-    const tbb::blocked_range<int> tiles(0, tiling.count());
-    if (all_buffers) {
-      tbb::parallel_for(tiles, [&](const tbb::blocked_range<int>& r) { render_tiles(std::true_type{}, r); });
+    const tbb::blocked_range<int> tiles(0, renderer.tiling.count());
+    if (options.buffers == kAllBuffers) {
+      tbb::parallel_for(tiles, [&](const tbb::blocked_range<int>& r) { renderer.RenderTiles<true>(r); });
     } else {
-      tbb::parallel_for(tiles, [&](const tbb::blocked_range<int>& r) { render_tiles(std::false_type{}, r); });
+      tbb::parallel_for(tiles, [&](const tbb::blocked_range<int>& r) { renderer.RenderTiles<false>(r); });
     }
   });
   impl_->Check("Render");
