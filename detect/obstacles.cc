@@ -59,13 +59,13 @@ bool TopDownOptions::Check(std::string* why) const {
   return true;
 }
 
-ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_floor, const cv::Mat& ground_mask,
-                               const ObstacleOptions& o) {
-  WS_CHECK(points_in_floor.type() == CV_32FC3 && depth_m.type() == CV_32F, "obstacle inputs have wrong types");
-  WS_CHECK(ground_mask.empty() || ground_mask.size() == depth_m.size(), "ground mask grid mismatch");
+namespace {
+
+// Candidate obstacle pixels on the grid of every s-th depth pixel (gw x gh):
+// CV_8U, 1 where the floor point is in the height band, not ground and on the map.
+cv::Mat CandidateGrid(const cv::Mat& points_in_floor, const cv::Mat& ground_mask, int gw, int gh,
+                      const ObstacleOptions& o) {
   const int s = o.stride_px;
-  const int gw = (depth_m.cols + s - 1) / s, gh = (depth_m.rows + s - 1) / s;
-  // Candidate obstacle pixels on the subsampled grid: depth, not ground, in the height band, on the map.
   cv::Mat candidate = cv::Mat::zeros(gh, gw, CV_8U);
   const float hmin = static_cast<float>(o.min_height_m), hmax = static_cast<float>(o.max_height_m);
   const float ahead = static_cast<float>(o.grid_ahead_m), half = static_cast<float>(o.grid_half_width_m);
@@ -83,27 +83,127 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
       c[gu] = 1;
     }
   }
-  // Region growing (flood fill) on depth closeness, 4-connected.
-  cv::Mat labels(gh, gw, CV_32S, cv::Scalar(-1));
-  std::vector<Region> regions;
-  std::vector<int> region_size;
-  const float tol0 = static_cast<float>(o.region_tolerance_m), tol1 = static_cast<float>(o.region_tolerance_per_m);
-  // Depth at the grid pixels, contiguous (the flood fill reads it per neighbour).
-  std::vector<float> grid_depth(static_cast<size_t>(gw) * gh);
-  for (int gv = 0; gv < gh; ++gv) {
-    const float* d = depth_m.ptr<float>(gv * s);
-    for (int gu = 0; gu < gw; ++gu) grid_depth[static_cast<size_t>(gv) * gw + gu] = d[gu * s];
+  return candidate;
+}
+
+// The obstacle a region of `size` grid pixels with statistics `region`
+// makes; false when the region is too small for its median distance
+// (min_region_growth_per_m). Partially sorts the region's point lists.
+bool ObstacleOfRegion(Region* region, int size, const ObstacleOptions& o, Obstacle* obstacle) {
+  Region& r = *region;
+  if (o.min_region_growth_per_m > 0.0) {
+    // The minimum size grows with the region's median distance.
+    std::vector<std::pair<float, cv::Vec3f>> by_distance = r.all;
+    const float median = KthNearest(&by_distance, static_cast<int>(by_distance.size() / 2) + 1).first;
+    if (size < o.min_region_pixels * (1.0 + o.min_region_growth_per_m * median)) return false;
   }
-  CV_Assert(candidate.isContinuous() && labels.isContinuous());
+  obstacle->min_in_floor = r.min;
+  obstacle->max_in_floor = r.max;
+  obstacle->pixels = r.pixels * o.stride_px * o.stride_px;  // in depth-grid pixels
+  obstacle->in_corridor = static_cast<int>(r.corridor.size()) >= std::min(o.nearest_rank, r.pixels);
+  const auto nearest = KthNearest(obstacle->in_corridor ? &r.corridor : &r.all, o.nearest_rank);
+  obstacle->distance_m = nearest.first;
+  obstacle->nearest_in_floor = Eigen::Vector3d(nearest.second[0], nearest.second[1], nearest.second[2]);
+  return true;
+}
+
+// Per region grown on the grid (labels: CV_32S region index, -1 = none) of
+// at least min_region_pixels pixels: its points' bounding boxes (3D and on
+// the grid), distances and floor footprint; empty statistics for smaller
+// regions (noise).
+std::vector<Region> RegionStatistics(const cv::Mat& labels, const std::vector<int>& region_size,
+                                     const cv::Mat& points_in_floor, const ObstacleOptions& o) {
+  const int s = o.stride_px;
+  std::vector<Region> regions(region_size.size());
+  const float corridor_half = static_cast<float>(o.corridor_half_width_m);
+  const float corridor_ahead = static_cast<float>(o.corridor_ahead_m);
+  for (int gv = 0; gv < labels.rows; ++gv) {
+    const int* l = labels.ptr<int>(gv);
+    const cv::Vec3f* p = points_in_floor.ptr<cv::Vec3f>(gv * s);
+    for (int gu = 0; gu < labels.cols; ++gu) {
+      if (l[gu] < 0 || region_size[l[gu]] < o.min_region_pixels) continue;  // noise: no statistics
+      Region& r = regions[l[gu]];
+      const cv::Vec3f& q = p[gu * s];
+      ++r.pixels;
+      r.u0 = std::min(r.u0, gu);
+      r.u1 = std::max(r.u1, gu);
+      r.v0 = std::min(r.v0, gv);
+      r.v1 = std::max(r.v1, gv);
+      const Eigen::Vector3d e(q[0], q[1], q[2]);
+      r.min = r.min.cwiseMin(e);
+      r.max = r.max.cwiseMax(e);
+      const float distance = std::hypot(q[0], q[2]);
+      r.all.emplace_back(distance, q);
+      if (std::abs(q[0]) <= corridor_half && q[2] > 0.0f && q[2] <= corridor_ahead) r.corridor.emplace_back(q[2], q);
+      r.footprint_points.emplace_back(q[0], q[2]);
+    }
+  }
+  return regions;
+}
+
+// The kept regions' pixels on the depth grid (nearest-neighbour upsampling
+// of the grid by the stride, cropped to the depth image, ground cleared):
+// CV_8U, 255 = obstacle. kept_index: per region, its obstacle or -1.
+cv::Mat KeptRegionMask(const cv::Mat& labels, const std::vector<int>& kept_index, const cv::Size& depth_size,
+                       const cv::Mat& ground_mask, int s) {
+  const int gw = labels.cols, gh = labels.rows;
+  cv::Mat kept_grid(gh, gw, CV_8U);
+  for (int gv = 0; gv < gh; ++gv) {
+    const int* l = labels.ptr<int>(gv);
+    uint8_t* k = kept_grid.ptr<uint8_t>(gv);
+    for (int gu = 0; gu < gw; ++gu) k[gu] = (l[gu] >= 0 && kept_index[l[gu]] >= 0) ? 255 : 0;
+  }
+  if (s == 1) return kept_grid;
+  cv::Mat up;
+  cv::resize(kept_grid, up, cv::Size(gw * s, gh * s), 0, 0, cv::INTER_NEAREST);
+  cv::Mat mask = up(cv::Rect(0, 0, depth_size.width, depth_size.height)).clone();
+  if (!ground_mask.empty()) mask.setTo(0, ground_mask);
+  return mask;
+}
+
+// The image contour of each kept region (its largest outer contour on the
+// grid, scaled to depth-grid pixels), indexed by obstacle; empty where none.
+std::vector<std::vector<cv::Point>> RegionContours(const cv::Mat& labels, const std::vector<Region>& regions,
+                                                   const std::vector<int>& kept_index, int obstacles, int s) {
+  std::vector<std::vector<cv::Point>> contours(obstacles);
+  const int gw = labels.cols, gh = labels.rows;
+  for (size_t i = 0; i < regions.size(); ++i) {
+    if (kept_index[i] < 0) continue;
+    const Region& r = regions[i];
+    // Within the region's bounding box (one pixel of margin), offset back to the grid.
+    const cv::Rect box = cv::Rect(r.u0 - 1, r.v0 - 1, r.u1 - r.u0 + 3, r.v1 - r.v0 + 3) & cv::Rect(0, 0, gw, gh);
+    cv::Mat region_mask = labels(box) == static_cast<int>(i);
+    std::vector<std::vector<cv::Point>> found;
+    cv::findContours(region_mask, found, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE, box.tl());
+    if (found.empty()) continue;
+    auto largest = std::max_element(found.begin(), found.end(), [](const auto& a, const auto& b) {
+      return cv::contourArea(a) < cv::contourArea(b);
+    });
+    for (cv::Point& pt : *largest) pt *= s;
+    contours[kept_index[i]] = std::move(*largest);
+  }
+  return contours;
+}
+
+}  // namespace
+
+namespace internal {
+
+std::vector<int> GrowRegions(const cv::Mat& candidate, const std::vector<float>& grid_depth, float tolerance_m,
+                             float tolerance_per_m, cv::Mat* labels) {
+  const int gw = candidate.cols, gh = candidate.rows;
+  const float tol0 = tolerance_m, tol1 = tolerance_per_m;
+  *labels = cv::Mat(gh, gw, CV_32S, cv::Scalar(-1));
+  std::vector<int> region_size;
+  CV_Assert(candidate.isContinuous() && labels->isContinuous());
   const uint8_t* cand = candidate.ptr<uint8_t>(0);
-  int* lab = labels.ptr<int>(0);
+  int* lab = labels->ptr<int>(0);
   std::vector<int> open;  // grid indices, the same order as a stack of points
   for (int gv = 0; gv < gh; ++gv) {
     for (int gu = 0; gu < gw; ++gu) {
       const int start = gv * gw + gu;
       if (!cand[start] || lab[start] >= 0) continue;
-      const int id = static_cast<int>(regions.size());
-      regions.emplace_back();
+      const int id = static_cast<int>(region_size.size());
       lab[start] = id;
       open.assign(1, start);
       int size = 0;
@@ -129,30 +229,31 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
       region_size.push_back(size);
     }
   }
-  // Region statistics.
-  const float corridor_half = static_cast<float>(o.corridor_half_width_m);
-  const float corridor_ahead = static_cast<float>(o.corridor_ahead_m);
+  return region_size;
+}
+
+}  // namespace internal
+
+ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_floor, const cv::Mat& ground_mask,
+                               const ObstacleOptions& o) {
+  WS_CHECK(points_in_floor.type() == CV_32FC3 && depth_m.type() == CV_32F, "obstacle inputs have wrong types");
+  WS_CHECK(ground_mask.empty() || ground_mask.size() == depth_m.size(), "ground mask grid mismatch");
+  const int s = o.stride_px;
+  const int gw = (depth_m.cols + s - 1) / s, gh = (depth_m.rows + s - 1) / s;
+  const cv::Mat candidate = CandidateGrid(points_in_floor, ground_mask, gw, gh, o);
+  // Region growing (flood fill) on depth closeness, 4-connected, over the
+  // depth at the grid pixels (contiguous: the flood fill reads it per neighbour).
+  std::vector<float> grid_depth(static_cast<size_t>(gw) * gh);
   for (int gv = 0; gv < gh; ++gv) {
-    const int* l = labels.ptr<int>(gv);
-    const cv::Vec3f* p = points_in_floor.ptr<cv::Vec3f>(gv * s);
-    for (int gu = 0; gu < gw; ++gu) {
-      if (l[gu] < 0 || region_size[l[gu]] < o.min_region_pixels) continue;  // noise: no statistics
-      Region& r = regions[l[gu]];
-      const cv::Vec3f& q = p[gu * s];
-      ++r.pixels;
-      r.u0 = std::min(r.u0, gu);
-      r.u1 = std::max(r.u1, gu);
-      r.v0 = std::min(r.v0, gv);
-      r.v1 = std::max(r.v1, gv);
-      const Eigen::Vector3d e(q[0], q[1], q[2]);
-      r.min = r.min.cwiseMin(e);
-      r.max = r.max.cwiseMax(e);
-      const float distance = std::hypot(q[0], q[2]);
-      r.all.emplace_back(distance, q);
-      if (std::abs(q[0]) <= corridor_half && q[2] > 0.0f && q[2] <= corridor_ahead) r.corridor.emplace_back(q[2], q);
-      r.footprint_points.emplace_back(q[0], q[2]);
-    }
+    const float* d = depth_m.ptr<float>(gv * s);
+    for (int gu = 0; gu < gw; ++gu) grid_depth[static_cast<size_t>(gv) * gw + gu] = d[gu * s];
   }
+  cv::Mat labels;
+  const std::vector<int> region_size =
+      internal::GrowRegions(candidate, grid_depth, static_cast<float>(o.region_tolerance_m),
+                            static_cast<float>(o.region_tolerance_per_m), &labels);
+  std::vector<Region> regions = RegionStatistics(labels, region_size, points_in_floor, o);
+  // The regions large enough, as obstacles; their footprints on the occupancy grid.
   ObstacleResult result;
   const int rows = static_cast<int>(std::ceil(o.grid_ahead_m / o.cell_size_m));
   const int cols = static_cast<int>(std::ceil(2.0 * o.grid_half_width_m / o.cell_size_m));
@@ -161,20 +262,8 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
   for (size_t i = 0; i < regions.size(); ++i) {
     Region& r = regions[i];
     if (region_size[i] < o.min_region_pixels) continue;
-    if (o.min_region_growth_per_m > 0.0) {
-      // The minimum size grows with the region's median distance.
-      std::vector<std::pair<float, cv::Vec3f>> by_distance = r.all;
-      const float median = KthNearest(&by_distance, static_cast<int>(by_distance.size() / 2) + 1).first;
-      if (region_size[i] < o.min_region_pixels * (1.0 + o.min_region_growth_per_m * median)) continue;
-    }
     Obstacle obstacle;
-    obstacle.min_in_floor = r.min;
-    obstacle.max_in_floor = r.max;
-    obstacle.pixels = r.pixels * s * s;  // in depth-grid pixels
-    obstacle.in_corridor = static_cast<int>(r.corridor.size()) >= std::min(o.nearest_rank, r.pixels);
-    const auto nearest = KthNearest(obstacle.in_corridor ? &r.corridor : &r.all, o.nearest_rank);
-    obstacle.distance_m = nearest.first;
-    obstacle.nearest_in_floor = Eigen::Vector3d(nearest.second[0], nearest.second[1], nearest.second[2]);
+    if (!ObstacleOfRegion(&r, region_size[i], o, &obstacle)) continue;
     if (obstacle.in_corridor &&
         (!result.nearest_in_corridor_m || obstacle.distance_m < *result.nearest_in_corridor_m)) {
       result.nearest_in_corridor_m = obstacle.distance_m;
@@ -192,13 +281,6 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
     result.footprints.push_back(std::move(hull));
   }
   result.occupancy = counts >= o.min_points_per_cell;
-  // Obstacle pixels on the depth grid (nearest-neighbour upsampling of the regions).
-  cv::Mat kept_grid(gh, gw, CV_8U);
-  for (int gv = 0; gv < gh; ++gv) {
-    const int* l = labels.ptr<int>(gv);
-    uint8_t* k = kept_grid.ptr<uint8_t>(gv);
-    for (int gu = 0; gu < gw; ++gu) k[gu] = (l[gu] >= 0 && kept_index[l[gu]] >= 0) ? 255 : 0;
-  }
   result.stride_px = s;
   result.labels = cv::Mat(gh, gw, CV_32S, cv::Scalar(-1));
   for (int gv = 0; gv < gh; ++gv) {
@@ -206,31 +288,9 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
     int* out = result.labels.ptr<int>(gv);
     for (int gu = 0; gu < gw; ++gu) out[gu] = l[gu] >= 0 ? kept_index[l[gu]] : -1;
   }
-  if (s == 1) {
-    result.obstacle_mask = kept_grid;
-  } else {
-    cv::Mat up;
-    cv::resize(kept_grid, up, cv::Size(gw * s, gh * s), 0, 0, cv::INTER_NEAREST);
-    result.obstacle_mask = up(cv::Rect(0, 0, depth_m.cols, depth_m.rows)).clone();
-    if (!ground_mask.empty()) result.obstacle_mask.setTo(0, ground_mask);
-  }
+  result.obstacle_mask = KeptRegionMask(labels, kept_index, depth_m.size(), ground_mask, s);
   if (o.contours) {
-    result.contours.resize(result.obstacles.size());
-    for (size_t i = 0; i < regions.size(); ++i) {
-      if (kept_index[i] < 0) continue;
-      const Region& r = regions[i];
-      // Within the region's bounding box (one pixel of margin), offset back to the grid.
-      const cv::Rect box = cv::Rect(r.u0 - 1, r.v0 - 1, r.u1 - r.u0 + 3, r.v1 - r.v0 + 3) & cv::Rect(0, 0, gw, gh);
-      cv::Mat region_mask = labels(box) == static_cast<int>(i);
-      std::vector<std::vector<cv::Point>> found;
-      cv::findContours(region_mask, found, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE, box.tl());
-      if (found.empty()) continue;
-      auto largest = std::max_element(found.begin(), found.end(), [](const auto& a, const auto& b) {
-        return cv::contourArea(a) < cv::contourArea(b);
-      });
-      for (cv::Point& pt : *largest) pt *= s;
-      result.contours[kept_index[i]] = std::move(*largest);
-    }
+    result.contours = RegionContours(labels, regions, kept_index, static_cast<int>(result.obstacles.size()), s);
   }
   return result;
 }

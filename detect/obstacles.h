@@ -75,6 +75,17 @@ struct ObstacleResult {
 ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_floor,
                                const cv::Mat& ground_mask, const ObstacleOptions& options);
 
+namespace internal {
+// DetectObstacles' region growing: 4-connected flood fill over the non-zero
+// pixels of `candidate` (CV_8U, continuous), joining neighbours whose depths
+// (grid_depth, row-major on the same grid) differ by at most
+// tolerance_m + tolerance_per_m * the nearer one. Regions are numbered in
+// raster order of their first pixel; *labels (CV_32S) holds each pixel's
+// region, -1 = none. Returns each region's pixel count.
+std::vector<int> GrowRegions(const cv::Mat& candidate, const std::vector<float>& grid_depth, float tolerance_m,
+                             float tolerance_per_m, cv::Mat* labels);
+}  // namespace internal
+
 // Temporal consistency of the obstacles across frames, moved by the ego-motion
 // (Detections::ego_motion, prev_cam_from_cam):
 // - confirmation: a region's points are re-projected into the last

@@ -247,5 +247,29 @@ TEST(ObstacleTracker, OptionsAreChecked) {
   EXPECT_THROW(Pipeline{pipeline}, core::InputError);
 }
 
+// The region growing on a 4 x 5 grid: 4-connected, regions numbered in raster
+// order of their first pixel, neighbours joined when their depths differ by
+// at most 0.05 m + 0.01 x the nearer (0.07 m at 2 m): 2.06 joins 2.0,
+// 2.08 and 2.5 do not.
+TEST(ObstacleRegions, GrowRegionsJoinsCloseNeighboursInRasterOrder) {
+  const cv::Mat candidate = (cv::Mat_<uint8_t>(4, 5) << 1, 1, 0, 1, 1,  //
+                             1, 0, 0, 0, 1,                              //
+                             0, 0, 1, 1, 0,                              //
+                             1, 0, 1, 1, 0);
+  std::vector<float> depth(20, 2.0f);
+  depth[1] = 2.5f;    // (row 0, col 1)
+  depth[9] = 2.08f;   // (1, 4)
+  depth[18] = 2.06f;  // (3, 3)
+  cv::Mat labels;
+  const std::vector<int> sizes = internal::GrowRegions(candidate, depth, 0.05f, 0.01f, &labels);
+  EXPECT_EQ(sizes, (std::vector<int>{2, 1, 2, 1, 4, 1}));
+  const cv::Mat expected = (cv::Mat_<int>(4, 5) << 0, 1, -1, 2, 2,  //
+                            0, -1, -1, -1, 3,                        //
+                            -1, -1, 4, 4, -1,                        //
+                            5, -1, 4, 4, -1);
+  ASSERT_EQ(labels.type(), CV_32S);
+  EXPECT_EQ(cv::countNonZero(labels != expected), 0) << labels;
+}
+
 }  // namespace
 }  // namespace wheelsight::detect
