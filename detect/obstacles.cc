@@ -362,28 +362,80 @@ bool InCorridor(const Eigen::Vector3d& q, const ObstacleOptions& o) {
   return std::abs(q.x()) <= o.corridor_half_width_m && q.z() > 0.0 && q.z() <= o.corridor_ahead_m;
 }
 
-}  // namespace
+// The camera constants and tolerances of the confirmation (ObstacleTracker's
+// options): how a point is projected into an earlier frame and when that
+// frame's depth agrees with it.
+struct ConfirmationTest {
+  const core::PinholeCamera* camera;
+  bool distorted;
+  double fx, fy, cx, cy;
+  bool stereo;       // disparity_scale > 0: compare disparities
+  double scale;      // disparity_scale (focal length x baseline)
+  double tol_m, tol_m2, tol_px;
+  bool persistence;  // also require an obstacle candidate there
+};
 
-void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOptions& o, ObstacleResult* result) {
-  WS_CHECK(in.rays && in.floor && result, "obstacle tracker input incomplete");
-  WS_CHECK(in.depth_m.type() == CV_32F && in.points_in_floor.type() == CV_32FC3, "obstacle tracker inputs have wrong types");
-  const RayTable& rays = *in.rays;
-  const core::PinholeCamera& camera = rays.camera();
-  // Move the history and the memory into this frame's camera.
-  if (!in.prev_cam_from_cam) {
-    Reset();
+// How an earlier frame saw point q (its camera frame): 0 = not at all (behind
+// the camera, outside the image, no reading in the 3x3 neighbourhood of its
+// pixel: valid_near), 1 = seen, no agreeing reading there (or, with
+// persistence, no obstacle candidate: candidates_near), 2 = seen with a
+// reading within the tolerance.
+inline int FrameVerdict(const Eigen::Vector3d& q, const cv::Mat& depth_m, const cv::Mat& valid_near,
+                        const cv::Mat& candidates_near, const ConfirmationTest& c) {
+  if (!(q.z() > 0.05)) return 0;
+  double px_x, px_y;
+  if (c.distorted) {
+    const Eigen::Vector2d px = c.camera->Project(q);
+    px_x = px.x();
+    px_y = px.y();
   } else {
-    const core::Rigid3d cam_from_prev = in.prev_cam_from_cam->inverse();
-    for (HistoryFrame& h : history_) h.cam_from_current = h.cam_from_current * *in.prev_cam_from_cam;
-    const Eigen::Matrix3f r = cam_from_prev.linear().cast<float>();
-    const Eigen::Vector3f t = cam_from_prev.translation().cast<float>();
-    for (MemoryPoint& m : memory_) {
-      m.in_cam = r * m.in_cam + t;
-      ++m.age;
+    // PinholeCamera::Project without distortion, the same operations.
+    px_x = c.fx * (q.x() / q.z()) + c.cx;
+    px_y = c.fy * (q.y() / q.z()) + c.cy;
+  }
+  const int u = static_cast<int>(RoundHalfAway(px_x)), v = static_cast<int>(RoundHalfAway(px_y));
+  const int cols = depth_m.cols, rows = depth_m.rows;
+  if (u < 0 || v < 0 || u >= cols || v >= rows) return 0;
+  // Seen: some reading in the 3x3 neighbourhood (precomputed per earlier
+  // frame); agrees: some reading within the tolerance there, and
+  // (persistence) an obstacle candidate there.
+  if (!valid_near.ptr<uint8_t>(v)[u]) return 0;
+  if (c.persistence && !candidates_near.empty() && !candidates_near.ptr<uint8_t>(v)[u]) return 1;
+  const int x0 = std::max(u - 1, 0), x1 = std::min(u + 1, cols - 1);
+  const int y0 = std::max(v - 1, 0), y1 = std::min(v + 1, rows - 1);
+  const double qz = q.z();
+  bool within = false;
+  if (c.stereo) {
+    const double disparity_q = c.scale / qz;
+    for (int y = y0; y <= y1 && !within; ++y) {
+      const float* drow = depth_m.ptr<float>(y);
+      for (int x = x0; x <= x1; ++x) {
+        const float d = drow[x];
+        if (d > 0.0f && std::abs(c.scale / d - disparity_q) <= c.tol_px) {
+          within = true;
+          break;
+        }
+      }
+    }
+  } else {
+    const double tolerance = c.tol_m + c.tol_m2 * qz * qz;
+    for (int y = y0; y <= y1 && !within; ++y) {
+      const float* drow = depth_m.ptr<float>(y);
+      for (int x = x0; x <= x1; ++x) {
+        const float d = drow[x];
+        if (d > 0.0f && std::abs(d - qz) <= tolerance) {
+          within = true;
+          break;
+        }
+      }
     }
   }
-  // The depth the sensor measured (stereo: the cleanup's interpolated pixels
-  // cleared); a new buffer, depth_m stays as it is.
+  return within ? 2 : 1;
+}
+
+// The depth the sensor measured (stereo: the cleanup's interpolated pixels
+// cleared); a new buffer, in.depth_m stays as it is.
+cv::Mat MeasuredDepth(const ObstacleTemporalInput& in) {
   cv::Mat measured_depth = in.depth_m;
   if (!in.measured.empty()) {
     WS_CHECK(in.measured.type() == CV_8U && in.measured.size() == in.depth_m.size(),
@@ -391,216 +443,51 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
     measured_depth = cv::Mat(in.depth_m.size(), CV_32F, cv::Scalar(0));
     in.depth_m.copyTo(measured_depth, in.measured);
   }
-  const int s = result->stride_px;
-  const cv::Mat labels = result->labels;
-  const cv::Mat candidates_now = result->obstacle_mask;  // before confirmation
-  const int n = static_cast<int>(result->obstacles.size());
-  auto point_at = [&](int gu, int gv) -> std::optional<Eigen::Vector3d> {
-    const float z = in.depth_m.at<float>(gv * s, gu * s);
-    if (!(z > 0.0f)) return std::nullopt;
-    return rays.Point(gu * s, gv * s, z);
-  };
+  return measured_depth;
+}
 
-  // --- confirmation against the earlier depth images -------------------------
-  // Per region pixel: 0 = not checked (no depth now, or no earlier frame measured
-  // it), 1 = agrees, 2 = disagrees. Rows are independent (parallel); the counts
-  // per region are summed afterwards in raster order, as a serial loop would.
-  cv::Mat disagree = cv::Mat::zeros(labels.size(), CV_8U);
-  std::vector<char> keep(n, 1);
-  if (options_.confirm && history_.empty()) {
-    // Nothing to confirm against (first frame, no ego-motion): unconfirmed,
-    // or nothing until the next frame confirms it.
-    if (options_.confirm_drop_without_history) std::fill(keep.begin(), keep.end(), 0);
-  } else if (options_.confirm && !labels.empty()) {
-    cv::Mat verdict = cv::Mat::zeros(labels.size(), CV_8U);
-    const bool stereo = in.disparity_scale > 0.0;
-    const double scale = in.disparity_scale;
-    const bool persistence = options_.confirm_persistence;
-    const double tol_m = options_.confirm_tolerance_m, tol_m2 = options_.confirm_tolerance_per_m2;
-    const double tol_px = options_.confirm_tolerance_px;
-    const bool distorted = camera.HasDistortion();
-    const double fx = camera.fx, fy = camera.fy, cx = camera.cx, cy = camera.cy;
-    cv::parallel_for_(cv::Range(0, labels.rows), [&](const cv::Range& range) {
-      for (int gv = range.start; gv < range.end; ++gv) {
-        const int* l = labels.ptr<int>(gv);
-        const int v_now = gv * s;
-        const float* depth_row = in.depth_m.ptr<float>(v_now);
-        const float* ray_x = rays.RayX(v_now);
-        const float* ray_y = rays.RayY(v_now);
-        uint8_t* out_row = verdict.ptr<uint8_t>(gv);
-        for (int gu = 0; gu < labels.cols; ++gu) {
-          if (l[gu] < 0) continue;
-          const int u_now = gu * s;
-          const float z = depth_row[u_now];
-          if (!(z > 0.0f)) continue;
-          // rays.Point(u, v, z): (x, y, 1) * z in double.
-          const double zd = z;
-          const Eigen::Vector3d p(static_cast<double>(ray_x[u_now]) * zd, static_cast<double>(ray_y[u_now]) * zd, zd);
-          int seen = 0, agreeing = 0;
-          for (const HistoryFrame& h : history_) {
-            const Eigen::Vector3d q = h.cam_from_current * p;
-            if (!(q.z() > 0.05)) continue;
-            double px_x, px_y;
-            if (distorted) {
-              const Eigen::Vector2d px = camera.Project(q);
-              px_x = px.x();
-              px_y = px.y();
-            } else {
-              // PinholeCamera::Project without distortion, the same operations.
-              px_x = fx * (q.x() / q.z()) + cx;
-              px_y = fy * (q.y() / q.z()) + cy;
-            }
-            const int u = static_cast<int>(RoundHalfAway(px_x)), v = static_cast<int>(RoundHalfAway(px_y));
-            const int cols = h.depth_m.cols, rows = h.depth_m.rows;
-            if (u < 0 || v < 0 || u >= cols || v >= rows) continue;
-            // Seen: some reading in the 3x3 neighbourhood (precomputed per
-            // earlier frame); agrees: some reading within the tolerance there,
-            // and (persistence) an obstacle candidate there.
-            if (!h.valid_near.ptr<uint8_t>(v)[u]) continue;
-            ++seen;
-            if (persistence && !h.candidates_near.empty() && !h.candidates_near.ptr<uint8_t>(v)[u]) continue;
-            const int x0 = std::max(u - 1, 0), x1 = std::min(u + 1, cols - 1);
-            const int y0 = std::max(v - 1, 0), y1 = std::min(v + 1, rows - 1);
-            const double qz = q.z();
-            bool within = false;
-            if (stereo) {
-              const double disparity_q = scale / qz;
-              for (int y = y0; y <= y1 && !within; ++y) {
-                const float* drow = h.depth_m.ptr<float>(y);
-                for (int x = x0; x <= x1; ++x) {
-                  const float d = drow[x];
-                  if (d > 0.0f && std::abs(scale / d - disparity_q) <= tol_px) {
-                    within = true;
-                    break;
-                  }
-                }
-              }
-            } else {
-              const double tolerance = tol_m + tol_m2 * qz * qz;
-              for (int y = y0; y <= y1 && !within; ++y) {
-                const float* drow = h.depth_m.ptr<float>(y);
-                for (int x = x0; x <= x1; ++x) {
-                  const float d = drow[x];
-                  if (d > 0.0f && std::abs(d - qz) <= tolerance) {
-                    within = true;
-                    break;
-                  }
-                }
-              }
-            }
-            if (within) ++agreeing;
-          }
-          if (seen == 0) continue;
-          // The point agrees when at least half of the frames that saw it measured it
-          // (one frame with a poor ego-motion estimate or a mismatch of its own does not decide).
-          out_row[gu] = 2 * agreeing < seen ? 2 : 1;
-        }
-      }
-    });
-    std::vector<int> region_points(n, 0), checked(n, 0), agreed(n, 0);
-    for (int gv = 0; gv < labels.rows; ++gv) {
-      const int* l = labels.ptr<int>(gv);
-      const uint8_t* verdict_row = verdict.ptr<uint8_t>(gv);
-      uint8_t* disagree_row = disagree.ptr<uint8_t>(gv);
-      for (int gu = 0; gu < labels.cols; ++gu) {
-        if (l[gu] < 0) continue;
-        ++region_points[l[gu]];
-        if (verdict_row[gu] == 0) continue;
-        ++checked[l[gu]];
-        if (verdict_row[gu] == 2) disagree_row[gu] = 1;
-        else ++agreed[l[gu]];
-      }
-    }
-    for (int i = 0; i < n; ++i) {
-      const int needed = std::min(options_.confirm_min_points, std::max(1, region_points[i] / 2));
-      keep[i] = checked[i] >= needed && agreed[i] >= options_.confirm_min_fraction * checked[i];
-    }
-  }
+// Counts floor point (x, z) in its cell of the occupancy grid `counts`
+// (CV_32S; row 0 = farthest), if it falls on the grid.
+inline void CountCell(double x, double z, const ObstacleOptions& o, cv::Mat* counts) {
+  const int rows = counts->rows, cols = counts->cols;
+  const int row = static_cast<int>((o.grid_ahead_m - z) / o.cell_size_m);
+  const int col = static_cast<int>((x + o.grid_half_width_m) / o.cell_size_m);
+  if (row >= 0 && row < rows && col >= 0 && col < cols) ++counts->at<int>(row, col);
+}
 
-  // --- hysteresis: a dropped region whose measured points re-measure remembered
-  // (earlier confirmed) obstacle points stays -----------------------------------
-  if (options_.confirm && options_.confirm_by_memory && !history_.empty() && !memory_.empty() && !labels.empty()) {
-    // The remembered points in this frame, nearest per pixel, each spread over
-    // (2r+1)^2 pixels: they lie on a memory_stride_px grid.
-    cv::Mat remembered(camera.height, camera.width, CV_32F, cv::Scalar(0));
-    const int r = std::max(1, options_.memory_stride_px / 2);
-    for (const MemoryPoint& m : memory_) {
-      if (m.age > options_.memory_max_age_frames || !(m.in_cam.z() > 0.05f)) continue;
-      const Eigen::Vector2d px = camera.Project(m.in_cam.cast<double>());
-      if (!(std::abs(px.x()) < 1e6 && std::abs(px.y()) < 1e6)) continue;
-      const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
-      for (int y = std::max(v - r, 0); y <= std::min(v + r, camera.height - 1); ++y) {
-        float* row = remembered.ptr<float>(y);
-        for (int x = std::max(u - r, 0); x <= std::min(u + r, camera.width - 1); ++x) {
-          if (!(row[x] > 0.0f) || m.in_cam.z() < row[x]) row[x] = m.in_cam.z();
-        }
-      }
-    }
-    std::vector<int> points(n, 0), measured_points(n, 0), matched(n, 0);
-    cv::Mat match = cv::Mat::zeros(labels.size(), CV_8U);
-    for (int gv = 0; gv < labels.rows; ++gv) {
-      const int* l = labels.ptr<int>(gv);
-      for (int gu = 0; gu < labels.cols; ++gu) {
-        if (l[gu] < 0 || (keep[l[gu]] && !disagree.at<uint8_t>(gv, gu))) continue;
-        ++points[l[gu]];
-        const float z = measured_depth.at<float>(gv * s, gu * s);
-        if (!(z > 0.0f)) continue;
-        ++measured_points[l[gu]];
-        if (AgreesNear(remembered, gu * s, gv * s, z, in.disparity_scale, options_)) {
-          ++matched[l[gu]];
-          match.at<uint8_t>(gv, gu) = 1;
-        }
-      }
-    }
-    for (int i = 0; i < n; ++i) {
-      if (keep[i]) continue;
-      const int needed = std::min(options_.confirm_min_points, std::max(1, points[i] / 2));
-      keep[i] = measured_points[i] >= needed && matched[i] >= options_.confirm_min_fraction * measured_points[i];
-    }
-    // The re-measured points count for the distance (also in regions the
-    // confirmation kept: their points the hole-filled history outvoted).
-    for (int gv = 0; gv < labels.rows; ++gv) {
-      const int* l = labels.ptr<int>(gv);
-      uint8_t* d = disagree.ptr<uint8_t>(gv);
-      const uint8_t* mr = match.ptr<uint8_t>(gv);
-      for (int gu = 0; gu < labels.cols; ++gu) {
-        if (l[gu] >= 0 && keep[l[gu]] && mr[gu]) d[gu] = 0;
-      }
-    }
-  }
-
-  // --- the kept regions: new indices, distances without disagreeing points ---
-  std::vector<int> new_index(n, -1);
+// The obstacles of `result` (the obstacle stage's) that `keep` keeps, in
+// order, with new indices (new_index: per old obstacle, its new one or -1)
+// and labels; each one's distance from its points that do not disagree
+// (`disagree`, on the label grid), which also fill the occupancy `counts`.
+ObstacleResult KeptObstacles(const ObstacleResult& result, const std::vector<char>& keep, const cv::Mat& disagree,
+                             const cv::Mat& points_in_floor, const ObstacleOptions& o, std::vector<int>* new_index,
+                             cv::Mat* counts) {
+  const int n = static_cast<int>(result.obstacles.size());
+  const int s = result.stride_px;
+  const cv::Mat& labels = result.labels;
+  new_index->assign(n, -1);
   ObstacleResult out;
   out.stride_px = s;
   for (int i = 0; i < n; ++i) {
     if (!keep[i]) continue;
-    new_index[i] = static_cast<int>(out.obstacles.size());
-    out.obstacles.push_back(result->obstacles[i]);
-    out.footprints.push_back(result->footprints[i]);
-    if (i < static_cast<int>(result->contours.size())) out.contours.push_back(result->contours[i]);
+    (*new_index)[i] = static_cast<int>(out.obstacles.size());
+    out.obstacles.push_back(result.obstacles[i]);
+    out.footprints.push_back(result.footprints[i]);
+    if (i < static_cast<int>(result.contours.size())) out.contours.push_back(result.contours[i]);
   }
-  const int rows = static_cast<int>(std::ceil(o.grid_ahead_m / o.cell_size_m));
-  const int cols = static_cast<int>(std::ceil(2.0 * o.grid_half_width_m / o.cell_size_m));
-  cv::Mat counts = cv::Mat::zeros(rows, cols, CV_32S);
-  auto count_cell = [&](double x, double z) {
-    const int row = static_cast<int>((o.grid_ahead_m - z) / o.cell_size_m);
-    const int col = static_cast<int>((x + o.grid_half_width_m) / o.cell_size_m);
-    if (row >= 0 && row < rows && col >= 0 && col < cols) ++counts.at<int>(row, col);
-  };
   std::vector<std::vector<std::pair<float, cv::Vec3f>>> corridor(out.obstacles.size()), all(out.obstacles.size());
   out.labels = cv::Mat(labels.size(), CV_32S, cv::Scalar(-1));
   for (int gv = 0; gv < labels.rows; ++gv) {
     const int* l = labels.ptr<int>(gv);
     int* nl = out.labels.ptr<int>(gv);
-    const cv::Vec3f* pf = in.points_in_floor.ptr<cv::Vec3f>(gv * s);
+    const cv::Vec3f* pf = points_in_floor.ptr<cv::Vec3f>(gv * s);
     for (int gu = 0; gu < labels.cols; ++gu) {
-      if (l[gu] < 0 || new_index[l[gu]] < 0) continue;
-      const int k = new_index[l[gu]];
+      if (l[gu] < 0 || (*new_index)[l[gu]] < 0) continue;
+      const int k = (*new_index)[l[gu]];
       nl[gu] = k;
       if (disagree.at<uint8_t>(gv, gu)) continue;
       const cv::Vec3f& q = pf[gu * s];
-      count_cell(q[0], q[2]);
+      CountCell(q[0], q[2], o, counts);
       all[k].emplace_back(std::hypot(q[0], q[2]), q);
       if (InCorridor(Eigen::Vector3d(q[0], q[1], q[2]), o)) corridor[k].emplace_back(q[2], q);
     }
@@ -613,56 +500,307 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
     obstacle.distance_m = nearest.first;
     obstacle.nearest_in_floor = Eigen::Vector3d(nearest.second[0], nearest.second[1], nearest.second[2]);
   }
+  return out;
+}
 
-  // --- memory: earlier obstacle points where the sensor has no depth now ------
+// The obstacle mask (CV_8U, depth grid) with the pixels of obstacles that
+// were not kept cleared: the label of depth pixel (u, v) is that of grid
+// pixel (min(u / s, cols - 1), min(v / s, rows - 1)).
+cv::Mat KeptObstacleMask(const cv::Mat& obstacle_mask, const cv::Mat& labels, const std::vector<int>& new_index, int s) {
+  cv::Mat mask = obstacle_mask.clone();
+  if (mask.empty() || labels.empty()) return mask;
+  std::vector<int> label_col(mask.cols);
+  for (int u = 0; u < mask.cols; ++u) label_col[u] = std::min(u / s, labels.cols - 1);
+  for (int v = 0; v < mask.rows; ++v) {
+    uint8_t* mrow = mask.ptr<uint8_t>(v);
+    const int* l = labels.ptr<int>(std::min(v / s, labels.rows - 1));
+    for (int u = 0; u < mask.cols; ++u) {
+      if (!mrow[u]) continue;
+      const int label = l[label_col[u]];
+      if (label < 0 || new_index[label] < 0) mrow[u] = 0;
+    }
+  }
+  return mask;
+}
+
+}  // namespace
+
+void ObstacleTracker::MoveIntoThisFrame(const ObstacleTemporalInput& in) {
+  if (!in.prev_cam_from_cam) {
+    Reset();
+    return;
+  }
+  const core::Rigid3d cam_from_prev = in.prev_cam_from_cam->inverse();
+  for (HistoryFrame& h : history_) h.cam_from_current = h.cam_from_current * *in.prev_cam_from_cam;
+  const Eigen::Matrix3f r = cam_from_prev.linear().cast<float>();
+  const Eigen::Vector3f t = cam_from_prev.translation().cast<float>();
+  for (MemoryPoint& m : memory_) {
+    m.in_cam = r * m.in_cam + t;
+    ++m.age;
+  }
+}
+
+cv::Mat ObstacleTracker::ConfirmationVerdicts(const ObstacleTemporalInput& in, const cv::Mat& labels, int s) const {
+  const RayTable& rays = *in.rays;
+  const core::PinholeCamera& camera = rays.camera();
+  cv::Mat verdict = cv::Mat::zeros(labels.size(), CV_8U);
+  ConfirmationTest test;
+  test.camera = &camera;
+  test.stereo = in.disparity_scale > 0.0;
+  test.scale = in.disparity_scale;
+  test.persistence = options_.confirm_persistence;
+  test.tol_m = options_.confirm_tolerance_m, test.tol_m2 = options_.confirm_tolerance_per_m2;
+  test.tol_px = options_.confirm_tolerance_px;
+  test.distorted = camera.HasDistortion();
+  test.fx = camera.fx, test.fy = camera.fy, test.cx = camera.cx, test.cy = camera.cy;
+  cv::parallel_for_(cv::Range(0, labels.rows), [&](const cv::Range& range) {
+    for (int gv = range.start; gv < range.end; ++gv) {
+      const int* l = labels.ptr<int>(gv);
+      const int v_now = gv * s;
+      const float* depth_row = in.depth_m.ptr<float>(v_now);
+      const float* ray_x = rays.RayX(v_now);
+      const float* ray_y = rays.RayY(v_now);
+      uint8_t* out_row = verdict.ptr<uint8_t>(gv);
+      for (int gu = 0; gu < labels.cols; ++gu) {
+        if (l[gu] < 0) continue;
+        const int u_now = gu * s;
+        const float z = depth_row[u_now];
+        if (!(z > 0.0f)) continue;
+        // rays.Point(u, v, z): (x, y, 1) * z in double.
+        const double zd = z;
+        const Eigen::Vector3d p(static_cast<double>(ray_x[u_now]) * zd, static_cast<double>(ray_y[u_now]) * zd, zd);
+        int seen = 0, agreeing = 0;
+        for (const HistoryFrame& h : history_) {
+          const int frame_verdict =
+              FrameVerdict(h.cam_from_current * p, h.depth_m, h.valid_near, h.candidates_near, test);
+          if (frame_verdict > 0) ++seen;
+          if (frame_verdict == 2) ++agreeing;
+        }
+        if (seen == 0) continue;
+        // The point agrees when at least half of the frames that saw it measured it
+        // (one frame with a poor ego-motion estimate or a mismatch of its own does not decide).
+        out_row[gu] = 2 * agreeing < seen ? 2 : 1;
+      }
+    }
+  });
+  return verdict;
+}
+
+void ObstacleTracker::Confirm(const ObstacleTemporalInput& in, const ObstacleResult& result, std::vector<char>* keep,
+                              cv::Mat* disagree) const {
+  const cv::Mat& labels = result.labels;
+  const int n = static_cast<int>(result.obstacles.size());
+  if (history_.empty()) {
+    // Nothing to confirm against (first frame, no ego-motion): unconfirmed,
+    // or nothing until the next frame confirms it.
+    if (options_.confirm_drop_without_history) std::fill(keep->begin(), keep->end(), 0);
+    return;
+  }
+  if (labels.empty()) return;
+  const cv::Mat verdict = ConfirmationVerdicts(in, labels, result.stride_px);
+  std::vector<int> region_points(n, 0), checked(n, 0), agreed(n, 0);
+  for (int gv = 0; gv < labels.rows; ++gv) {
+    const int* l = labels.ptr<int>(gv);
+    const uint8_t* verdict_row = verdict.ptr<uint8_t>(gv);
+    uint8_t* disagree_row = disagree->ptr<uint8_t>(gv);
+    for (int gu = 0; gu < labels.cols; ++gu) {
+      if (l[gu] < 0) continue;
+      ++region_points[l[gu]];
+      if (verdict_row[gu] == 0) continue;
+      ++checked[l[gu]];
+      if (verdict_row[gu] == 2) disagree_row[gu] = 1;
+      else ++agreed[l[gu]];
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    const int needed = std::min(options_.confirm_min_points, std::max(1, region_points[i] / 2));
+    (*keep)[i] = checked[i] >= needed && agreed[i] >= options_.confirm_min_fraction * checked[i];
+  }
+}
+
+cv::Mat ObstacleTracker::RememberedDepth(const core::PinholeCamera& camera) const {
+  cv::Mat remembered(camera.height, camera.width, CV_32F, cv::Scalar(0));
+  const int r = std::max(1, options_.memory_stride_px / 2);
+  for (const MemoryPoint& m : memory_) {
+    if (m.age > options_.memory_max_age_frames || !(m.in_cam.z() > 0.05f)) continue;
+    const Eigen::Vector2d px = camera.Project(m.in_cam.cast<double>());
+    if (!(std::abs(px.x()) < 1e6 && std::abs(px.y()) < 1e6)) continue;
+    const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+    for (int y = std::max(v - r, 0); y <= std::min(v + r, camera.height - 1); ++y) {
+      float* row = remembered.ptr<float>(y);
+      for (int x = std::max(u - r, 0); x <= std::min(u + r, camera.width - 1); ++x) {
+        if (!(row[x] > 0.0f) || m.in_cam.z() < row[x]) row[x] = m.in_cam.z();
+      }
+    }
+  }
+  return remembered;
+}
+
+void ObstacleTracker::KeepByMemory(const ObstacleTemporalInput& in, const cv::Mat& measured_depth,
+                                   const ObstacleResult& result, std::vector<char>* keep, cv::Mat* disagree) const {
+  const cv::Mat& labels = result.labels;
+  const int n = static_cast<int>(result.obstacles.size());
+  const int s = result.stride_px;
+  const cv::Mat remembered = RememberedDepth(in.rays->camera());
+  std::vector<int> points(n, 0), measured_points(n, 0), matched(n, 0);
+  cv::Mat match = cv::Mat::zeros(labels.size(), CV_8U);
+  for (int gv = 0; gv < labels.rows; ++gv) {
+    const int* l = labels.ptr<int>(gv);
+    for (int gu = 0; gu < labels.cols; ++gu) {
+      if (l[gu] < 0 || ((*keep)[l[gu]] && !disagree->at<uint8_t>(gv, gu))) continue;
+      ++points[l[gu]];
+      const float z = measured_depth.at<float>(gv * s, gu * s);
+      if (!(z > 0.0f)) continue;
+      ++measured_points[l[gu]];
+      if (AgreesNear(remembered, gu * s, gv * s, z, in.disparity_scale, options_)) {
+        ++matched[l[gu]];
+        match.at<uint8_t>(gv, gu) = 1;
+      }
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    if ((*keep)[i]) continue;
+    const int needed = std::min(options_.confirm_min_points, std::max(1, points[i] / 2));
+    (*keep)[i] = measured_points[i] >= needed && matched[i] >= options_.confirm_min_fraction * measured_points[i];
+  }
+  // The re-measured points count for the distance (also in regions the
+  // confirmation kept: their points the hole-filled history outvoted).
+  for (int gv = 0; gv < labels.rows; ++gv) {
+    const int* l = labels.ptr<int>(gv);
+    uint8_t* d = disagree->ptr<uint8_t>(gv);
+    const uint8_t* mr = match.ptr<uint8_t>(gv);
+    for (int gu = 0; gu < labels.cols; ++gu) {
+      if (l[gu] >= 0 && (*keep)[l[gu]] && mr[gu]) d[gu] = 0;
+    }
+  }
+}
+
+std::vector<ObstacleTracker::MemoryPoint> ObstacleTracker::MemoryToKeep(const ObstacleTemporalInput& in,
+                                                                       const cv::Mat& measured_depth) const {
+  const core::PinholeCamera& camera = in.rays->camera();
+  std::vector<MemoryPoint> kept_memory;
+  for (const MemoryPoint& m : memory_) {
+    if (m.age > options_.memory_max_age_frames || !(m.in_cam.z() > 0.05f)) continue;
+    const Eigen::Vector2d px = camera.Project(m.in_cam.cast<double>());
+    const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+    const int margin = options_.memory_view_margin_px;
+    if (u < -margin || v < -margin || u >= camera.width + margin || v >= camera.height + margin) continue;  // out of view
+    if (HasDepthNear(measured_depth, u, v)) continue;  // measured now: this frame decides
+    // Interpolated now (stereo hole filling): no evidence either way, for a while.
+    if (m.age > options_.memory_interpolated_max_age_frames && HasDepthNear(in.depth_m, u, v)) continue;
+    kept_memory.push_back(m);
+  }
+  // One remembered obstacle per source.
+  std::sort(kept_memory.begin(), kept_memory.end(),
+            [](const MemoryPoint& a, const MemoryPoint& b) { return a.source < b.source; });
+  return kept_memory;
+}
+
+void ObstacleTracker::AddRememberedObstacles(const std::vector<MemoryPoint>& kept_memory, const FloorFrame& floor,
+                                             const ObstacleOptions& o, bool with_contours, ObstacleResult* out,
+                                             cv::Mat* counts) {
+  for (size_t a = 0; a < kept_memory.size();) {
+    size_t b = a;
+    Obstacle obstacle;
+    obstacle.min_in_floor = Eigen::Vector3d::Constant(1e30);
+    obstacle.max_in_floor = Eigen::Vector3d::Constant(-1e30);
+    std::vector<std::pair<float, cv::Vec3f>> in_corridor, any;
+    std::vector<cv::Point2f> footprint;
+    for (; b < kept_memory.size() && kept_memory[b].source == kept_memory[a].source; ++b) {
+      const Eigen::Vector3d q = floor.ToFloor(kept_memory[b].in_cam.cast<double>());
+      if (!(q.y() >= o.min_height_m && q.y() <= o.max_height_m)) continue;
+      if (!(q.z() > 0.0 && q.z() <= o.grid_ahead_m && std::abs(q.x()) <= o.grid_half_width_m)) continue;
+      const cv::Vec3f qf(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()));
+      obstacle.min_in_floor = obstacle.min_in_floor.cwiseMin(q);
+      obstacle.max_in_floor = obstacle.max_in_floor.cwiseMax(q);
+      any.emplace_back(std::hypot(qf[0], qf[2]), qf);
+      if (InCorridor(q, o)) in_corridor.emplace_back(qf[2], qf);
+      footprint.emplace_back(qf[0], qf[2]);
+      CountCell(q.x(), q.z(), o, counts);
+    }
+    a = b;
+    if (any.empty()) continue;
+    obstacle.pixels = static_cast<int>(any.size());
+    obstacle.in_corridor = !in_corridor.empty();
+    const auto nearest = KthNearest(obstacle.in_corridor ? &in_corridor : &any, 1);
+    obstacle.distance_m = nearest.first;
+    obstacle.nearest_in_floor = Eigen::Vector3d(nearest.second[0], nearest.second[1], nearest.second[2]);
+    std::vector<cv::Point2f> hull;
+    cv::convexHull(footprint, hull);
+    out->obstacles.push_back(obstacle);
+    out->footprints.push_back(std::move(hull));
+    if (!out->contours.empty() || with_contours) out->contours.emplace_back();
+  }
+}
+
+void ObstacleTracker::Remember(const ObstacleTemporalInput& in, const cv::Mat& measured_depth, const ObstacleResult& out,
+                               const cv::Mat& disagree) {
+  const int s = out.stride_px;
+  const int step = std::max(1, options_.memory_stride_px / s);
+  std::vector<int64_t> source_of(out.obstacles.size(), 0);
+  for (size_t k = 0; k < out.obstacles.size(); ++k) source_of[k] = next_source_++;
+  for (int gv = 0; gv < out.labels.rows; gv += step) {
+    const int* l = out.labels.ptr<int>(gv);
+    for (int gu = 0; gu < out.labels.cols; gu += step) {
+      if (l[gu] < 0 || disagree.at<uint8_t>(gv, gu)) continue;
+      // Only measured points: an interpolated depth would never be measured away.
+      if (!(measured_depth.at<float>(gv * s, gu * s) > 0.0f)) continue;
+      const float z = in.depth_m.at<float>(gv * s, gu * s);
+      if (!(z > 0.0f)) continue;
+      MemoryPoint m;
+      m.in_cam = in.rays->Point(gu * s, gv * s, z).cast<float>();
+      m.source = source_of[l[gu]];
+      memory_.push_back(m);
+    }
+  }
+}
+
+void ObstacleTracker::PushHistory(const ObstacleTemporalInput& in, const cv::Mat& candidates_now) {
+  HistoryFrame frame;
+  if (static_cast<int>(history_.size()) >= options_.confirm_history_frames) {
+    // Reuse the buffer of the frame that drops out (private to the history).
+    frame.depth_m = history_.back().depth_m;
+    history_.pop_back();
+  }
+  in.depth_m.copyTo(frame.depth_m);
+  // Whether each pixel's 3x3 neighbourhood has a reading / a candidate
+  // (dilation: pixels outside the image take no part).
+  cv::dilate(frame.depth_m > 0.0f, frame.valid_near, cv::Mat());
+  if (options_.confirm_persistence && !candidates_now.empty()) cv::dilate(candidates_now, frame.candidates_near, cv::Mat());
+  history_.insert(history_.begin(), std::move(frame));
+  if (static_cast<int>(history_.size()) > options_.confirm_history_frames) {
+    history_.resize(options_.confirm_history_frames);
+  }
+}
+
+void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOptions& o, ObstacleResult* result) {
+  WS_CHECK(in.rays && in.floor && result, "obstacle tracker input incomplete");
+  WS_CHECK(in.depth_m.type() == CV_32F && in.points_in_floor.type() == CV_32FC3, "obstacle tracker inputs have wrong types");
+  MoveIntoThisFrame(in);
+  const cv::Mat measured_depth = MeasuredDepth(in);
+  const cv::Mat& labels = result->labels;
+  const int n = static_cast<int>(result->obstacles.size());
+  // Confirmation against the earlier depth images, then the hysteresis: a
+  // dropped region whose measured points re-measure remembered (earlier
+  // confirmed) obstacle points stays. disagree: per label-grid pixel, 1 where
+  // the point takes no part in its obstacle's distance.
+  cv::Mat disagree = cv::Mat::zeros(labels.size(), CV_8U);
+  std::vector<char> keep(n, 1);
+  if (options_.confirm) Confirm(in, *result, &keep, &disagree);
+  if (options_.confirm && options_.confirm_by_memory && !history_.empty() && !memory_.empty() && !labels.empty()) {
+    KeepByMemory(in, measured_depth, *result, &keep, &disagree);
+  }
+  // The kept regions (new indices, distances without disagreeing points),
+  // then the remembered obstacles where the sensor has no depth now.
+  std::vector<int> new_index;
+  const int rows = static_cast<int>(std::ceil(o.grid_ahead_m / o.cell_size_m));
+  const int cols = static_cast<int>(std::ceil(2.0 * o.grid_half_width_m / o.cell_size_m));
+  cv::Mat counts = cv::Mat::zeros(rows, cols, CV_32S);
+  ObstacleResult out = KeptObstacles(*result, keep, disagree, in.points_in_floor, o, &new_index, &counts);
   std::vector<MemoryPoint> kept_memory;
   if (options_.memory) {
-    for (const MemoryPoint& m : memory_) {
-      if (m.age > options_.memory_max_age_frames || !(m.in_cam.z() > 0.05f)) continue;
-      const Eigen::Vector2d px = camera.Project(m.in_cam.cast<double>());
-      const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
-      const int margin = options_.memory_view_margin_px;
-      if (u < -margin || v < -margin || u >= camera.width + margin || v >= camera.height + margin) continue;  // out of view
-      if (HasDepthNear(measured_depth, u, v)) continue;  // measured now: this frame decides
-      // Interpolated now (stereo hole filling): no evidence either way, for a while.
-      if (m.age > options_.memory_interpolated_max_age_frames && HasDepthNear(in.depth_m, u, v)) continue;
-      kept_memory.push_back(m);
-    }
-    // One remembered obstacle per source.
-    std::sort(kept_memory.begin(), kept_memory.end(),
-              [](const MemoryPoint& a, const MemoryPoint& b) { return a.source < b.source; });
-    for (size_t a = 0; a < kept_memory.size();) {
-      size_t b = a;
-      Obstacle obstacle;
-      obstacle.min_in_floor = Eigen::Vector3d::Constant(1e30);
-      obstacle.max_in_floor = Eigen::Vector3d::Constant(-1e30);
-      std::vector<std::pair<float, cv::Vec3f>> in_corridor, any;
-      std::vector<cv::Point2f> footprint;
-      for (; b < kept_memory.size() && kept_memory[b].source == kept_memory[a].source; ++b) {
-        const Eigen::Vector3d q = in.floor->ToFloor(kept_memory[b].in_cam.cast<double>());
-        if (!(q.y() >= o.min_height_m && q.y() <= o.max_height_m)) continue;
-        if (!(q.z() > 0.0 && q.z() <= o.grid_ahead_m && std::abs(q.x()) <= o.grid_half_width_m)) continue;
-        const cv::Vec3f qf(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()));
-        obstacle.min_in_floor = obstacle.min_in_floor.cwiseMin(q);
-        obstacle.max_in_floor = obstacle.max_in_floor.cwiseMax(q);
-        any.emplace_back(std::hypot(qf[0], qf[2]), qf);
-        if (InCorridor(q, o)) in_corridor.emplace_back(qf[2], qf);
-        footprint.emplace_back(qf[0], qf[2]);
-        count_cell(q.x(), q.z());
-      }
-      a = b;
-      if (any.empty()) continue;
-      obstacle.pixels = static_cast<int>(any.size());
-      obstacle.in_corridor = !in_corridor.empty();
-      const auto nearest = KthNearest(obstacle.in_corridor ? &in_corridor : &any, 1);
-      obstacle.distance_m = nearest.first;
-      obstacle.nearest_in_floor = Eigen::Vector3d(nearest.second[0], nearest.second[1], nearest.second[2]);
-      std::vector<cv::Point2f> hull;
-      cv::convexHull(footprint, hull);
-      out.obstacles.push_back(obstacle);
-      out.footprints.push_back(std::move(hull));
-      if (!out.contours.empty() || !result->contours.empty()) out.contours.emplace_back();
-    }
+    kept_memory = MemoryToKeep(in, measured_depth);
+    AddRememberedObstacles(kept_memory, *in.floor, o, !result->contours.empty(), &out, &counts);
   }
   for (const Obstacle& obstacle : out.obstacles) {
     if (obstacle.in_corridor && (!out.nearest_in_corridor_m || obstacle.distance_m < *out.nearest_in_corridor_m)) {
@@ -670,61 +808,11 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
     }
   }
   out.occupancy = counts >= o.min_points_per_cell;
-  // The depth-grid mask of the kept regions.
-  out.obstacle_mask = result->obstacle_mask.clone();
-  if (!out.obstacle_mask.empty() && !labels.empty()) {
-    // Label of depth pixel u: column min(u / s, cols - 1) of the label grid.
-    std::vector<int> label_col(out.obstacle_mask.cols);
-    for (int u = 0; u < out.obstacle_mask.cols; ++u) label_col[u] = std::min(u / s, labels.cols - 1);
-    for (int v = 0; v < out.obstacle_mask.rows; ++v) {
-      uint8_t* mrow = out.obstacle_mask.ptr<uint8_t>(v);
-      const int* l = labels.ptr<int>(std::min(v / s, labels.rows - 1));
-      for (int u = 0; u < out.obstacle_mask.cols; ++u) {
-        if (!mrow[u]) continue;
-        const int label = l[label_col[u]];
-        if (label < 0 || new_index[label] < 0) mrow[u] = 0;
-      }
-    }
-  }
-
-  // --- remember this frame -----------------------------------------------------
+  out.obstacle_mask = KeptObstacleMask(result->obstacle_mask, labels, new_index, result->stride_px);
+  // Remember this frame: its kept obstacles' measured points, its depth.
   memory_ = std::move(kept_memory);
-  if (options_.memory) {
-    const int step = std::max(1, options_.memory_stride_px / s);
-    std::vector<int64_t> source_of(out.obstacles.size(), 0);
-    for (size_t k = 0; k < out.obstacles.size(); ++k) source_of[k] = next_source_++;
-    for (int gv = 0; gv < out.labels.rows; gv += step) {
-      const int* l = out.labels.ptr<int>(gv);
-      for (int gu = 0; gu < out.labels.cols; gu += step) {
-        if (l[gu] < 0 || disagree.at<uint8_t>(gv, gu)) continue;
-        // Only measured points: an interpolated depth would never be measured away.
-        if (!(measured_depth.at<float>(gv * s, gu * s) > 0.0f)) continue;
-        const std::optional<Eigen::Vector3d> p = point_at(gu, gv);
-        if (!p) continue;
-        MemoryPoint m;
-        m.in_cam = p->cast<float>();
-        m.source = source_of[l[gu]];
-        memory_.push_back(m);
-      }
-    }
-  }
-  if (options_.confirm) {
-    HistoryFrame frame;
-    if (static_cast<int>(history_.size()) >= options_.confirm_history_frames) {
-      // Reuse the buffer of the frame that drops out (private to the history).
-      frame.depth_m = history_.back().depth_m;
-      history_.pop_back();
-    }
-    in.depth_m.copyTo(frame.depth_m);
-    // Whether each pixel's 3x3 neighbourhood has a reading / a candidate
-    // (dilation: pixels outside the image take no part).
-    cv::dilate(frame.depth_m > 0.0f, frame.valid_near, cv::Mat());
-    if (options_.confirm_persistence && !candidates_now.empty()) cv::dilate(candidates_now, frame.candidates_near, cv::Mat());
-    history_.insert(history_.begin(), std::move(frame));
-    if (static_cast<int>(history_.size()) > options_.confirm_history_frames) {
-      history_.resize(options_.confirm_history_frames);
-    }
-  }
+  if (options_.memory) Remember(in, measured_depth, out, disagree);
+  if (options_.confirm) PushHistory(in, result->obstacle_mask);
   *result = std::move(out);
 }
 

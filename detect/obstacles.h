@@ -190,6 +190,31 @@ class ObstacleTracker {
     int age = 0;
     int64_t source = 0;  // the obstacle it was seen on (one remembered obstacle per source)
   };
+  // Process's steps.
+  // Moves the history and the memory into this frame's camera (resets both without ego-motion).
+  void MoveIntoThisFrame(const ObstacleTemporalInput& input);
+  // Per label-grid pixel of a region: 0 = no earlier frame saw it, 1 = agrees, 2 = disagrees.
+  cv::Mat ConfirmationVerdicts(const ObstacleTemporalInput& input, const cv::Mat& labels, int stride_px) const;
+  // Clears keep[i] for the regions the history does not confirm; marks their disagreeing points.
+  void Confirm(const ObstacleTemporalInput& input, const ObstacleResult& result, std::vector<char>* keep,
+               cv::Mat* disagree) const;
+  // The remembered points' depth on the camera's grid (nearest, each spread over its stride), 0 = none.
+  cv::Mat RememberedDepth(const core::PinholeCamera& camera) const;
+  // Sets keep[i] again for dropped regions that re-measure the memory; clears those points' disagreement.
+  void KeepByMemory(const ObstacleTemporalInput& input, const cv::Mat& measured_depth, const ObstacleResult& result,
+                    std::vector<char>* keep, cv::Mat* disagree) const;
+  // The remembered points in view that the sensor does not measure now, ordered by source.
+  std::vector<MemoryPoint> MemoryToKeep(const ObstacleTemporalInput& input, const cv::Mat& measured_depth) const;
+  // Appends one obstacle per source of `kept_memory` to *out, its points counted in *counts.
+  static void AddRememberedObstacles(const std::vector<MemoryPoint>& kept_memory, const FloorFrame& floor,
+                                     const ObstacleOptions& obstacle_options, bool with_contours, ObstacleResult* out,
+                                     cv::Mat* counts);
+  // Adds the measured, agreeing points of `out`'s obstacles (every memory_stride_px) to the memory.
+  void Remember(const ObstacleTemporalInput& input, const cv::Mat& measured_depth, const ObstacleResult& out,
+                const cv::Mat& disagree);
+  // Puts this frame's depth (and candidates, for persistence) first in the history.
+  void PushHistory(const ObstacleTemporalInput& input, const cv::Mat& candidates_now);
+
   ObstacleTemporalOptions options_;
   std::vector<HistoryFrame> history_;  // most recent first
   std::vector<MemoryPoint> memory_;
