@@ -725,85 +725,68 @@ void EgoMotionEstimator::Detect(const EgoMotionInput& input, int wanted) {
   }
 }
 
-EgoMotionResult EgoMotionEstimator::Process(const EgoMotionInput& in) {
-  EgoMotionResult result;
-  WS_CHECK(in.gray.type() == CV_8U, "ego-motion input image must be CV_8U");
-  const bool same_grid = SameGrid(in);
-  const double dt = in.timestamp_s - last_timestamp_s_;
-  if (started_ && (in.index != last_index_ + 1 || !(dt > 0.0) || dt > options_.max_gap_s ||
-                   in.gray.size() != prev_size_)) {
-    Reset();
-  }
-  // Ground normal averaged over frames (rigid mount).
-  if (in.plane) {
-    const Eigen::Vector3d n = in.plane->normal_in_cam.normalized();
-    if (!up_in_cam_ || std::acos(std::clamp(up_in_cam_->dot(n), -1.0, 1.0)) * kRadToDeg > options_.max_plane_change_deg) {
-      up_in_cam_ = n;
-    } else {
-      const double a = 1.0 / options_.plane_average_frames;
-      up_in_cam_ = ((1.0 - a) * *up_in_cam_ + a * n).normalized();
-    }
-  }
-  const std::string names[3] = {EgoMotionMethodName(EgoMotionMethod::kSeedFlow),
-                                EgoMotionMethodName(EgoMotionMethod::kRigid),
-                                EgoMotionMethodName(EgoMotionMethod::kPlanar)};
-  auto build_pyramid = [&](std::vector<cv::Mat>* pyr) {
-    cv::buildOpticalFlowPyramid(in.gray, *pyr, cv::Size(options_.tracker.lk_window_px, options_.tracker.lk_window_px),
-                                options_.tracker.lk_max_level, true);
-  };
-  // Depth of the current frame at the tracks (lazy, once per track).
-  const double fallback_depth_m = 2.0;
-  auto point_of = [&](const Eigen::Vector2f& px, Eigen::Vector3d* p, Eigen::Vector2d* dpx) {
-    return PointAt(in, options_, same_grid, fallback_depth_m, px.cast<double>(), p, dpx);
-  };
+namespace {
 
-  if (!started_) {
-    build_pyramid(&prev_pyramid_);
-    prev_size_ = in.gray.size();
-    Detect(in, options_.tracker.max_features);
-    result.detected = static_cast<int>(tracks_.size());
-    for (Track& tr : tracks_) {
-      Eigen::Vector2d dpx;
-      tr.has_ref = tr.has_prev = point_of(tr.px, &tr.ref_in_cam, &dpx);
-      tr.prev_in_cam = tr.ref_in_cam;
-      if (tr.has_ref) result.points.push_back({tr.px.cast<double>(), dpx, tr.ref_in_cam.z()});
-    }
-    result.new_keyframe = result.tracked = true;
-    result.tracks = static_cast<int>(tracks_.size());
-    started_ = true;
-    last_timestamp_s_ = last_tracked_timestamp_s_ = in.timestamp_s;
-    last_index_ = in.index;
-    return result;
+// The EgoMotion::method string of method index m (EgoMotionMethod order).
+std::string MethodName(int m) { return EgoMotionMethodName(static_cast<EgoMotionMethod>(m)); }
+
+// Depth assumed where a track's pixel has none (PointAt's fallback).
+constexpr double kFallbackDepthM = 2.0;
+
+}  // namespace
+
+bool EgoMotionEstimator::PointOf(const EgoMotionInput& in, bool same_grid, const Eigen::Vector2f& px,
+                                 Eigen::Vector3d* p, Eigen::Vector2d* dpx) const {
+  return PointAt(in, options_, same_grid, kFallbackDepthM, px.cast<double>(), p, dpx);
+}
+
+void EgoMotionEstimator::BuildPyramid(const EgoMotionInput& in, std::vector<cv::Mat>* pyramid) const {
+  cv::buildOpticalFlowPyramid(in.gray, *pyramid, cv::Size(options_.tracker.lk_window_px, options_.tracker.lk_window_px),
+                              options_.tracker.lk_max_level, true);
+}
+
+void EgoMotionEstimator::AverageUp(const EgoMotionInput& in) {
+  if (!in.plane) return;
+  const Eigen::Vector3d n = in.plane->normal_in_cam.normalized();
+  if (!up_in_cam_ || std::acos(std::clamp(up_in_cam_->dot(n), -1.0, 1.0)) * kRadToDeg > options_.max_plane_change_deg) {
+    up_in_cam_ = n;
+  } else {
+    const double a = 1.0 / options_.plane_average_frames;
+    up_in_cam_ = ((1.0 - a) * *up_in_cam_ + a * n).normalized();
   }
-  last_timestamp_s_ = in.timestamp_s;
+}
+
+void EgoMotionEstimator::Start(const EgoMotionInput& in, bool same_grid, EgoMotionResult* result) {
+  BuildPyramid(in, &prev_pyramid_);
+  prev_size_ = in.gray.size();
+  Detect(in, options_.tracker.max_features);
+  result->detected = static_cast<int>(tracks_.size());
+  for (Track& tr : tracks_) {
+    Eigen::Vector2d dpx;
+    tr.has_ref = tr.has_prev = PointOf(in, same_grid, tr.px, &tr.ref_in_cam, &dpx);
+    tr.prev_in_cam = tr.ref_in_cam;
+    if (tr.has_ref) result->points.push_back({tr.px.cast<double>(), dpx, tr.ref_in_cam.z()});
+  }
+  result->new_keyframe = result->tracked = true;
+  result->tracks = static_cast<int>(tracks_.size());
+  started_ = true;
+  last_timestamp_s_ = last_tracked_timestamp_s_ = in.timestamp_s;
   last_index_ = in.index;
-  ++frames_since_tracked_;
-  if (frames_since_tracked_ < options_.track_every_n_frames) {
-    // Not a tracked frame: constant-velocity prediction.
-    for (int m = 0; m < kMethods; ++m) {
-      core::Rigid3d pred = core::Rigid3d::Identity();
-      if (step_[m] && step_dt_s_[m] > 0) pred = ScaleMotion(*step_[m], dt / step_dt_s_[m]);
-      predicted_since_tracked_[m] = predicted_since_tracked_[m] * pred;
-      result.by_method[m] = ToEgoMotion(pred, dt, names[m]);
-    }
-    result.tracks = static_cast<int>(tracks_.size());
-    return result;
-  }
-  const double tracked_dt = in.timestamp_s - last_tracked_timestamp_s_;
-  frames_since_tracked_ = 0;
-  ++keyframe_age_;
-  result.tracked = true;
+}
 
-  // --- track: LK forward, backward check -------------------------------------
-  std::vector<cv::Mat> pyramid;
-  build_pyramid(&pyramid);
-  const FeatureTrackerOptions& to = options_.tracker;
-  const cv::Size win(to.lk_window_px, to.lk_window_px);
-  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, to.lk_max_iterations, to.lk_epsilon_px);
-  std::vector<cv::Point2f> p0, p1, pb;
-  p0.reserve(tracks_.size());
-  // Initial flow from the predicted motion (constant velocity of the primary
-  // method) applied to each track's 3D point at the previous tracked frame.
+void EgoMotionEstimator::Predict(double dt, EgoMotionResult* result) {
+  for (int m = 0; m < kMethods; ++m) {
+    core::Rigid3d pred = core::Rigid3d::Identity();
+    if (step_[m] && step_dt_s_[m] > 0) pred = ScaleMotion(*step_[m], dt / step_dt_s_[m]);
+    predicted_since_tracked_[m] = predicted_since_tracked_[m] * pred;
+    result->by_method[m] = ToEgoMotion(pred, dt, MethodName(m));
+  }
+  result->tracks = static_cast<int>(tracks_.size());
+}
+
+std::vector<cv::Point2f> EgoMotionEstimator::PredictedPositions(const EgoMotionInput& in, double tracked_dt) const {
+  // The constant velocity of the primary method, else of the first method
+  // (planar, rigid, seed flow) that has one.
   const int primary = static_cast<int>(options_.primary);
   std::optional<core::Rigid3d> cur_from_prev_pred;
   for (int m : {primary, 2, 1, 0}) {
@@ -813,8 +796,8 @@ EgoMotionResult EgoMotionEstimator::Process(const EgoMotionInput& in) {
     }
   }
   const core::Rigid3d track_from_depth = in.depth_from_track.inverse();
+  std::vector<cv::Point2f> p1;
   for (const Track& tr : tracks_) {
-    p0.emplace_back(tr.px.x(), tr.px.y());
     Eigen::Vector2d guess = tr.px.cast<double>();
     if (cur_from_prev_pred) {
       const Eigen::Vector3d x_prev = tr.has_prev ? tr.prev_in_cam
@@ -827,6 +810,17 @@ EgoMotionResult EgoMotionEstimator::Process(const EgoMotionInput& in) {
     }
     p1.emplace_back(static_cast<float>(guess.x()), static_cast<float>(guess.y()));
   }
+  return p1;
+}
+
+void EgoMotionEstimator::TrackFeatures(const EgoMotionInput& in, const std::vector<cv::Mat>& pyramid, double tracked_dt) {
+  const FeatureTrackerOptions& to = options_.tracker;
+  const cv::Size win(to.lk_window_px, to.lk_window_px);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, to.lk_max_iterations, to.lk_epsilon_px);
+  std::vector<cv::Point2f> p0, pb;
+  p0.reserve(tracks_.size());
+  for (const Track& tr : tracks_) p0.emplace_back(tr.px.x(), tr.px.y());
+  std::vector<cv::Point2f> p1 = PredictedPositions(in, tracked_dt);
   std::vector<uint8_t> status, status_back;
   std::vector<float> err;
   if (!p0.empty()) {
@@ -849,17 +843,20 @@ EgoMotionResult EgoMotionEstimator::Process(const EgoMotionInput& in) {
     alive.push_back(tr);
   }
   tracks_.swap(alive);
+}
 
-  // --- 3D at the current frame --------------------------------------------------
-  std::vector<Eigen::Vector3d> cur(tracks_.size());
-  std::vector<uint8_t> has_cur(tracks_.size(), 0);
-  std::vector<PointMatch> matches, prev_matches;
-  std::vector<FlowVector>& flow = result.flow;
+void EgoMotionEstimator::MeasureTracks(const EgoMotionInput& in, bool same_grid, TrackPoints* points,
+                                       EgoMotionResult* result) const {
+  points->cur.resize(tracks_.size());
+  points->has_cur.assign(tracks_.size(), 0);
+  std::vector<Eigen::Vector3d>& cur = points->cur;
+  std::vector<uint8_t>& has_cur = points->has_cur;
+  std::vector<FlowVector>& flow = result->flow;
   for (size_t i = 0; i < tracks_.size(); ++i) {
-    Track& tr = tracks_[i];
+    const Track& tr = tracks_[i];
     Eigen::Vector2d dpx;
-    has_cur[i] = point_of(tr.px, &cur[i], &dpx);
-    if (has_cur[i]) result.points.push_back({tr.px.cast<double>(), dpx, cur[i].z()});
+    has_cur[i] = PointOf(in, same_grid, tr.px, &cur[i], &dpx);
+    if (has_cur[i]) result->points.push_back({tr.px.cast<double>(), dpx, cur[i].z()});
     FlowVector f;
     f.prev_px = tr.prev_px.cast<double>();
     f.curr_px = tr.px.cast<double>();
@@ -867,39 +864,46 @@ EgoMotionResult EgoMotionEstimator::Process(const EgoMotionInput& in) {
     if (f.has_3d) f.prev_in_cam = tr.prev_in_cam, f.curr_in_cam = cur[i];
     flow.push_back(f);
     if (!has_cur[i]) continue;
-    if (tr.has_ref) matches.push_back({tr.ref_in_cam, cur[i], tr.ref_px.cast<double>(), tr.px.cast<double>()});
-    if (tr.has_prev) prev_matches.push_back({tr.prev_in_cam, cur[i], tr.prev_px.cast<double>(), tr.px.cast<double>()});
+    if (tr.has_ref) points->matches.push_back({tr.ref_in_cam, cur[i], tr.ref_px.cast<double>(), tr.px.cast<double>()});
+    if (tr.has_prev)
+      points->prev_matches.push_back({tr.prev_in_cam, cur[i], tr.prev_px.cast<double>(), tr.px.cast<double>()});
   }
-  result.with_depth = static_cast<int>(options_.keyframes ? matches.size() : prev_matches.size());
+}
 
-  // --- estimates (motion since the last tracked frame) ----------------------------
-  std::optional<core::Rigid3d> since_tracked[3];
-  const bool want[3] = {options_.alternatives || primary == 0, options_.alternatives || primary == 1,
-                        options_.alternatives || primary == 2};
-  if (want[0] && up_in_cam_) {
-    result.seed_kept = PruneFlowSeed(&flow, in.gray.cols, in.gray.rows, options_.pruning);
-    if (const std::optional<SeedMotion> s = EstimateSeedMotion(flow, *up_in_cam_)) {
+bool EgoMotionEstimator::Wanted(int m) const {
+  return options_.alternatives || static_cast<int>(options_.primary) == m;
+}
+
+void EgoMotionEstimator::EstimateMotions(const EgoMotionInput& in, const TrackPoints& points, EgoMotionResult* result,
+                                         std::optional<core::Rigid3d>* since_tracked) {
+  if (Wanted(0) && up_in_cam_) {
+    result->seed_kept = PruneFlowSeed(&result->flow, in.gray.cols, in.gray.rows, options_.pruning);
+    if (const std::optional<SeedMotion> s = EstimateSeedMotion(result->flow, *up_in_cam_)) {
       since_tracked[0] = s->prev_from_cur;
-      result.inliers[0] = result.seed_kept;
+      result->inliers[0] = result->seed_kept;
     }
   }
   TrackProjection projection;
   projection.track_camera = in.track_camera;
-  projection.track_from_depth = track_from_depth;
+  projection.track_from_depth = in.depth_from_track.inverse();
   const Eigen::Matrix3d plane_from_cam = up_in_cam_ ? PlaneFromCamRotation(*up_in_cam_) : Eigen::Matrix3d::Identity();
   for (int m = 1; m <= 2; ++m) {
-    if (!want[m] || (m == 2 && !up_in_cam_)) continue;
-    const std::vector<PointMatch>& set = options_.keyframes ? matches : prev_matches;
+    if (!Wanted(m) || (m == 2 && !up_in_cam_)) continue;
+    const std::vector<PointMatch>& set = options_.keyframes ? points.matches : points.prev_matches;
     const std::optional<RigidFit> fit =
         EstimateRigidRansac(set, options_.ransac, m == 2 ? &plane_from_cam : nullptr, &projection);
     if (!fit) continue;
-    result.inliers[m] = fit->inliers;
+    result->inliers[m] = fit->inliers;
     since_tracked[m] = options_.keyframes ? kf_from_last_[m].inverse() * fit->ref_from_cur : fit->ref_from_cur;
     if (options_.keyframes) kf_from_last_[m] = fit->ref_from_cur;
   }
+}
+
+bool EgoMotionEstimator::ApplyMotions(const std::optional<core::Rigid3d>* since_tracked, double dt, double tracked_dt,
+                                      EgoMotionResult* result) {
   bool failed = false;
   for (int m = 0; m < kMethods; ++m) {
-    if (!want[m]) continue;
+    if (!Wanted(m)) continue;
     if (!since_tracked[m]) {
       failed = true;
       step_[m].reset();
@@ -907,48 +911,93 @@ EgoMotionResult EgoMotionEstimator::Process(const EgoMotionInput& in) {
       continue;
     }
     const core::Rigid3d out = predicted_since_tracked_[m].inverse() * *since_tracked[m];
-    result.by_method[m] = ToEgoMotion(out, dt, names[m]);
+    result->by_method[m] = ToEgoMotion(out, dt, MethodName(m));
     step_[m] = *since_tracked[m];
     step_dt_s_[m] = tracked_dt;
     predicted_since_tracked_[m] = core::Rigid3d::Identity();
   }
+  return failed;
+}
 
-  // --- bookkeeping: previous tracked frame, keyframe, re-detection ------------------
+bool EgoMotionEstimator::AdvanceTracks(const TrackPoints& points, bool failed, EgoMotionResult* result) {
   int with_ref = 0;
   for (size_t i = 0; i < tracks_.size(); ++i) {
     Track& tr = tracks_[i];
     tr.prev_px = tr.px;
-    tr.has_prev = has_cur[i];
-    if (has_cur[i]) tr.prev_in_cam = cur[i];
-    with_ref += (tr.has_ref && has_cur[i]) ? 1 : 0;
+    tr.has_prev = points.has_cur[i];
+    if (points.has_cur[i]) tr.prev_in_cam = points.cur[i];
+    with_ref += (tr.has_ref && points.has_cur[i]) ? 1 : 0;
   }
-  const bool anchor = !options_.keyframes || failed || with_ref < to.min_features ||
+  const bool anchor = !options_.keyframes || failed || with_ref < options_.tracker.min_features ||
                       keyframe_age_ >= options_.max_keyframe_age_frames;
-  if (anchor) {
-    // The current frame becomes the keyframe: tracks re-anchored on their current 3D.
-    for (size_t i = 0; i < tracks_.size(); ++i) {
-      Track& tr = tracks_[i];
-      tr.ref_px = tr.px;
-      tr.has_ref = has_cur[i];
-      if (has_cur[i]) tr.ref_in_cam = cur[i];
-    }
-    for (int m = 0; m < kMethods; ++m) kf_from_last_[m] = core::Rigid3d::Identity();
-    keyframe_age_ = 0;
-    result.new_keyframe = true;
+  if (!anchor) return false;
+  // The current frame becomes the keyframe: tracks re-anchored on their current 3D.
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    Track& tr = tracks_[i];
+    tr.ref_px = tr.px;
+    tr.has_ref = points.has_cur[i];
+    if (points.has_cur[i]) tr.ref_in_cam = points.cur[i];
   }
-  // Re-detection (the seed's minimum feature count; with keyframes every new
-  // keyframe is topped up to the maximum).
+  for (int m = 0; m < kMethods; ++m) kf_from_last_[m] = core::Rigid3d::Identity();
+  keyframe_age_ = 0;
+  result->new_keyframe = true;
+  return true;
+}
+
+void EgoMotionEstimator::Redetect(const EgoMotionInput& in, bool same_grid, EgoMotionResult* result) {
+  const FeatureTrackerOptions& to = options_.tracker;
   const int have = static_cast<int>(tracks_.size());
-  if (anchor && (options_.keyframes ? have < to.max_features : have < to.min_features)) {
-    Detect(in, to.max_features - have);
-    result.detected = static_cast<int>(tracks_.size()) - have;
-    for (size_t i = have; i < tracks_.size(); ++i) {
-      Track& tr = tracks_[i];
-      Eigen::Vector2d dpx;
-      tr.has_ref = tr.has_prev = point_of(tr.px, &tr.ref_in_cam, &dpx);
-      tr.prev_in_cam = tr.ref_in_cam;
-    }
+  if (!(options_.keyframes ? have < to.max_features : have < to.min_features)) return;
+  Detect(in, to.max_features - have);
+  result->detected = static_cast<int>(tracks_.size()) - have;
+  for (size_t i = have; i < tracks_.size(); ++i) {
+    Track& tr = tracks_[i];
+    Eigen::Vector2d dpx;
+    tr.has_ref = tr.has_prev = PointOf(in, same_grid, tr.px, &tr.ref_in_cam, &dpx);
+    tr.prev_in_cam = tr.ref_in_cam;
   }
+}
+
+EgoMotionResult EgoMotionEstimator::Process(const EgoMotionInput& in) {
+  EgoMotionResult result;
+  WS_CHECK(in.gray.type() == CV_8U, "ego-motion input image must be CV_8U");
+  const bool same_grid = SameGrid(in);
+  const double dt = in.timestamp_s - last_timestamp_s_;
+  if (started_ && (in.index != last_index_ + 1 || !(dt > 0.0) || dt > options_.max_gap_s ||
+                   in.gray.size() != prev_size_)) {
+    Reset();
+  }
+  AverageUp(in);  // the ground normal averaged over frames (rigid mount)
+  if (!started_) {
+    Start(in, same_grid, &result);
+    return result;
+  }
+  last_timestamp_s_ = in.timestamp_s;
+  last_index_ = in.index;
+  ++frames_since_tracked_;
+  if (frames_since_tracked_ < options_.track_every_n_frames) {
+    Predict(dt, &result);  // not a tracked frame: constant-velocity prediction
+    return result;
+  }
+  const double tracked_dt = in.timestamp_s - last_tracked_timestamp_s_;
+  frames_since_tracked_ = 0;
+  ++keyframe_age_;
+  result.tracked = true;
+  // Track (LK forward, backward check), 3D at the current frame, the motion
+  // since the last tracked frame per method.
+  std::vector<cv::Mat> pyramid;
+  BuildPyramid(in, &pyramid);
+  TrackFeatures(in, pyramid, tracked_dt);
+  TrackPoints points;
+  MeasureTracks(in, same_grid, &points, &result);
+  result.with_depth = static_cast<int>(options_.keyframes ? points.matches.size() : points.prev_matches.size());
+  std::optional<core::Rigid3d> since_tracked[kMethods];
+  EstimateMotions(in, points, &result, since_tracked);
+  const bool failed = ApplyMotions(since_tracked, dt, tracked_dt, &result);
+  // Bookkeeping: previous tracked frame, keyframe, re-detection (the seed's
+  // minimum feature count; with keyframes every new keyframe is topped up to
+  // the maximum).
+  if (AdvanceTracks(points, failed, &result)) Redetect(in, same_grid, &result);
   prev_pyramid_.swap(pyramid);
   prev_size_ = in.gray.size();
   last_tracked_timestamp_s_ = in.timestamp_s;

@@ -287,6 +287,42 @@ class EgoMotionEstimator {
   };
   void Detect(const EgoMotionInput& input, int wanted);
   void Anchor(const EgoMotionInput& input);  // current frame becomes the keyframe
+  // Process's steps.
+  // The live tracks' 3D at the current frame and their matches with 3D at both ends.
+  struct TrackPoints {
+    std::vector<Eigen::Vector3d> cur;
+    std::vector<uint8_t> has_cur;
+    std::vector<PointMatch> matches, prev_matches;  // from the keyframe / the previous tracked frame
+  };
+  // PointAt for a tracking-image pixel (2 m where the depth has none); false without a point.
+  bool PointOf(const EgoMotionInput& input, bool same_grid, const Eigen::Vector2f& px, Eigen::Vector3d* point,
+               Eigen::Vector2d* depth_px) const;
+  // The LK image pyramid of input.gray into *pyramid.
+  void BuildPyramid(const EgoMotionInput& input, std::vector<cv::Mat>* pyramid) const;
+  // Folds the input's ground normal into up_in_cam_ (restarts it after a jump).
+  void AverageUp(const EgoMotionInput& input);
+  // The first frame: detects the tracks and anchors them (the keyframe) into *result.
+  void Start(const EgoMotionInput& input, bool same_grid, EgoMotionResult* result);
+  // An untracked frame: every method's constant-velocity motion over dt into *result.
+  void Predict(double dt_s, EgoMotionResult* result);
+  // Per track, where the predicted motion over tracked_dt_s moves it (LK's initial flow).
+  std::vector<cv::Point2f> PredictedPositions(const EgoMotionInput& input, double tracked_dt_s) const;
+  // Moves the tracks into this frame (LK forward, backward check); drops the lost ones.
+  void TrackFeatures(const EgoMotionInput& input, const std::vector<cv::Mat>& pyramid, double tracked_dt_s);
+  // The tracks' 3D now, into *points; their flow and points into *result.
+  void MeasureTracks(const EgoMotionInput& input, bool same_grid, TrackPoints* points, EgoMotionResult* result) const;
+  // Whether method m (EgoMotionMethod order) runs: the primary, or all with alternatives.
+  bool Wanted(int m) const;
+  // Per wanted method, the motion since the last tracked frame (nullopt: failed) into since_tracked[m].
+  void EstimateMotions(const EgoMotionInput& input, const TrackPoints& points, EgoMotionResult* result,
+                       std::optional<core::Rigid3d>* since_tracked);
+  // The per-frame motions and velocities from since_tracked; returns whether a wanted method failed.
+  bool ApplyMotions(const std::optional<core::Rigid3d>* since_tracked, double dt_s, double tracked_dt_s,
+                    EgoMotionResult* result);
+  // Makes this the tracks' previous tracked frame, and the keyframe when due; returns whether it is.
+  bool AdvanceTracks(const TrackPoints& points, bool failed, EgoMotionResult* result);
+  // Tops the tracks up with new corners (anchored on this frame) when they run short.
+  void Redetect(const EgoMotionInput& input, bool same_grid, EgoMotionResult* result);
 
   EgoMotionOptions options_;
   bool started_ = false;
