@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "core/check.h"
 
@@ -36,12 +37,16 @@ double FitRise(const std::vector<double>& levels) {
   return num / den;
 }
 
-std::vector<StairsUp> Geometric(const StairsInput& in, const GeometricStairsOptions& o, std::vector<double>* levels_out) {
+// Surface samples every stride_px (within max_height_m and max_distance_m):
+// the normal from the four neighbours probe_px away (all measured, none
+// farther than the neighbour gap); near-horizontal ones (treads) into
+// *horizontal, near-vertical ones (risers, walls) into *vertical.
+void NormalSamples(const StairsInput& in, const GeometricStairsOptions& o, std::vector<Sample>* horizontal,
+                   std::vector<Sample>* vertical) {
   const cv::Mat& pts = in.points_in_floor;
   const int rows = pts.rows, cols = pts.cols, p = o.probe_px;
   const double cos_h = std::cos(o.horizontal_max_tilt_deg * M_PI / 180.0);
   const double sin_v = std::sin(o.vertical_max_tilt_deg * M_PI / 180.0);
-  std::vector<Sample> horizontal, vertical;
   for (int v = p; v < rows - p; v += o.stride_px) {
     for (int u = p; u < cols - p; u += o.stride_px) {
       Eigen::Vector3d c, l, r, t, b;
@@ -57,14 +62,20 @@ std::vector<StairsUp> Geometric(const StairsInput& in, const GeometricStairsOpti
       const double len = n.norm();
       if (len < 1e-12) continue;
       const double ny = std::abs(n.y()) / len;
-      if (ny >= cos_h) horizontal.push_back({c.x(), c.z(), c.y()});
+      if (ny >= cos_h) horizontal->push_back({c.x(), c.z(), c.y()});
       else if (ny <= sin_v) {
         const double nh = std::hypot(n.x(), n.z());
-        vertical.push_back({c.x(), c.z(), c.y(), n.x() / nh, n.z() / nh});
+        vertical->push_back({c.x(), c.z(), c.y(), n.x() / nh, n.z() / nh});
       }
     }
   }
-  // Height levels of the horizontal samples.
+}
+
+// The height levels of the horizontal samples: peaks of their height
+// histogram (level_bin_m bins, smoothed 1-2-1) with min_level_samples,
+// each the mean height of the samples within level_tolerance_m of the bin
+// centre; ascending.
+std::vector<double> TreadLevels(const std::vector<Sample>& horizontal, const GeometricStairsOptions& o) {
   const int bins = static_cast<int>(std::ceil(o.max_height_m / o.level_bin_m)) + 1;
   std::vector<double> hist(bins, 0.0), smooth(bins, 0.0);
   for (const Sample& s : horizontal) hist[std::min(bins - 1, static_cast<int>(s.h / o.level_bin_m))] += 1.0;
@@ -81,148 +92,190 @@ std::vector<StairsUp> Geometric(const StairsInput& in, const GeometricStairsOpti
     }
     if (n >= o.min_level_samples) levels.push_back(sum / n);
   }
-  if (levels_out) *levels_out = levels;
-  // The longest chain of tread levels k * rise (may be empty: far away the
-  // Kinect resolves the risers facing it but hardly any tread).
-  std::vector<double> best;
-  for (double first : levels) {
-    if (first < o.min_rise_m || first > o.max_rise_m) continue;
-    std::vector<double> chain{first};
-    for (int k = 2;; ++k) {
-      const double rise = FitRise(chain);
-      double found = kNaN;
-      for (double l : levels) {
-        if (std::abs(l - k * rise) <= o.level_tolerance_m) found = l;
-      }
-      if (std::isnan(found)) break;
-      chain.push_back(found);
-    }
-    if (chain.size() > best.size()) best = chain;
-  }
-  // First-riser candidates: lines of the vertical samples in the band just
-  // above the floor that any first riser covers (below min_rise_m).
+  return levels;
+}
+
+// The first-riser candidates: the vertical samples in the band just above
+// the floor that any first riser covers (below min_rise_m), as floor points;
+// at most max_riser_points of them, evenly spread (RANSAC cost grows with
+// the points).
+std::vector<FloorPoint2> FirstRiserPoints(const std::vector<Sample>& vertical, const GeometricStairsOptions& o) {
   std::vector<FloorPoint2> low;
   for (const Sample& s : vertical) {
     if (s.h > 0.02 && s.h < o.min_rise_m - 0.02) low.push_back({s.x, s.z, 0});
   }
-  // RANSAC cost grows with the points: keep at most max_riser_points, evenly.
   if (static_cast<int>(low.size()) > o.max_riser_points) {
     std::vector<FloorPoint2> kept;
     const double every = static_cast<double>(low.size()) / o.max_riser_points;
     for (int i = 0; i < o.max_riser_points; ++i) kept.push_back(low[static_cast<size_t>(i * every)]);
     low.swap(kept);
   }
-  const std::vector<FloorLineFit> fits = FitFloorLines(low, o.riser_inlier_m, 0.005, o.min_riser_support,
-                                                       o.min_riser_length_m, o.max_riser_candidates,
-                                                       o.ransac_iterations, o.seed);
-  for (const FloorLineFit& fit : fits) {
-    const Eigen::Vector2d dir = (fit.b - fit.a).normalized();
-    Eigen::Vector2d nrm(-dir.y(), dir.x());
-    const Eigen::Vector2d mid = 0.5 * (fit.a + fit.b);
-    if (nrm.dot(mid) < 0) nrm = -nrm;  // pointing away from the camera
-    // A riser faces the camera; a side wall is seen at grazing incidence.
-    if (nrm.dot(mid.normalized()) < std::cos(o.max_riser_view_angle_deg * M_PI / 180.0)) continue;
-    const double lo = -0.1, hi = (fit.b - fit.a).norm() + 0.1;
-    // (offset beyond the line, height) of the samples in front of the line's extent.
-    std::vector<std::pair<double, double>> vert, hori;
-    // Only surfaces parallel to the riser: a side wall or a box side at the
-    // riser's end faces 90 deg away and goes on up (it made the riser's top
-    // read high on stairs as wide as their corridor).
-    const double cos_facing = std::cos(o.riser_facing_max_deg * M_PI / 180.0);
-    for (const Sample& s : vertical) {
-      if (std::abs(s.nx * nrm.x() + s.nz * nrm.y()) < cos_facing) continue;
-      const Eigen::Vector2d r = Eigen::Vector2d(s.x, s.z) - fit.a;
-      const double along = dir.dot(r);
-      if (along >= lo && along <= hi) vert.emplace_back(nrm.dot(r), s.h);
-    }
-    for (const Sample& s : horizontal) {
-      const Eigen::Vector2d r = Eigen::Vector2d(s.x, s.z) - fit.a;
-      const double along = dir.dot(r);
-      if (along >= lo && along <= hi) hori.emplace_back(nrm.dot(r), s.h);
-    }
-    // Risers: riser k stands at offset o_k, from the top of riser k-1 to its
-    // own top t_k; it must END there (a wall or box face goes on up).
-    std::vector<double> riser_offsets, riser_tops;
-    double bottom = 0.0, prev_offset = 0.0;
-    for (int k = 0; k < 30; ++k) {
-      double offset_k = 0.0;
-      if (k > 0) {
-        std::vector<double> offs;
-        for (const auto& [off, h] : vert) {
-          if (h > bottom + 0.02 && h < bottom + o.min_rise_m - 0.02 && off > prev_offset + o.min_run_m &&
-              off < prev_offset + o.max_run_m)
-            offs.push_back(off);
-        }
-        if (static_cast<int>(offs.size()) < o.min_riser_support / 2) break;
-        offset_k = Median(&offs);
-      }
-      std::vector<double> hs;
-      int above = 0;
-      for (const auto& [off, h] : vert) {
-        if (std::abs(off - offset_k) > o.riser_inlier_m + 0.01 * std::abs(offset_k)) continue;
-        if (h > bottom + 0.02 && h < bottom + o.max_rise_m + 0.1) hs.push_back(h);
-      }
-      if (static_cast<int>(hs.size()) < o.min_riser_support / 2) break;
-      std::sort(hs.begin(), hs.end());
-      const double top = hs[hs.size() - 1 - hs.size() / 20];
-      for (const auto& [off, h] : vert) {
-        if (std::abs(off - offset_k) <= o.riser_inlier_m + 0.01 * std::abs(offset_k) && h > top + 0.03 && h < top + 0.3)
-          ++above;
-      }
-      const double rise = top - bottom;
-      if (rise < o.min_rise_m - o.level_tolerance_m || rise > o.max_rise_m + o.level_tolerance_m) break;
-      if (above > o.max_riser_overrun_fraction * hs.size()) break;
-      // The first riser's top is measured low (no normals within probe_px of
-      // the nosing); differences of tops from the second riser on are not.
-      if (riser_tops.size() == 1 && std::abs(rise - riser_tops[0]) > 2.0 * o.level_tolerance_m) break;
-      if (riser_tops.size() >= 2 && std::abs(rise - (riser_tops[1] - riser_tops[0])) > o.level_tolerance_m) break;
-      riser_offsets.push_back(offset_k);
-      riser_tops.push_back(top);
-      bottom = top, prev_offset = offset_k;
-    }
-    if (riser_offsets.empty()) continue;
-    // Treads beyond the riser line at the levels, each farther than the last.
-    std::vector<double> tread_offsets;
-    for (size_t k = 0; k < best.size(); ++k) {
+  return low;
+}
+
+// A first-riser line on the floor: its direction (a to b) and its normal
+// pointing away from the camera.
+struct RiserLine {
+  Eigen::Vector2d a, dir, nrm;
+  double length = 0;
+};
+
+// The samples in front of a riser line's extent (10 cm margin) as (offset
+// beyond the line, height): the vertical ones facing the line's way (within
+// riser_facing_max_deg) into *vert, the horizontal ones into *hori.
+void SamplesAlongRiser(const RiserLine& line, const std::vector<Sample>& vertical, const std::vector<Sample>& horizontal,
+                       const GeometricStairsOptions& o, std::vector<std::pair<double, double>>* vert,
+                       std::vector<std::pair<double, double>>* hori) {
+  const Eigen::Vector2d& dir = line.dir;
+  const Eigen::Vector2d& nrm = line.nrm;
+  const double lo = -0.1, hi = line.length + 0.1;
+  // Only surfaces parallel to the riser: a side wall or a box side at the
+  // riser's end faces 90 deg away and goes on up (it made the riser's top
+  // read high on stairs as wide as their corridor).
+  const double cos_facing = std::cos(o.riser_facing_max_deg * M_PI / 180.0);
+  for (const Sample& s : vertical) {
+    if (std::abs(s.nx * nrm.x() + s.nz * nrm.y()) < cos_facing) continue;
+    const Eigen::Vector2d r = Eigen::Vector2d(s.x, s.z) - line.a;
+    const double along = dir.dot(r);
+    if (along >= lo && along <= hi) vert->emplace_back(nrm.dot(r), s.h);
+  }
+  for (const Sample& s : horizontal) {
+    const Eigen::Vector2d r = Eigen::Vector2d(s.x, s.z) - line.a;
+    const double along = dir.dot(r);
+    if (along >= lo && along <= hi) hori->emplace_back(nrm.dot(r), s.h);
+  }
+}
+
+// Risers from the (offset, height) vertical samples: riser k stands at
+// offset o_k (0 for the first), from the top of riser k-1 to its own top
+// t_k, and must END there (a wall or box face goes on up); the rises agree.
+// Their offsets into *riser_offsets, their tops into *riser_tops.
+void FollowRisers(const std::vector<std::pair<double, double>>& vert, const GeometricStairsOptions& o,
+                  std::vector<double>* riser_offsets, std::vector<double>* riser_tops) {
+  double bottom = 0.0, prev_offset = 0.0;
+  for (int k = 0; k < 30; ++k) {
+    double offset_k = 0.0;
+    if (k > 0) {
       std::vector<double> offs;
-      for (const auto& [off, h] : hori) {
-        if (std::abs(h - best[k]) <= o.level_tolerance_m) offs.push_back(off);
+      for (const auto& [off, h] : vert) {
+        if (h > bottom + 0.02 && h < bottom + o.min_rise_m - 0.02 && off > prev_offset + o.min_run_m &&
+            off < prev_offset + o.max_run_m)
+          offs.push_back(off);
       }
-      if (static_cast<int>(offs.size()) < o.min_level_samples / 2) break;
-      const double m = Median(&offs);
-      const double prev = tread_offsets.empty() ? 0.0 : tread_offsets.back();
-      const double step = m - prev;
-      if (step < (tread_offsets.empty() ? 0.0 : o.min_run_m) || step > o.max_run_m) break;
-      tread_offsets.push_back(m);
+      if (static_cast<int>(offs.size()) < o.min_riser_support / 2) break;
+      offset_k = Median(&offs);
     }
-    std::vector<double> levels_used(best.begin(), best.begin() + tread_offsets.size());
-    // The first tread must agree with the first riser's top. That top reads
-    // low (no normals within probe_px of the nosing, and stereo's correlation
-    // window rounds the nosing off), so as for the second riser's rise above
-    // it may lie up to 2 level tolerances below the tread, 1 above: stereo at
-    // 3.3-4.0 m reads it 0.04-0.05 m low on 0.17 m stairs whose treads sit
-    // at the right levels, and the second riser was often lost there.
-    if (!levels_used.empty()) {
-      const double riser_low_by = levels_used[0] - riser_tops[0];
-      if (riser_low_by > 2.0 * o.level_tolerance_m || riser_low_by < -o.level_tolerance_m) levels_used.clear();
+    std::vector<double> hs;
+    int above = 0;
+    for (const auto& [off, h] : vert) {
+      if (std::abs(off - offset_k) > o.riser_inlier_m + 0.01 * std::abs(offset_k)) continue;
+      if (h > bottom + 0.02 && h < bottom + o.max_rise_m + 0.1) hs.push_back(h);
     }
-    const int steps = std::max(static_cast<int>(levels_used.size()), static_cast<int>(riser_offsets.size()));
-    if (steps < o.min_levels) continue;
-    StairsUp stairs;
-    stairs.segment.a_in_floor = Eigen::Vector3d(fit.a.x(), 0.0, fit.a.y());
-    stairs.segment.b_in_floor = Eigen::Vector3d(fit.b.x(), 0.0, fit.b.y());
-    stairs.distance_m = HorizontalDistanceToSegment(stairs.segment);
-    stairs.steps = steps;
-    if (levels_used.size() >= 2 || riser_tops.size() < 2) {
-      stairs.rise_m = levels_used.empty() ? riser_tops[0] : FitRise(levels_used);
-    } else {
-      stairs.rise_m = (riser_tops.back() - riser_tops[0]) / (riser_tops.size() - 1);
+    if (static_cast<int>(hs.size()) < o.min_riser_support / 2) break;
+    std::sort(hs.begin(), hs.end());
+    const double top = hs[hs.size() - 1 - hs.size() / 20];
+    for (const auto& [off, h] : vert) {
+      if (std::abs(off - offset_k) <= o.riser_inlier_m + 0.01 * std::abs(offset_k) && h > top + 0.03 && h < top + 0.3)
+        ++above;
     }
-    const std::vector<double>& offs = riser_offsets.size() >= 2 ? riser_offsets : tread_offsets;
-    double num = 0, den = 0;
-    for (size_t k = 0; k < offs.size(); ++k) num += k * (offs[k] - offs[0]), den += k * k;
-    if (den > 0) stairs.run_m = num / den;
-    return {stairs};
+    const double rise = top - bottom;
+    if (rise < o.min_rise_m - o.level_tolerance_m || rise > o.max_rise_m + o.level_tolerance_m) break;
+    if (above > o.max_riser_overrun_fraction * hs.size()) break;
+    // The first riser's top is measured low (no normals within probe_px of
+    // the nosing); differences of tops from the second riser on are not.
+    if (riser_tops->size() == 1 && std::abs(rise - (*riser_tops)[0]) > 2.0 * o.level_tolerance_m) break;
+    if (riser_tops->size() >= 2 && std::abs(rise - ((*riser_tops)[1] - (*riser_tops)[0])) > o.level_tolerance_m) break;
+    riser_offsets->push_back(offset_k);
+    riser_tops->push_back(top);
+    bottom = top, prev_offset = offset_k;
+  }
+}
+
+// The treads beyond a riser line at the chain's levels, each farther than the
+// last by a run in range: their median offsets (as many as consecutive levels found).
+std::vector<double> FollowTreads(const std::vector<std::pair<double, double>>& hori, const std::vector<double>& levels,
+                                 const GeometricStairsOptions& o) {
+  std::vector<double> tread_offsets;
+  for (size_t k = 0; k < levels.size(); ++k) {
+    std::vector<double> offs;
+    for (const auto& [off, h] : hori) {
+      if (std::abs(h - levels[k]) <= o.level_tolerance_m) offs.push_back(off);
+    }
+    if (static_cast<int>(offs.size()) < o.min_level_samples / 2) break;
+    const double m = Median(&offs);
+    const double prev = tread_offsets.empty() ? 0.0 : tread_offsets.back();
+    const double step = m - prev;
+    if (step < (tread_offsets.empty() ? 0.0 : o.min_run_m) || step > o.max_run_m) break;
+    tread_offsets.push_back(m);
+  }
+  return tread_offsets;
+}
+
+// The stairs a riser fit stands for: its risers and treads followed; nullopt
+// when the line is seen at grazing incidence (a side wall) or fewer than
+// min_levels steps are found. `chain`: the tread levels (LongestLevelChain).
+std::optional<StairsUp> StairsAtRiser(const FloorLineFit& fit, const std::vector<double>& chain,
+                                      const std::vector<Sample>& vertical, const std::vector<Sample>& horizontal,
+                                      const GeometricStairsOptions& o) {
+  RiserLine line;
+  line.a = fit.a;
+  line.dir = (fit.b - fit.a).normalized();
+  line.nrm = Eigen::Vector2d(-line.dir.y(), line.dir.x());
+  const Eigen::Vector2d mid = 0.5 * (fit.a + fit.b);
+  if (line.nrm.dot(mid) < 0) line.nrm = -line.nrm;  // pointing away from the camera
+  // A riser faces the camera; a side wall is seen at grazing incidence.
+  if (line.nrm.dot(mid.normalized()) < std::cos(o.max_riser_view_angle_deg * M_PI / 180.0)) return std::nullopt;
+  line.length = (fit.b - fit.a).norm();
+  std::vector<std::pair<double, double>> vert, hori;
+  SamplesAlongRiser(line, vertical, horizontal, o, &vert, &hori);
+  std::vector<double> riser_offsets, riser_tops;
+  FollowRisers(vert, o, &riser_offsets, &riser_tops);
+  if (riser_offsets.empty()) return std::nullopt;
+  const std::vector<double> tread_offsets = FollowTreads(hori, chain, o);
+  std::vector<double> levels_used(chain.begin(), chain.begin() + tread_offsets.size());
+  // The first tread must agree with the first riser's top. That top reads
+  // low (no normals within probe_px of the nosing, and stereo's correlation
+  // window rounds the nosing off), so as for the second riser's rise above
+  // it may lie up to 2 level tolerances below the tread, 1 above: stereo at
+  // 3.3-4.0 m reads it 0.04-0.05 m low on 0.17 m stairs whose treads sit
+  // at the right levels, and the second riser was often lost there.
+  if (!levels_used.empty()) {
+    const double riser_low_by = levels_used[0] - riser_tops[0];
+    if (riser_low_by > 2.0 * o.level_tolerance_m || riser_low_by < -o.level_tolerance_m) levels_used.clear();
+  }
+  const int steps = std::max(static_cast<int>(levels_used.size()), static_cast<int>(riser_offsets.size()));
+  if (steps < o.min_levels) return std::nullopt;
+  StairsUp stairs;
+  stairs.segment.a_in_floor = Eigen::Vector3d(fit.a.x(), 0.0, fit.a.y());
+  stairs.segment.b_in_floor = Eigen::Vector3d(fit.b.x(), 0.0, fit.b.y());
+  stairs.distance_m = HorizontalDistanceToSegment(stairs.segment);
+  stairs.steps = steps;
+  if (levels_used.size() >= 2 || riser_tops.size() < 2) {
+    stairs.rise_m = levels_used.empty() ? riser_tops[0] : FitRise(levels_used);
+  } else {
+    stairs.rise_m = (riser_tops.back() - riser_tops[0]) / (riser_tops.size() - 1);
+  }
+  const std::vector<double>& offs = riser_offsets.size() >= 2 ? riser_offsets : tread_offsets;
+  double num = 0, den = 0;
+  for (size_t k = 0; k < offs.size(); ++k) num += k * (offs[k] - offs[0]), den += k * k;
+  if (den > 0) stairs.run_m = num / den;
+  return stairs;
+}
+
+std::vector<StairsUp> Geometric(const StairsInput& in, const GeometricStairsOptions& o, std::vector<double>* levels_out) {
+  std::vector<Sample> horizontal, vertical;
+  NormalSamples(in, o, &horizontal, &vertical);
+  const std::vector<double> levels = TreadLevels(horizontal, o);
+  if (levels_out) *levels_out = levels;
+  // The longest chain of tread levels k * rise (may be empty: far away the
+  // Kinect resolves the risers facing it but hardly any tread).
+  const std::vector<double> best = internal::LongestLevelChain(levels, o);
+  // First-riser candidates: lines of the vertical samples just above the floor.
+  const std::vector<FloorLineFit> fits =
+      FitFloorLines(FirstRiserPoints(vertical, o), o.riser_inlier_m, 0.005, o.min_riser_support, o.min_riser_length_m,
+                    o.max_riser_candidates, o.ransac_iterations, o.seed);
+  for (const FloorLineFit& fit : fits) {
+    if (std::optional<StairsUp> stairs = StairsAtRiser(fit, best, vertical, horizontal, o)) return {*stairs};
   }
   return {};
 }
@@ -340,6 +393,29 @@ bool Close(const Segment3& a, const Segment3& b, double distance_m) {
 }
 
 }  // namespace
+
+namespace internal {
+
+std::vector<double> LongestLevelChain(const std::vector<double>& levels, const GeometricStairsOptions& o) {
+  std::vector<double> best;
+  for (double first : levels) {
+    if (first < o.min_rise_m || first > o.max_rise_m) continue;
+    std::vector<double> chain{first};
+    for (int k = 2;; ++k) {
+      const double rise = FitRise(chain);
+      double found = kNaN;
+      for (double l : levels) {
+        if (std::abs(l - k * rise) <= o.level_tolerance_m) found = l;
+      }
+      if (std::isnan(found)) break;
+      chain.push_back(found);
+    }
+    if (chain.size() > best.size()) best = chain;
+  }
+  return best;
+}
+
+}  // namespace internal
 
 const char* ToString(StairsMethod method) {
   switch (method) {

@@ -132,4 +132,12 @@ struct StairsResult {
 
 StairsResult DetectStairsUp(const StairsInput& input, const StairsOptions& options);
 
+namespace internal {
+// The geometric method's tread levels: the longest chain L_1, L_2, ... of
+// `levels` with L_1 in [min_rise_m, max_rise_m] and each next L_k the last
+// level within level_tolerance_m of k * rise, rise refitted through the
+// origin (least squares) after each level; the first of equally long chains.
+std::vector<double> LongestLevelChain(const std::vector<double>& levels, const GeometricStairsOptions& options);
+}  // namespace internal
+
 }  // namespace wheelsight::detect

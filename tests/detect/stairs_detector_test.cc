@@ -104,5 +104,20 @@ TEST(StairsDetector, BoxesAndTooHighStepsAreNotStairs) {
   EXPECT_TRUE(Detect(Stairs(1.8, 4, 0.30, 0.35)).stairs.empty());
 }
 
+// The tread-level chain: 0.05 is below the rise range; from 0.17, level 2
+// is the last one within 0.035 m of 2 x 0.17 (0.35, not 0.33), level 3 the
+// one near 3 x 0.174 (the rise refitted through 0.17 and 0.35); 0.80 is too
+// far from 4 x 0.171. A chain needs a first level in [min_rise, max_rise].
+TEST(StairsDetector, LongestLevelChainFollowsTheRefittedRise) {
+  GeometricStairsOptions o;
+  o.min_rise_m = 0.10;
+  o.max_rise_m = 0.22;
+  o.level_tolerance_m = 0.035;
+  EXPECT_EQ(internal::LongestLevelChain({0.05, 0.17, 0.33, 0.35, 0.51, 0.80}, o),
+            (std::vector<double>{0.17, 0.35, 0.51}));
+  EXPECT_EQ(internal::LongestLevelChain({0.12, 0.30}, o), (std::vector<double>{0.12}));
+  EXPECT_TRUE(internal::LongestLevelChain({0.30, 0.60}, o).empty());
+}
+
 }  // namespace
 }  // namespace wheelsight::detect
