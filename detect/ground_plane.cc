@@ -329,66 +329,67 @@ bool KeepReference(const Cloud& grid, const Plane3& hypothesis, const PlanePrior
   return true;
 }
 
-GroundPlaneResult RansacWithPrior(const Cloud& grid, const GridIndex& grid_index,
-                                  PriorKind kind, const PlanePrior& prior, int64_t frame_index,
-                                  const GroundPlaneOptions& options) {
-  GroundPlaneResult result;
-  result.prior_used = PriorName(kind);
-  result.valid_points = static_cast<int>(grid.size());
-  const int min_support = std::max(options.min_inliers,
-                                   static_cast<int>(std::ceil(options.min_inlier_fraction * grid.size())));
-  if (static_cast<int>(grid.size()) < std::max(3, min_support)) {
-    result.failure = "too few depth points in range (" + std::to_string(grid.size()) + ")";
-    return result;
-  }
-  // Deterministic per frame: the same frame gives the same plane whatever came before.
-  std::mt19937_64 rng(options.ransac.seed ^ (static_cast<uint64_t>(frame_index) * 0x9E3779B97F4A7C15ull));
-  // The N points scored per hypothesis (seed step 1).
+// The N points scored per hypothesis (seed step 1): all of `grid` when it
+// has at most n points, else n drawn without replacement (a partial
+// Fisher-Yates shuffle of the indices, one draw from `rng` per point).
+Cloud ScoringSample(const Cloud& grid, size_t n, std::mt19937_64* rng) {
   Cloud sample;
-  const size_t n = std::min<size_t>(grid.size(), static_cast<size_t>(options.ransac.sample_points));
   if (n == grid.size()) {
     sample = grid;
-  } else {
-    std::vector<uint32_t> index(grid.size());
-    for (size_t i = 0; i < index.size(); ++i) index[i] = static_cast<uint32_t>(i);
-    for (size_t i = 0; i < n; ++i) {
-      std::uniform_int_distribution<size_t> pick(i, index.size() - 1);
-      std::swap(index[i], index[pick(rng)]);
-      sample.Add(grid, index[i]);
-    }
+    return sample;
   }
-  const float threshold = static_cast<float>(options.inlier_threshold_m);
-  std::uniform_int_distribution<size_t> pick(0, sample.size() - 1);
-  // The strongest distinct hypotheses, strongest first; each is refined in turn.
-  struct Hypothesis {
-    int count;
-    Plane3 plane;
-  };
-  std::vector<Hypothesis> top;
-  const size_t keep = static_cast<size_t>(options.ransac.hypotheses_refined);
-  auto distinct = [](const Plane3& a, const Plane3& b) {
-    return AngleDeg(a.normal, b.normal) > 2.0 || std::abs(a.offset - b.offset) > 0.05;
-  };
-  // The reference and previous planes are hypotheses too (scored first).
-  std::optional<Plane3> reference = ReferencePlane(prior);
+  std::vector<uint32_t> index(grid.size());
+  for (size_t i = 0; i < index.size(); ++i) index[i] = static_cast<uint32_t>(i);
+  for (size_t i = 0; i < n; ++i) {
+    std::uniform_int_distribution<size_t> pick(i, index.size() - 1);
+    std::swap(index[i], index[pick(*rng)]);
+    sample.Add(grid, index[i]);
+  }
+  return sample;
+}
+
+// The prior's planes, scored as hypotheses before any random one: the
+// reference plane (if the prior has one), then the previous frame's.
+std::vector<Plane3> PriorPlanes(const PlanePrior& prior) {
   std::vector<Plane3> prior_planes;
-  if (reference) prior_planes.push_back(*reference);
+  if (std::optional<Plane3> reference = ReferencePlane(prior)) prior_planes.push_back(*reference);
   if (prior.previous) {
     Plane3 previous;
     previous.normal = prior.previous->normal_in_cam.normalized();
     previous.offset = prior.previous->offset_m;
     prior_planes.push_back(previous);
   }
-  for (const Plane3& plane : prior_planes) {
-    if (!Admissible(plane, kind, prior, options)) continue;
-    const int count = CountInliers(sample, plane, threshold, MinCos(options));
-    auto similar = std::find_if(top.begin(), top.end(), [&](const Hypothesis& h) { return !distinct(h.plane, plane); });
-    if (similar != top.end()) continue;
-    top.insert(std::upper_bound(top.begin(), top.end(), count,
-                                [](int c, const Hypothesis& h) { return c > h.count; }),
-               Hypothesis{count, plane});
-    if (top.size() > keep) top.pop_back();
+  return prior_planes;
+}
+
+// A grid point near grid point `centre` (a random cell within `offset` rows
+// and columns of its cell, up to 8 tries) for NAPSAC-style local
+// hypotheses; -1 when the tries find no other point.
+int LocalNeighbour(const GridIndex& grid_index, size_t centre, std::uniform_int_distribution<int>* offset,
+                   std::mt19937_64* rng) {
+  const int cell = grid_index.cell_of_point[centre];
+  const int r0 = cell / grid_index.cols, c0 = cell % grid_index.cols;
+  for (int attempt = 0; attempt < 8; ++attempt) {
+    const int r = r0 + (*offset)(*rng), c = c0 + (*offset)(*rng);
+    if (r < 0 || c < 0 || r >= grid_index.rows || c >= grid_index.cols) continue;
+    const int point = grid_index.point_of_cell[static_cast<size_t>(r) * grid_index.cols + c];
+    if (point >= 0 && point != static_cast<int>(centre)) return point;
   }
+  return -1;
+}
+
+// The RANSAC hypotheses into *top (which holds the prior planes already):
+// on every other iteration (local_radius_cells > 0) a random grid point and
+// two of its neighbours, else three points of `sample`; each admissible
+// plane scored on `sample`. The iteration count adapts to the best inlier
+// ratio so far (confidence), with an early exit at
+// early_exit_inlier_fraction. Returns the iterations run.
+int SampleHypotheses(const Cloud& grid, const GridIndex& grid_index, const Cloud& sample, PriorKind kind,
+                     const PlanePrior& prior, const GroundPlaneOptions& options, std::mt19937_64* rng_state,
+                     internal::StrongestPlanes* top) {
+  std::mt19937_64& rng = *rng_state;
+  const float threshold = static_cast<float>(options.inlier_threshold_m);
+  std::uniform_int_distribution<size_t> pick(0, sample.size() - 1);
   int best_count = 0;
   int needed = options.ransac.max_iterations;
   const int early_exit = static_cast<int>(std::ceil(options.ransac.early_exit_inlier_fraction * sample.size()));
@@ -399,22 +400,11 @@ GroundPlaneResult RansacWithPrior(const Cloud& grid, const GridIndex& grid_index
   std::uniform_int_distribution<size_t> pick_grid(0, grid.size() - 1);
   const int radius = options.ransac.local_radius_cells;
   std::uniform_int_distribution<int> offset(-radius, radius);
-  auto local_neighbour = [&](size_t centre) -> int {
-    const int cell = grid_index.cell_of_point[centre];
-    const int r0 = cell / grid_index.cols, c0 = cell % grid_index.cols;
-    for (int attempt = 0; attempt < 8; ++attempt) {
-      const int r = r0 + offset(rng), c = c0 + offset(rng);
-      if (r < 0 || c < 0 || r >= grid_index.rows || c >= grid_index.cols) continue;
-      const int point = grid_index.point_of_cell[static_cast<size_t>(r) * grid_index.cols + c];
-      if (point >= 0 && point != static_cast<int>(centre)) return point;
-    }
-    return -1;
-  };
   for (; iteration < needed; ++iteration) {
     Eigen::Vector3d a, b, c;
     if (radius > 0 && (iteration & 1)) {
       const size_t centre = pick_grid(rng);
-      const int j = local_neighbour(centre), k = local_neighbour(centre);
+      const int j = LocalNeighbour(grid_index, centre, &offset, &rng), k = LocalNeighbour(grid_index, centre, &offset, &rng);
       if (j < 0 || k < 0 || j == k) continue;
       a = grid.points[centre].cast<double>();
       b = grid.points[j].cast<double>();
@@ -431,17 +421,7 @@ GroundPlaneResult RansacWithPrior(const Cloud& grid, const GridIndex& grid_index
     const Plane3 plane = OrientTowardsCamera(*hypothesis);
     if (!Admissible(plane, kind, prior, options)) continue;
     const int count = CountInliers(sample, plane, threshold, MinCos(options));
-    if (top.size() == keep && count <= top.back().count) continue;
-    // Insert, replacing a similar weaker hypothesis.
-    auto similar = std::find_if(top.begin(), top.end(), [&](const Hypothesis& h) { return !distinct(h.plane, plane); });
-    if (similar != top.end()) {
-      if (similar->count >= count) continue;
-      top.erase(similar);
-    }
-    top.insert(std::upper_bound(top.begin(), top.end(), count,
-                                [](int c, const Hypothesis& h) { return c > h.count; }),
-               Hypothesis{count, plane});
-    if (top.size() > keep) top.pop_back();
+    if (!top->Add(count, plane)) continue;
     if (count > best_count) {
       best_count = count;
       if (count >= early_exit) {
@@ -458,31 +438,70 @@ GroundPlaneResult RansacWithPrior(const Cloud& grid, const GridIndex& grid_index
       needed = std::min(options.ransac.max_iterations, static_cast<int>(std::ceil(k_needed)));
     }
   }
-  result.iterations = iteration;
-  if (top.empty()) {
-    result.failure = "no admissible floor hypothesis (" + std::string(PriorName(kind)) + " prior)";
-    return result;
-  }
-  result.failure = "no hypothesis survives refinement (" + std::string(PriorName(kind)) + " prior)";
-  for (const Hypothesis& h : top) {
+  return iteration;
+}
+
+// The first of the hypotheses (strongest first) that survives refinement on
+// the full grid with min_support inliers, as the result's plane; the
+// reference plane kept as it is (keep_reference_plane) where its refinement
+// fails. Returns whether one did; *result's failure says why not.
+bool RefineStrongest(const Cloud& grid, const std::vector<internal::StrongestPlanes::Hypothesis>& top, PriorKind kind,
+                     const PlanePrior& prior, const GroundPlaneOptions& options, int min_support,
+                     GroundPlaneResult* result) {
+  result->failure = "no hypothesis survives refinement (" + std::string(PriorName(kind)) + " prior)";
+  for (const internal::StrongestPlanes::Hypothesis& h : top) {
     Plane3 plane = h.plane;
     double rms = 0.0;
     std::optional<int> count = Refine(grid, kind, prior, options, &plane, &rms);
     if (!count) {
-      if (KeepReference(grid, h.plane, prior, options, min_support, &result)) return result;
+      if (KeepReference(grid, h.plane, prior, options, min_support, result)) return true;
       continue;
     }
-    ApplyWeakSupportPrior(grid, kind, prior, options, &plane, &*count, &result);
+    ApplyWeakSupportPrior(grid, kind, prior, options, &plane, &*count, result);
     if (*count < min_support) {
-      result.failure = "best admissible plane has " + std::to_string(*count) + " inliers, below " +
-                       std::to_string(min_support);
+      result->failure = "best admissible plane has " + std::to_string(*count) + " inliers, below " +
+                        std::to_string(min_support);
       continue;
     }
-    result.inlier_rms_m = rms;
-    result.failure.clear();
-    result.plane = ToGroundPlane(plane, *count);
+    result->inlier_rms_m = rms;
+    result->failure.clear();
+    result->plane = ToGroundPlane(plane, *count);
+    return true;
+  }
+  return false;
+}
+
+GroundPlaneResult RansacWithPrior(const Cloud& grid, const GridIndex& grid_index,
+                                  PriorKind kind, const PlanePrior& prior, int64_t frame_index,
+                                  const GroundPlaneOptions& options) {
+  GroundPlaneResult result;
+  result.prior_used = PriorName(kind);
+  result.valid_points = static_cast<int>(grid.size());
+  const int min_support = std::max(options.min_inliers,
+                                   static_cast<int>(std::ceil(options.min_inlier_fraction * grid.size())));
+  if (static_cast<int>(grid.size()) < std::max(3, min_support)) {
+    result.failure = "too few depth points in range (" + std::to_string(grid.size()) + ")";
     return result;
   }
+  // Deterministic per frame: the same frame gives the same plane whatever came before.
+  std::mt19937_64 rng(options.ransac.seed ^ (static_cast<uint64_t>(frame_index) * 0x9E3779B97F4A7C15ull));
+  const Cloud sample =
+      ScoringSample(grid, std::min<size_t>(grid.size(), static_cast<size_t>(options.ransac.sample_points)), &rng);
+  // The strongest distinct hypotheses, strongest first; each is refined in
+  // turn. The reference and previous planes are hypotheses too (scored first).
+  internal::StrongestPlanes top(static_cast<size_t>(options.ransac.hypotheses_refined));
+  const std::optional<Plane3> reference = ReferencePlane(prior);
+  for (const Plane3& plane : PriorPlanes(prior)) {
+    if (!Admissible(plane, kind, prior, options)) continue;
+    top.AddUnlessSimilar(CountInliers(sample, plane, static_cast<float>(options.inlier_threshold_m), MinCos(options)),
+                         plane);
+  }
+  result.iterations = SampleHypotheses(grid, grid_index, sample, kind, prior, options, &rng, &top);
+  if (top.hypotheses().empty()) {
+    result.failure = "no admissible floor hypothesis (" + std::string(PriorName(kind)) + " prior)";
+    return result;
+  }
+  if (RefineStrongest(grid, top.hypotheses(), kind, prior, options, min_support, &result)) return result;
   // The reference plane, even when stronger hypotheses pushed it off the list.
   if (reference && Admissible(*reference, kind, prior, options) &&
       KeepReference(grid, *reference, prior, options, min_support, &result)) {
@@ -501,6 +520,38 @@ std::vector<PriorKind> PriorOrder(const PlanePrior& prior) {
 }
 
 }  // namespace
+
+namespace internal {
+
+bool StrongestPlanes::Distinct(const Plane3& a, const Plane3& b) {
+  return AngleDeg(a.normal, b.normal) > 2.0 || std::abs(a.offset - b.offset) > 0.05;
+}
+
+void StrongestPlanes::Insert(int count, const Plane3& plane) {
+  top_.insert(std::upper_bound(top_.begin(), top_.end(), count, [](int c, const Hypothesis& h) { return c > h.count; }),
+              Hypothesis{count, plane});
+  if (top_.size() > capacity_) top_.pop_back();
+}
+
+void StrongestPlanes::AddUnlessSimilar(int count, const Plane3& plane) {
+  auto similar = std::find_if(top_.begin(), top_.end(), [&](const Hypothesis& h) { return !Distinct(h.plane, plane); });
+  if (similar != top_.end()) return;
+  Insert(count, plane);
+}
+
+bool StrongestPlanes::Add(int count, const Plane3& plane) {
+  if (top_.size() == capacity_ && count <= top_.back().count) return false;
+  // Insert, replacing a similar weaker hypothesis.
+  auto similar = std::find_if(top_.begin(), top_.end(), [&](const Hypothesis& h) { return !Distinct(h.plane, plane); });
+  if (similar != top_.end()) {
+    if (similar->count >= count) return false;
+    top_.erase(similar);
+  }
+  Insert(count, plane);
+  return true;
+}
+
+}  // namespace internal
 
 bool RansacOptions::Check(std::string* why) const {
   if (sample_points < 3) return Fail(why, "ransac.sample_points must be >= 3");

@@ -213,4 +213,30 @@ GroundPlaneResult EstimateGroundPlaneVDisparity(const cv::Mat& disparity_px, con
                                                 const RayTable& rays, const PlanePrior& prior,
                                                 const GroundPlaneOptions& options);
 
+namespace internal {
+// EstimateGroundPlaneRansac's list of the strongest distinct plane
+// hypotheses, strongest (most inliers) first, at most `capacity`; planes
+// within 2 deg and 5 cm of each other are similar. Ties keep the earlier.
+class StrongestPlanes {
+ public:
+  struct Hypothesis {
+    int count;  // inliers
+    Plane3 plane;
+  };
+  explicit StrongestPlanes(size_t capacity) : capacity_(capacity) {}
+  // Adds a plane unless a similar one is listed (the prior planes).
+  void AddUnlessSimilar(int count, const Plane3& plane);
+  // Adds a plane that beats the weakest of a full list and every similar
+  // one (which it replaces); returns whether it was added.
+  bool Add(int count, const Plane3& plane);
+  const std::vector<Hypothesis>& hypotheses() const { return top_; }
+
+ private:
+  static bool Distinct(const Plane3& a, const Plane3& b);
+  void Insert(int count, const Plane3& plane);  // at its rank; the weakest drops beyond capacity
+  size_t capacity_;
+  std::vector<Hypothesis> top_;
+};
+}  // namespace internal
+
 }  // namespace wheelsight::detect

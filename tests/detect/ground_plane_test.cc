@@ -226,5 +226,40 @@ TEST(GroundPlane, MethodNamesRoundTripAndUnknownIsAnError) {
   EXPECT_THROW(GroundPlaneMethodFromString("hough", "opts.json: method"), core::InputError);
 }
 
+// The hypothesis list keeps the strongest distinct planes: a similar plane
+// (within 2 deg and 5 cm) replaces a weaker one and is refused by a
+// stronger one; a full list takes only planes stronger than its weakest;
+// prior planes are added unless a similar one is listed.
+TEST(GroundPlane, StrongestPlanesKeepsTheStrongestDistinct) {
+  auto plane = [](double tilt_deg, double offset) {
+    Plane3 p;
+    const double a = tilt_deg * M_PI / 180.0;
+    p.normal = Eigen::Vector3d(0.0, -std::cos(a), -std::sin(a));
+    p.offset = offset;
+    return p;
+  };
+  const Plane3 a = plane(0, 1.0), b = plane(0, 1.03), c = plane(0, 1.5), d = plane(10, 1.0);
+  internal::StrongestPlanes top(2);
+  auto listed = [&] {
+    std::vector<std::pair<int, double>> out;
+    for (const auto& h : top.hypotheses()) out.emplace_back(h.count, h.plane.offset);
+    return out;
+  };
+  using List = std::vector<std::pair<int, double>>;
+  EXPECT_TRUE(top.Add(10, a));
+  EXPECT_FALSE(top.Add(8, b));  // similar to a and weaker
+  EXPECT_EQ(listed(), (List{{10, 1.0}}));
+  EXPECT_TRUE(top.Add(12, b));  // replaces a
+  EXPECT_TRUE(top.Add(5, c));
+  EXPECT_EQ(listed(), (List{{12, 1.03}, {5, 1.5}}));
+  EXPECT_FALSE(top.Add(5, d));  // full, not stronger than the weakest
+  EXPECT_TRUE(top.Add(7, d));   // c drops out
+  EXPECT_EQ(listed(), (List{{12, 1.03}, {7, 1.0}}));
+  EXPECT_NEAR(top.hypotheses()[1].plane.normal.y(), -std::cos(10 * M_PI / 180.0), 1e-15);
+  top.AddUnlessSimilar(20, a);  // similar to b: not added
+  top.AddUnlessSimilar(9, c);
+  EXPECT_EQ(listed(), (List{{12, 1.03}, {9, 1.5}}));
+}
+
 }  // namespace
 }  // namespace wheelsight::detect
