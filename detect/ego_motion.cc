@@ -9,6 +9,7 @@
 #include <random>
 
 #include "core/check.h"
+#include "core/depth_model.h"
 #include "core/options.h"
 
 namespace wheelsight::detect {
@@ -288,13 +289,13 @@ bool RigidRansacOptions::Check(std::string* why) const {
 
 bool EgoMotionOptions::Check(std::string* why) const {
   if (track_every_n_frames < 1) return Fail(why, "ego_motion.track_every_n_frames must be >= 1");
-  if (max_keyframe_age_frames < 1) return Fail(why, "ego_motion.max_keyframe_age_frames must be >= 1");
+  if (!(max_keyframe_age_s > 0.0)) return Fail(why, "ego_motion.max_keyframe_age_s must be > 0");
   if (!(min_depth_m > 0.0 && max_depth_m > min_depth_m)) {
     return Fail(why, "ego_motion depth range must satisfy 0 < min_depth_m < max_depth_m");
   }
   if (!(max_relative_depth_step >= 0.0)) return Fail(why, "ego_motion.max_relative_depth_step must be >= 0");
   if (!(max_gap_s > 0.0)) return Fail(why, "ego_motion.max_gap_s must be > 0");
-  if (!(plane_average_frames >= 1.0)) return Fail(why, "ego_motion.plane_average_frames must be >= 1");
+  if (!(plane_average_s > 0.0)) return Fail(why, "ego_motion.plane_average_s must be > 0");
   if (!(max_plane_change_deg > 0.0)) return Fail(why, "ego_motion.max_plane_change_deg must be > 0");
   return tracker.Check(why) && pruning.Check(why) && ransac.Check(why);
 }
@@ -305,6 +306,7 @@ std::optional<EgoMotionInput> TryMakeEgoMotionInput(const core::Frame& frame, co
   EgoMotionInput in;
   in.timestamp_s = frame.timestamp_s;
   in.index = frame.index;
+  in.frame_rate_hz = frame.depth_model.frame_rate_hz;
   in.plane = plane;
   in.depth_camera = frame.depth_camera;
   auto fail = [&](const std::string& message) {
@@ -752,7 +754,7 @@ void EgoMotionEstimator::AverageUp(const EgoMotionInput& in) {
   if (!up_in_cam_ || std::acos(std::clamp(up_in_cam_->dot(n), -1.0, 1.0)) * kRadToDeg > options_.max_plane_change_deg) {
     up_in_cam_ = n;
   } else {
-    const double a = 1.0 / options_.plane_average_frames;
+    const double a = std::min(1.0, 1.0 / (options_.plane_average_s * in.frame_rate_hz));
     up_in_cam_ = ((1.0 - a) * *up_in_cam_ + a * n).normalized();
   }
 }
@@ -930,7 +932,7 @@ bool EgoMotionEstimator::AdvanceTracks(const TrackPoints& points, bool failed, E
     with_ref += (tr.has_ref && points.has_cur[i]) ? 1 : 0;
   }
   const bool anchor = !options_.keyframes || failed || with_ref < options_.tracker.min_features ||
-                      keyframe_age_ >= options_.max_keyframe_age_frames;
+                      keyframe_age_ >= std::max(1, core::FramesIn(options_.max_keyframe_age_s, frame_rate_hz_));
   if (!anchor) return false;
   // The current frame becomes the keyframe: tracks re-anchored on their current 3D.
   for (size_t i = 0; i < tracks_.size(); ++i) {
@@ -961,6 +963,7 @@ void EgoMotionEstimator::Redetect(const EgoMotionInput& in, bool same_grid, EgoM
 
 EgoMotionResult EgoMotionEstimator::Process(const EgoMotionInput& in) {
   EgoMotionResult result;
+  frame_rate_hz_ = in.frame_rate_hz;
   WS_CHECK(in.gray.type() == CV_8U, "ego-motion input image must be CV_8U");
   const bool same_grid = SameGrid(in);
   const double dt = in.timestamp_s - last_timestamp_s_;
@@ -1050,12 +1053,12 @@ void RegisterOptions(const std::string& prefix, EgoMotionOptions* o, core::Optio
   r->AddBool(prefix + "alternatives", &o->alternatives, "Reported as Detections::ego_motion");
   r->AddInt(prefix + "track_every_n_frames", &o->track_every_n_frames, 1, 1000000, "", "Track every Nth frame (the seed");
   r->AddBool(prefix + "keyframes", &o->keyframes, "Estimate against the keyframe (see the header comment)");
-  r->AddInt(prefix + "max_keyframe_age_frames", &o->max_keyframe_age_frames, 1, 1000000, "", "Estimate against the keyframe (see the header comment)");
+  r->AddDouble(prefix + "max_keyframe_age_s", &o->max_keyframe_age_s, 0.01, 60.0, "s", "A new keyframe is taken when the keyframe is older than this");
   r->AddDouble(prefix + "min_depth_m", &o->min_depth_m, 0.0, 100.0, "m", "Depth range of the points used (the seed pruned far flow points)");
   r->AddDouble(prefix + "max_depth_m", &o->max_depth_m, 0.0, 100.0, "m", "Depth range of the points used (the seed pruned far flow points)");
   r->AddDouble(prefix + "max_relative_depth_step", &o->max_relative_depth_step, 0.0, 1000000.0, "", "A point's depth is bilinear between its 4 neighbours, which must agree within this fraction (rejects depth edges, where a corner often sits)");
   r->AddDouble(prefix + "max_gap_s", &o->max_gap_s, 0.0, 3600.0, "s", "A time step longer than this (or a frame index jump) restarts tracking");
-  r->AddDouble(prefix + "plane_average_frames", &o->plane_average_frames, 1.0, 1000000.0, "", "Planar");
+  r->AddDouble(prefix + "plane_average_s", &o->plane_average_s, 0.01, 60.0, "s", "Time constant of the ground normal's running average (planar estimator)");
   r->AddDouble(prefix + "max_plane_change_deg", &o->max_plane_change_deg, 0.0, 90.0, "deg", "Planar");
   r->AddBool(prefix + "stereo_raw_disparity", &o->stereo_raw_disparity, "Stereo");
   RegisterOptions(prefix + "tracker.", &o->tracker, r);

@@ -138,7 +138,7 @@ struct EgoMotionOptions {
   // the previous tracked frame. A new keyframe is taken when fewer than
   // tracker.min_features tracks survive or it is older than this.
   bool keyframes = true;
-  int max_keyframe_age_frames = 45;
+  double max_keyframe_age_s = 1.5;
   // Depth range of the points used (the seed pruned far flow points).
   double min_depth_m = 0.4;
   double max_depth_m = 5.0;
@@ -148,9 +148,10 @@ struct EgoMotionOptions {
   // A time step longer than this (or a frame index jump) restarts tracking.
   double max_gap_s = 0.5;
   // Planar: the ground normal is averaged over frames (the mount is rigid)
-  // with this time constant (frames); a change above max_plane_change_deg
-  // restarts the average (a ramp).
-  double plane_average_frames = 30.0;
+  // with this time constant (s; exponential, weight 1 / (time constant x
+  // rate) per frame); a change above max_plane_change_deg restarts the
+  // average (a ramp).
+  double plane_average_s = 1.0;
   double max_plane_change_deg = 3.0;
   // Stereo: depth from the sensor's raw disparity (true) or from the given
   // depth (the pipeline's hole-filled one): interpolated disparities are
@@ -179,6 +180,7 @@ struct EgoMotionInput {
   double focal_baseline_px_m = 0.0;      // fx * baseline
   cv::Mat registered_depth_m;            // optional: depth on track_camera's grid (start of the depth search)
   std::optional<GroundPlane> plane;      // in the depth camera's frame
+  double frame_rate_hz = 30.0;           // the source's nominal rate (core::DepthModel)
 };
 
 // From a frame: Kinect/ideal: colour image + depth (+ registered depth);
@@ -341,6 +343,7 @@ class EgoMotionEstimator {
   double last_timestamp_s_ = 0.0, last_tracked_timestamp_s_ = 0.0;
   int64_t last_index_ = 0;
   int frames_since_tracked_ = 0, keyframe_age_ = 0;
+  double frame_rate_hz_ = 30.0;  // the current input's (EgoMotionInput::frame_rate_hz)
   std::vector<cv::Mat> prev_pyramid_;
   cv::Size prev_size_;
   std::vector<Track> tracks_;

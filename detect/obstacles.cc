@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
+#include "core/depth_model.h"
 #include "core/options.h"
 
 namespace wheelsight::detect {
@@ -297,17 +298,17 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
 }
 
 bool ObstacleTemporalOptions::Check(std::string* why) const {
-  if (confirm_history_frames < 1) return Fail(why, "obstacle_temporal.confirm_history_frames must be >= 1");
+  if (!(confirm_history_s > 0.0)) return Fail(why, "obstacle_temporal.confirm_history_s must be > 0");
   if (!(confirm_tolerance_m >= 0.0 && confirm_tolerance_per_m2 >= 0.0 && confirm_tolerance_px > 0.0))
     return Fail(why, "obstacle_temporal tolerances must be >= 0 (tolerance_px > 0)");
   if (!(confirm_min_fraction >= 0.0 && confirm_min_fraction <= 1.0))
     return Fail(why, "obstacle_temporal.confirm_min_fraction must be in [0, 1]");
   if (confirm_min_points < 1) return Fail(why, "obstacle_temporal.confirm_min_points must be >= 1");
-  if (memory_max_age_frames < 0) return Fail(why, "obstacle_temporal.memory_max_age_frames must be >= 0");
+  if (!(memory_max_age_s >= 0.0)) return Fail(why, "obstacle_temporal.memory_max_age_s must be >= 0");
   if (memory_stride_px < 1) return Fail(why, "obstacle_temporal.memory_stride_px must be >= 1");
   if (memory_view_margin_px < 0) return Fail(why, "obstacle_temporal.memory_view_margin_px must be >= 0");
-  if (memory_interpolated_max_age_frames < 0)
-    return Fail(why, "obstacle_temporal.memory_interpolated_max_age_frames must be >= 0");
+  if (!(memory_interpolated_max_age_s >= 0.0))
+    return Fail(why, "obstacle_temporal.memory_interpolated_max_age_s must be >= 0");
   return true;
 }
 
@@ -623,7 +624,7 @@ cv::Mat ObstacleTracker::RememberedDepth(const core::PinholeCamera& camera) cons
   cv::Mat remembered(camera.height, camera.width, CV_32F, cv::Scalar(0));
   const int r = std::max(1, options_.memory_stride_px / 2);
   for (const MemoryPoint& m : memory_) {
-    if (m.age > options_.memory_max_age_frames || !(m.in_cam.z() > 0.05f)) continue;
+    if (m.age > memory_max_age_frames_ || !(m.in_cam.z() > 0.05f)) continue;
     const Eigen::Vector2d px = camera.Project(m.in_cam.cast<double>());
     if (!(std::abs(px.x()) < 1e6 && std::abs(px.y()) < 1e6)) continue;
     const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
@@ -681,14 +682,14 @@ std::vector<ObstacleTracker::MemoryPoint> ObstacleTracker::MemoryToKeep(const Ob
   const core::PinholeCamera& camera = in.rays->camera();
   std::vector<MemoryPoint> kept_memory;
   for (const MemoryPoint& m : memory_) {
-    if (m.age > options_.memory_max_age_frames || !(m.in_cam.z() > 0.05f)) continue;
+    if (m.age > memory_max_age_frames_ || !(m.in_cam.z() > 0.05f)) continue;
     const Eigen::Vector2d px = camera.Project(m.in_cam.cast<double>());
     const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
     const int margin = options_.memory_view_margin_px;
     if (u < -margin || v < -margin || u >= camera.width + margin || v >= camera.height + margin) continue;  // out of view
     if (HasDepthNear(measured_depth, u, v)) continue;  // measured now: this frame decides
     // Interpolated now (stereo hole filling): no evidence either way, for a while.
-    if (m.age > options_.memory_interpolated_max_age_frames && HasDepthNear(in.depth_m, u, v)) continue;
+    if (m.age > memory_interpolated_max_age_frames_ && HasDepthNear(in.depth_m, u, v)) continue;
     kept_memory.push_back(m);
   }
   // One remembered obstacle per source.
@@ -758,7 +759,7 @@ void ObstacleTracker::Remember(const ObstacleTemporalInput& in, const cv::Mat& m
 
 void ObstacleTracker::PushHistory(const ObstacleTemporalInput& in, const cv::Mat& candidates_now) {
   HistoryFrame frame;
-  if (static_cast<int>(history_.size()) >= options_.confirm_history_frames) {
+  if (static_cast<int>(history_.size()) >= confirm_history_frames_) {
     // Reuse the buffer of the frame that drops out (private to the history).
     frame.depth_m = history_.back().depth_m;
     history_.pop_back();
@@ -769,14 +770,17 @@ void ObstacleTracker::PushHistory(const ObstacleTemporalInput& in, const cv::Mat
   cv::dilate(frame.depth_m > 0.0f, frame.valid_near, cv::Mat());
   if (options_.confirm_persistence && !candidates_now.empty()) cv::dilate(candidates_now, frame.candidates_near, cv::Mat());
   history_.insert(history_.begin(), std::move(frame));
-  if (static_cast<int>(history_.size()) > options_.confirm_history_frames) {
-    history_.resize(options_.confirm_history_frames);
+  if (static_cast<int>(history_.size()) > confirm_history_frames_) {
+    history_.resize(confirm_history_frames_);
   }
 }
 
 void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOptions& o, ObstacleResult* result) {
   WS_CHECK(in.rays && in.floor && result, "obstacle tracker input incomplete");
   WS_CHECK(in.depth_m.type() == CV_32F && in.points_in_floor.type() == CV_32FC3, "obstacle tracker inputs have wrong types");
+  confirm_history_frames_ = std::max(1, core::FramesIn(options_.confirm_history_s, in.frame_rate_hz));
+  memory_max_age_frames_ = core::FramesIn(options_.memory_max_age_s, in.frame_rate_hz);
+  memory_interpolated_max_age_frames_ = core::FramesIn(options_.memory_interpolated_max_age_s, in.frame_rate_hz);
   MoveIntoThisFrame(in);
   const cv::Mat measured_depth = MeasuredDepth(in);
   const cv::Mat& labels = result->labels;
@@ -902,7 +906,7 @@ void RegisterOptions(const std::string& prefix, ObstacleOptions* o, core::Option
 void RegisterOptions(const std::string& prefix, ObstacleTemporalOptions* o, core::OptionRegistry* r) {
   r->AddBool(prefix + "confirm", &o->confirm, "Report only obstacle regions an earlier depth image confirms");
   r->AddBool(prefix + "confirm_drop_without_history", &o->confirm_drop_without_history, "Drop unconfirmed regions on frames without history (else report them)");
-  r->AddInt(prefix + "confirm_history_frames", &o->confirm_history_frames, 1, 1000000, "", "1/6 s at 30 fps");
+  r->AddDouble(prefix + "confirm_history_s", &o->confirm_history_s, 0.01, 10.0, "s", "Window of earlier depth images a new obstacle region is confirmed against");
   r->AddDouble(prefix + "confirm_tolerance_m", &o->confirm_tolerance_m, 0.0, 100.0, "m", "depth agreement");
   r->AddDouble(prefix + "confirm_tolerance_per_m2", &o->confirm_tolerance_per_m2, 0.0, 1000000.0, "1/m^2", "~Kinect quantisation at 1/8 px (Khoshelham & Elberink 2012)");
   r->AddDouble(prefix + "confirm_tolerance_px", &o->confirm_tolerance_px, 0.0, 10000.0, "px", "Stereo (disparity_scale = f B > 0)");
@@ -910,10 +914,10 @@ void RegisterOptions(const std::string& prefix, ObstacleTemporalOptions* o, core
   r->AddInt(prefix + "confirm_min_points", &o->confirm_min_points, 1, 1000000, "", "fewer checked points");
   r->AddBool(prefix + "confirm_persistence", &o->confirm_persistence, "Persistence");
   r->AddBool(prefix + "memory", &o->memory, "Persistence");
-  r->AddInt(prefix + "memory_max_age_frames", &o->memory_max_age_frames, 0, 1000000, "", "1.5 s at 30 fps");
+  r->AddDouble(prefix + "memory_max_age_s", &o->memory_max_age_s, 0.0, 60.0, "s", "Longest time a remembered obstacle point stays without being measured again");
   r->AddInt(prefix + "memory_stride_px", &o->memory_stride_px, 1, 10000, "px", "memory keeps every n-th obstacle pixel");
   r->AddInt(prefix + "memory_view_margin_px", &o->memory_view_margin_px, 0, 10000, "px", "A remembered point up to this far outside the image still counts as in view");
-  r->AddInt(prefix + "memory_interpolated_max_age_frames", &o->memory_interpolated_max_age_frames, 0, 1000000, "", "Over a pixel whose depth the stereo cleanup interpolated (hole filling");
+  r->AddDouble(prefix + "memory_interpolated_max_age_s", &o->memory_interpolated_max_age_s, 0.0, 60.0, "s", "Longest time a remembered point stays over a pixel whose depth was only interpolated (stereo hole filling)");
   r->AddBool(prefix + "confirm_by_memory", &o->confirm_by_memory, "Hysteresis");
 }
 

@@ -95,7 +95,7 @@ std::vector<int> GrowRegions(const cv::Mat& candidate, const std::vector<float>&
 // Temporal consistency of the obstacles across frames, moved by the ego-motion
 // (Detections::ego_motion, prev_cam_from_cam):
 // - confirmation: a region's points are re-projected into the last
-//   `confirm_history_frames` depth images; a point agrees with a frame when
+//   depth images of the last `confirm_history_s`; a point agrees with a frame when
 //   that frame measured it within the tolerance (3x3 neighbourhood); the
 //   point agrees when at least half of the frames that measured its
 //   direction agree. A region is kept when at least `confirm_min_fraction`
@@ -113,15 +113,16 @@ std::vector<int> GrowRegions(const cv::Mat& candidate, const std::vector<float>&
 // - memory: obstacle points of earlier frames stay where the sensor returns
 //   no depth now (the Kinect's invalid right band and bottom rows, closer
 //   than its minimum range; the stereo pair's left band) while they project
-//   inside the image, for at most `memory_max_age_frames`. A pixel measured
+//   inside the image, for at most `memory_max_age_s`. A pixel measured
 //   now (3x3) means the sensor sees that direction: the point goes. Where
 //   the stereo cleanup only interpolated a depth (ObstacleTemporalInput::
-//   measured), the point stays `memory_interpolated_max_age_frames`. Only
+//   measured), the point stays `memory_interpolated_max_age_s`. Only
 //   measured points are remembered.
 struct ObstacleTemporalOptions {
   bool confirm = true;
   bool confirm_drop_without_history = false;
-  int confirm_history_frames = 5;          // 1/6 s at 30 fps
+  // Window of earlier depth images (s; frames of the source's nominal rate, 5 at 30 Hz).
+  double confirm_history_s = 0.17;
   double confirm_tolerance_m = 0.03;       // depth agreement: tol_m + tol_per_m2 * z^2
   double confirm_tolerance_per_m2 = 0.01;  // ~Kinect quantisation at 1/8 px (Khoshelham & Elberink 2012)
   // Stereo (disparity_scale = f B > 0): agreement in disparity instead, |d_pred - d| <= tol_px.
@@ -136,18 +137,17 @@ struct ObstacleTemporalOptions {
   // On the suite (kinect_v1, corridor): false alarm frames 13 -> 0, the 3-4 m bin 0.67 -> 0.11 m.
   bool confirm_persistence = true;
   bool memory = true;
-  int memory_max_age_frames = 45;          // 1.5 s at 30 fps
+  double memory_max_age_s = 1.5;           // a remembered point's longest unseen time
   int memory_stride_px = 4;                // memory keeps every n-th obstacle pixel
   // A remembered point up to this far outside the image still counts as in
   // view: the border pixel sees the same surface (rounding at the border).
   int memory_view_margin_px = 2;
   // Over a pixel whose depth the stereo cleanup interpolated (hole filling:
   // no measurement for or against the point; an untextured table edge between
-  // a mismatched table top and the floor) a remembered point stays this many
-  // frames (the confirmation window). Measured on clutter (bumblebee2,
-  // physical): the edge goes unmeasured for 1-2 frames in a row while the
-  // chair stands 1 m before the table.
-  int memory_interpolated_max_age_frames = 5;
+  // a mismatched table top and the floor) a remembered point stays this long
+  // (the confirmation window; the edge goes unmeasured for 1-2 frames in a
+  // row while the chair stands 1 m before the table, docs/detect.md).
+  double memory_interpolated_max_age_s = 0.17;
   // Hysteresis: a region the confirmation drops stays when its measured points
   // re-measure remembered obstacle points (keeping a confirmed obstacle is
   // easier than confirming a new one). The history is hole-filled depth: on
@@ -171,6 +171,7 @@ struct ObstacleTemporalInput {
   // DisparityCleanupResult::measured, before hole filling); empty = every
   // pixel with depth was measured (the Kinect).
   cv::Mat measured;
+  double frame_rate_hz = 30.0;              // the source's nominal rate (core::DepthModel)
 };
 
 // Keeps the history; one per pipeline. Process() edits the obstacle result
@@ -224,6 +225,8 @@ class ObstacleTracker {
   void PushHistory(const ObstacleTemporalInput& input, const cv::Mat& candidates_now);
 
   ObstacleTemporalOptions options_;
+  // The time windows in frames at the current input's rate (set by Process).
+  int confirm_history_frames_ = 1, memory_max_age_frames_ = 0, memory_interpolated_max_age_frames_ = 0;
   std::vector<HistoryFrame> history_;  // most recent first
   std::vector<MemoryPoint> memory_;
   int64_t next_source_ = 0;

@@ -301,6 +301,7 @@ void Pipeline::TrackObstacles(const FrameContext& c, Detections* detections) {
   temporal.points_in_floor = last_.points_in_floor;
   temporal.rays = c.rays;
   temporal.floor = &*last_.floor;
+  temporal.frame_rate_hz = c.frame_rate_hz;
   if (detections->ego_motion) temporal.prev_cam_from_cam = PrevCamFromCam(*detections->ego_motion);
   if (c.stereo) {
     temporal.disparity_scale = c.frame->depth_camera.fx * c.frame->baseline_m;

@@ -98,7 +98,7 @@ TEST(ObstacleOverhang, WithoutHysteresisAndInterpolatedMemoryTheEdgeIsLost) {
   const ObstacleOptions options;
   ObstacleTemporalOptions temporal = PresetFor("bumblebee2").obstacle_tracking;
   temporal.confirm_by_memory = false;
-  temporal.memory_interpolated_max_age_frames = 0;
+  temporal.memory_interpolated_max_age_s = 0.0;
   ObstacleTracker tracker(temporal);
   int wrong = 0;
   for (int i = 0; i < 8; ++i) {
@@ -115,10 +115,10 @@ TEST(ObstacleOverhang, MeasuredMaskIsChecked) {
   f.measured = cv::Mat::zeros(10, 10, CV_8U);
   EXPECT_DEATH(Step(f, options, true, &tracker), "measured mask");
   ObstacleTemporalOptions bad;
-  bad.memory_interpolated_max_age_frames = -1;
+  bad.memory_interpolated_max_age_s = -1.0;
   std::string why;
   EXPECT_FALSE(bad.Check(&why));
-  EXPECT_NE(why.find("memory_interpolated_max_age_frames"), std::string::npos);
+  EXPECT_NE(why.find("memory_interpolated_max_age_s"), std::string::npos);
 }
 
 }  // namespace

@@ -237,9 +237,9 @@ TEST(ObstacleTracker, OptionsAreChecked) {
   std::string why;
   EXPECT_TRUE(ObstacleTemporalOptions().Check(&why)) << why;
   ObstacleTemporalOptions bad;
-  bad.confirm_history_frames = 0;
+  bad.confirm_history_s = 0.0;
   EXPECT_FALSE(bad.Check(&why));
-  EXPECT_NE(why.find("confirm_history_frames"), std::string::npos);
+  EXPECT_NE(why.find("confirm_history_s"), std::string::npos);
   bad = ObstacleTemporalOptions();
   bad.confirm_min_fraction = 1.5;
   EXPECT_FALSE(bad.Check(&why));
