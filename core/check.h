@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace wheelsight::core {
 
@@ -19,6 +20,35 @@ class InputError : public std::runtime_error {
 // Formats "<where>: <what>" as the one-line error for user input.
 [[noreturn]] inline void ThrowInputError(const std::string& where, const std::string& what) {
   throw InputError(where + ": " + what);
+}
+
+// The errors of the fields of one input (a record of a file, a structure, a
+// sensor's options), all named the same way; a call throws InputError
+//   InputErrorAt(where)(field, rule)          "<where>: <field>: <rule>"
+//   InputErrorAt::Member(where)(field, rule)  "<where>.<field>: <rule>"
+//   InputErrorAt::Option(where)(key, rule)    "<where> option '<key>': <rule>"
+class InputErrorAt {
+ public:
+  explicit InputErrorAt(const std::string& where) : InputErrorAt(where + ": ", "") {}
+  static InputErrorAt Member(const std::string& where) { return InputErrorAt(where + ".", ""); }
+  static InputErrorAt Option(const std::string& where) { return InputErrorAt(where + " option '", "'"); }
+
+  [[noreturn]] void operator()(const std::string& field, const std::string& rule) const {
+    ThrowInputError(before_field_ + field + after_field_, rule);
+  }
+
+ private:
+  InputErrorAt(std::string before_field, std::string after_field)
+      : before_field_(std::move(before_field)), after_field_(std::move(after_field)) {}
+  std::string before_field_, after_field_;
+};
+
+// The refusal of an `Options::Check(std::string* why)`: stores `reason` in
+// *why (when why is not null) and returns false, so that a check reads
+//   if (!(cell_size_m > 0.0)) return Fail(why, "obstacles.cell_size_m must be > 0");
+inline bool Fail(std::string* why, const std::string& reason) {
+  if (why) *why = reason;
+  return false;
 }
 
 namespace internal {

@@ -39,7 +39,7 @@ struct Reader {
   const std::string& where;  // "DET/frames.jsonl:12"
 
   [[noreturn]] void Fail(const std::string& field, const std::string& what) const {
-    core::ThrowInputError(where, field + ": " + what);
+    core::InputErrorAt{where}(field, what);
   }
   const json& Field(const json& object, const std::string& key, const std::string& path) const {
     if (!object.is_object()) Fail(path.empty() ? std::string("line") : path, "expected a JSON object");

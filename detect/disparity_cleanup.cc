@@ -9,17 +9,13 @@
 namespace wheelsight::detect {
 
 bool DisparityCleanupOptions::Check(std::string* why) const {
-  auto fail = [&](const char* m) {
-    if (why) *why = m;
-    return false;
-  };
-  if (!(region_max_step_px > 0.0)) return fail("disparity_cleanup.region_max_step_px must be > 0");
-  if (min_region_px < 1) return fail("disparity_cleanup.min_region_px must be >= 1");
-  if (max_hole_px < 0) return fail("disparity_cleanup.max_hole_px must be >= 0");
+  if (!(region_max_step_px > 0.0)) return core::Fail(why, "disparity_cleanup.region_max_step_px must be > 0");
+  if (min_region_px < 1) return core::Fail(why, "disparity_cleanup.min_region_px must be >= 1");
+  if (max_hole_px < 0) return core::Fail(why, "disparity_cleanup.max_hole_px must be >= 0");
   if (median_size < 1 || median_size % 2 == 0 || median_size > 63)
-    return fail("disparity_cleanup.median_size must be odd, 1..63");
+    return core::Fail(why, "disparity_cleanup.median_size must be odd, 1..63");
   if (median_quantum_per_px < 1 || median_quantum_per_px > 64)
-    return fail("disparity_cleanup.median_quantum_per_px must be in 1..64");
+    return core::Fail(why, "disparity_cleanup.median_quantum_per_px must be in 1..64");
   return true;
 }
 

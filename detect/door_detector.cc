@@ -9,10 +9,7 @@
 namespace wheelsight::detect {
 namespace {
 
-bool Fail(std::string* why, const std::string& what) {
-  if (why) *why = what;
-  return false;
-}
+using core::Fail;
 
 double TiltFromVerticalDeg(const LineSegment2& s) { return 90.0 - s.AngleToHorizontalDeg(); }
 

@@ -9,10 +9,7 @@
 namespace wheelsight::detect {
 namespace {
 
-bool Fail(std::string* why, const std::string& what) {
-  if (why) *why = what;
-  return false;
-}
+using core::Fail;
 
 // The reading nearest the pixel of a camera-frame point (within 1 px), or
 // nullopt when it projects outside the image or there is none.

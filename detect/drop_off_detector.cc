@@ -14,10 +14,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-bool Fail(std::string* why, const std::string& what) {
-  if (why) *why = what;
-  return false;
-}
+using core::Fail;
 
 // Shared per-frame lookups.
 struct Frame {

@@ -17,11 +17,7 @@ constexpr double kDegToRad = M_PI / 180.0;
 constexpr double kRadToDeg = 180.0 / M_PI;
 constexpr int kMethods = 3;
 
-template <typename T>
-bool Fail(std::string* why, const T& message) {
-  if (why) *why = message;
-  return false;
-}
+using core::Fail;
 
 double WrapDeg(double a) {
   while (a > 180.0) a -= 360.0;

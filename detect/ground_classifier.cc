@@ -12,10 +12,7 @@ namespace {
 
 constexpr double kRadPerDeg = M_PI / 180.0;
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why) *why = message;
-  return false;
-}
+using core::Fail;
 
 // Distance-to-plane labelling with the local slope test.
 cv::Mat LabelCandidates(const GroundClassifierInput& in, const GroundClassifierOptions& o) {

@@ -14,10 +14,7 @@ namespace {
 
 constexpr double kDegPerRad = 180.0 / M_PI;
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why) *why = message;
-  return false;
-}
+using core::Fail;
 
 // Orients the plane so the camera (origin) is on its positive side: the
 // normal then points up, towards the camera, and offset = camera height.

@@ -9,10 +9,7 @@
 namespace wheelsight::detect {
 namespace {
 
-bool Fail(std::string* why, const std::string& what) {
-  if (why) *why = what;
-  return false;
-}
+using core::Fail;
 
 // s shifted by (dx, dy): out(x, y) = s(x + dx, y + dy), borders replicated.
 cv::Mat Shifted(const cv::Mat& padded, int pad, int dx, int dy, cv::Size size) {

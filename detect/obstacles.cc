@@ -9,10 +9,7 @@
 namespace wheelsight::detect {
 namespace {
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why) *why = message;
-  return false;
-}
+using core::Fail;
 
 struct Region {
   int pixels = 0;

@@ -7,13 +7,9 @@
 namespace wheelsight::detect {
 
 bool TimeToContactOptions::Check(std::string* why) const {
-  auto fail = [&](const char* m) {
-    if (why) *why = m;
-    return false;
-  };
-  if (!(velocity_time_constant_s >= 0.0)) return fail("time_to_contact.velocity_time_constant_s must be >= 0");
-  if (!(min_closing_speed_mps > 0.0)) return fail("time_to_contact.min_closing_speed_mps must be > 0");
-  if (!(max_time_s > 0.0)) return fail("time_to_contact.max_time_s must be > 0");
+  if (!(velocity_time_constant_s >= 0.0)) return core::Fail(why, "time_to_contact.velocity_time_constant_s must be >= 0");
+  if (!(min_closing_speed_mps > 0.0)) return core::Fail(why, "time_to_contact.min_closing_speed_mps must be > 0");
+  if (!(max_time_s > 0.0)) return core::Fail(why, "time_to_contact.max_time_s must be > 0");
   return true;
 }
 

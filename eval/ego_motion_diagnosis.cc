@@ -45,13 +45,9 @@ std::string Fixed(const std::optional<double>& v, int digits) {
 }  // namespace
 
 bool EgoMotionDiagnosisOptions::Check(std::string* why) const {
-  auto fail = [&](const char* m) {
-    if (why) *why = m;
-    return false;
-  };
-  if (!(rpe_delta_s > 0)) return fail("ego-motion diagnosis: rpe_delta_s must be > 0");
-  if (!(ttc_max_distance_m > 0)) return fail("ego-motion diagnosis: ttc_max_distance_m must be > 0");
-  if (!(ttc_min_speed_mps > 0)) return fail("ego-motion diagnosis: ttc_min_speed_mps must be > 0");
+  if (!(rpe_delta_s > 0)) return core::Fail(why, "ego-motion diagnosis: rpe_delta_s must be > 0");
+  if (!(ttc_max_distance_m > 0)) return core::Fail(why, "ego-motion diagnosis: ttc_max_distance_m must be > 0");
+  if (!(ttc_min_speed_mps > 0)) return core::Fail(why, "ego-motion diagnosis: ttc_min_speed_mps must be > 0");
   if (ego_motion && !ego_motion->Check(why)) return false;
   return true;
 }

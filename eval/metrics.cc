@@ -120,18 +120,14 @@ GroundMetrics Rates(int64_t true_ground, int64_t true_non_ground, int64_t tp, in
 }  // namespace
 
 bool EvaluateOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& what) {
-    if (why) *why = what;
-    return false;
-  };
-  if (boundary_band_px < 0) return fail("boundary_band_px must be >= 0");
-  if (!(hazard_visible_fraction >= 0 && hazard_visible_fraction <= 1)) return fail("hazard_visible_fraction must lie in [0, 1]");
-  if (!(hazard_max_distance_m > 0)) return fail("hazard_max_distance_m must be > 0");
-  if (!(match_midpoint_m > 0)) return fail("match_midpoint_m must be > 0");
-  if (!(match_angle_deg > 0 && match_angle_deg <= 90)) return fail("match_angle_deg must lie in (0, 90]");
-  if (!(rpe_delta_s > 0)) return fail("rpe_delta_s must be > 0");
-  if (num_distance_bins < 1 || !(distance_bin_m > 0)) return fail("distance bins must be >= 1 of width > 0");
-  if (range_min_m && range_max_m && !(*range_max_m > *range_min_m)) return fail("range_max_m must exceed range_min_m");
+  if (boundary_band_px < 0) return core::Fail(why, "boundary_band_px must be >= 0");
+  if (!(hazard_visible_fraction >= 0 && hazard_visible_fraction <= 1)) return core::Fail(why, "hazard_visible_fraction must lie in [0, 1]");
+  if (!(hazard_max_distance_m > 0)) return core::Fail(why, "hazard_max_distance_m must be > 0");
+  if (!(match_midpoint_m > 0)) return core::Fail(why, "match_midpoint_m must be > 0");
+  if (!(match_angle_deg > 0 && match_angle_deg <= 90)) return core::Fail(why, "match_angle_deg must lie in (0, 90]");
+  if (!(rpe_delta_s > 0)) return core::Fail(why, "rpe_delta_s must be > 0");
+  if (num_distance_bins < 1 || !(distance_bin_m > 0)) return core::Fail(why, "distance bins must be >= 1 of width > 0");
+  if (range_min_m && range_max_m && !(*range_max_m > *range_min_m)) return core::Fail(why, "range_max_m must exceed range_min_m");
   return true;
 }
 

@@ -135,7 +135,7 @@ class Reporter {
  public:
   explicit Reporter(std::string file) : file_(std::move(file)) {}
   [[noreturn]] void Fail(const std::string& element, const std::string& rule) const {
-    core::ThrowInputError(Sanitize(file_, 512) + ": " + Sanitize(element, 160), Sanitize(rule, 400));
+    core::InputErrorAt{Sanitize(file_, 512)}(Sanitize(element, 160), Sanitize(rule, 400));
   }
   const std::string& file() const { return file_; }
 

@@ -16,7 +16,7 @@
 namespace wheelsight::sensors {
 
 void BlockMatchOptions::Validate(const std::string& where) const {
-  auto bad = [&](const char* key, const std::string& rule) { core::ThrowInputError(where + " option '" + key + "'", rule); };
+  const auto bad = core::InputErrorAt::Option(where);
   if (window_px < 3 || window_px > 31 || window_px % 2 == 0) bad("window_px", "must be odd, 3..31");
   if (search_range_px < 4 || search_range_px > 256) bad("search_range_px", "must be in [4, 256]");
   if (!(min_peak_zncc >= -1 && min_peak_zncc <= 1)) bad("min_peak_zncc", "must be in [-1, 1]");

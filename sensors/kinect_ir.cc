@@ -11,7 +11,7 @@
 namespace wheelsight::sensors {
 
 void IrFormationOptions::Validate(const std::string& where) const {
-  auto bad = [&](const char* key, const std::string& rule) { core::ThrowInputError(where + " option '" + key + "'", rule); };
+  const auto bad = core::InputErrorAt::Option(where);
   auto finite_nonneg = [&](double v, const char* key) {
     if (!std::isfinite(v) || v < 0) bad(key, "must be a finite number >= 0");
   };

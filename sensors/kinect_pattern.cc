@@ -10,7 +10,7 @@
 namespace wheelsight::sensors {
 
 void DotPatternOptions::Validate(const std::string& where) const {
-  auto bad = [&](const char* key, const std::string& rule) { core::ThrowInputError(where + " option '" + key + "'", rule); };
+  const auto bad = core::InputErrorAt::Option(where);
   if (!(pattern_density > 0.005 && pattern_density <= 0.5)) bad("pattern_density", "must be in (0.005, 0.5] dots per pixel");
   if (!(dot_sigma_px >= 0.2 && dot_sigma_px <= 3.0)) bad("dot_sigma_px", "must be in [0.2, 3] px");
   if (!(pattern_brightness_min >= 0.0 && pattern_brightness_min <= 1.0)) bad("pattern_brightness_min", "must be in [0, 1]");

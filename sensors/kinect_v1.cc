@@ -145,7 +145,7 @@ double KinectCalibration::RawToDepthM(double raw) const {
 void KinectCalibration::Validate(const std::string& where) const {
   ir_camera.Validate(where + ": ir camera");
   rgb_camera.Validate(where + ": rgb camera");
-  auto bad = [&](const char* key, const std::string& rule) { core::ThrowInputError(where + " option '" + key + "'", rule); };
+  const auto bad = core::InputErrorAt::Option(where);
   if (!(baseline_m > 0.001 && baseline_m < 1.0)) bad("baseline_m", "must be in (0.001, 1) m");
   if (!std::isfinite(rgb_offset_x_m) || !std::isfinite(rgb_offset_y_m) || !std::isfinite(rgb_offset_z_m) ||
       std::abs(rgb_offset_x_m) > 1 || std::abs(rgb_offset_y_m) > 1 || std::abs(rgb_offset_z_m) > 1) {
@@ -165,7 +165,7 @@ void KinectOptions::Validate(const std::string& where) const {
   pattern.Validate(where);
   ir.Validate(where);
   matcher.Validate(where);
-  auto bad = [&](const char* key, const std::string& rule) { core::ThrowInputError(where + " option '" + key + "'", rule); };
+  const auto bad = core::InputErrorAt::Option(where);
   for (double v : {nguyen_axial_a_m, nguyen_axial_b_per_m, nguyen_axial_c_m, nguyen_axial_d_m, nguyen_lateral_e_px,
                    nguyen_lateral_g_px}) {
     if (!std::isfinite(v) || v < 0) bad("nguyen_*", "noise coefficients must be finite and >= 0");

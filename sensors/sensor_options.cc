@@ -13,7 +13,7 @@ SensorOptionReader::SensorOptionReader(const nlohmann::json& options, std::strin
 }
 
 void SensorOptionReader::Fail(const std::string& key, const std::string& what) const {
-  core::ThrowInputError(sensor_ + " option '" + key + "'", what);
+  core::InputErrorAt::Option(sensor_)(key, what);
 }
 
 const nlohmann::json* SensorOptionReader::Find(const std::string& key) {

@@ -51,7 +51,7 @@ void SetIfPresent(const nlohmann::json& j, const char* key, const std::string& w
 }  // namespace
 
 void StereoMatcherOptions::Validate(const std::string& where) const {
-  auto fail = [&](const std::string& field, const std::string& rule) { core::ThrowInputError(where + "." + field, rule); };
+  const auto fail = core::InputErrorAt::Member(where);
   if (matcher != "bm" && matcher != "sgbm") fail("matcher", "must be \"bm\" or \"sgbm\" (got \"" + matcher + "\")");
   if (num_disparities <= 0 || num_disparities % 16 != 0) fail("num_disparities", "must be a positive multiple of 16");
   if (min_disparity_px < 0) fail("min_disparity_px", "must be >= 0");
