@@ -10,11 +10,16 @@
 #include <string>
 #include <utility>
 
+#include "core/text.h"
+
 namespace wheelsight::core {
 
+// The message quotes the input, so it is escaped here (EscapeForMessage):
+// whatever bytes a file or a flag holds, what() is one line of valid UTF-8
+// without control characters.
 class InputError : public std::runtime_error {
  public:
-  explicit InputError(const std::string& message) : std::runtime_error(message) {}
+  explicit InputError(const std::string& message) : std::runtime_error(EscapeForMessage(message)) {}
 };
 
 // Formats "<where>: <what>" as the one-line error for user input.

@@ -18,6 +18,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -32,6 +33,7 @@
 #include <unordered_set>
 
 #include "core/check.h"
+#include "core/text.h"
 #include "scenes/sha256.h"
 
 namespace wheelsight::scenes {
@@ -75,23 +77,24 @@ constexpr int kClampToEdge = 33071, kMirroredRepeat = 33648, kRepeat = 10497;
 
 // ---- Message helpers ---------------------------------------------------------
 
-// Printable, single-line, bounded rendering of untrusted text.
+// Printable, single-line, bounded rendering of untrusted text: line breaks
+// and tabs as spaces, every other control byte and broken UTF-8 as \xNN
+// (core::EscapeForMessage); cut with "..." after the first escape or
+// character that reaches max_chars bytes.
 std::string Sanitize(const std::string& text, size_t max_chars = 96) {
-  std::string out;
-  for (size_t i = 0; i < text.size() && out.size() < max_chars; ++i) {
-    const unsigned char c = static_cast<unsigned char>(text[i]);
-    if (c == '\n' || c == '\r' || c == '\t') {
-      out += ' ';
-    } else if (c < 0x20 || c == 0x7f) {
-      char buf[8];
-      std::snprintf(buf, sizeof(buf), "\\x%02x", c);
-      out += buf;
-    } else {
-      out += static_cast<char>(c);
-    }
+  std::string flat = text;
+  std::replace_if(flat.begin(), flat.end(), [](char c) { return c == '\n' || c == '\r' || c == '\t'; }, ' ');
+  const std::string escaped = core::EscapeForMessage(flat);
+  size_t cut = 0;
+  while (cut < escaped.size() && cut < max_chars) {
+    const unsigned char c = static_cast<unsigned char>(escaped[cut]);
+    const bool escape = c == '\\' && cut + 3 < escaped.size() && escaped[cut + 1] == 'x' &&
+                        std::isxdigit(static_cast<unsigned char>(escaped[cut + 2])) &&
+                        std::isxdigit(static_cast<unsigned char>(escaped[cut + 3]));
+    // The result is valid UTF-8: a lead byte gives its character's length.
+    cut += escape ? 4 : c < 0x80 ? 1 : c < 0xE0 ? 2 : c < 0xF0 ? 3 : 4;
   }
-  if (out.size() >= max_chars && text.size() > max_chars) out += "...";
-  return out;
+  return cut < escaped.size() ? escaped.substr(0, cut) + "..." : escaped;
 }
 
 std::string Quote(const std::string& text) { return "\"" + Sanitize(text, 64) + "\""; }

@@ -17,6 +17,7 @@
 #include "core/check.h"
 #include "core/image_io.h"
 #include "core/sequence.h"
+#include "core/text.h"
 #include "detect/detections_io.h"
 
 namespace wheelsight::sensors {
@@ -252,7 +253,7 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
   // through (they are good); a detection/writing fault skips the rest.
   auto set_fault = [&](const std::string& message, bool skip_queued = true) {
     std::lock_guard<std::mutex> lock(stats_mutex);
-    if (fault.empty()) fault = message;
+    if (fault.empty()) fault = core::EscapeForMessage(message);  // any exception's what(), a source's message
     if (skip_queued) faulted = true;
     halt = true;
   };

@@ -21,15 +21,17 @@
 
 #include "core/frame.h"
 #include "core/sequence.h"
+#include "core/text.h"
 #include "sensors/kinect_v1.h"
 
 namespace wheelsight::sensors {
 
 // A camera or recording fault (absent, unplugged, empty, wrong frame size):
-// the message is one line naming the source.
+// the message is one line naming the source. It quotes paths and recording
+// contents, so it is escaped here (core::EscapeForMessage).
 class LiveFault : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit LiveFault(const std::string& message) : std::runtime_error(core::EscapeForMessage(message)) {}
 };
 
 struct LiveResult {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/check.h"
+#include "core/text.h"
 #include "tools/command.h"
 
 namespace wheelsight::tools {
@@ -53,6 +54,14 @@ int main(int argc, char** argv) {
     sub->add_flag("-q,--quiet", flags.quiet, "Print only errors and the final summary");
     runners[sub] = command.setup(sub, &flags);
   }
+  // Errors quote the input (paths, keys, values, flags), so every message is
+  // printed through core::EscapeForMessage: one line, no terminal control
+  // sequences, valid UTF-8, whatever the exception and the bytes it holds.
+  app.failure_message([](const CLI::App* failed, const CLI::Error& e) {
+    const std::string what = e.what();
+    const std::string message = CLI::FailureMessage::simple(failed, e);  // what() + "\n" + a --help hint
+    return core::EscapeForMessage(what) + message.substr(std::min(what.size(), message.size()));
+  });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -68,10 +77,10 @@ int main(int argc, char** argv) {
       if (sub->parsed()) return run();
     }
   } catch (const core::InputError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    std::fprintf(stderr, "error: %s\n", core::EscapeForMessage(e.what()).c_str());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    std::fprintf(stderr, "error: %s\n", core::EscapeForMessage(e.what()).c_str());
     return 3;
   }
   return 1;

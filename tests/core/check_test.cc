@@ -29,6 +29,14 @@ TEST(InputErrorAt, NamesTheFieldOfTheInput) {
             "kinect_v1 option 'ambient_ir': must be in [0, 1]");
 }
 
+TEST(InputError, MessageIsEscaped) {
+  // A key read from a file, with an ANSI colour and broken UTF-8 in it.
+  EXPECT_EQ(MessageOf([] { InputErrorAt("a.json")("\x1b[31m\xc3\x28\xff", "unknown key"); }),
+            "a.json: \\x1b[31m\\xc3(\\xff: unknown key");
+  EXPECT_EQ(MessageOf([] { ThrowInputError("ramp", "15\xc2\xb0 is too steep"); }), "ramp: 15\xc2\xb0 is too steep");
+  EXPECT_STREQ(InputError("two\nlines").what(), "two\\x0alines");
+}
+
 TEST(Fail, StoresTheReasonAndReturnsFalse) {
   std::string why;
   EXPECT_FALSE(Fail(&why, "cell_size_m must be > 0"));

@@ -10,6 +10,7 @@
 
 #include "core/check.h"
 #include "scenes/scene_loader.h"
+#include "tests/core/message_test_util.h"
 #include "tests/scenes/gltf_test_util.h"
 
 namespace wheelsight::scenes {
@@ -783,6 +784,61 @@ TEST_F(LoadError, HazardUnknownField) {
   json h = kDrop;
   h["dpeth"] = 0.4;
   EXPECT_TRUE(Fails(WriteJson(WithHazards(json::array({h}))), "scenes[0].extras.hazards[0].dpeth", "unknown field"));
+}
+
+// ---- raw bytes in the input -----------------------------------------------------------
+// The error quotes what the file holds; whatever bytes those are, the message
+// is one line of valid UTF-8 without control characters, each bad byte shown
+// as the four characters \xNN (core::EscapeForMessage).
+
+// The InputError message of loading `path`.
+std::string LoadErrorMessage(const std::string& path) {
+  try {
+    LoadScene(path);
+  } catch (const core::InputError& e) {
+    return e.what();
+  }
+  return "(loaded without error)";
+}
+
+// Raw bytes in the file: nlohmann-json refuses them and quotes what it read.
+TEST_F(LoadError, RawBytesInKeyAndValueAreEscaped) {
+  const std::string bad = "\xc3\x28\xff\x1b[31m";
+  const std::string path =
+      Write("{\"asset\": {\"version\": \"2.0\"}, \"extras\": {\"" + bad + "\": \"" + bad + "\"}}", "bad\x1b[31m\xff.gltf");
+  const std::string message = LoadErrorMessage(path);
+  EXPECT_TRUE(wheelsight::testing::IsOneSafeLine(message)) << message;
+  EXPECT_EQ(message.rfind((dir_.path() / "bad\\x1b[31m\\xff.gltf").string() + ": JSON: at byte 44: ", 0), 0u) << message;
+  EXPECT_NE(message.find("ill-formed UTF-8 byte; last read: '\"\\xc3('"), std::string::npos) << message;
+}
+
+TEST_F(LoadError, RawEscapeCharacterInKeyIsEscaped) {
+  const std::string path = Write("{\"asset\": {\"version\": \"2.0\"}, \"\x1b[31m\xc3\x28\xff\": 1}");
+  const std::string message = LoadErrorMessage(path);
+  EXPECT_TRUE(wheelsight::testing::IsOneSafeLine(message)) << message;
+  EXPECT_TRUE(Fails(path, "JSON", "control character U+001B (ESC)"));
+}
+
+// Bytes written as JSON escapes ("\u001b") reach the loader as raw bytes in
+// keys and values; the messages that quote them escape them, and keep valid
+// UTF-8 such as the degree sign.
+TEST_F(LoadError, EscapedControlCharactersInKeyAndValueAreEscaped) {
+  const std::string red = "\x1b[31m";
+  json h = kDrop;
+  h[red + "\xc2\xb0"] = 1;
+  const std::string key_message = LoadErrorMessage(WriteJson(WithHazards(json::array({h}))));
+  EXPECT_TRUE(wheelsight::testing::IsOneSafeLine(key_message)) << key_message;
+  EXPECT_NE(key_message.find(": scenes[0].extras.hazards[0].\\x1b[31m\xc2\xb0: unknown field for a drop_off hazard"),
+            std::string::npos)
+      << key_message;
+
+  const std::string path = Corrupt([&](json& d) {
+    d["nodes"][0]["name"] = red + "tri";
+    d["nodes"][0]["extras"] = {{"class", red + "sofa\xc2\xb0"}};
+  });
+  const std::string value_message = LoadErrorMessage(path);
+  EXPECT_TRUE(wheelsight::testing::IsOneSafeLine(value_message)) << value_message;
+  EXPECT_TRUE(Fails(path, "nodes[0] \"\\x1b[31mtri\".extras.class", "unknown class \"\\x1b[31msofa\xc2\xb0\""));
 }
 
 }  // namespace

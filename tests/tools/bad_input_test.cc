@@ -24,6 +24,7 @@
 #include "detect/detections_io.h"
 #include "detect/pipeline.h"
 #include "sensors/live_stereo.h"
+#include "tests/core/message_test_util.h"
 #include "tests/detect/synthetic_scene.h"
 #include "tests/tools/cli_runner.h"
 
@@ -374,6 +375,53 @@ TEST_F(BadInput, EverySubcommandRefusesMissingInputsNamingThem) {
     EXPECT_FALSE(fs::exists(dir.path() / out / "sequence.json")) << out;
     EXPECT_FALSE(fs::exists(dir.path() / out / "detections.json")) << out;
   }
+}
+
+// --- raw bytes in an input reach the terminal escaped --------------------------
+
+// stderr is exactly one line "error: ..." of valid UTF-8 without control bytes
+// (each raw byte of the input shown as \xNN) that contains `names`.
+::testing::AssertionResult RefusedOnOneSafeLine(const CliResult& r, const std::string& names, int exit_code) {
+  if (r.exit_code != exit_code) return ::testing::AssertionFailure() << "exit " << r.exit_code << ", stderr: " << r.err;
+  if (r.err.rfind("error: ", 0) != 0 || r.err.empty() || r.err.back() != '\n') {
+    return ::testing::AssertionFailure() << "stderr is not 'error: ...\\n': " << r.err;
+  }
+  const std::string line = r.err.substr(0, r.err.size() - 1);
+  const ::testing::AssertionResult safe = testing::IsOneSafeLine(line);
+  if (!safe) return ::testing::AssertionFailure() << safe.message() << ": " << r.err;
+  if (line.find(names) == std::string::npos) return ::testing::AssertionFailure() << "does not name '" << names << "': " << line;
+  return ::testing::AssertionSuccess();
+}
+
+TEST_F(BadInput, RawBytesInAnInputAreEscapedOnTheTerminal) {
+  TempDir dir("bad_bytes");
+  // A glTF whose key and value hold broken UTF-8 and an ANSI colour, in a file whose name holds one too.
+  const std::string bytes = "\xc3\x28\xff\x1b[31m";
+  const std::string scene = dir / "scene\x1b[31m.gltf";
+  WriteText(scene, "{\"asset\": {\"version\": \"2.0\"}, \"extras\": {\"" + bytes + "\": \"" + bytes + "\"}}");
+  const std::string shown = dir / "scene\\x1b[31m.gltf: JSON: at byte 44: ";
+  const std::string read = "last read: '\"\\xc3('";
+  const CliResult simulate = RunWheelsight("simulate --sensor ideal --trajectory " + Q(BaseTrajectory()) + " --scene " +
+                                           Q(scene) + " --out " + Q(dir / "sim"));
+  EXPECT_TRUE(RefusedOnOneSafeLine(simulate, shown, 2));
+  EXPECT_TRUE(RefusedOnOneSafeLine(simulate, read, 2));
+  const CliResult run = RunWheelsight("run --sensor ideal --scene " + Q(scene) + " --trajectory " + Q(BaseTrajectory()) +
+                                      " --no-report --out " + Q(dir / "run"));
+  EXPECT_TRUE(RefusedOnOneSafeLine(run, shown, 2));
+  EXPECT_TRUE(RefusedOnOneSafeLine(run, read, 2));
+  // A flag value (InputError), a live source (LiveFault, exit 4).
+  EXPECT_TRUE(RefusedOnOneSafeLine(RunWheelsight("simulate --sensor '" + bytes + "' --trajectory " + Q(BaseTrajectory()) +
+                                                 " --out " + Q(dir / "sim")),
+                                   "\\xc3(\\xff\\x1b[31m", 2));
+  EXPECT_TRUE(RefusedOnOneSafeLine(RunWheelsight("live --no-window --source " + Q("sequence:" + (dir / bytes)) + " --out " +
+                                                 Q(dir / "live")),
+                                   dir / "\\xc3(\\xff\\x1b[31m", 4));
+  // A usage error (CLI11, exit 1): the argument is quoted escaped, the --help hint follows on its own line.
+  const CliResult usage = RunWheelsight("simulate --trajectory " + Q(BaseTrajectory()) + " --out " + Q(dir / "sim") +
+                                        " 'extra" + bytes + "'");
+  EXPECT_EQ(usage.exit_code, 1) << usage.err;
+  EXPECT_EQ(usage.err.substr(0, usage.err.find('\n')),
+            "The following argument was not expected: extra\\xc3(\\xff\\x1b[31m");
 }
 
 }  // namespace
