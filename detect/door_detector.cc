@@ -5,11 +5,13 @@
 #include <numeric>
 
 #include "core/check.h"
+#include "core/statistics.h"
 
 namespace wheelsight::detect {
 namespace {
 
 using core::Fail;
+using core::Median;
 
 double TiltFromVerticalDeg(const LineSegment2& s) { return 90.0 - s.AngleToHorizontalDeg(); }
 

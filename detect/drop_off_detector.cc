@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
+#include "core/statistics.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -15,6 +16,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 using core::Fail;
+using core::Median;
 
 // Shared per-frame lookups.
 struct Frame {

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "core/check.h"
+#include "core/statistics.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -366,19 +367,6 @@ int FlowRegion(const Eigen::Vector2d& px, int width, int height) {
   return col * 3 + row;
 }
 
-void Quartiles(std::vector<double> values, double* lower, double* upper) {
-  WS_CHECK(!values.empty(), "Quartiles of an empty set");
-  std::sort(values.begin(), values.end());
-  auto at = [&](double q) {
-    const double pos = q * (values.size() - 1);
-    const size_t i = static_cast<size_t>(std::floor(pos));
-    const size_t j = std::min(i + 1, values.size() - 1);
-    return values[i] + (pos - i) * (values[j] - values[i]);
-  };
-  *lower = at(0.25);
-  *upper = at(0.75);
-}
-
 int PruneFlowSeed(std::vector<FlowVector>* flow, int width, int height, const FlowPruningOptions& options) {
   // Step 1: length and direction.
   for (FlowVector& f : *flow) {
@@ -393,8 +381,7 @@ int PruneFlowSeed(std::vector<FlowVector>* flow, int width, int height, const Fl
     if (static_cast<int>(set.size()) < options.min_vectors_per_region) return;
     std::vector<double> lengths;
     for (const FlowVector* f : set) lengths.push_back(f->length_px);
-    double lq = 0, uq = 0;
-    Quartiles(lengths, &lq, &uq);
+    const double lq = core::Quantile(lengths, 0.25), uq = core::Quantile(lengths, 0.75);
     const double iqr = uq - lq;
     const double lo = lq - options.iqr_factor * iqr, hi = uq + options.iqr_factor * iqr;
     for (FlowVector* f : set) {

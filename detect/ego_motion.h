@@ -198,9 +198,6 @@ int FlowRegion(const Eigen::Vector2d& px, int width, int height);
 // Seed 4.2.9 steps 1-6 on `flow` (sets region and kept). Returns the number kept.
 int PruneFlowSeed(std::vector<FlowVector>* flow, int width, int height, const FlowPruningOptions& options);
 
-// Lower and upper quartiles of `values` (linear interpolation, NumPy's default).
-void Quartiles(std::vector<double> values, double* lower, double* upper);
-
 // Right-handed frame on the ground plane: x right, y down (-normal), z
 // ahead (the optical axis projected). plane_from_cam rotation.
 Eigen::Matrix3d PlaneFromCamRotation(const Eigen::Vector3d& up_in_cam);

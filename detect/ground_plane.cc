@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/check.h"
+#include "core/statistics.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -286,8 +287,7 @@ void ApplyWeakSupportPrior(const Cloud& grid, PriorKind kind, const PlanePrior& 
   for (int pass = 0; pass < 2 && support.size() >= 3; ++pass) {
     std::vector<double> offsets(support.size());
     for (size_t i = 0; i < support.size(); ++i) offsets[i] = -fixed.normal.dot(grid.points[support[i]].cast<double>());
-    std::nth_element(offsets.begin(), offsets.begin() + offsets.size() / 2, offsets.end());
-    fixed.offset = offsets[offsets.size() / 2];
+    fixed.offset = core::UpperMedian(&offsets);
     support = inliers_of(fixed);
   }
   if (!Admissible(fixed, kind, prior, options)) return;

@@ -8,18 +8,6 @@
 
 namespace wheelsight::detect {
 
-double Median(std::vector<double>* values) {
-  if (values->empty()) return std::numeric_limits<double>::quiet_NaN();
-  const size_t mid = values->size() / 2;
-  std::nth_element(values->begin(), values->begin() + mid, values->end());
-  double m = (*values)[mid];
-  if (values->size() % 2 == 0) {
-    const double lower = *std::max_element(values->begin(), values->begin() + mid);
-    m = 0.5 * (m + lower);
-  }
-  return m;
-}
-
 double HorizontalDistanceToSegment(const Segment3& segment) {
   const Eigen::Vector2d a(segment.a_in_floor.x(), segment.a_in_floor.z());
   const Eigen::Vector2d b(segment.b_in_floor.x(), segment.b_in_floor.z());

@@ -38,9 +38,6 @@ double HorizontalDistanceToSegment(const Segment3& segment);
 // Pixels along a segment every step_px (rounded, inside the image).
 std::vector<cv::Point> SamplePixels(const LineSegment2& segment, double step_px, cv::Size size);
 
-// Median of a vector (it is reordered); NaN when empty.
-double Median(std::vector<double>* values);
-
 // sigma of the height of a depth reading: depth_noise_per_m * z^2 * |up . ray|.
 inline double HeightSigma(double depth_noise_per_m, double z, double up_dot_ray) {
   return depth_noise_per_m * z * z * std::abs(up_dot_ray);

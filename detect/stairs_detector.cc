@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/check.h"
+#include "core/statistics.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -13,6 +14,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 using core::Fail;
+using core::Median;
 
 struct Sample {
   double x, z, h;

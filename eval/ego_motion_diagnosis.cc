@@ -9,6 +9,7 @@
 
 #include "core/check.h"
 #include "core/sequence.h"
+#include "core/statistics.h"
 #include "detect/detections_io.h"
 #include "detect/disparity_cleanup.h"
 #include "detect/floor_frame.h"
@@ -211,11 +212,11 @@ EgoMotionDiagnosis DiagnoseEgoMotion(const std::string& sequence_dir, const std:
       double sum = 0;
       int over = 0;
       for (double e : errors) abs_errors.push_back(std::abs(e)), sum += e, over += std::abs(e) > 0.05;
-      s.median_abs_m = Percentile(abs_errors, 0.5);
-      s.p90_abs_m = Percentile(abs_errors, 0.9);
+      s.median_abs_m = core::Quantile(abs_errors, 0.5);
+      s.p90_abs_m = core::Quantile(abs_errors, 0.9);
       s.mean_signed_m = sum / errors.size();
       s.fraction_over_5cm = static_cast<double>(over) / errors.size();
-      s.median_relative = Percentile(depth_relative[name], 0.5);
+      s.median_relative = core::Quantile(depth_relative[name], 0.5);
     }
     out.depth_errors.push_back(s);
   }
@@ -224,15 +225,15 @@ EgoMotionDiagnosis DiagnoseEgoMotion(const std::string& sequence_dir, const std:
     t.frames = ttc_frames;
     t.reported = ttc_reported;
     if (!ttc_errors.empty()) {
-      t.median_relative_error = Percentile(ttc_errors, 0.5);
-      t.p90_relative_error = Percentile(ttc_errors, 0.9);
+      t.median_relative_error = core::Quantile(ttc_errors, 0.5);
+      t.p90_relative_error = core::Quantile(ttc_errors, 0.9);
       t.max_relative_error = *std::max_element(ttc_errors.begin(), ttc_errors.end());
     }
     out.ttc = t;
   }
   if (!tracks.empty()) {
-    out.median_tracks = Percentile(tracks, 0.5);
-    out.median_points_with_depth = Percentile(points, 0.5);
+    out.median_tracks = core::Quantile(tracks, 0.5);
+    out.median_points_with_depth = core::Quantile(points, 0.5);
   }
   return out;
 }

@@ -12,6 +12,7 @@
 #include "core/check.h"
 #include "core/file_io.h"
 #include "core/sequence.h"
+#include "core/statistics.h"
 #include "detect/detections_io.h"
 
 namespace wheelsight::eval {
@@ -225,15 +226,6 @@ std::string DistanceBinLabel(int bin, const EvaluateOptions& options) {
   return fmt(bin * options.distance_bin_m) + "-" + fmt((bin + 1) * options.distance_bin_m);
 }
 
-double Percentile(std::vector<double> values, double q) {
-  WS_CHECK(!values.empty(), "percentile of no values");
-  std::sort(values.begin(), values.end());
-  const double rank = std::clamp(q, 0.0, 1.0) * static_cast<double>(values.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(rank));
-  const size_t hi = std::min(lo + 1, values.size() - 1);
-  return values[lo] + (rank - static_cast<double>(lo)) * (values[hi] - values[lo]);
-}
-
 namespace {
 size_t ClosestIndex(const std::vector<StampedPose>& poses, double t) {
   auto it = std::lower_bound(poses.begin(), poses.end(), t,
@@ -250,7 +242,7 @@ void AppendRpeErrors(const std::vector<StampedPose>& estimated, const std::vecto
   if (estimated.size() < 2 || truth.size() < 2) return;
   std::vector<double> intervals;
   for (size_t k = 1; k < truth.size(); ++k) intervals.push_back(truth[k].timestamp_s - truth[k - 1].timestamp_s);
-  const double max_difference = 2.0 * Percentile(intervals, 0.5);
+  const double max_difference = 2.0 * core::Quantile(intervals, 0.5);
   const size_t last = estimated.size() - 1;
   for (size_t i = 0; i < estimated.size(); ++i) {
     const size_t j = ClosestIndex(estimated, estimated[i].timestamp_s + delta_s);
@@ -528,8 +520,8 @@ struct MetricsAccumulator::Impl {
     for (const auto& [stage, values] : timings) {
       TimingStat s;
       s.frames = static_cast<int>(values.size());
-      s.median_ms = Percentile(values, 0.5);
-      s.p95_ms = Percentile(values, 0.95);
+      s.median_ms = core::Quantile(values, 0.5);
+      s.p95_ms = core::Quantile(values, 0.95);
       out.timing_ms[stage] = s;
     }
     return out;

@@ -161,8 +161,6 @@ bool HazardVisible(const GtHazard& hazard, const EvaluateOptions& options);
 // Bin index of a true distance, -1 when beyond the last bin (the last bin's upper edge is included).
 int DistanceBin(double true_distance_m, const EvaluateOptions& options);
 std::string DistanceBinLabel(int bin, const EvaluateOptions& options);   // "0-1"
-// Linearly interpolated percentile (q in [0, 1]) between closest ranks (NumPy's default).
-double Percentile(std::vector<double> values, double q);
 
 struct StampedPose {
   double timestamp_s = 0.0;

@@ -10,6 +10,7 @@
 
 #include "core/check.h"
 #include "core/sequence.h"
+#include "core/statistics.h"
 #include "detect/disparity_cleanup.h"
 #include "eval/ground_truth_reader.h"
 #include "eval/metrics.h"
@@ -20,8 +21,6 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
-
-double Median(std::vector<double> v) { return v.empty() ? 0.0 : Percentile(std::move(v), 0.5); }
 
 void WriteFileAtomic(const std::string& path, const std::string& bytes) {
   const std::string tmp = path + ".tmp";
@@ -126,7 +125,7 @@ PlaneBenchResult RunPlaneBench(const std::string& sequence_dir, const PlaneBench
       fit = detect::EstimateGroundPlaneRansac(depth, rays, detect::PlanePrior{}, frame.index, result.ground_plane);
       repeat_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
-    f.ms = Median(repeat_ms);
+    f.ms = core::Quantile(repeat_ms, 0.5);
     f.plane = fit.plane;
     f.iterations = fit.iterations;
     if (f.plane && f.floor_in_view) {
@@ -147,14 +146,14 @@ PlaneBenchResult RunPlaneBench(const std::string& sequence_dir, const PlaneBench
     result.frames.push_back(std::move(f));
   }
   PlaneBenchSummary& s = result.summary;
-  s.median_ms = Median(ms);
-  s.p95_ms = Percentile(ms, 0.95);
-  s.median_iterations = Median(iterations);
-  s.median_cloud_points = Median(points);
+  s.median_ms = core::Quantile(ms, 0.5);
+  s.p95_ms = core::Quantile(ms, 0.95);
+  s.median_iterations = core::Quantile(iterations, 0.5);
+  s.median_cloud_points = core::Quantile(points, 0.5);
   if (!angle.empty()) {
-    s.angle_error_median_deg = Median(angle);
+    s.angle_error_median_deg = core::Quantile(angle, 0.5);
     s.angle_error_max_deg = *std::max_element(angle.begin(), angle.end());
-    s.offset_error_median_m = Median(offset);
+    s.offset_error_median_m = core::Quantile(offset, 0.5);
     s.offset_error_max_m = *std::max_element(offset.begin(), offset.end());
   }
   return result;

@@ -17,6 +17,7 @@
 #include "core/check.h"
 #include "core/image_io.h"
 #include "core/sequence.h"
+#include "core/statistics.h"
 #include "core/text.h"
 #include "detect/detections_io.h"
 
@@ -100,14 +101,6 @@ bool HaveDisplay() {
 }
 
 }  // namespace
-
-double Percentile(std::vector<double> values, double p) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const double rank = std::ceil(p / 100.0 * values.size());
-  const size_t i = static_cast<size_t>(std::clamp(rank, 1.0, static_cast<double>(values.size()))) - 1;
-  return values[i];
-}
 
 nlohmann::json LiveRunResult::ToJson() const {
   return {{"captured", captured},
@@ -458,11 +451,14 @@ LiveRunResult RunLive(LiveSource& source, const LiveRunOptions& options) {
   if (processed > 1 && first_done && last_done)
     result.fps = (processed - 1) / std::max(1e-9, std::chrono::duration<double>(*last_done - *first_done).count());
   if (processed > 0 && first_capture) result.cpu_ms_per_frame = (cpu_end_ms - cpu_at_first_capture_ms) / processed;
-  result.latency_p50_ms = Percentile(latencies_ms, 50);
-  result.latency_p95_ms = Percentile(latencies_ms, 95);
-  result.latency_max_ms = Percentile(latencies_ms, 100);
-  result.pipeline_p50_ms = Percentile(pipeline_ms, 50);
-  result.pipeline_p95_ms = Percentile(pipeline_ms, 95);
+  // Nearest-rank percentiles (each one a measured time); they stay 0 when no frame was processed.
+  if (!latencies_ms.empty()) {
+    result.latency_p50_ms = core::NearestRankQuantile(latencies_ms, 0.50);
+    result.latency_p95_ms = core::NearestRankQuantile(latencies_ms, 0.95);
+    result.latency_max_ms = core::NearestRankQuantile(latencies_ms, 1.0);
+    result.pipeline_p50_ms = core::NearestRankQuantile(pipeline_ms, 0.50);
+    result.pipeline_p95_ms = core::NearestRankQuantile(pipeline_ms, 0.95);
+  }
 
   // Finish both folders whatever happened: what was captured is complete.
   if (recorder) recorder->Finish();

@@ -110,7 +110,4 @@ class LiveViewRenderer {
   detect::RayTable rays_;  // cached per depth calibration
 };
 
-// p in [0, 100] of the values (nearest rank); 0 for none.
-double Percentile(std::vector<double> values, double p);
-
 }  // namespace wheelsight::sensors

@@ -19,6 +19,7 @@
 
 #include "core/check.h"
 #include "core/sequence.h"
+#include "core/statistics.h"
 #include "detect/pipeline.h"
 #include "tools/command.h"
 
@@ -33,13 +34,6 @@ struct BenchDetectFlags {
   int repeats = 1;
   bool json = false;
 };
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const size_t k = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + k, values.end());
-  return values[k];
-}
 
 int Run(const BenchDetectFlags& flags, const GlobalFlags& global) {
   if (flags.frames < 1) core::ThrowInputError("--frames", "must be at least 1");
@@ -80,8 +74,8 @@ int Run(const BenchDetectFlags& flags, const GlobalFlags& global) {
   }
   const int width = frames.front().depth_camera.width, height = frames.front().depth_camera.height;
   const double budget_ms = stereo ? 30.0 : 15.0;
-  const double path_median = Median(path_ms);
-  const double hazard_median = Median(hazard_ms);
+  const double path_median = core::UpperMedian(&path_ms);
+  const double hazard_median = core::UpperMedian(&hazard_ms);
   constexpr double kHazardBudgetMs = 20.0;  // issue 7: lines + the three hazard detectors
   if (flags.json) {
     nlohmann::json j = {{"sequence", flags.sequence}, {"sensor", sensor}, {"frames", frames.size()},
@@ -89,13 +83,13 @@ int Run(const BenchDetectFlags& flags, const GlobalFlags& global) {
                         {"height", height}, {"stereo", stereo}, {"detection_i_path_median_ms", path_median},
                         {"detection_i_budget_ms", budget_ms},
                         {"detection_ii_path_median_ms", hazard_median}, {"detection_ii_budget_ms", kHazardBudgetMs}};
-    for (const auto& [stage, values] : stage_ms) j["stages_median_ms"][stage] = Median(values);
+    for (auto& [stage, values] : stage_ms) j["stages_median_ms"][stage] = core::UpperMedian(&values);
     std::printf("%s\n", j.dump().c_str());
   } else {
     if (!global.quiet) {
       std::printf("%s: %zu frames x %d, %dx%d, sensor defaults '%s', %d threads\n", flags.sequence.c_str(),
                   frames.size(), flags.repeats, width, height, sensor.c_str(), flags.threads);
-      for (const auto& [stage, values] : stage_ms) std::printf("  %-22s %8.2f ms (median)\n", stage.c_str(), Median(values));
+      for (auto& [stage, values] : stage_ms) std::printf("  %-22s %8.2f ms (median)\n", stage.c_str(), core::UpperMedian(&values));
     }
     std::printf("Detection I path (%s) median %.2f ms per frame (budget %.0f ms)\n",
                 stereo ? "cleanup + plane + frame + classification + obstacles + obstacle memory + top-down"

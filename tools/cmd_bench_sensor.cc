@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/check.h"
+#include "core/statistics.h"
 #include "scenes/scene_builder.h"
 #include "scenes/scene_loader.h"
 #include "sensors/kinect_v1.h"
@@ -95,12 +96,7 @@ int Run(const BenchSensorFlags& flags, const GlobalFlags& global) {
   std::vector<double> sorted = ms;
   std::sort(sorted.begin(), sorted.end());
   const size_t n = sorted.size();
-  auto median = [](std::vector<double> values) {
-    std::sort(values.begin(), values.end());
-    const size_t m = values.size();
-    return m % 2 ? values[m / 2] : 0.5 * (values[m / 2 - 1] + values[m / 2]);
-  };
-  const double median_ms = median(ms);
+  const double median_ms = core::Median(&ms);
   // Per-stage medians over the timed frames (ms; keys in alphabetical order).
   nlohmann::json stages_median = nlohmann::json::object();
   std::string stages_text;
@@ -109,7 +105,7 @@ int Run(const BenchSensorFlags& flags, const GlobalFlags& global) {
       const std::string key = item.key();
       std::vector<double> values;
       for (const nlohmann::json& st : stage_times) values.push_back(st.at(key).get<double>());
-      const double m = median(values);
+      const double m = core::Median(&values);
       stages_median[key] = m;
       if (key != "total" && m > 0) {
         char text[96];

@@ -12,6 +12,7 @@
 
 #include "core/check.h"
 #include "core/sequence.h"
+#include "core/statistics.h"
 #include "detect/detections_io.h"
 #include "detect/pipeline.h"
 #include "tools/command.h"
@@ -51,12 +52,6 @@ core::PinholeCamera ParseIntrinsics(const std::string& text) {
   return camera;
 }
 
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  return values[values.size() / 2];
-}
-
 int Run(const DetectFlags& flags, const GlobalFlags& global) {
   std::optional<core::PinholeCamera> intrinsics;
   if (!flags.intrinsics.empty()) intrinsics = ParseIntrinsics(flags.intrinsics);
@@ -81,7 +76,7 @@ int Run(const DetectFlags& flags, const GlobalFlags& global) {
   }
   writer.Finish({{"sensor", sensor}, {"frames_in_sequence", sequence.size()}});
   std::printf("detect: %d frames (%s), ground plane in %d, obstacle in the corridor in %d, median %.1f ms/frame -> %s\n",
-              sequence.size(), sensor.c_str(), with_plane, with_obstacle, Median(total_ms), flags.out.c_str());
+              sequence.size(), sensor.c_str(), with_plane, with_obstacle, total_ms.empty() ? 0.0 : core::UpperMedian(&total_ms), flags.out.c_str());
   return 0;
 }
 

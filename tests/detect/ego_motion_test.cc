@@ -75,16 +75,6 @@ TEST(EgoMotionMethod, NamesRoundTrip) {
   EXPECT_FALSE(ParseEgoMotionMethod("icp", &out));
 }
 
-TEST(Quartiles, MatchNumpyLinearInterpolation) {
-  double lq = 0, uq = 0;
-  Quartiles({1, 2, 3, 4}, &lq, &uq);  // numpy.percentile([1,2,3,4], [25,75]) = 1.75, 3.25
-  EXPECT_DOUBLE_EQ(lq, 1.75);
-  EXPECT_DOUBLE_EQ(uq, 3.25);
-  Quartiles({7, 1, 3, 5, 9}, &lq, &uq);  // sorted 1 3 5 7 9: 3, 7
-  EXPECT_DOUBLE_EQ(lq, 3.0);
-  EXPECT_DOUBLE_EQ(uq, 7.0);
-}
-
 TEST(FlowRegion, ColumnMajorThreeByThree) {
   EXPECT_EQ(FlowRegion({10, 10}, 640, 480), 0);
   EXPECT_EQ(FlowRegion({10, 470}, 640, 480), 2);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 
+#include "core/statistics.h"
 #include "eval/thesis_tables.h"
 
 namespace wheelsight::eval {
@@ -325,10 +326,10 @@ TEST(Obstacle, CorridorDistanceBinsAndRates) {
 TEST(Timing, MedianAndP95OnKnownNumbers) {
   std::vector<double> v;
   for (int i = 20; i >= 1; --i) v.push_back(i);
-  EXPECT_DOUBLE_EQ(Percentile(v, 0.5), 10.5);
-  EXPECT_DOUBLE_EQ(Percentile(v, 0.95), 19.05);
-  EXPECT_DOUBLE_EQ(Percentile({7.0}, 0.95), 7.0);
-  EXPECT_DOUBLE_EQ(Percentile({1.0, 2.0, 3.0}, 0.5), 2.0);
+  EXPECT_DOUBLE_EQ(core::Quantile(v, 0.5), 10.5);
+  EXPECT_DOUBLE_EQ(core::Quantile(v, 0.95), 19.05);
+  EXPECT_DOUBLE_EQ(core::Quantile({7.0}, 0.95), 7.0);
+  EXPECT_DOUBLE_EQ(core::Quantile({1.0, 2.0, 3.0}, 0.5), 2.0);
 
   MetricsAccumulator acc(EvaluateOptions{}, 0.0, 10.0);
   std::vector<detect::Detections> dets(20);
