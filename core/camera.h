@@ -21,6 +21,14 @@ struct PinholeCamera {
 
   bool HasDistortion() const { return k1 != 0.0 || k2 != 0.0 || p1 != 0.0 || p2 != 0.0 || k3 != 0.0; }
 
+  // Every field equal (doubles by ==: a NaN field equals nothing).
+  bool operator==(const PinholeCamera& other) const {
+    return width == other.width && height == other.height && fx == other.fx && fy == other.fy &&
+           cx == other.cx && cy == other.cy && k1 == other.k1 && k2 == other.k2 && p1 == other.p1 &&
+           p2 == other.p2 && k3 == other.k3;
+  }
+  bool operator!=(const PinholeCamera& other) const { return !(*this == other); }
+
   // Camera with the given size and horizontal field of view, square pixels,
   // principal point at the image centre.
   static PinholeCamera FromHorizontalFov(int width, int height, double hfov_deg);
@@ -44,6 +52,11 @@ struct PinholeCamera {
   // Throws InputError naming `where` if a field is out of range or non-finite.
   void Validate(const std::string& where) const;
 };
+
+// A field added to PinholeCamera must be added to operator== (and to the test
+// PinholeCamera.EachFieldTakesPartInEquality); then update this size.
+static_assert(sizeof(PinholeCamera) == 2 * sizeof(int) + 9 * sizeof(double),
+              "PinholeCamera changed: compare the new field in operator==");
 
 void to_json(nlohmann::json& j, const PinholeCamera& camera);
 // Reads width, height, fx, fy, cx, cy and optional k1..k3; validates.

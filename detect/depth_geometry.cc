@@ -27,10 +27,7 @@ RayTable::RayTable(const core::PinholeCamera& camera) : camera_(camera) {
 }
 
 bool RayTable::Matches(const core::PinholeCamera& c) const {
-  const core::PinholeCamera& a = camera_;
-  return !empty() && a.width == c.width && a.height == c.height && a.fx == c.fx && a.fy == c.fy &&
-         a.cx == c.cx && a.cy == c.cy && a.k1 == c.k1 && a.k2 == c.k2 && a.p1 == c.p1 &&
-         a.p2 == c.p2 && a.k3 == c.k3;
+  return !empty() && camera_ == c;
 }
 
 std::optional<Plane3> PlaneFromPoints(const Eigen::Vector3d& a, const Eigen::Vector3d& b,

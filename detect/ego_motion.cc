@@ -65,10 +65,8 @@ bool DepthAt(const EgoMotionInput& in, const Eigen::Vector2d& depth_px, double m
 }
 
 bool SameGrid(const EgoMotionInput& in) {
-  return in.depth_from_track.isApprox(core::Rigid3d::Identity(), 1e-12) && in.track_camera.width == in.depth_camera.width &&
-         in.track_camera.height == in.depth_camera.height && in.track_camera.fx == in.depth_camera.fx &&
-         in.track_camera.fy == in.depth_camera.fy && in.track_camera.cx == in.depth_camera.cx &&
-         in.track_camera.cy == in.depth_camera.cy && !in.track_camera.HasDistortion() && !in.depth_camera.HasDistortion();
+  return in.depth_from_track.isApprox(core::Rigid3d::Identity(), 1e-12) && in.track_camera == in.depth_camera &&
+         !in.track_camera.HasDistortion();
 }
 
 // The 3D point (depth camera frame) seen at a tracking-image pixel. With a

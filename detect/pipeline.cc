@@ -16,11 +16,6 @@ double MsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-bool SameCamera(const core::PinholeCamera& a, const core::PinholeCamera& b) {
-  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx &&
-         a.cy == b.cy && a.k1 == b.k1 && a.k2 == b.k2 && a.p1 == b.p1 && a.p2 == b.p2 && a.k3 == b.k3;
-}
-
 // The previous camera's pose in this one, from this frame's ego-motion.
 core::Rigid3d PrevCamFromCam(const EgoMotion& e) {
   core::Rigid3d prev_cam_from_cam = core::Rigid3d::Identity();
@@ -159,7 +154,7 @@ cv::Mat ColorOnDepthGrid(const core::Frame& frame, const cv::Mat& depth_m, const
     return bgr;
   }
   if (frame.color_bgr.empty() || frame.color_bgr.type() != CV_8UC3) return cv::Mat();
-  if (frame.color_bgr.size() == grid && SameCamera(frame.color_camera, frame.depth_camera) &&
+  if (frame.color_bgr.size() == grid && frame.color_camera == frame.depth_camera &&
       frame.depth_from_color.isApprox(core::Rigid3d::Identity(), 1e-12)) {
     return frame.color_bgr;
   }

@@ -165,11 +165,6 @@ struct RayGrid {
   std::vector<float> x_of_u, y_of_v, tile_length;
 };
 
-bool SameCamera(const core::PinholeCamera& a, const core::PinholeCamera& b) {
-  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx &&
-         a.cy == b.cy && a.k1 == b.k1 && a.k2 == b.k2 && a.p1 == b.p1 && a.p2 == b.p2 && a.k3 == b.k3;
-}
-
 struct Tiling {
   int tiles_x, tiles_y;
   explicit Tiling(const core::PinholeCamera& camera)
@@ -281,7 +276,7 @@ struct RayCaster::Impl {
     {
       std::lock_guard<std::mutex> lock(grid_mutex);
       for (const auto& grid : grids)
-        if (SameCamera(grid->camera, camera)) return grid;
+        if (grid->camera == camera) return grid;
     }
     auto grid = std::make_shared<RayGrid>();
     grid->camera = camera;

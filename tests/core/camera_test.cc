@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "core/check.h"
 
@@ -57,6 +59,48 @@ TEST(PinholeCamera, JsonRoundTripAndValidation) {
   bad = j;
   bad.erase("cy");
   EXPECT_THROW(bad.get<PinholeCamera>(), InputError);
+}
+
+TEST(PinholeCamera, EqualToItselfAndToACopy) {
+  const PinholeCamera camera;
+  EXPECT_TRUE(camera == camera);
+  EXPECT_FALSE(camera != camera);
+  PinholeCamera copy = camera;
+  EXPECT_TRUE(copy == camera);
+  copy.k1 = -0.28;
+  PinholeCamera distorted = copy;
+  EXPECT_TRUE(distorted == copy);
+}
+
+// Changing any one field makes the cameras differ. A field added to
+// PinholeCamera needs a line here and in operator== (core/camera.h has a
+// static_assert on the size as the reminder).
+TEST(PinholeCamera, EachFieldTakesPartInEquality) {
+  const std::vector<std::pair<const char*, void (*)(PinholeCamera*)>> edits = {
+      {"width", [](PinholeCamera* c) { c->width += 1; }},  {"height", [](PinholeCamera* c) { c->height += 1; }},
+      {"fx", [](PinholeCamera* c) { c->fx += 1e-9; }},      {"fy", [](PinholeCamera* c) { c->fy += 1e-9; }},
+      {"cx", [](PinholeCamera* c) { c->cx += 1e-9; }},      {"cy", [](PinholeCamera* c) { c->cy += 1e-9; }},
+      {"k1", [](PinholeCamera* c) { c->k1 = 1e-12; }},      {"k2", [](PinholeCamera* c) { c->k2 = 1e-12; }},
+      {"p1", [](PinholeCamera* c) { c->p1 = 1e-12; }},      {"p2", [](PinholeCamera* c) { c->p2 = 1e-12; }},
+      {"k3", [](PinholeCamera* c) { c->k3 = 1e-12; }},
+  };
+  // Every field of the struct is listed: 2 ints and 9 doubles.
+  static_assert(sizeof(PinholeCamera) == 2 * sizeof(int) + 9 * sizeof(double));
+  EXPECT_EQ(edits.size(), 11u);
+  const PinholeCamera reference;
+  for (const auto& [field, edit] : edits) {
+    PinholeCamera changed = reference;
+    edit(&changed);
+    EXPECT_FALSE(changed == reference) << field;
+    EXPECT_TRUE(changed != reference) << field;
+    EXPECT_FALSE(reference == changed) << field;
+  }
+}
+
+TEST(PinholeCamera, NanFieldEqualsNothing) {
+  PinholeCamera camera;
+  camera.fx = std::nan("");
+  EXPECT_FALSE(camera == camera);
 }
 
 }  // namespace
