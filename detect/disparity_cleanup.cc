@@ -56,11 +56,9 @@ int RemoveSmallRegions(cv::Mat* disparity, double max_step_px, int min_region_px
   return removed;
 }
 
-int FillHolesLinear(cv::Mat* disparity, int max_hole_px, int* horizontal) {
-  WS_CHECK(disparity->type() == CV_32F, "disparity must be CV_32F");
-  const int w = disparity->cols, h = disparity->rows;
-  const cv::Mat src = disparity->clone();
-  // Nearest known pixel to the left/right (same row) and above/below (same column); -1 = none (border).
+ValidNeighbours FindValidNeighbours(const cv::Mat& src) {
+  WS_CHECK(src.type() == CV_32F, "disparity must be CV_32F");
+  const int w = src.cols, h = src.rows;
   cv::Mat left(h, w, CV_32S), right(h, w, CV_32S), up(h, w, CV_32S), down(h, w, CV_32S);
   for (int y = 0; y < h; ++y) {
     const float* s = src.ptr<float>(y);
@@ -77,14 +75,22 @@ int FillHolesLinear(cv::Mat* disparity, int max_hole_px, int* horizontal) {
     last = -1;
     for (int y = h - 1; y >= 0; --y) { down.at<int>(y, x) = last; if (src.at<float>(y, x) > 0.0f) last = y; }
   }
+  return {left, right, up, down};
+}
+
+int FillHolesLinear(cv::Mat* disparity, int max_hole_px, int* horizontal) {
+  WS_CHECK(disparity->type() == CV_32F, "disparity must be CV_32F");
+  const int w = disparity->cols, h = disparity->rows;
+  const cv::Mat src = disparity->clone();
+  const ValidNeighbours n = FindValidNeighbours(src);
   int filled = 0, filled_h = 0;
   for (int y = 0; y < h; ++y) {
     const float* s = src.ptr<float>(y);
     float* o = disparity->ptr<float>(y);
     for (int x = 0; x < w; ++x) {
       if (s[x] > 0.0f) continue;
-      const int a = left.at<int>(y, x), b = right.at<int>(y, x);
-      const int c = up.at<int>(y, x), d = down.at<int>(y, x);
+      const int a = n.left.at<int>(y, x), b = n.right.at<int>(y, x);
+      const int c = n.up.at<int>(y, x), d = n.down.at<int>(y, x);
       const bool row_ok = a >= 0 && b >= 0 && (max_hole_px == 0 || b - a - 1 <= max_hole_px);
       const bool col_ok = c >= 0 && d >= 0 && (max_hole_px == 0 || d - c - 1 <= max_hole_px);
       if (!row_ok && !col_ok) continue;

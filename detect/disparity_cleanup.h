@@ -44,6 +44,13 @@ DisparityCleanupResult CleanDisparity(const cv::Mat& disparity_px, const Dispari
 // The steps on their own (CV_32F in, CV_32F out; 0 = no disparity).
 int RemoveSmallRegions(cv::Mat* disparity_px, double max_step_px, int min_region_px);
 int FillHolesLinear(cv::Mat* disparity_px, int max_hole_px, int* horizontal = nullptr);
+// The nearest valid pixel (disparity > 0) before and after each pixel along
+// its row (left, right: a column) and its column (up, down: a row); -1 = none
+// up to the border. The pairs FillHolesLinear interpolates between.
+struct ValidNeighbours {
+  cv::Mat left, right, up, down;  // CV_32S, the disparity's size
+};
+ValidNeighbours FindValidNeighbours(const cv::Mat& disparity_px);
 cv::Mat MedianOfValid(const cv::Mat& disparity_px, int size, int quantum_per_px);
 
 // z = f B / d (eq. 4.1); 0 where d <= 0.

@@ -16,36 +16,9 @@ namespace {
 
 const char* kSteps[4] = {"raw", "remove_small_regions", "fill_holes", "median"};
 
-// Nearest valid pixel of `d` before/after each pixel along its row and its
-// column (-1 = none), as FillHolesLinear sees them.
-struct Neighbours {
-  cv::Mat left, right, up, down;  // CV_32S
-};
-
-Neighbours FindNeighbours(const cv::Mat& d) {
-  const int w = d.cols, h = d.rows;
-  Neighbours n{cv::Mat(h, w, CV_32S), cv::Mat(h, w, CV_32S), cv::Mat(h, w, CV_32S), cv::Mat(h, w, CV_32S)};
-  for (int y = 0; y < h; ++y) {
-    const float* s = d.ptr<float>(y);
-    int* l = n.left.ptr<int>(y);
-    int* r = n.right.ptr<int>(y);
-    int last = -1;
-    for (int x = 0; x < w; ++x) { l[x] = last; if (s[x] > 0.0f) last = x; }
-    last = -1;
-    for (int x = w - 1; x >= 0; --x) { r[x] = last; if (s[x] > 0.0f) last = x; }
-  }
-  for (int x = 0; x < w; ++x) {
-    int last = -1;
-    for (int y = 0; y < h; ++y) { n.up.at<int>(y, x) = last; if (d.at<float>(y, x) > 0.0f) last = y; }
-    last = -1;
-    for (int y = h - 1; y >= 0; --y) { n.down.at<int>(y, x) = last; if (d.at<float>(y, x) > 0.0f) last = y; }
-  }
-  return n;
-}
-
 // The two disparities a filled value was interpolated between: the row pair
 // or the column pair, whichever linear interpolation reproduces it.
-bool FillEndpoints(const cv::Mat& before, const Neighbours& n, int y, int x, float filled, float* e1, float* e2) {
+bool FillEndpoints(const cv::Mat& before, const detect::ValidNeighbours& n, int y, int x, float filled, float* e1, float* e2) {
   const int a = n.left.at<int>(y, x), b = n.right.at<int>(y, x);
   const int c = n.up.at<int>(y, x), d = n.down.at<int>(y, x);
   float best = INFINITY;
@@ -67,8 +40,8 @@ bool FillEndpoints(const cv::Mat& before, const Neighbours& n, int y, int x, flo
 
 void CountStep(const cv::Mat& before, const cv::Mat& after, const cv::Mat& truth_px, const cv::Mat& true_depth_m,
                double fb, const CleanupEvalOptions& options, bool bridges, CleanupStepCounts* c) {
-  Neighbours n;
-  if (bridges) n = FindNeighbours(before);
+  detect::ValidNeighbours n;
+  if (bridges) n = detect::FindValidNeighbours(before);
   for (int y = 0; y < after.rows; ++y) {
     const float* b = before.ptr<float>(y);
     const float* a = after.ptr<float>(y);
