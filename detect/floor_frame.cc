@@ -26,12 +26,6 @@ FloorFrame::FloorFrame(const GroundPlane& plane) {
   cam_from_floor_ = floor_from_cam_.transpose();  // orthonormal rows
 }
 
-Eigen::Vector3d FloorFrame::ProjectOntoPlane(const Eigen::Vector3d& p) const {
-  // t = -(a u + b v + c e + d) / (a^2 + b^2 + c^2), P' = P + t (a, b, c).
-  const double t = -(up_in_cam_.dot(p) + camera_height_m_);
-  return p + t * up_in_cam_;
-}
-
 bool FloorPointsOptions::Check(std::string* why) const {
   if (!(min_depth_m >= 0.0 && max_depth_m > min_depth_m)) {
     if (why) *why = "floor_points depth range must satisfy 0 <= min_depth_m < max_depth_m";

@@ -27,9 +27,6 @@ class FloorFrame {
   Eigen::Vector3d ToCam(const Eigen::Vector3d& point_in_floor) const {
     return cam_from_floor_ * point_in_floor + origin_in_cam_;
   }
-  // The seed's projection of a point onto the plane (eq. 4.4-4.5), camera frame.
-  Eigen::Vector3d ProjectOntoPlane(const Eigen::Vector3d& point_in_cam) const;
-
   const Eigen::Matrix3d& floor_from_cam_linear() const { return floor_from_cam_; }
   const Eigen::Vector3d& origin_in_cam() const { return origin_in_cam_; }
   const Eigen::Vector3d& up_in_cam() const { return up_in_cam_; }

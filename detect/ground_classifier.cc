@@ -117,22 +117,6 @@ double HueDistance(double a, double b, int hue_bins) {
 
 }  // namespace
 
-const char* ToString(RegionRefinement refinement) {
-  switch (refinement) {
-    case RegionRefinement::kNone: return "none";
-    case RegionRefinement::kWatershed: return "watershed";
-    case RegionRefinement::kKMeans: return "kmeans";
-  }
-  return "none";
-}
-
-RegionRefinement RegionRefinementFromString(const std::string& name, const std::string& where) {
-  if (name == "none") return RegionRefinement::kNone;
-  if (name == "watershed") return RegionRefinement::kWatershed;
-  if (name == "kmeans") return RegionRefinement::kKMeans;
-  core::ThrowInputError(where, "unknown region refinement '" + name + "' (none, watershed, kmeans)");
-}
-
 bool WatershedOptions::Check(std::string* why) const {
   if (!(canny_low >= 0.0 && canny_high > canny_low))
     return Fail(why, "watershed Canny thresholds must satisfy 0 <= canny_low < canny_high");

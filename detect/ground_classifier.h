@@ -14,8 +14,6 @@
 namespace wheelsight::detect {
 
 enum class RegionRefinement { kNone, kWatershed, kKMeans };
-const char* ToString(RegionRefinement refinement);
-RegionRefinement RegionRefinementFromString(const std::string& name, const std::string& where);
 
 struct WatershedOptions {
   // Canny thresholds on the grey image (the seed runs watershed on Canny edges, Fig. 5.8).

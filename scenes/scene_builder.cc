@@ -124,7 +124,6 @@ class PathBuilder {
     Emit();
   }
   nlohmann::json Path() const { return path_; }
-  double Duration() const { return t_; }
 
  private:
   // The chair's left (yaw + 90 deg) in world x, z: heading is (-sin yaw, -cos yaw).

@@ -140,7 +140,6 @@ class Reporter {
   [[noreturn]] void Fail(const std::string& element, const std::string& rule) const {
     core::InputErrorAt{Sanitize(file_, 512)}(Sanitize(element, 160), Sanitize(rule, 400));
   }
-  const std::string& file() const { return file_; }
 
  private:
   std::string file_;

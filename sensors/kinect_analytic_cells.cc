@@ -61,7 +61,7 @@ inline cv::Vec3f Cell(const AnalyticCellParams& k, const cv::Vec3f& p, const cv:
   const float cos_view = std::clamp(-(n[0] * p[0] + n[1] * p[1] + n[2] * p[2]) /
                                         std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]), -1.0f, 1.0f);
   if (cos_view < k.cos_max_theta) return none;
-  // The IR model's expected dot contrast and noise (ExpectedIrSignal).
+  // The IR model's expected dot contrast and noise (FormIrImage's, without speckle).
   const float qx = p[0] - k.proj_x, qy = p[1], qz = p[2];
   const float r2 = qx * qx + qy * qy + qz * qz;
   const float cos_p = std::max(0.0f, -(n[0] * qx + n[1] * qy + n[2] * qz) / std::sqrt(r2));

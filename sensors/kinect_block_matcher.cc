@@ -55,10 +55,6 @@ ReferenceImage::ReferenceImage(cv::Mat image, int x_begin, int window_px)
   cv::flip(inv_sd_, inv_sd_rev_, 1);
 }
 
-double SubpixelPeakOffset(double cm, double c0, double cp) {
-  return SubpixelPeakOffsetF(static_cast<float>(cm), static_cast<float>(c0), static_cast<float>(cp));
-}
-
 float SubpixelPeakOffsetF(float cm, float c0, float cp) {
   float offset = 0.0f;
   if (cm > 0 && c0 > 0 && cp > 0) {

@@ -93,8 +93,7 @@ BlockMatchResult MatchBlocksPlain(const cv::Mat& ir, const ReferenceImage& refer
 // Sub-pixel offset (-0.5..0.5) of a peak from three correlation samples:
 // Gaussian (log-parabola) fit when all are positive (exact for the Gaussian
 // peaks of a Gaussian-dot pattern, no pixel locking), parabola otherwise.
-double SubpixelPeakOffset(double c_minus, double c_zero, double c_plus);
-// The same in single precision (two logs), as the matchers use it.
+// In single precision (two logs), as the matchers use it.
 float SubpixelPeakOffsetF(float c_minus, float c_zero, float c_plus);
 
 }  // namespace wheelsight::sensors

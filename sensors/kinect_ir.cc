@@ -113,18 +113,4 @@ cv::Mat FormIrImage(const IrGeometry& g, const DotPattern& pattern, const core::
   return ir;
 }
 
-IrSignal ExpectedIrSignal(const Eigen::Vector3f& p, const Eigen::Vector3f& n, float albedo, const Eigen::Vector3f& proj,
-                          double mean_dot_brightness, const IrFormationOptions& o) {
-  IrSignal s;
-  const Eigen::Vector3f q = p - proj;
-  const float r2 = q.squaredNorm();
-  const float cos_p = std::max(0.0f, -n.dot(q) / std::sqrt(r2));
-  s.dot_dn = static_cast<float>(o.projector_peak_dn * mean_dot_brightness) * albedo * cos_p / r2;
-  const float ambient = static_cast<float>(o.ambient_ir) * albedo;
-  s.noise_dn = std::sqrt(static_cast<float>(o.read_noise_dn * o.read_noise_dn) +
-                         (s.dot_dn + ambient) / static_cast<float>(o.electrons_per_dn));
-  s.saturated = ambient >= o.saturation_dn;
-  return s;
-}
-
 }  // namespace wheelsight::sensors

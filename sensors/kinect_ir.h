@@ -69,15 +69,4 @@ cv::Mat FormIrImage(const IrGeometry& geometry, const DotPattern& pattern, const
                     const Eigen::Vector3d& projector_in_rig, const IrFormationOptions& options, uint64_t noise_key,
                     bool noise = true);
 
-// Expected dot contrast (DN) at a pixel and its noise sigma (DN), without
-// speckle: the analytic mode's validity test uses the same IR model.
-struct IrSignal {
-  float dot_dn = 0;
-  float noise_dn = 1;
-  bool saturated = false;   // ambient alone saturates the sensor
-};
-IrSignal ExpectedIrSignal(const Eigen::Vector3f& point_in_rig, const Eigen::Vector3f& normal_in_rig, float ir_albedo,
-                          const Eigen::Vector3f& projector_in_rig, double mean_dot_brightness,
-                          const IrFormationOptions& options);
-
 }  // namespace wheelsight::sensors

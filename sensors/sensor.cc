@@ -23,8 +23,6 @@ std::map<std::string, SensorFactory>& Registry() {
 }
 }  // namespace
 
-void RegisterSensor(const std::string& name, SensorFactory factory) { Registry()[name] = factory; }
-
 std::vector<std::string> SensorNames() {
   std::vector<std::string> names;
   for (const auto& [name, factory] : Registry()) names.push_back(name);

@@ -53,8 +53,7 @@ class Sensor {
 std::unique_ptr<Sensor> MakeSensor(const std::string& name, const nlohmann::json& options);
 std::vector<std::string> SensorNames();
 
-// Registry used by MakeSensor; each sensor's .cc registers its factory.
+// What MakeSensor calls for a name (sensors/sensor.cc lists them).
 using SensorFactory = std::unique_ptr<Sensor> (*)(const nlohmann::json& options);
-void RegisterSensor(const std::string& name, SensorFactory factory);
 
 }  // namespace wheelsight::sensors

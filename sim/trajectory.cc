@@ -22,7 +22,6 @@ class Fields {
       if (!allowed.count(key)) core::ThrowInputError(where_ + "." + key, "unknown key");
     }
   }
-  bool Has(const char* key) const { return j_.contains(key); }
   double Number(const char* key, double fallback, bool required, double lo, double hi) const {
     const std::string field = where_ + "." + key;
     if (!j_.contains(key)) {
