@@ -6,14 +6,13 @@
 
 #include "core/check.h"
 #include "core/options.h"
+#include "core/statistics.h"
 
 namespace wheelsight::detect {
 namespace {
 
-bool Fail(std::string* why, const std::string& what) {
-  if (why) *why = what;
-  return false;
-}
+using core::Fail;
+using core::Median;
 
 double TiltFromVerticalDeg(const LineSegment2& s) { return 90.0 - s.AngleToHorizontalDeg(); }
 

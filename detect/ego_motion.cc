@@ -11,6 +11,7 @@
 #include "core/check.h"
 #include "core/depth_model.h"
 #include "core/options.h"
+#include "core/statistics.h"
 
 namespace wheelsight::detect {
 namespace {
@@ -19,11 +20,7 @@ constexpr double kDegToRad = M_PI / 180.0;
 constexpr double kRadToDeg = 180.0 / M_PI;
 constexpr int kMethods = 3;
 
-template <typename T>
-bool Fail(std::string* why, const T& message) {
-  if (why) *why = message;
-  return false;
-}
+using core::Fail;
 
 double WrapDeg(double a) {
   while (a > 180.0) a -= 360.0;
@@ -70,10 +67,8 @@ bool DepthAt(const EgoMotionInput& in, const Eigen::Vector2d& depth_px, double m
 }
 
 bool SameGrid(const EgoMotionInput& in) {
-  return in.depth_from_track.isApprox(core::Rigid3d::Identity(), 1e-12) && in.track_camera.width == in.depth_camera.width &&
-         in.track_camera.height == in.depth_camera.height && in.track_camera.fx == in.depth_camera.fx &&
-         in.track_camera.fy == in.depth_camera.fy && in.track_camera.cx == in.depth_camera.cx &&
-         in.track_camera.cy == in.depth_camera.cy && !in.track_camera.HasDistortion() && !in.depth_camera.HasDistortion();
+  return in.depth_from_track.isApprox(core::Rigid3d::Identity(), 1e-12) && in.track_camera == in.depth_camera &&
+         !in.track_camera.HasDistortion();
 }
 
 // The 3D point (depth camera frame) seen at a tracking-image pixel. With a
@@ -373,19 +368,6 @@ int FlowRegion(const Eigen::Vector2d& px, int width, int height) {
   return col * 3 + row;
 }
 
-void Quartiles(std::vector<double> values, double* lower, double* upper) {
-  WS_CHECK(!values.empty(), "Quartiles of an empty set");
-  std::sort(values.begin(), values.end());
-  auto at = [&](double q) {
-    const double pos = q * (values.size() - 1);
-    const size_t i = static_cast<size_t>(std::floor(pos));
-    const size_t j = std::min(i + 1, values.size() - 1);
-    return values[i] + (pos - i) * (values[j] - values[i]);
-  };
-  *lower = at(0.25);
-  *upper = at(0.75);
-}
-
 int PruneFlowSeed(std::vector<FlowVector>* flow, int width, int height, const FlowPruningOptions& options) {
   // Step 1: length and direction.
   for (FlowVector& f : *flow) {
@@ -400,8 +382,7 @@ int PruneFlowSeed(std::vector<FlowVector>* flow, int width, int height, const Fl
     if (static_cast<int>(set.size()) < options.min_vectors_per_region) return;
     std::vector<double> lengths;
     for (const FlowVector* f : set) lengths.push_back(f->length_px);
-    double lq = 0, uq = 0;
-    Quartiles(lengths, &lq, &uq);
+    const double lq = core::Quantile(lengths, 0.25), uq = core::Quantile(lengths, 0.75);
     const double iqr = uq - lq;
     const double lo = lq - options.iqr_factor * iqr, hi = uq + options.iqr_factor * iqr;
     for (FlowVector* f : set) {

@@ -9,16 +9,14 @@
 
 #include "core/check.h"
 #include "core/options.h"
+#include "core/statistics.h"
 
 namespace wheelsight::detect {
 namespace {
 
 constexpr double kDegPerRad = 180.0 / M_PI;
 
-bool Fail(std::string* why, const std::string& message) {
-  if (why) *why = message;
-  return false;
-}
+using core::Fail;
 
 // Orients the plane so the camera (origin) is on its positive side: the
 // normal then points up, towards the camera, and offset = camera height.
@@ -290,8 +288,7 @@ void ApplyWeakSupportPrior(const Cloud& grid, PriorKind kind, const PlanePrior& 
   for (int pass = 0; pass < 2 && support.size() >= 3; ++pass) {
     std::vector<double> offsets(support.size());
     for (size_t i = 0; i < support.size(); ++i) offsets[i] = -fixed.normal.dot(grid.points[support[i]].cast<double>());
-    std::nth_element(offsets.begin(), offsets.begin() + offsets.size() / 2, offsets.end());
-    fixed.offset = offsets[offsets.size() / 2];
+    fixed.offset = core::UpperMedian(&offsets);
     support = inliers_of(fixed);
   }
   if (!Admissible(fixed, kind, prior, options)) return;

@@ -8,16 +8,15 @@
 
 #include "core/check.h"
 #include "core/options.h"
+#include "core/statistics.h"
 
 namespace wheelsight::detect {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-bool Fail(std::string* why, const std::string& what) {
-  if (why) *why = what;
-  return false;
-}
+using core::Fail;
+using core::Median;
 
 struct Sample {
   double x, z, h;

@@ -12,6 +12,7 @@
 #include "core/check.h"
 #include "core/file_io.h"
 #include "core/sequence.h"
+#include "core/statistics.h"
 #include "detect/detections_io.h"
 
 namespace wheelsight::eval {
@@ -120,18 +121,14 @@ GroundMetrics Rates(int64_t true_ground, int64_t true_non_ground, int64_t tp, in
 }  // namespace
 
 bool EvaluateOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& what) {
-    if (why) *why = what;
-    return false;
-  };
-  if (boundary_band_px < 0) return fail("boundary_band_px must be >= 0");
-  if (!(hazard_visible_fraction >= 0 && hazard_visible_fraction <= 1)) return fail("hazard_visible_fraction must lie in [0, 1]");
-  if (!(hazard_max_distance_m > 0)) return fail("hazard_max_distance_m must be > 0");
-  if (!(match_midpoint_m > 0)) return fail("match_midpoint_m must be > 0");
-  if (!(match_angle_deg > 0 && match_angle_deg <= 90)) return fail("match_angle_deg must lie in (0, 90]");
-  if (!(rpe_delta_s > 0)) return fail("rpe_delta_s must be > 0");
-  if (num_distance_bins < 1 || !(distance_bin_m > 0)) return fail("distance bins must be >= 1 of width > 0");
-  if (range_min_m && range_max_m && !(*range_max_m > *range_min_m)) return fail("range_max_m must exceed range_min_m");
+  if (boundary_band_px < 0) return core::Fail(why, "boundary_band_px must be >= 0");
+  if (!(hazard_visible_fraction >= 0 && hazard_visible_fraction <= 1)) return core::Fail(why, "hazard_visible_fraction must lie in [0, 1]");
+  if (!(hazard_max_distance_m > 0)) return core::Fail(why, "hazard_max_distance_m must be > 0");
+  if (!(match_midpoint_m > 0)) return core::Fail(why, "match_midpoint_m must be > 0");
+  if (!(match_angle_deg > 0 && match_angle_deg <= 90)) return core::Fail(why, "match_angle_deg must lie in (0, 90]");
+  if (!(rpe_delta_s > 0)) return core::Fail(why, "rpe_delta_s must be > 0");
+  if (num_distance_bins < 1 || !(distance_bin_m > 0)) return core::Fail(why, "distance bins must be >= 1 of width > 0");
+  if (range_min_m && range_max_m && !(*range_max_m > *range_min_m)) return core::Fail(why, "range_max_m must exceed range_min_m");
   return true;
 }
 
@@ -229,15 +226,6 @@ std::string DistanceBinLabel(int bin, const EvaluateOptions& options) {
   return fmt(bin * options.distance_bin_m) + "-" + fmt((bin + 1) * options.distance_bin_m);
 }
 
-double Percentile(std::vector<double> values, double q) {
-  WS_CHECK(!values.empty(), "percentile of no values");
-  std::sort(values.begin(), values.end());
-  const double rank = std::clamp(q, 0.0, 1.0) * static_cast<double>(values.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(rank));
-  const size_t hi = std::min(lo + 1, values.size() - 1);
-  return values[lo] + (rank - static_cast<double>(lo)) * (values[hi] - values[lo]);
-}
-
 namespace {
 size_t ClosestIndex(const std::vector<StampedPose>& poses, double t) {
   auto it = std::lower_bound(poses.begin(), poses.end(), t,
@@ -254,7 +242,7 @@ void AppendRpeErrors(const std::vector<StampedPose>& estimated, const std::vecto
   if (estimated.size() < 2 || truth.size() < 2) return;
   std::vector<double> intervals;
   for (size_t k = 1; k < truth.size(); ++k) intervals.push_back(truth[k].timestamp_s - truth[k - 1].timestamp_s);
-  const double max_difference = 2.0 * Percentile(intervals, 0.5);
+  const double max_difference = 2.0 * core::Quantile(intervals, 0.5);
   const size_t last = estimated.size() - 1;
   for (size_t i = 0; i < estimated.size(); ++i) {
     const size_t j = ClosestIndex(estimated, estimated[i].timestamp_s + delta_s);
@@ -532,8 +520,8 @@ struct MetricsAccumulator::Impl {
     for (const auto& [stage, values] : timings) {
       TimingStat s;
       s.frames = static_cast<int>(values.size());
-      s.median_ms = Percentile(values, 0.5);
-      s.p95_ms = Percentile(values, 0.95);
+      s.median_ms = core::Quantile(values, 0.5);
+      s.p95_ms = core::Quantile(values, 0.95);
       out.timing_ms[stage] = s;
     }
     return out;

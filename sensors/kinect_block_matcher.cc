@@ -16,7 +16,7 @@
 namespace wheelsight::sensors {
 
 void BlockMatchOptions::Validate(const std::string& where) const {
-  auto bad = [&](const char* key, const std::string& rule) { core::ThrowInputError(where + " option '" + key + "'", rule); };
+  const auto bad = core::InputErrorAt::Option(where);
   if (window_px < 3 || window_px > 31 || window_px % 2 == 0) bad("window_px", "must be odd, 3..31");
   if (search_range_px < 4 || search_range_px > 256) bad("search_range_px", "must be in [4, 256]");
   if (!(min_peak_zncc >= -1 && min_peak_zncc <= 1)) bad("min_peak_zncc", "must be in [-1, 1]");
@@ -53,10 +53,6 @@ ReferenceImage::ReferenceImage(cv::Mat image, int x_begin, int window_px)
   box_sum_.convertTo(box_float, CV_32F);
   cv::flip(box_float, box_sum_rev_, 1);
   cv::flip(inv_sd_, inv_sd_rev_, 1);
-}
-
-double SubpixelPeakOffset(double cm, double c0, double cp) {
-  return SubpixelPeakOffsetF(static_cast<float>(cm), static_cast<float>(c0), static_cast<float>(cp));
 }
 
 float SubpixelPeakOffsetF(float cm, float c0, float cp) {

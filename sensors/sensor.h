@@ -62,8 +62,7 @@ std::vector<std::string> SensorNames();
 // give it (`wheelsight options --sensor S`). Throws like MakeSensor.
 std::vector<core::OptionInfo> SensorOptionInfo(const std::string& name, const nlohmann::json& options);
 
-// Registry used by MakeSensor; each sensor's .cc registers its factory.
+// What MakeSensor calls for a name (sensors/sensor.cc lists them).
 using SensorFactory = std::unique_ptr<Sensor> (*)(const nlohmann::json& options);
-void RegisterSensor(const std::string& name, SensorFactory factory);
 
 }  // namespace wheelsight::sensors

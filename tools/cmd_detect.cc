@@ -16,6 +16,7 @@
 
 #include "core/check.h"
 #include "core/sequence.h"
+#include "core/statistics.h"
 #include "detect/detections_io.h"
 #include "core/file_io.h"
 #include "detect/pipeline.h"
@@ -61,12 +62,6 @@ core::PinholeCamera ParseIntrinsics(const std::string& text) {
   return camera;
 }
 
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  return values[values.size() / 2];
-}
-
 int Run(const DetectFlags& flags, const GlobalFlags& global) {
   std::optional<core::PinholeCamera> intrinsics;
   if (!flags.intrinsics.empty()) intrinsics = ParseIntrinsics(flags.intrinsics);
@@ -110,7 +105,7 @@ int Run(const DetectFlags& flags, const GlobalFlags& global) {
   summary["frames_in_sequence"] = sequence.size();
   writer.Finish(summary);
   std::printf("detect: %d frames (%s), ground plane in %d, obstacle in the corridor in %d, median %.1f ms/frame -> %s\n",
-              sequence.size(), sensor.c_str(), with_plane, with_obstacle, Median(total_ms), flags.out.c_str());
+              sequence.size(), sensor.c_str(), with_plane, with_obstacle, total_ms.empty() ? 0.0 : core::UpperMedian(&total_ms), flags.out.c_str());
   return 0;
 }
 
