@@ -201,14 +201,27 @@ cv::Mat DepthFromDisparity(const cv::Mat& disparity_px, double fx, double baseli
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, DisparityCleanupOptions* o, core::OptionRegistry* r) {
-  r->AddBool(prefix + "remove_small_regions", &o->remove_small_regions, "Small-region removal");
-  r->AddDouble(prefix + "region_max_step_px", &o->region_max_step_px, 0.0, 10000.0, "px", "Small-region removal");
-  r->AddInt(prefix + "min_region_px", &o->min_region_px, 1, 10000, "px", "Small-region removal");
-  r->AddBool(prefix + "fill_holes", &o->fill_holes, "Linear interpolation of holes between two known disparities (seed Fig");
-  r->AddInt(prefix + "max_hole_px", &o->max_hole_px, 0, 10000, "px", "Longest hole filled (px)");
-  r->AddBool(prefix + "median", &o->median, "Median over the valid pixels of a (median_size x median_size) window (seed");
-  r->AddInt(prefix + "median_size", &o->median_size, 1, 63, "", "Median over the valid pixels of a (median_size x median_size) window (seed");
-  r->AddInt(prefix + "median_quantum_per_px", &o->median_quantum_per_px, 1, 64, "px", "Disparities are quantised to 1/median_quantum_px for the histogram median");
+  r->AddBool(prefix + "remove_small_regions", &o->remove_small_regions,
+             "Clear small connected regions of similar disparity (stereo mismatch specks) before hole filling (seed "
+             "thesis 4.2.1)");
+  r->AddDouble(prefix + "region_max_step_px", &o->region_max_step_px, 0.0, 64.0, "px",
+               "Small-region removal: 4-connected neighbours belong to one region when their disparities differ by at "
+               "most this (px)");
+  r->AddInt(prefix + "min_region_px", &o->min_region_px, 1, 100000, "px",
+            "Small-region removal: regions of fewer pixels than this are cleared as noise (seed thesis 4.2.1)");
+  r->AddBool(prefix + "fill_holes", &o->fill_holes,
+             "Fill holes linearly between two known disparities along the row or column whose pair differs less (seed "
+             "Fig. 4.3)");
+  r->AddInt(prefix + "max_hole_px", &o->max_hole_px, 0, 4096, "px",
+            "Longest hole (px) the hole filling bridges; longer ones stay empty. 0 = no limit (the seed's behaviour)");
+  r->AddBool(
+      prefix + "median", &o->median,
+      "Median filter over the valid pixels of a median_size x median_size window after hole filling (seed: 11x11)");
+  r->AddInt(prefix + "median_size", &o->median_size, 1, 63, "px",
+            "Side (px, odd) of the square median window over the valid disparities; 1 = no median (seed: 11)");
+  r->AddInt(
+      prefix + "median_quantum_per_px", &o->median_quantum_per_px, 1, 64, "1/px",
+      "Histogram bins per pixel of disparity in the median: disparities are quantised to 1/this px (16: 1/16 px)");
 }
 
 }  // namespace wheelsight::detect

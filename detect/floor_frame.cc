@@ -76,8 +76,12 @@ cv::Mat ComputeFloorPoints(const cv::Mat& depth_m, const RayTable& rays, const F
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, FloorPointsOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "min_depth_m", &o->min_depth_m, 0.0, 100.0, "m", "Depth range of the points converted (outside");
-  r->AddDouble(prefix + "max_depth_m", &o->max_depth_m, 0.0, 100.0, "m", "Depth range of the points converted (outside");
+  r->AddDouble(
+      prefix + "min_depth_m", &o->min_depth_m, 0.0, 20.0, "m",
+      "Nearest depth (m) converted to floor-frame points; nearer pixels have no point (NaN) in every later stage");
+  r->AddDouble(
+      prefix + "max_depth_m", &o->max_depth_m, 0.0, 20.0, "m",
+      "Farthest depth (m) converted to floor-frame points; farther pixels have no point (NaN) in every later stage");
 }
 
 }  // namespace wheelsight::detect

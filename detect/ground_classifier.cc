@@ -424,49 +424,107 @@ GroundClassifierResult ClassifyGround(const GroundClassifierInput& in, const Gro
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, WatershedOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "canny_low", &o->canny_low, 0.0, 1000000.0, "", "Canny thresholds on the grey image (the seed runs watershed on Canny edges, Fig");
-  r->AddDouble(prefix + "canny_high", &o->canny_high, 0.0, 1000000.0, "", "Canny thresholds on the grey image (the seed runs watershed on Canny edges, Fig");
-  r->AddDouble(prefix + "marker_min_edge_distance_px", &o->marker_min_edge_distance_px, 0.0, 10000.0, "px", "Markers");
+  r->AddDouble(prefix + "canny_low", &o->canny_low, 0.0, 2040.0, "",
+               "Lower Canny threshold (grey-level gradient) of the edges the watershed refinement segments on (seed "
+               "Fig. 5.8: 40)");
+  r->AddDouble(prefix + "canny_high", &o->canny_high, 0.0, 2040.0, "",
+               "Upper Canny threshold (grey-level gradient) of the edges the watershed refinement segments on (seed "
+               "Fig. 5.8: 120)");
+  r->AddDouble(
+      prefix + "marker_min_edge_distance_px", &o->marker_min_edge_distance_px, 0.0, 256.0, "px",
+      "Watershed markers: blobs of pixels at least this far (px) from any Canny edge, one marker per connected blob");
 }
 
 void RegisterOptions(const std::string& prefix, KMeansOptions* o, core::OptionRegistry* r) {
-  r->AddInt(prefix + "hue_bins", &o->hue_bins, 2, 1000000, "", "Soquet et al.'s quantisation (seed 4.2.4)");
-  r->AddInt(prefix + "saturation_bins", &o->saturation_bins, 2, 1000000, "", "Soquet et al.'s quantisation (seed 4.2.4)");
-  r->AddInt(prefix + "value_bins", &o->value_bins, 1, 1000000, "", "Soquet et al.'s quantisation (seed 4.2.4)");
-  r->AddInt(prefix + "max_clusters", &o->max_clusters, 1, 1000000, "", "Upper bound on K and the distance (in bin units) below which no further centroid is added (Th_max)");
-  r->AddDouble(prefix + "min_centroid_distance", &o->min_centroid_distance, 0.0, 1000000.0, "", "Upper bound on K and the distance (in bin units) below which no further centroid is added (Th_max)");
-  r->AddInt(prefix + "max_iterations", &o->max_iterations, 1, 1000000, "", "Upper bound on K and the distance (in bin units) below which no further centroid is added (Th_max)");
+  r->AddInt(
+      prefix + "hue_bins", &o->hue_bins, 2, 180, "",
+      "Hue bins of the HSV histogram the K-means refinement clusters (Soquet et al.'s quantisation, seed 4.2.4: 30)");
+  r->AddInt(
+      prefix + "saturation_bins", &o->saturation_bins, 2, 256, "",
+      "Saturation bins of the HSV histogram; the lowest is split by value into grey bins instead (seed 4.2.4: 8)");
+  r->AddInt(prefix + "value_bins", &o->value_bins, 1, 256, "",
+            "Value bins of the grey (lowest-saturation) part of the HSV histogram (seed 4.2.4: 8)");
+  r->AddInt(
+      prefix + "max_clusters", &o->max_clusters, 1, 256, "",
+      "Upper bound on K, the colour clusters of the K-means refinement (fewer when min_centroid_distance stops it)");
+  r->AddDouble(prefix + "min_centroid_distance", &o->min_centroid_distance, 0.0, 256.0, "",
+               "No centroid is added once the farthest bin lies closer than this (histogram bin units) to one (Th_max, "
+               "seed 4.2.4)");
+  r->AddInt(prefix + "max_iterations", &o->max_iterations, 1, 100000, "",
+            "Most K-means iterations on the histogram bins; it stops earlier once no bin changes cluster");
 }
 
 void RegisterOptions(const std::string& prefix, ManduchiOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "theta_max_deg", &o->theta_max_deg, 0.0, 90.0, "deg", "Manduchi et al");
-  r->AddDouble(prefix + "h_min_m", &o->h_min_m, 0.0, 100.0, "m", "Manduchi et al");
-  r->AddDouble(prefix + "h_max_m", &o->h_max_m, 0.0, 100.0, "m", "Manduchi et al");
-  r->AddInt(prefix + "band_px", &o->band_px, 1, 10000, "px", "Only mask pixels this close (px) to its boundary are tested (the seed's simplification)");
-  r->AddInt(prefix + "scan_stride_px", &o->scan_stride_px, 1, 10000, "px", "Scan every n-th row and column of each projected cone (speed)");
+  r->AddDouble(prefix + "theta_max_deg", &o->theta_max_deg, 0.0, 90.0, "deg",
+               "Cone test (Manduchi et al. 2005, seed 4.3.2): a point pair is an obstacle when it rises steeper than "
+               "this (deg)");
+  r->AddDouble(
+      prefix + "h_min_m", &o->h_min_m, 0.0, 2.0, "m",
+      "Cone test (Manduchi et al. 2005): smallest height difference (m) of an obstacle point pair (seed 4.3.2: 20 mm)");
+  r->AddDouble(prefix + "h_max_m", &o->h_max_m, 0.0, 2.0, "m",
+               "Cone test (Manduchi et al. 2005): largest height difference (m) of an obstacle pair; sets the cone's "
+               "size (seed: 100 mm)");
+  r->AddInt(prefix + "band_px", &o->band_px, 1, 512, "px",
+            "Cone test only on ground-mask pixels within this distance (px) of the mask's boundary (the seed's "
+            "simplification)");
+  r->AddInt(prefix + "scan_stride_px", &o->scan_stride_px, 1, 64, "px",
+            "The cone test scans every n-th row and column (px) of each projected cone; larger is faster and coarser");
 }
 
 void RegisterOptions(const std::string& prefix, GroundClassifierOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "height_threshold_m", &o->height_threshold_m, 0.0, 100.0, "m", "Height band of ground pixels");
-  r->AddDouble(prefix + "noise_sigmas", &o->noise_sigmas, 0.0, 1000000.0, "", "Height band of ground pixels");
-  r->AddBool(prefix + "slope_test", &o->slope_test, "Local slope test (a short-range cone test on every candidate)");
-  r->AddDouble(prefix + "slope_probe_m", &o->slope_probe_m, 0.0, 100.0, "m", "Local slope test (a short-range cone test on every candidate)");
-  r->AddDouble(prefix + "max_slope_deg", &o->max_slope_deg, 0.0, 90.0, "deg", "Manduchi's theta_max");
-  r->AddDouble(prefix + "slope_min_rise_m", &o->slope_min_rise_m, 0.0, 100.0, "m", "Manduchi's theta_max");
-  r->AddDouble(prefix + "slope_keep_height_m", &o->slope_keep_height_m, 0.0, 100.0, "m", "Manduchi's theta_max");
-  r->AddBool(prefix + "morphology", &o->morphology, "Morphology");
-  r->AddInt(prefix + "open_size_px", &o->open_size_px, 1, 10000, "px", "Morphology");
-  r->AddInt(prefix + "close_size_px", &o->close_size_px, 1, 10000, "px", "Morphology");
-  r->AddBool(prefix + "opening_ignores_holes", &o->opening_ignores_holes, "The opening's erosion treats pixels without depth as \"don't know\" (not as non-ground)");
-  r->AddBool(prefix + "untextured_edge_test", &o->untextured_edge_test, "Stereo edge fattening");
-  r->AddInt(prefix + "fattening_px", &o->fattening_px, 0, 10000, "px", "Stereo edge fattening");
-  r->AddInt(prefix + "texture_window_px", &o->texture_window_px, 1, 10000, "px", "Stereo edge fattening");
-  r->AddDouble(prefix + "min_texture_std", &o->min_texture_std, 0.0, 1000000.0, "", "Stereo edge fattening");
-  r->AddEnum<RegionRefinement>(prefix + "refinement", &o->refinement, {{"none", RegionRefinement::kNone}, {"watershed", RegionRefinement::kWatershed}, {"kmeans", RegionRefinement::kKMeans}}, "Region refinement on the colour image with the seed's rule");
-  r->AddDouble(prefix + "region_ground_fraction", &o->region_ground_fraction, 0.0, 1.0, "", "Region refinement on the colour image with the seed's rule");
+  r->AddDouble(
+      prefix + "height_threshold_m", &o->height_threshold_m, 0.0, 0.5, "m",
+      "Ground pixels lie within max(this, noise_sigmas x the reading's height noise) of the plane (m; seed 4.2.4)");
+  r->AddDouble(
+      prefix + "noise_sigmas", &o->noise_sigmas, 0.0, 10.0, "",
+      "Ground band in standard deviations of each reading's height noise (from the depth model's sigma_z = k z^2)");
+  r->AddBool(prefix + "slope_test", &o->slope_test,
+             "Reject ground candidates with a steep rise just above them in the image (a short-range cone test; "
+             "removes wall bases)");
+  r->AddDouble(prefix + "slope_probe_m", &o->slope_probe_m, 0.0, 1.0, "m",
+               "Slope test: each candidate is compared with the pixel this far (m, in the image's metric scale) higher "
+               "in the image");
+  r->AddDouble(prefix + "max_slope_deg", &o->max_slope_deg, 0.0, 90.0, "deg",
+               "Slope test: a candidate is rejected when the rise to its probe pixel is steeper than this (deg; "
+               "Manduchi's theta_max)");
+  r->AddDouble(prefix + "slope_min_rise_m", &o->slope_min_rise_m, 0.0, 0.5, "m",
+               "Slope test: rises (m) up to this to the probe pixel are ignored, however steep (depth noise)");
+  r->AddDouble(prefix + "slope_keep_height_m", &o->slope_keep_height_m, 0.0, 0.5, "m",
+               "Candidates within max(this, the noise band) of the plane skip the slope test (the floor before a wall, "
+               "m); 0 = test all");
+  r->AddBool(prefix + "morphology", &o->morphology,
+             "Clean the ground mask with an opening then a closing (the seed's Kinect variant: 5x5 and 3x3)");
+  r->AddInt(prefix + "open_size_px", &o->open_size_px, 1, 63, "px",
+            "Side (px, odd) of the square opening kernel of the ground mask; removes thin and isolated false ground");
+  r->AddInt(prefix + "close_size_px", &o->close_size_px, 1, 63, "px",
+            "Side (px, odd) of the square closing kernel of the ground mask; fills small gaps in the ground");
+  r->AddBool(
+      prefix + "opening_ignores_holes", &o->opening_ignores_holes,
+      "The opening treats pixels without depth as unknown, not as non-ground, so sparse far floor readings survive it");
+  r->AddBool(prefix + "untextured_edge_test", &o->untextured_edge_test,
+             "Stereo: drop untextured ground near pixels without disparity (window matchers fatten wall bases, "
+             "Scharstein & Szeliski 2002)");
+  r->AddInt(prefix + "fattening_px", &o->fattening_px, 0, 64, "px",
+            "Edge-fattening test: untextured ground within this distance (px) of a pixel without disparity is dropped");
+  r->AddInt(prefix + "texture_window_px", &o->texture_window_px, 1, 63, "px",
+            "Edge-fattening test: side (px, odd) of the window whose grey-level standard deviation measures texture");
+  r->AddDouble(prefix + "min_texture_std", &o->min_texture_std, 0.0, 128.0, "",
+               "Edge-fattening test: a pixel is untextured when its window's grey-level standard deviation is below "
+               "this (8-bit levels)");
+  r->AddEnum<RegionRefinement>(prefix + "refinement", &o->refinement,
+                               {{"none", RegionRefinement::kNone},
+                                {"watershed", RegionRefinement::kWatershed},
+                                {"kmeans", RegionRefinement::kKMeans}},
+                               "Refine the ground mask by colour regions: none, watershed segments (the seed's stereo "
+                               "variant) or HSV K-means clusters");
+  r->AddDouble(prefix + "region_ground_fraction", &o->region_ground_fraction, 0.0, 1.0, "",
+               "Region refinement: a region with more than this fraction of ground pixels becomes ground as a whole "
+               "(seed: 0.20)");
   RegisterOptions(prefix + "watershed.", &o->watershed, r);
   RegisterOptions(prefix + "kmeans.", &o->kmeans, r);
-  r->AddBool(prefix + "manduchi", &o->manduchi, "Manduchi's cone test on the boundary band of the mask");
+  r->AddBool(
+      prefix + "manduchi", &o->manduchi,
+      "Run Manduchi et al.'s (2005) cone test on the boundary band of the ground mask, removing obstacle pixels");
   RegisterOptions(prefix + "manduchi_options.", &o->manduchi_options, r);
 }
 

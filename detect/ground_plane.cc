@@ -748,58 +748,138 @@ GroundPlaneResult EstimateGroundPlaneVDisparity(const cv::Mat& disparity_px, con
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, RansacOptions* o, core::OptionRegistry* r) {
-  r->AddInt(prefix + "sample_points", &o->sample_points, 3, 1000000, "", "N points drawn at random from the subsampled cloud to score hypotheses (the seed's step 1");
-  r->AddInt(prefix + "max_iterations", &o->max_iterations, 1, 1000000, "", "Hypothesis budget");
-  r->AddDouble(prefix + "confidence", &o->confidence, 0.0, 1.0, "", "Stop when the chance of having missed an all-floor triple falls below 1 - confidence");
-  r->AddDouble(prefix + "early_exit_inlier_fraction", &o->early_exit_inlier_fraction, 0.0, 1.0, "", "Early exit as soon as a hypothesis explains this fraction of the sample (the seed's \"number of fitting points greater than a specified threshold\")");
-  r->AddInt(prefix + "hypotheses_refined", &o->hypotheses_refined, 1, 1000000, "", "The strongest distinct hypotheses kept and refined in turn");
-  r->AddInt(prefix + "local_radius_cells", &o->local_radius_cells, 0, 1000000, "", "Every other hypothesis draws its 2nd and 3rd points within this many grid cells of the 1st (local sampling, NAPSAC, Torr et al");
-  r->AddUInt64(prefix + "seed", &o->seed, "Seed of the hypothesis generator (combined with the frame index)");
+  r->AddInt(prefix + "sample_points", &o->sample_points, 3, 1000000, "",
+            "Points drawn at random from the subsampled depth grid to score each plane hypothesis (seed thesis 4.2.2 "
+            "step 1)");
+  r->AddInt(prefix + "max_iterations", &o->max_iterations, 1, 100000, "",
+            "Most plane hypotheses drawn per prior; the adaptive termination (confidence) usually stops far earlier");
+  r->AddDouble(prefix + "confidence", &o->confidence, 0.0, 1.0, "",
+               "Stop drawing once the chance of having missed an all-floor point triple falls below 1 - this; strictly "
+               "between 0 and 1");
+  r->AddDouble(prefix + "early_exit_inlier_fraction", &o->early_exit_inlier_fraction, 0.0, 1.0, "",
+               "Stop drawing as soon as one hypothesis explains this fraction of the sampled points (the seed's "
+               "fitting-points threshold)");
+  r->AddInt(prefix + "hypotheses_refined", &o->hypotheses_refined, 1, 100, "",
+            "Strongest distinct hypotheses refined in turn; the first whose least-squares plane is still an admissible "
+            "floor wins");
+  r->AddInt(prefix + "local_radius_cells", &o->local_radius_cells, 0, 1000, "",
+            "Every other hypothesis takes its 2nd and 3rd points within this many grid cells of its 1st (NAPSAC, Torr "
+            "et al. 2002); 0 = global");
+  r->AddUInt64(
+      prefix + "seed", &o->seed,
+      "Seed of the random plane hypotheses, combined with the frame index so that each frame's plane is reproducible");
 }
 
 void RegisterOptions(const std::string& prefix, VDisparityOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "bin_px", &o->bin_px, 0.0, 10000.0, "px", "Disparity bin width of the v-disparity image in pixels");
-  r->AddDouble(prefix + "min_disparity_px", &o->min_disparity_px, 0.0, 10000.0, "px", "Ignore disparities below this (far points");
-  r->AddDouble(prefix + "hough_theta_step_deg", &o->hough_theta_step_deg, 0.0, 10.0, "deg", "Hough accumulator resolution");
-  r->AddDouble(prefix + "hough_rho_step_px", &o->hough_rho_step_px, 0.0, 10000.0, "px", "Hough accumulator resolution");
-  r->AddDouble(prefix + "line_tolerance_px", &o->line_tolerance_px, 0.0, 10000.0, "px", "A pixel belongs to the floor line when its disparity is within this of the line");
-  r->AddInt(prefix + "min_cell_count", &o->min_cell_count, 1, 1000000, "", "Cells of the v-disparity image below this count are treated as empty");
-  r->AddInt(prefix + "max_lines_tried", &o->max_lines_tried, 1, 1000000, "", "Strongest Hough lines tried in turn until one yields an admissible floor");
+  r->AddDouble(prefix + "bin_px", &o->bin_px, 0.0, 16.0, "px",
+               "Disparity bin width (px) of the v-disparity image in which the floor line is searched");
+  r->AddDouble(prefix + "min_disparity_px", &o->min_disparity_px, 0.0, 256.0, "px",
+               "Disparities below this (px; far points, where the floor line is ill-defined) are left out of the "
+               "v-disparity image");
+  r->AddDouble(prefix + "hough_theta_step_deg", &o->hough_theta_step_deg, 0.0, 10.0, "deg",
+               "Angle step (deg) of the Hough accumulator that finds the floor line in the v-disparity image");
+  r->AddDouble(prefix + "hough_rho_step_px", &o->hough_rho_step_px, 0.0, 100.0, "px",
+               "Distance step (px) of the Hough accumulator that finds the floor line in the v-disparity image");
+  r->AddDouble(
+      prefix + "line_tolerance_px", &o->line_tolerance_px, 0.0, 64.0, "px",
+      "A pixel is floor for the plane fit when its disparity lies within this (px, plus half a bin) of the floor line");
+  r->AddInt(prefix + "min_cell_count", &o->min_cell_count, 1, 4096, "",
+            "v-disparity cells (one row, one disparity bin) with fewer pixels than this cast no Hough votes");
+  r->AddInt(
+      prefix + "max_lines_tried", &o->max_lines_tried, 1, 100, "",
+      "Strongest Hough lines tried in turn until one yields an admissible floor (the strongest may be a facing wall)");
 }
 
 void RegisterOptions(const std::string& prefix, GroundPlaneOptions* o, core::OptionRegistry* r) {
-  r->AddEnum<GroundPlaneMethod>(prefix + "method", &o->method, {{"ransac", GroundPlaneMethod::kRansac}, {"v_disparity", GroundPlaneMethod::kVDisparity}}, "Plane fit: RANSAC on the depth points, or v-disparity (stereo)");
-  r->AddInt(prefix + "grid_stride_px", &o->grid_stride_px, 1, 10000, "px", "Subsampling grid of the depth image (every n-th pixel in u and v)");
-  r->AddDouble(prefix + "min_depth_m", &o->min_depth_m, 0.0, 100.0, "m", "Depth range of the points used for the fit (Kinect v1 works from ~0.5 m");
-  r->AddDouble(prefix + "max_depth_m", &o->max_depth_m, 0.0, 100.0, "m", "Depth range of the points used for the fit (Kinect v1 works from ~0.5 m");
-  r->AddDouble(prefix + "inlier_threshold_m", &o->inlier_threshold_m, 0.0, 100.0, "m", "Inlier distance to the plane");
-  r->AddDouble(prefix + "max_tilt_from_gravity_deg", &o->max_tilt_from_gravity_deg, 0.0, 90.0, "deg", "Up-direction constraint (walls are large planes too");
-  r->AddDouble(prefix + "max_tilt_from_previous_deg", &o->max_tilt_from_previous_deg, 0.0, 90.0, "deg", "With a plane from the previous frame");
-  r->AddDouble(prefix + "max_height_change_from_previous_m", &o->max_height_change_from_previous_m, 0.0, 100.0, "m", "With a plane from the previous frame");
-  r->AddDouble(prefix + "max_prior_age_s", &o->max_prior_age_s, 0.0, 3600.0, "s", "A previous plane older than this is not used as a prior (s");
-  r->AddDouble(prefix + "max_height_change_from_reference_m", &o->max_height_change_from_reference_m, 0.0, 100.0, "m", "Reference camera height");
-  r->AddDouble(prefix + "max_reference_age_s", &o->max_reference_age_s, 0.0, 3600.0, "s", "Reference camera height");
-  r->AddDouble(prefix + "max_tilt_from_reference_deg", &o->max_tilt_from_reference_deg, 0.0, 90.0, "deg", "The reference is a whole plane (normal and height of the floor under the chair in the camera frame, fixed by the rigid mount");
-  r->AddDouble(prefix + "reference_update_rate", &o->reference_update_rate, 0.0, 1.0, "", "The reference follows well-supported planes (inliers spanning at least weak_support_forward_extent_m ahead) that lie within reference_update_max_tilt_deg and re");
-  r->AddDouble(prefix + "reference_update_max_tilt_deg", &o->reference_update_max_tilt_deg, 0.0, 90.0, "deg", "The reference follows well-supported planes (inliers spanning at least weak_support_forward_extent_m ahead) that lie within reference_update_max_tilt_deg and re");
-  r->AddDouble(prefix + "reference_update_max_height_m", &o->reference_update_max_height_m, 0.0, 100.0, "m", "The reference follows well-supported planes (inliers spanning at least weak_support_forward_extent_m ahead) that lie within reference_update_max_tilt_deg and re");
-  r->AddBool(prefix + "keep_reference_plane", &o->keep_reference_plane, "The reference plane itself is scored as a hypothesis in every frame (with the previous plane), and where its refinement fails (a 5 deg ramp filling the view");
-  r->AddDouble(prefix + "weak_support_forward_extent_m", &o->weak_support_forward_extent_m, 0.0, 100.0, "m", "Weak support");
-  r->AddDouble(prefix + "min_pitch_deg", &o->min_pitch_deg, -90.0, 90.0, "deg", "Without any prior");
-  r->AddDouble(prefix + "max_pitch_deg", &o->max_pitch_deg, -90.0, 90.0, "deg", "Without any prior");
-  r->AddDouble(prefix + "max_abs_roll_deg", &o->max_abs_roll_deg, 0.0, 90.0, "deg", "Without any prior");
-  r->AddDouble(prefix + "min_camera_height_m", &o->min_camera_height_m, 0.0, 100.0, "m", "Camera height range of a wheelchair mount (table tops under a low camera are rejected)");
-  r->AddDouble(prefix + "max_camera_height_m", &o->max_camera_height_m, 0.0, 100.0, "m", "Camera height range of a wheelchair mount (table tops under a low camera are rejected)");
-  r->AddDouble(prefix + "min_inlier_fraction", &o->min_inlier_fraction, 0.0, 1.0, "", "Minimum support");
-  r->AddInt(prefix + "min_inliers", &o->min_inliers, 3, 1000000, "", "Minimum support");
-  r->AddInt(prefix + "refine_iterations", &o->refine_iterations, 1, 1000000, "", "Least-squares (PCA) re-fits on the inliers of the grid, each with a fresh inlier set (>= 1");
-  r->AddInt(prefix + "tighten_iterations", &o->tighten_iterations, 0, 1000000, "", "Then re-fits with the band tightened to tighten_sigmas x the inliers' rms distance (not below min_inlier_threshold_m)");
-  r->AddDouble(prefix + "tighten_sigmas", &o->tighten_sigmas, 0.0, 1000000.0, "", "Then re-fits with the band tightened to tighten_sigmas x the inliers' rms distance (not below min_inlier_threshold_m)");
-  r->AddDouble(prefix + "min_inlier_threshold_m", &o->min_inlier_threshold_m, 0.0, 100.0, "m", "Then re-fits with the band tightened to tighten_sigmas x the inliers' rms distance (not below min_inlier_threshold_m)");
-  r->AddDouble(prefix + "max_normal_deviation_deg", &o->max_normal_deviation_deg, 0.0, 90.0, "deg", "A point supports a plane only if its local normal (grid neighbours) is within this angle of the plane's");
-  r->AddDouble(prefix + "normal_check_max_depth_m", &o->normal_check_max_depth_m, 0.0, 100.0, "m", "A point supports a plane only if its local normal (grid neighbours) is within this angle of the plane's");
-  r->AddDouble(prefix + "max_below_to_inlier_ratio", &o->max_below_to_inlier_ratio, 0.0, 1000000.0, "", "Without a gravity or previous-plane prior");
-  r->AddDouble(prefix + "below_distance_m", &o->below_distance_m, 0.0, 100.0, "m", "Without a gravity or previous-plane prior");
+  r->AddEnum<GroundPlaneMethod>(
+      prefix + "method", &o->method,
+      {{"ransac", GroundPlaneMethod::kRansac}, {"v_disparity", GroundPlaneMethod::kVDisparity}},
+      "Plane fit: RANSAC on the depth points, or a Hough line in the v-disparity image (stereo frames; others use "
+      "RANSAC)");
+  r->AddInt(prefix + "grid_stride_px", &o->grid_stride_px, 1, 64, "px",
+            "The fit uses every n-th depth pixel in u and v (cost ~ pixels / n^2; 4 gives 19200 points at 640x480)");
+  r->AddDouble(prefix + "min_depth_m", &o->min_depth_m, 0.0, 20.0, "m",
+               "Nearest depth (m) of the points used for the plane fit (Kinect v1 measures from about 0.5 m)");
+  r->AddDouble(prefix + "max_depth_m", &o->max_depth_m, 0.0, 20.0, "m",
+               "Farthest depth (m) of the points used for the plane fit; far points are noisy (Khoshelham & Oude "
+               "Elberink 2012)");
+  r->AddDouble(
+      prefix + "inlier_threshold_m", &o->inlier_threshold_m, 0.0, 0.5, "m",
+      "A point within this distance (m) of a plane supports it; about 3x a Kinect's floor-height noise at 4 m");
+  r->AddDouble(prefix + "max_tilt_from_gravity_deg", &o->max_tilt_from_gravity_deg, 0.0, 90.0, "deg",
+               "With the accelerometer: largest angle (deg) of the plane normal from gravity's up; 1:12 ramps tilt 4.8 "
+               "deg (seed 4.2.2)");
+  r->AddDouble(prefix + "max_tilt_from_previous_deg", &o->max_tilt_from_previous_deg, 0.0, 90.0, "deg",
+               "With the previous frame's plane as prior: largest change (deg) of the plane normal from it (the chair "
+               "moves little per frame)");
+  r->AddDouble(
+      prefix + "max_height_change_from_previous_m", &o->max_height_change_from_previous_m, 0.0, 5.0, "m",
+      "With the previous frame's plane as prior: largest change (m) of the camera height above the plane from it");
+  r->AddDouble(prefix + "max_prior_age_s", &o->max_prior_age_s, 0.0, 10.0, "s",
+               "The previous plane is a prior only when at most this old (s, counted in frames of the source's rate: "
+               "0.17 = 5 at 30 Hz)");
+  r->AddDouble(prefix + "max_height_change_from_reference_m", &o->max_height_change_from_reference_m, 0.0, 5.0, "m",
+               "Reject planes whose camera height differs by more than this (m) from the reference floor's (the lower "
+               "floor past a drop-off)");
+  r->AddDouble(prefix + "max_reference_age_s", &o->max_reference_age_s, 0.0, 600.0, "s",
+               "The reference floor (height and normal of the last well-supported planes) expires after this long (s) "
+               "without any plane");
+  r->AddDouble(prefix + "max_tilt_from_reference_deg", &o->max_tilt_from_reference_deg, 0.0, 90.0, "deg",
+               "Reject planes whose normal lies more than this (deg) from the reference floor's, so the plane cannot "
+               "walk onto a curb's bridging plane");
+  r->AddDouble(prefix + "reference_update_rate", &o->reference_update_rate, 0.0, 1.0, "",
+               "Weight per frame of the exponential average by which the reference follows well-supported planes; 0 = "
+               "fixed at the first");
+  r->AddDouble(
+      prefix + "reference_update_max_tilt_deg", &o->reference_update_max_tilt_deg, 0.0, 90.0, "deg",
+      "A well-supported plane updates the reference only when its normal lies within this (deg) of the reference's");
+  r->AddDouble(prefix + "reference_update_max_height_m", &o->reference_update_max_height_m, 0.0, 5.0, "m",
+               "A well-supported plane updates the reference only when its camera height lies within this (m) of the "
+               "reference's");
+  r->AddBool(prefix + "keep_reference_plane", &o->keep_reference_plane,
+             "Where the reference plane's refinement fails (a ramp filling the view), report it as it is if "
+             "min_inliers points support it");
+  r->AddDouble(prefix + "weak_support_forward_extent_m", &o->weak_support_forward_extent_m, 0.0, 20.0, "m",
+               "Inliers spanning less than this (m) ahead: the normal comes from the reference or previous plane, only "
+               "the height is fitted; 0 = off");
+  r->AddDouble(prefix + "min_pitch_deg", &o->min_pitch_deg, -90.0, 90.0, "deg",
+               "Without any prior: lowest camera pitch (deg, negative = looking down) an admissible plane may imply");
+  r->AddDouble(prefix + "max_pitch_deg", &o->max_pitch_deg, -90.0, 90.0, "deg",
+               "Without any prior: highest camera pitch (deg, negative = looking down) an admissible plane may imply");
+  r->AddDouble(prefix + "max_abs_roll_deg", &o->max_abs_roll_deg, 0.0, 90.0, "deg",
+               "Without any prior: largest camera roll (deg, either way) an admissible plane may imply");
+  r->AddDouble(
+      prefix + "min_camera_height_m", &o->min_camera_height_m, 0.0, 5.0, "m",
+      "Lowest camera height (m) above an admissible floor (a wheelchair mount; rejects table tops under a low camera)");
+  r->AddDouble(prefix + "max_camera_height_m", &o->max_camera_height_m, 0.0, 5.0, "m",
+               "Highest camera height (m) above an admissible floor (a wheelchair mount)");
+  r->AddDouble(prefix + "min_inlier_fraction", &o->min_inlier_fraction, 0.0, 1.0, "",
+               "Least support as a fraction of the valid grid points (below 1); a frame whose best plane has less "
+               "reports no plane");
+  r->AddInt(prefix + "min_inliers", &o->min_inliers, 3, 100000, "",
+            "Least support in grid points; the larger of this and min_inlier_fraction applies, a frame below it "
+            "reports no plane");
+  r->AddInt(prefix + "refine_iterations", &o->refine_iterations, 1, 100, "",
+            "Least-squares (PCA) re-fits on the grid inliers, each with a fresh inlier set; a hypothesis must survive "
+            "its own fit");
+  r->AddInt(prefix + "tighten_iterations", &o->tighten_iterations, 0, 100, "",
+            "Further re-fits with the band narrowed to tighten_sigmas x the inliers' rms distance, so wall bases pull "
+            "the plane less");
+  r->AddDouble(prefix + "tighten_sigmas", &o->tighten_sigmas, 0.0, 10.0, "",
+               "Half width of the tightened inlier band in multiples of the inliers' rms distance to the plane");
+  r->AddDouble(prefix + "min_inlier_threshold_m", &o->min_inlier_threshold_m, 0.0, 0.5, "m",
+               "Narrowest inlier band (m) the tightened re-fits may use; at most inlier_threshold_m");
+  r->AddDouble(prefix + "max_normal_deviation_deg", &o->max_normal_deviation_deg, 0.0, 90.0, "deg",
+               "A point supports a plane only if its local normal lies within this (deg) of the plane's; keeps "
+               "wall-floor corners out");
+  r->AddDouble(
+      prefix + "normal_check_max_depth_m", &o->normal_check_max_depth_m, 0.0, 20.0, "m",
+      "The local-normal test applies to points nearer than this (m; farther, depth noise swamps the normal); 0 = off");
+  r->AddDouble(prefix + "max_below_to_inlier_ratio", &o->max_below_to_inlier_ratio, 0.0, 100.0, "",
+               "Without gravity or a previous plane: reject planes with more than this many points below them per "
+               "inlier; 0 = off");
+  r->AddDouble(prefix + "below_distance_m", &o->below_distance_m, 0.0, 2.0, "m",
+               "A point counts as below a plane (max_below_to_inlier_ratio) when it lies more than this (m) under it");
   RegisterOptions(prefix + "ransac.", &o->ransac, r);
   RegisterOptions(prefix + "v_disparity.", &o->v_disparity, r);
 }
