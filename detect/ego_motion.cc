@@ -960,55 +960,117 @@ EgoMotionResult EgoMotionEstimator::Process(const EgoMotionInput& in) {
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, FeatureTrackerOptions* o, core::OptionRegistry* r) {
-  r->AddInt(prefix + "max_features", &o->max_features, 8, 1000000, "", "The seed defined a maximum and a minimum feature count (5.4.8) without giving them");
-  r->AddInt(prefix + "min_features", &o->min_features, 3, 1000000, "", "The seed defined a maximum and a minimum feature count (5.4.8) without giving them");
-  r->AddDouble(prefix + "corner_quality", &o->corner_quality, 0.0, 1.0, "", "Shi-Tomasi (Shi and Tomasi 1994, the seed's [66])");
-  r->AddDouble(prefix + "corner_min_distance_px", &o->corner_min_distance_px, 0.0, 10000.0, "px", "Shi-Tomasi (Shi and Tomasi 1994, the seed's [66])");
-  r->AddInt(prefix + "corner_block_size", &o->corner_block_size, 3, 1000000, "", "Shi-Tomasi (Shi and Tomasi 1994, the seed's [66])");
-  r->AddInt(prefix + "lk_window_px", &o->lk_window_px, 5, 10000, "px", "Pyramidal Lucas-Kanade (Bouguet 2000, the seed's [67])");
-  r->AddInt(prefix + "lk_max_level", &o->lk_max_level, 0, 6, "", "Pyramidal Lucas-Kanade (Bouguet 2000, the seed's [67])");
-  r->AddInt(prefix + "lk_max_iterations", &o->lk_max_iterations, 1, 1000000, "", "Pyramidal Lucas-Kanade (Bouguet 2000, the seed's [67])");
-  r->AddDouble(prefix + "lk_epsilon_px", &o->lk_epsilon_px, 0.0, 10000.0, "px", "Pyramidal Lucas-Kanade (Bouguet 2000, the seed's [67])");
-  r->AddDouble(prefix + "max_forward_backward_px", &o->max_forward_backward_px, 0.0, 10000.0, "px", "Forward-backward consistency (Kalal et al");
-  r->AddBool(prefix + "detect_at_half_resolution", &o->detect_at_half_resolution, "Detect the corners on the 2x downsampled image (4x cheaper");
-  r->AddInt(prefix + "border_px", &o->border_px, 0, 10000, "px", "Corners closer than this to the border are not detected");
+  r->AddInt(prefix + "max_features", &o->max_features, 8, 100000, "",
+            "Most feature tracks kept; each new keyframe is topped up to this many Shi-Tomasi corners (seed 5.4.8)");
+  r->AddInt(prefix + "min_features", &o->min_features, 3, 100000, "",
+            "Corners are re-detected (a new keyframe) when fewer tracks than this survive; at most max_features (seed "
+            "5.4.8)");
+  r->AddDouble(
+      prefix + "corner_quality", &o->corner_quality, 0.0, 1.0, "",
+      "Shi-Tomasi corners (Shi and Tomasi 1994): least minimum eigenvalue relative to the best corner's, in (0, 1)");
+  r->AddDouble(prefix + "corner_min_distance_px", &o->corner_min_distance_px, 0.0, 512.0, "px",
+               "Least spacing (px) between detected corners, and between new corners and existing tracks");
+  r->AddInt(prefix + "corner_block_size", &o->corner_block_size, 3, 63, "px",
+            "Side (px) of the window over which the Shi-Tomasi corner measure is computed");
+  r->AddInt(prefix + "lk_window_px", &o->lk_window_px, 5, 255, "px",
+            "Side (px, odd) of the pyramidal Lucas-Kanade window (Bouguet 2000); 15 tracks as well as OpenCV's 21 at "
+            "half the cost");
+  r->AddInt(prefix + "lk_max_level", &o->lk_max_level, 0, 6, "",
+            "Pyramid levels above the base for Lucas-Kanade tracking; 2 suffice at 30 fps with the constant-velocity "
+            "prediction");
+  r->AddInt(prefix + "lk_max_iterations", &o->lk_max_iterations, 1, 1000, "",
+            "Most Lucas-Kanade iterations per track and pyramid level (with lk_epsilon_px, the stop criteria)");
+  r->AddDouble(prefix + "lk_epsilon_px", &o->lk_epsilon_px, 0.0, 1.0, "px",
+               "Lucas-Kanade stops iterating on a track once its update is smaller than this (px)");
+  r->AddDouble(
+      prefix + "max_forward_backward_px", &o->max_forward_backward_px, 0.0, 100.0, "px",
+      "A track is dropped when tracking it back lands farther than this (px) from its start (Kalal et al. 2010)");
+  r->AddBool(
+      prefix + "detect_at_half_resolution", &o->detect_at_half_resolution,
+      "Detect corners on the 2x downsampled image (4x cheaper); the tracking itself still runs at full resolution");
+  r->AddInt(prefix + "border_px", &o->border_px, 0, 512, "px",
+            "No corners are detected within this distance (px) of the image border");
 }
 
 void RegisterOptions(const std::string& prefix, FlowPruningOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "iqr_factor", &o->iqr_factor, 0.0, 1000000.0, "", "Seed 4.2.9 step 3");
-  r->AddDouble(prefix + "max_direction_deviation_deg", &o->max_direction_deviation_deg, 0.0, 180.0, "deg", "Step 6 removes vectors whose direction \"differs from the computed average\" of their region");
-  r->AddInt(prefix + "min_vectors_per_region", &o->min_vectors_per_region, 1, 1000000, "", "Regions with fewer vectors keep them all (no statistics)");
-  r->AddDouble(prefix + "min_length_for_direction_px", &o->min_length_for_direction_px, 0.0, 10000.0, "px", "Direction pruning needs flow");
+  r->AddDouble(prefix + "iqr_factor", &o->iqr_factor, 0.0, 10.0, "",
+               "Seed flow pruning (4.2.9 step 3): keep flow lengths within [LQ - k IQR, UQ + k IQR], k = this");
+  r->AddDouble(prefix + "max_direction_deviation_deg", &o->max_direction_deviation_deg, 0.0, 180.0, "deg",
+               "Seed flow pruning (step 6): drop vectors whose direction differs from their region's mean by more than "
+               "this (deg)");
+  r->AddInt(
+      prefix + "min_vectors_per_region", &o->min_vectors_per_region, 1, 10000, "",
+      "Seed flow pruning: image regions with fewer flow vectors than this keep them all (too few for statistics)");
+  r->AddDouble(prefix + "min_length_for_direction_px", &o->min_length_for_direction_px, 0.0, 100.0, "px",
+               "Seed flow pruning: regions whose mean flow is shorter than this (px) skip the direction test");
 }
 
 void RegisterOptions(const std::string& prefix, RigidRansacOptions* o, core::OptionRegistry* r) {
-  r->AddInt(prefix + "iterations", &o->iterations, 1, 1000000, "", "At most this many samples");
-  r->AddInt(prefix + "min_iterations", &o->min_iterations, 1, 1000000, "", "At most this many samples");
-  r->AddDouble(prefix + "inlier_base_m", &o->inlier_base_m, 0.0, 100.0, "m", "Inlier test on the 3D residual");
-  r->AddDouble(prefix + "inlier_per_m2", &o->inlier_per_m2, 0.0, 1000000.0, "1/m^2", "Inlier test on the 3D residual");
-  r->AddInt(prefix + "min_inliers", &o->min_inliers, 3, 1000000, "", "Inlier test on the 3D residual");
-  r->AddInt(prefix + "refit_iterations", &o->refit_iterations, 0, 1000000, "", "Least-squares re-fits on the inliers (weights 1 / threshold^2)");
-  r->AddBool(prefix + "reprojection_refinement", &o->reprojection_refinement, "Gauss-Newton on the reprojection errors in both images after the 3D fit");
-  r->AddInt(prefix + "refinement_iterations", &o->refinement_iterations, 0, 1000000, "", "Gauss-Newton on the reprojection errors in both images after the 3D fit");
-  r->AddDouble(prefix + "huber_px", &o->huber_px, 0.0, 10000.0, "px", "Huber threshold and final inlier gate of the reprojection error (px)");
-  r->AddDouble(prefix + "max_reprojection_px", &o->max_reprojection_px, 0.0, 10000.0, "px", "Huber threshold and final inlier gate of the reprojection error (px)");
-  r->AddUInt64(prefix + "seed", &o->seed, "Huber threshold and final inlier gate of the reprojection error (px)");
+  r->AddInt(prefix + "iterations", &o->iterations, 1, 100000, "",
+            "Most RANSAC samples of the rigid and planar estimators; fewer once an all-inlier sample is 99% certain");
+  r->AddInt(prefix + "min_iterations", &o->min_iterations, 1, 100000, "",
+            "Fewest RANSAC samples of the rigid and planar estimators, whatever the inlier ratio; at most iterations");
+  r->AddDouble(prefix + "inlier_base_m", &o->inlier_base_m, 0.0, 1.0, "m",
+               "3D inlier test: a track's residual within this (m) + inlier_per_m2 x depth^2 (of the farther point)");
+  r->AddDouble(
+      prefix + "inlier_per_m2", &o->inlier_per_m2, 0.0, 1.0, "1/m",
+      "3D inlier test, depth-squared part: 0.01 = 3.5 sigma of Kinect depth noise (Khoshelham & Oude Elberink 2012)");
+  r->AddInt(prefix + "min_inliers", &o->min_inliers, 3, 10000, "",
+            "A motion needs at least this many inlier tracks (after RANSAC and the reprojection gate), else none is "
+            "reported");
+  r->AddInt(prefix + "refit_iterations", &o->refit_iterations, 0, 100, "",
+            "Weighted least-squares re-fits of the motion on its inliers (weights 1 / threshold^2)");
+  r->AddBool(prefix + "reprojection_refinement", &o->reprojection_refinement,
+             "Refine the motion by Gauss-Newton on the reprojection errors in both images after the 3D fit");
+  r->AddInt(prefix + "refinement_iterations", &o->refinement_iterations, 0, 100, "",
+            "Gauss-Newton iterations of the reprojection refinement; 0 = no refinement");
+  r->AddDouble(prefix + "huber_px", &o->huber_px, 0.0, 100.0, "px",
+               "Huber threshold (px) of the robust weights in the reprojection refinement");
+  r->AddDouble(
+      prefix + "max_reprojection_px", &o->max_reprojection_px, 0.0, 100.0, "px",
+      "After the refinement, tracks whose reprojection error exceeds this (px) in either image are not inliers");
+  r->AddUInt64(prefix + "seed", &o->seed, "Seed of the RANSAC sampler of the rigid and planar ego-motion estimators");
 }
 
 void RegisterOptions(const std::string& prefix, EgoMotionOptions* o, core::OptionRegistry* r) {
-  r->AddBool(prefix + "enabled", &o->enabled, "Estimate the ego-motion");
-  r->AddEnum<EgoMotionMethod>(prefix + "primary", &o->primary, {{"seed_flow", EgoMotionMethod::kSeedFlow}, {"rigid_ransac", EgoMotionMethod::kRigid}, {"planar_ransac", EgoMotionMethod::kPlanar}}, "Estimator reported as ego_motion (the others go to ego_motion_alternatives)");
-  r->AddBool(prefix + "alternatives", &o->alternatives, "Reported as Detections::ego_motion");
-  r->AddInt(prefix + "track_every_n_frames", &o->track_every_n_frames, 1, 1000000, "", "Track every Nth frame (the seed");
-  r->AddBool(prefix + "keyframes", &o->keyframes, "Estimate against the keyframe (see the header comment)");
-  r->AddInt(prefix + "max_keyframe_age_frames", &o->max_keyframe_age_frames, 1, 1000000, "", "Estimate against the keyframe (see the header comment)");
-  r->AddDouble(prefix + "min_depth_m", &o->min_depth_m, 0.0, 100.0, "m", "Depth range of the points used (the seed pruned far flow points)");
-  r->AddDouble(prefix + "max_depth_m", &o->max_depth_m, 0.0, 100.0, "m", "Depth range of the points used (the seed pruned far flow points)");
-  r->AddDouble(prefix + "max_relative_depth_step", &o->max_relative_depth_step, 0.0, 1000000.0, "", "A point's depth is bilinear between its 4 neighbours, which must agree within this fraction (rejects depth edges, where a corner often sits)");
-  r->AddDouble(prefix + "max_gap_s", &o->max_gap_s, 0.0, 3600.0, "s", "A time step longer than this (or a frame index jump) restarts tracking");
-  r->AddDouble(prefix + "plane_average_frames", &o->plane_average_frames, 1.0, 1000000.0, "", "Planar");
-  r->AddDouble(prefix + "max_plane_change_deg", &o->max_plane_change_deg, 0.0, 90.0, "deg", "Planar");
-  r->AddBool(prefix + "stereo_raw_disparity", &o->stereo_raw_disparity, "Stereo");
+  r->AddBool(prefix + "enabled", &o->enabled,
+             "Estimate the ego-motion from tracked image features with depth (used by obstacle tracking, door memory, "
+             "time to contact)");
+  r->AddEnum<EgoMotionMethod>(prefix + "primary", &o->primary,
+                              {{"seed_flow", EgoMotionMethod::kSeedFlow},
+                               {"rigid_ransac", EgoMotionMethod::kRigid},
+                               {"planar_ransac", EgoMotionMethod::kPlanar}},
+                              "Estimator reported as ego_motion (the others go to ego_motion_alternatives); planar "
+                              "falls back to rigid without a floor");
+  r->AddBool(prefix + "alternatives", &o->alternatives,
+             "Also run the other two estimators and report their motions in ego_motion_alternatives");
+  r->AddInt(prefix + "track_every_n_frames", &o->track_every_n_frames, 1, 1000, "",
+            "Track features every n-th frame (the seed: 5, 5.4.8); frames in between report the constant-velocity "
+            "prediction");
+  r->AddBool(prefix + "keyframes", &o->keyframes,
+             "Estimate against the keyframe where the tracks were last anchored (no drift between re-detections); "
+             "false: the previous frame");
+  r->AddInt(prefix + "max_keyframe_age_frames", &o->max_keyframe_age_frames, 1, 1000, "",
+            "A new keyframe is taken at the latest after this many tracked frames (45 = 1.5 s at 30 fps)");
+  r->AddDouble(prefix + "min_depth_m", &o->min_depth_m, 0.0, 20.0, "m",
+               "Tracks nearer than this depth (m) get no 3D point and take no part in the motion estimate");
+  r->AddDouble(prefix + "max_depth_m", &o->max_depth_m, 0.0, 20.0, "m",
+               "Tracks farther than this depth (m) get no 3D point and take no part in the motion estimate (the seed "
+               "pruned them)");
+  r->AddDouble(prefix + "max_relative_depth_step", &o->max_relative_depth_step, 0.0, 1.0, "",
+               "A track's depth is bilinear in 4 neighbours that must agree within this fraction; rejects corners on "
+               "depth edges");
+  r->AddDouble(prefix + "max_gap_s", &o->max_gap_s, 0.0, 10.0, "s",
+               "A time step longer than this (s) between frames, or a skipped frame index, restarts the tracking");
+  r->AddDouble(
+      prefix + "plane_average_frames", &o->plane_average_frames, 1.0, 1000.0, "",
+      "Planar estimator: time constant (frames) of the running average of the ground normal (the mount is rigid)");
+  r->AddDouble(
+      prefix + "max_plane_change_deg", &o->max_plane_change_deg, 0.0, 90.0, "deg",
+      "Planar estimator: a ground normal more than this (deg) from the average (a ramp) restarts the running average");
+  r->AddBool(prefix + "stereo_raw_disparity", &o->stereo_raw_disparity,
+             "Stereo: track depths from the sensor's raw disparity, not the cleaned hole-filled one (interpolation "
+             "hurt the seed, 5.6)");
   RegisterOptions(prefix + "tracker.", &o->tracker, r);
   RegisterOptions(prefix + "pruning.", &o->pruning, r);
   RegisterOptions(prefix + "ransac.", &o->ransac, r);

@@ -734,51 +734,112 @@ cv::Mat RenderTopDown(const cv::Mat& image, const core::PinholeCamera& image_cam
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, ObstacleOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "cell_size_m", &o->cell_size_m, 0.0, 20000.0, "m", "Occupancy grid in the floor frame");
-  r->AddDouble(prefix + "grid_ahead_m", &o->grid_ahead_m, 0.0, 100.0, "m", "Occupancy grid in the floor frame");
-  r->AddDouble(prefix + "grid_half_width_m", &o->grid_half_width_m, 0.0, 100.0, "m", "Occupancy grid in the floor frame");
-  r->AddDouble(prefix + "min_height_m", &o->min_height_m, 0.0, 100.0, "m", "Obstacle points");
-  r->AddDouble(prefix + "max_height_m", &o->max_height_m, 0.0, 100.0, "m", "Obstacle points");
-  r->AddDouble(prefix + "corridor_half_width_m", &o->corridor_half_width_m, 0.0, 100.0, "m", "The drive corridor");
-  r->AddDouble(prefix + "corridor_ahead_m", &o->corridor_ahead_m, 0.0, 100.0, "m", "The drive corridor");
-  r->AddInt(prefix + "stride_px", &o->stride_px, 1, 10000, "px", "Region growing runs on every n-th pixel (O(pixels / n^2))");
-  r->AddDouble(prefix + "region_tolerance_m", &o->region_tolerance_m, 0.0, 100.0, "m", "Neighbours join a region when their depths differ by less than tolerance_m + tolerance_per_m * z (depth closeness, seed 4.3.3");
-  r->AddDouble(prefix + "region_tolerance_per_m", &o->region_tolerance_per_m, 0.0, 1000000.0, "1/m", "Neighbours join a region when their depths differ by less than tolerance_m + tolerance_per_m * z (depth closeness, seed 4.3.3");
-  r->AddInt(prefix + "min_region_pixels", &o->min_region_pixels, 1, 1000000, "", "Regions smaller than this many grid pixels are noise (\"contours with small area are removed\")");
-  r->AddDouble(prefix + "min_region_growth_per_m", &o->min_region_growth_per_m, 0.0, 1000000.0, "1/m", "Regions smaller than min_region_pixels * (1 + min_region_growth_per_m * d) at their median distance d are noise");
-  r->AddInt(prefix + "nearest_rank", &o->nearest_rank, 1, 1000000, "", "An obstacle's distance is its k-th nearest point (robust to k-1 stray pixels)");
-  r->AddInt(prefix + "min_points_per_cell", &o->min_points_per_cell, 1, 1000000, "", "A grid cell is occupied with at least this many points");
-  r->AddBool(prefix + "contours", &o->contours, "Image contours of the obstacles (cv::findContours on each region)");
+  r->AddDouble(prefix + "cell_size_m", &o->cell_size_m, 0.0, 1.0, "m",
+               "Cell size (m) of the occupancy grid in the floor frame (at most 20000 cells along an axis)");
+  r->AddDouble(prefix + "grid_ahead_m", &o->grid_ahead_m, 0.0, 20.0, "m",
+               "Extent (m) of the occupancy grid ahead of the camera; obstacle points farther ahead are ignored");
+  r->AddDouble(prefix + "grid_half_width_m", &o->grid_half_width_m, 0.0, 10.0, "m",
+               "Half width (m) of the occupancy grid to each side; obstacle points farther to the side are ignored");
+  r->AddDouble(
+      prefix + "min_height_m", &o->min_height_m, 0.0, 3.0, "m",
+      "Non-ground points higher than this (m) above the floor are obstacle points (the scoring contract: 0.02)");
+  r->AddDouble(prefix + "max_height_m", &o->max_height_m, 0.0, 3.0, "m",
+               "Points higher than this (m) above the floor are not obstacle points (the scoring contract: 1.5)");
+  r->AddDouble(prefix + "corridor_half_width_m", &o->corridor_half_width_m, 0.0, 5.0, "m",
+               "Half width (m) of the drive corridor ahead in which the nearest obstacle is reported (the scoring "
+               "contract: 0.40)");
+  r->AddDouble(
+      prefix + "corridor_ahead_m", &o->corridor_ahead_m, 0.0, 20.0, "m",
+      "Length (m) of the drive corridor ahead in which the nearest obstacle is reported (the scoring contract: 5)");
+  r->AddInt(prefix + "stride_px", &o->stride_px, 1, 64, "px",
+            "Region growing runs on every n-th depth pixel in u and v (cost ~ pixels / n^2)");
+  r->AddDouble(prefix + "region_tolerance_m", &o->region_tolerance_m, 0.0, 1.0, "m",
+               "Region growing: neighbours join when their depths differ by less than this (m) + "
+               "region_tolerance_per_m x depth (seed 4.3.3)");
+  r->AddDouble(prefix + "region_tolerance_per_m", &o->region_tolerance_per_m, 0.0, 1.0, "",
+               "Region growing: depth-proportional part of the joining tolerance (m per m of depth), like the Kinect's "
+               "quantisation step");
+  r->AddInt(prefix + "min_region_pixels", &o->min_region_pixels, 1, 100000, "px",
+            "Regions of fewer region-growing grid pixels than this are noise (\"contours with small area are "
+            "removed\", seed 4.3.3)");
+  r->AddDouble(prefix + "min_region_growth_per_m", &o->min_region_growth_per_m, 0.0, 10.0, "1/m",
+               "Noise size grows with range to min_region_pixels x (1 + this x median distance in m), for stereo "
+               "mismatch blobs; 0 = fixed");
+  r->AddInt(
+      prefix + "nearest_rank", &o->nearest_rank, 1, 1000, "",
+      "An obstacle's distance is that of its k-th nearest point (robust to k-1 stray pixels); along z in the corridor");
+  r->AddInt(prefix + "min_points_per_cell", &o->min_points_per_cell, 1, 10000, "",
+            "An occupancy grid cell is occupied when at least this many obstacle points fall into it");
+  r->AddBool(prefix + "contours", &o->contours,
+             "Compute each obstacle's image contour (cv::findContours on its region) for the detections and overlays");
 }
 
 void RegisterOptions(const std::string& prefix, ObstacleTemporalOptions* o, core::OptionRegistry* r) {
-  r->AddBool(prefix + "confirm", &o->confirm, "Report only obstacle regions an earlier depth image confirms");
-  r->AddBool(prefix + "confirm_drop_without_history", &o->confirm_drop_without_history, "Drop unconfirmed regions on frames without history (else report them)");
-  r->AddInt(prefix + "confirm_history_frames", &o->confirm_history_frames, 1, 1000000, "", "1/6 s at 30 fps");
-  r->AddDouble(prefix + "confirm_tolerance_m", &o->confirm_tolerance_m, 0.0, 100.0, "m", "depth agreement");
-  r->AddDouble(prefix + "confirm_tolerance_per_m2", &o->confirm_tolerance_per_m2, 0.0, 1000000.0, "1/m^2", "~Kinect quantisation at 1/8 px (Khoshelham & Elberink 2012)");
-  r->AddDouble(prefix + "confirm_tolerance_px", &o->confirm_tolerance_px, 0.0, 10000.0, "px", "Stereo (disparity_scale = f B > 0)");
-  r->AddDouble(prefix + "confirm_min_fraction", &o->confirm_min_fraction, 0.0, 1.0, "", "Stereo (disparity_scale = f B > 0)");
-  r->AddInt(prefix + "confirm_min_points", &o->confirm_min_points, 1, 1000000, "", "fewer checked points");
-  r->AddBool(prefix + "confirm_persistence", &o->confirm_persistence, "Persistence");
-  r->AddBool(prefix + "memory", &o->memory, "Persistence");
-  r->AddInt(prefix + "memory_max_age_frames", &o->memory_max_age_frames, 0, 1000000, "", "1.5 s at 30 fps");
-  r->AddInt(prefix + "memory_stride_px", &o->memory_stride_px, 1, 10000, "px", "memory keeps every n-th obstacle pixel");
-  r->AddInt(prefix + "memory_view_margin_px", &o->memory_view_margin_px, 0, 10000, "px", "A remembered point up to this far outside the image still counts as in view");
-  r->AddInt(prefix + "memory_interpolated_max_age_frames", &o->memory_interpolated_max_age_frames, 0, 1000000, "", "Over a pixel whose depth the stereo cleanup interpolated (hole filling");
-  r->AddBool(prefix + "confirm_by_memory", &o->confirm_by_memory, "Hysteresis");
+  r->AddBool(
+      prefix + "confirm", &o->confirm,
+      "Report an obstacle region only when the earlier depth images, moved by the ego-motion, confirm its points");
+  r->AddBool(prefix + "confirm_drop_without_history", &o->confirm_drop_without_history,
+             "With no history to confirm against (first frame, ego-motion lost) drop the regions instead of reporting "
+             "them unconfirmed");
+  r->AddInt(prefix + "confirm_history_frames", &o->confirm_history_frames, 1, 100, "",
+            "Earlier depth images (frames) kept to confirm obstacles against; 5 = 1/6 s at 30 fps");
+  r->AddDouble(prefix + "confirm_tolerance_m", &o->confirm_tolerance_m, 0.0, 1.0, "m",
+               "A point agrees with an earlier frame that measured it within this (m) + confirm_tolerance_per_m2 x "
+               "depth^2 (3x3 pixels)");
+  r->AddDouble(prefix + "confirm_tolerance_per_m2", &o->confirm_tolerance_per_m2, 0.0, 1.0, "1/m",
+               "Depth-squared part of the agreement tolerance, ~Kinect quantisation at 1/8 px (Khoshelham & Oude "
+               "Elberink 2012)");
+  r->AddDouble(prefix + "confirm_tolerance_px", &o->confirm_tolerance_px, 0.0, 16.0, "px",
+               "Stereo: a point agrees in disparity instead, when predicted and measured disparities differ by at most "
+               "this (px)");
+  r->AddDouble(
+      prefix + "confirm_min_fraction", &o->confirm_min_fraction, 0.0, 1.0, "",
+      "A region is kept when at least this fraction of its checked points agree (also the memory hysteresis's share)");
+  r->AddInt(prefix + "confirm_min_points", &o->confirm_min_points, 1, 10000, "",
+            "Checked points a region needs (capped at half its points) to be confirmed; with fewer it is dropped "
+            "unless memory keeps it");
+  r->AddBool(prefix + "confirm_persistence", &o->confirm_persistence,
+             "A point agrees with an earlier frame only where that frame also had an obstacle candidate (drops "
+             "flickering floor noise)");
+  r->AddBool(prefix + "memory", &o->memory,
+             "Keep earlier obstacle points where the sensor returns no depth now (invalid bands, too close) while they "
+             "are in view");
+  r->AddInt(prefix + "memory_max_age_frames", &o->memory_max_age_frames, 0, 1000, "",
+            "Remembered obstacle points are forgotten after this many frames (45 = 1.5 s at 30 fps)");
+  r->AddInt(prefix + "memory_stride_px", &o->memory_stride_px, 1, 64, "px",
+            "The obstacle memory keeps every n-th obstacle pixel in u and v (px)");
+  r->AddInt(
+      prefix + "memory_view_margin_px", &o->memory_view_margin_px, 0, 64, "px",
+      "A remembered point up to this far (px) outside the image still counts as in view (rounding at the border)");
+  r->AddInt(prefix + "memory_interpolated_max_age_frames", &o->memory_interpolated_max_age_frames, 0, 1000, "",
+            "Stereo: over a pixel whose depth the cleanup only interpolated, a remembered point stays at most this "
+            "many frames");
+  r->AddBool(prefix + "confirm_by_memory", &o->confirm_by_memory,
+             "Hysteresis: keep a region the confirmation drops when its measured points re-measure remembered obstacle "
+             "points");
 }
 
 void RegisterOptions(const std::string& prefix, TopDownOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "cell_size_m", &o->cell_size_m, 0.0, 8192.0, "m", "Map extent and resolution (one map pixel per cell, like the occupancy grid)");
-  r->AddDouble(prefix + "ahead_m", &o->ahead_m, 0.0, 100.0, "m", "Map extent and resolution (one map pixel per cell, like the occupancy grid)");
-  r->AddDouble(prefix + "half_width_m", &o->half_width_m, 0.0, 100.0, "m", "Map extent and resolution (one map pixel per cell, like the occupancy grid)");
-  r->AddDouble(prefix + "homography_half_width_m", &o->homography_half_width_m, 0.0, 100.0, "m", "The four ground points of the homography");
-  r->AddDouble(prefix + "homography_near_m", &o->homography_near_m, 0.0, 100.0, "m", "The four ground points of the homography");
-  r->AddDouble(prefix + "homography_far_m", &o->homography_far_m, 0.0, 100.0, "m", "The four ground points of the homography");
-  r->AddBool(prefix + "draw_occupancy", &o->draw_occupancy, "Overlays");
-  r->AddBool(prefix + "draw_corridor", &o->draw_corridor, "Overlays");
-  r->AddDouble(prefix + "corridor_half_width_m", &o->corridor_half_width_m, 0.0, 100.0, "m", "Overlays");
+  r->AddDouble(prefix + "cell_size_m", &o->cell_size_m, 0.0, 1.0, "m",
+               "Cell size (m) of the top-down map, one map pixel per cell (at most 8192 pixels along an axis)");
+  r->AddDouble(prefix + "ahead_m", &o->ahead_m, 0.0, 20.0, "m",
+               "Extent (m) of the top-down map ahead of the camera; with cell_size_m it sets the map's rows");
+  r->AddDouble(prefix + "half_width_m", &o->half_width_m, 0.0, 10.0, "m",
+               "Half width (m) of the top-down map to each side of the camera");
+  r->AddDouble(
+      prefix + "homography_half_width_m", &o->homography_half_width_m, 0.0, 10.0, "m",
+      "The four floor points of the inverse-perspective homography lie at x = +-this (m) (seed 4.3.3 steps 1-4)");
+  r->AddDouble(prefix + "homography_near_m", &o->homography_near_m, 0.0, 20.0, "m",
+               "Distance ahead (m) of the homography's two near floor points (seed 4.3.3)");
+  r->AddDouble(prefix + "homography_far_m", &o->homography_far_m, 0.0, 20.0, "m",
+               "Distance ahead (m) of the homography's two far floor points; beyond homography_near_m (seed 4.3.3)");
+  r->AddBool(prefix + "draw_occupancy", &o->draw_occupancy,
+             "Draw the occupied cells of the obstacles' occupancy grid in red on the top-down map");
+  r->AddBool(prefix + "draw_corridor", &o->draw_corridor,
+             "Draw the outline of the drive corridor in yellow on the top-down map");
+  r->AddDouble(prefix + "corridor_half_width_m", &o->corridor_half_width_m, 0.0, 5.0, "m",
+               "Half width (m) of the corridor outline drawn on the top-down map (drawing only; not "
+               "obstacles.corridor_half_width_m)");
 }
 
 }  // namespace wheelsight::detect

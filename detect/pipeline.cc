@@ -421,20 +421,28 @@ cv::Mat RenderOverlay(const cv::Mat& base_bgr, const cv::Mat& ground_mask, const
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, PipelineOptions* o, core::OptionRegistry* r) {
-  r->AddBool(prefix + "clean_disparity", &o->clean_disparity, "Stereo: clean the disparity (small regions, holes, median) before depth");
+  r->AddBool(prefix + "clean_disparity", &o->clean_disparity,
+             "Stereo frames: clean the disparity (small regions, hole filling, median; disparity_cleanup.*) before "
+             "depth = f B / d");
   RegisterOptions(prefix + "disparity_cleanup.", &o->disparity_cleanup, r);
   RegisterOptions(prefix + "ground_plane.", &o->ground_plane, r);
   RegisterOptions(prefix + "floor_points.", &o->floor_points, r);
   RegisterOptions(prefix + "ground_classifier.", &o->ground_classifier, r);
   RegisterOptions(prefix + "obstacles.", &o->obstacles, r);
-  r->AddBool(prefix + "obstacle_temporal", &o->obstacle_temporal, "Obstacles across frames (confirmation against the earlier depth images, memory where the sensor has no depth now), moved by the ego-motion");
+  r->AddBool(prefix + "obstacle_temporal", &o->obstacle_temporal,
+             "Confirm and remember obstacles across frames (obstacle_tracking.*), moved by the ego-motion; runs after "
+             "the ego-motion stage");
   RegisterOptions(prefix + "obstacle_tracking.", &o->obstacle_tracking, r);
-  r->AddBool(prefix + "top_down", &o->top_down, "Render the inverse-perspective top-down map");
+  r->AddBool(prefix + "top_down", &o->top_down,
+             "Render the inverse-perspective top-down map of the floor with the occupancy grid drawn over it "
+             "(top_down_map.*)");
   RegisterOptions(prefix + "top_down_map.", &o->top_down_map, r);
   RegisterOptions(prefix + "ego_motion.", &o->ego_motion, r);
   RegisterOptions(prefix + "time_to_contact.", &o->time_to_contact, r);
   RegisterOptions(prefix + "hazards.", &o->hazards, r);
-  r->AddBool(prefix + "concurrent_stages", &o->concurrent_stages, "Independent stages run two at a time on the TBB pool");
+  r->AddBool(prefix + "concurrent_stages", &o->concurrent_stages,
+             "Run independent stages two at a time on the TBB pool (identical detections, lower total time); false: "
+             "one after the other");
 }
 
 }  // namespace wheelsight::detect

@@ -71,9 +71,15 @@ std::optional<double> TimeToContactEstimator::Update(const std::optional<EgoMoti
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, TimeToContactOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "velocity_time_constant_s", &o->velocity_time_constant_s, 0.0, 3600.0, "s", "Time constant of the exponential smoothing of the velocity (s)");
-  r->AddDouble(prefix + "min_closing_speed_mps", &o->min_closing_speed_mps, 0.0, 1000000.0, "m/s", "Closing slower than this (m/s) means no contact");
-  r->AddDouble(prefix + "max_time_s", &o->max_time_s, 0.0, 3600.0, "s", "TTC longer than this (s) is reported as null (nothing imminent)");
+  r->AddDouble(
+      prefix + "velocity_time_constant_s", &o->velocity_time_constant_s, 0.0, 10.0, "s",
+      "Time constant (s) of the exponential smoothing of the camera velocity used for the time to contact; 0 = none");
+  r->AddDouble(
+      prefix + "min_closing_speed_mps", &o->min_closing_speed_mps, 0.0, 5.0, "m/s",
+      "Closing on the nearest corridor obstacle slower than this (m/s) means no contact: the time to contact is null");
+  r->AddDouble(prefix + "max_time_s", &o->max_time_s, 0.0, 600.0, "s",
+               "Times to contact (seed eq. 3.1: distance / closing speed) above this (s) are reported as null: nothing "
+               "imminent");
 }
 
 }  // namespace wheelsight::detect
