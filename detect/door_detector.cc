@@ -427,41 +427,92 @@ DoorResult DetectDoors(const DoorInput& input, const DoorOptions& options) {
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, DoorOptions* o, core::OptionRegistry* r) {
-  r->AddBool(prefix + "geometric", &o->geometric, "true");
-  r->AddInt(prefix + "column_step_px", &o->column_step_px, 1, 10000, "px", "Wall-gap method");
-  r->AddInt(prefix + "min_band_points", &o->min_band_points, 1, 1000000, "", "Wall-gap method");
-  r->AddDouble(prefix + "band_min_height_m", &o->band_min_height_m, 0.0, 100.0, "m", "Wall-gap method");
-  r->AddDouble(prefix + "band_max_height_m", &o->band_max_height_m, 0.0, 100.0, "m", "Wall-gap method");
-  r->AddDouble(prefix + "wall_inlier_m", &o->wall_inlier_m, 0.0, 100.0, "m", "Walls");
-  r->AddDouble(prefix + "wall_inlier_per_m", &o->wall_inlier_per_m, 0.0, 1000000.0, "1/m", "Walls");
-  r->AddInt(prefix + "min_wall_columns", &o->min_wall_columns, 2, 1000000, "", "Walls");
-  r->AddInt(prefix + "max_walls", &o->max_walls, 1, 1000000, "", "Walls");
-  r->AddDouble(prefix + "max_wall_view_angle_deg", &o->max_wall_view_angle_deg, 0.0, 90.0, "deg", "Walls");
-  r->AddDouble(prefix + "min_gap_depth_m", &o->min_gap_depth_m, 0.0, 100.0, "m", "A gap");
-  r->AddDouble(prefix + "floor_band_m", &o->floor_band_m, 0.0, 100.0, "m", "A column with no reading in the band is seen behind the wall when its farthest floor point (|height| <= floor_band_m) lies min_gap_depth_m behind the wall line");
-  r->AddDouble(prefix + "min_deeper_fraction", &o->min_deeper_fraction, 0.0, 1.0, "", "A column with no reading in the band is seen behind the wall when its farthest floor point (|height| <= floor_band_m) lies min_gap_depth_m behind the wall line");
-  r->AddInt(prefix + "min_side_columns", &o->min_side_columns, 1, 1000000, "", "A column with no reading in the band is seen behind the wall when its farthest floor point (|height| <= floor_band_m) lies min_gap_depth_m behind the wall line");
-  r->AddDouble(prefix + "min_jamb_top_m", &o->min_jamb_top_m, 0.0, 100.0, "m", "The wall columns on either side of the gap reach at least this high (a wall beside a doorway does");
-  r->AddDouble(prefix + "edge_fattening_px", &o->edge_fattening_px, 0.0, 10000.0, "px", "Edges");
-  r->AddDouble(prefix + "max_tilt_deg", &o->max_tilt_deg, 0.0, 90.0, "deg", "Line method (geometric = false)");
-  r->AddDouble(prefix + "merge_angle_deg", &o->merge_angle_deg, 0.0, 90.0, "deg", "Merging (Fig");
-  r->AddDouble(prefix + "merge_distance_px", &o->merge_distance_px, 0.0, 10000.0, "px", "Merging (Fig");
-  r->AddDouble(prefix + "merge_gap_px", &o->merge_gap_px, 0.0, 10000.0, "px", "Merging (Fig");
-  r->AddInt(prefix + "side_offset_px", &o->side_offset_px, 1, 10000, "px", "Side bands for the depth of each side");
-  r->AddInt(prefix + "side_band_px", &o->side_band_px, 1, 10000, "px", "Side bands for the depth of each side");
-  r->AddInt(prefix + "side_reach_px", &o->side_reach_px, 0, 10000, "px", "Side bands for the depth of each side");
-  r->AddInt(prefix + "sample_step_px", &o->sample_step_px, 1, 10000, "px", "Side bands for the depth of each side");
-  r->AddDouble(prefix + "min_type_fraction", &o->min_type_fraction, 0.0, 1.0, "", "Share of samples that must agree on the type");
-  r->AddDouble(prefix + "min_step_m", &o->min_step_m, 0.0, 100.0, "m", "Depth step across a jamb (seed");
-  r->AddDouble(prefix + "max_step_m", &o->max_step_m, 0.0, 100.0, "m", "Depth step across a jamb (seed");
-  r->AddDouble(prefix + "max_wall_difference_m", &o->max_wall_difference_m, 0.0, 100.0, "m", "Both jambs' near sides on one wall");
-  r->AddDouble(prefix + "min_width_m", &o->min_width_m, 0.0, 100.0, "m", "Door-like widths and the wheelchair's clear-width minimum (a common accessibility minimum, e.g");
-  r->AddDouble(prefix + "max_width_m", &o->max_width_m, 0.0, 100.0, "m", "Door-like widths and the wheelchair's clear-width minimum (a common accessibility minimum, e.g");
-  r->AddDouble(prefix + "passable_width_m", &o->passable_width_m, 0.0, 100.0, "m", "Door-like widths and the wheelchair's clear-width minimum (a common accessibility minimum, e.g");
-  r->AddDouble(prefix + "min_jamb_height_m", &o->min_jamb_height_m, 0.0, 100.0, "m", "A jamb's visible part spans at least min_jamb_height_m and starts below max_jamb_bottom_m (it stands on the floor) unless it leaves the image");
-  r->AddDouble(prefix + "max_jamb_bottom_m", &o->max_jamb_bottom_m, 0.0, 100.0, "m", "A jamb's visible part spans at least min_jamb_height_m and starts below max_jamb_bottom_m (it stands on the floor) unless it leaves the image");
-  r->AddDouble(prefix + "max_distance_m", &o->max_distance_m, 0.0, 100.0, "m", "A jamb's visible part spans at least min_jamb_height_m and starts below max_jamb_bottom_m (it stands on the floor) unless it leaves the image");
-  r->AddDouble(prefix + "max_noise_to_wall_band", &o->max_noise_to_wall_band, 0.0, 1000000.0, "", "A gap is judged only where the sensor's depth noise (sigma_z = DoorInput::depth_noise_per_m * range^2) is at most this share of the wall's inlier band (wall_inl");
+  r->AddBool(prefix + "geometric", &o->geometric,
+             "Door method: true = gaps in the walls facing the camera (floor-frame column points); false = the seed's "
+             "jamb line pairs");
+  r->AddInt(
+      prefix + "column_step_px", &o->column_step_px, 1, 64, "px",
+      "Wall-gap method: every n-th image column gives one point, the median (x, z) of its points in the height band");
+  r->AddInt(prefix + "min_band_points", &o->min_band_points, 1, 4096, "",
+            "Wall-gap method: a column needs at least this many points in the height band to give a point");
+  r->AddDouble(prefix + "band_min_height_m", &o->band_min_height_m, 0.0, 3.0, "m",
+               "Wall-gap method: bottom (m above the floor) of the height band of the column points, above skirtings "
+               "and low furniture");
+  r->AddDouble(prefix + "band_max_height_m", &o->band_max_height_m, 0.0, 3.0, "m",
+               "Wall-gap method: top (m above the floor) of the height band of the column points");
+  r->AddDouble(prefix + "wall_inlier_m", &o->wall_inlier_m, 0.0, 1.0, "m",
+               "Wall-gap method: a column point lies on a wall line within this (m) + wall_inlier_per_m x its range");
+  r->AddDouble(prefix + "wall_inlier_per_m", &o->wall_inlier_per_m, 0.0, 1.0, "",
+               "Wall-gap method: range-proportional part of the wall line's inlier band (m per m of range)");
+  r->AddInt(prefix + "min_wall_columns", &o->min_wall_columns, 2, 4096, "",
+            "Wall-gap method: a wall line (sequential RANSAC on the column points) needs at least this many columns");
+  r->AddInt(prefix + "max_walls", &o->max_walls, 1, 100, "",
+            "Wall-gap method: most wall lines fitted per frame (sequential RANSAC on the column points)");
+  r->AddDouble(prefix + "max_wall_view_angle_deg", &o->max_wall_view_angle_deg, 0.0, 90.0, "deg",
+               "Wall-gap method: a wall faces the camera, its normal within this (deg) of the line of sight; side "
+               "walls are left alone");
+  r->AddDouble(
+      prefix + "min_gap_depth_m", &o->min_gap_depth_m, 0.0, 20.0, "m",
+      "Wall-gap method: a gap column lies at least this (m) behind the wall line, or shows floor that far behind it");
+  r->AddDouble(
+      prefix + "floor_band_m", &o->floor_band_m, 0.0, 0.5, "m",
+      "Wall-gap method: points within this height (m) of the floor are floor, for columns seeing through a doorway");
+  r->AddDouble(prefix + "min_deeper_fraction", &o->min_deeper_fraction, 0.0, 1.0, "",
+               "Wall-gap method: fraction of a gap's columns that must be seen behind the wall (at least two)");
+  r->AddInt(prefix + "min_side_columns", &o->min_side_columns, 1, 1000, "",
+            "Wall-gap method: wall columns a gap needs on each side, among the valid columns next to it");
+  r->AddDouble(prefix + "min_jamb_top_m", &o->min_jamb_top_m, 0.0, 3.0, "m",
+               "Wall-gap method: the wall beside a gap must reach this high (m; furniture ends lower) unless the view "
+               "ends below it");
+  r->AddDouble(prefix + "edge_fattening_px", &o->edge_fattening_px, 0.0, 64.0, "px",
+               "Wall-gap method: how far (px) the depth matcher fattens the wall into the opening (stereo: half its "
+               "window); 0 = none");
+  r->AddDouble(prefix + "max_tilt_deg", &o->max_tilt_deg, 0.0, 90.0, "deg",
+               "Line method: depth-discontinuity lines within this angle (deg) of the image columns are jamb "
+               "candidates (seed 4.3.5)");
+  r->AddDouble(prefix + "merge_angle_deg", &o->merge_angle_deg, 0.0, 90.0, "deg",
+               "Line method: jamb lines merge when parallel within this (deg) (seed Fig. 4.26)");
+  r->AddDouble(
+      prefix + "merge_distance_px", &o->merge_distance_px, 0.0, 4096.0, "px",
+      "Line method: jamb lines merge when their mean perpendicular distance is below this (px) (seed Fig. 4.26)");
+  r->AddDouble(prefix + "merge_gap_px", &o->merge_gap_px, 0.0, 4096.0, "px",
+               "Line method: jamb lines merge when the vertical gap between them is below this (px) (seed Fig. 4.26)");
+  r->AddInt(prefix + "side_offset_px", &o->side_offset_px, 1, 256, "px",
+            "Line method: the depth band on each side of a jamb line starts this many pixels from it");
+  r->AddInt(prefix + "side_band_px", &o->side_band_px, 1, 256, "px",
+            "Line method: each side's depth is the median of its first this many readings from the offset (px)");
+  r->AddInt(
+      prefix + "side_reach_px", &o->side_reach_px, 1, 1024, "px",
+      "Line method: a side band looks up to this far (px) for its readings, across the Kinect's shadow beside a jamb");
+  r->AddInt(prefix + "sample_step_px", &o->sample_step_px, 1, 256, "px",
+            "Line method: a jamb line is sampled every this many pixels for its side depths");
+  r->AddDouble(prefix + "min_type_fraction", &o->min_type_fraction, 0.0, 1.0, "",
+               "Line method: fraction of a line's samples that must agree on its type (which side is deeper)");
+  r->AddDouble(prefix + "min_step_m", &o->min_step_m, 0.0, 20.0, "m",
+               "Line method: smallest depth step (m) across a jamb between its near and far side (the seed: 0.5)");
+  r->AddDouble(prefix + "max_step_m", &o->max_step_m, 0.0, 20.0, "m",
+               "Line method: largest depth step (m) across a jamb between its near and far side (the seed: 2)");
+  r->AddDouble(
+      prefix + "max_wall_difference_m", &o->max_wall_difference_m, 0.0, 5.0, "m",
+      "Line method: both jambs' near sides lie on one wall: their horizontal distances differ by at most this (m)");
+  r->AddDouble(prefix + "min_width_m", &o->min_width_m, 0.0, 5.0, "m",
+               "Narrowest opening (m) reported as a door; narrower gaps between jambs or walls are ignored");
+  r->AddDouble(prefix + "max_width_m", &o->max_width_m, 0.0, 5.0, "m",
+               "Widest opening (m) reported as a door; wider gaps between jambs or walls are ignored");
+  r->AddDouble(
+      prefix + "passable_width_m", &o->passable_width_m, 0.0, 5.0, "m",
+      "A door is passable from this clear width (m) on (ADA 2010 404.2.3: 0.815 m; 0.80 m in many European codes)");
+  r->AddDouble(prefix + "min_jamb_height_m", &o->min_jamb_height_m, 0.0, 3.0, "m",
+               "Line method: a jamb's visible part must span at least this height (m) unless it spans the whole image");
+  r->AddDouble(
+      prefix + "max_jamb_bottom_m", &o->max_jamb_bottom_m, 0.0, 3.0, "m",
+      "Line method: a jamb must start below this height (m; it stands on the floor) unless it leaves the image");
+  r->AddDouble(
+      prefix + "max_distance_m", &o->max_distance_m, 0.0, 20.0, "m",
+      "Doors farther than this (m, horizontal) are not reported; the wall-gap method ignores points beyond it too");
+  r->AddDouble(prefix + "max_noise_to_wall_band", &o->max_noise_to_wall_band, 0.0, 10.0, "",
+               "Wall-gap method: a gap is judged only where the depth noise sigma_z is at most this share of the "
+               "wall's inlier band");
   RegisterOptions(prefix + "memory.", &o->memory, r);
 }
 

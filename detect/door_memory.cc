@@ -145,17 +145,36 @@ std::vector<Door> DoorMemory::Process(const DoorMemoryInput& in, const DoorMemor
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, DoorMemoryOptions* o, core::OptionRegistry* r) {
-  r->AddBool(prefix + "enabled", &o->enabled, "Keep open doors measured before while a post is out of view");
-  r->AddDouble(prefix + "max_age_s", &o->max_age_s, 0.0, 3600.0, "s", "Held at most this long after the door was last measured (the approach's last metre at a walking pace), in frames of the source's nominal rate");
-  r->AddDouble(prefix + "same_door_m", &o->same_door_m, 0.0, 100.0, "m", "A measured door replaces a held one whose midpoint is within this (the scorer's matching radius, docs/metrics.md)");
-  r->AddInt(prefix + "probe_px", &o->probe_px, 0, 10000, "px", "A post counts as measured when a reading lies within probe_px of one of its projected points (heights probe_heights_m) inside the image");
-  r->AddDouble(prefix + "gap_depth_m", &o->gap_depth_m, 0.0, 100.0, "m", "Confirmation in this frame");
-  r->AddInt(prefix + "min_open_samples", &o->min_open_samples, 1, 1000000, "", "Confirmation in this frame");
-  r->AddDouble(prefix + "min_open_fraction", &o->min_open_fraction, 0.0, 1.0, "", "Confirmation in this frame");
-  r->AddInt(prefix + "min_wall_samples", &o->min_wall_samples, 1, 1000000, "", "Confirmation in this frame");
-  r->AddDouble(prefix + "min_wall_fraction", &o->min_wall_fraction, 0.0, 1.0, "", "Confirmation in this frame");
-  r->AddDouble(prefix + "wall_tolerance_m", &o->wall_tolerance_m, 0.0, 100.0, "m", "Confirmation in this frame");
-  r->AddDouble(prefix + "wall_tolerance_per_m", &o->wall_tolerance_per_m, 0.0, 1000000.0, "1/m", "Confirmation in this frame");
+  r->AddBool(prefix + "enabled", &o->enabled,
+             "Keep reporting an open door measured before while one post is out of what the sensor measures and the "
+             "rest is seen");
+  r->AddDouble(
+      prefix + "max_age_s", &o->max_age_s, 0.0, 60.0, "s",
+      "A door is held at most this long (s) after it was last measured (the approach's last metre at a walking pace)");
+  r->AddDouble(prefix + "same_door_m", &o->same_door_m, 0.0, 5.0, "m",
+               "A measured door replaces a held one whose midpoint lies within this (m; the scorer's matching radius, "
+               "docs/metrics.md)");
+  r->AddInt(prefix + "probe_px", &o->probe_px, 0, 64, "px",
+            "Search radius (px) for a post's readings; currently unused: readings are taken at the projected pixel and "
+            "its row neighbours");
+  r->AddDouble(prefix + "gap_depth_m", &o->gap_depth_m, 0.0, 20.0, "m",
+               "Held-door confirmation: opening samples (0.4-1.2 m high) count as open when read at least this (m) "
+               "behind the door line");
+  r->AddInt(prefix + "min_open_samples", &o->min_open_samples, 1, 27, "",
+            "Held-door confirmation: opening samples (of 27 along the door line) that must have a reading");
+  r->AddDouble(
+      prefix + "min_open_fraction", &o->min_open_fraction, 0.0, 1.0, "",
+      "Held-door confirmation: fraction of the opening samples with a reading that must be seen behind the door line");
+  r->AddInt(prefix + "min_wall_samples", &o->min_wall_samples, 1, 15, "",
+            "Held-door confirmation: wall samples (of 15, 0.05-0.25 m beside a post) with a reading that mark that "
+            "side as seen");
+  r->AddDouble(prefix + "min_wall_fraction", &o->min_wall_fraction, 0.0, 1.0, "",
+               "Held-door confirmation: fraction of the seen side's wall samples that must lie on the wall line");
+  r->AddDouble(
+      prefix + "wall_tolerance_m", &o->wall_tolerance_m, 0.0, 1.0, "m",
+      "Held-door confirmation: a wall sample lies on the wall when within this (m) + wall_tolerance_per_m x its range");
+  r->AddDouble(prefix + "wall_tolerance_per_m", &o->wall_tolerance_per_m, 0.0, 1.0, "",
+               "Held-door confirmation: range-proportional part of the wall tolerance (m per m of range)");
 }
 
 }  // namespace wheelsight::detect

@@ -599,81 +599,177 @@ DropOffResult DetectDropOffs(const DropOffInput& input, const DropOffOptions& op
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, FrontierOptions* o, core::OptionRegistry* r) {
-  r->AddInt(prefix + "column_stride_px", &o->column_stride_px, 1, 10000, "px", "Scan every n-th image column");
-  r->AddDouble(prefix + "ground_tolerance_m", &o->ground_tolerance_m, 0.0, 100.0, "m", "Floor points");
-  r->AddDouble(prefix + "noise_sigmas", &o->noise_sigmas, 0.0, 1000000.0, "", "Floor points");
-  r->AddDouble(prefix + "min_drop_m", &o->min_drop_m, 0.0, 100.0, "m", "Beyond the lip");
-  r->AddInt(prefix + "min_ground_run_px", &o->min_ground_run_px, 1, 10000, "px", "A lip needs this many floor pixels below it in its column (holes of up to max_hole_px inside the run are bridged)");
-  r->AddInt(prefix + "max_hole_px", &o->max_hole_px, 0, 10000, "px", "A lip needs this many floor pixels below it in its column (holes of up to max_hole_px inside the run are bridged)");
-  r->AddInt(prefix + "beyond_samples", &o->beyond_samples, 1, 1000000, "", "The decision beyond the lip uses the median height of the first beyond_samples readings within max_gap_px rows above it");
-  r->AddInt(prefix + "max_gap_px", &o->max_gap_px, 1, 10000, "px", "The decision beyond the lip uses the median height of the first beyond_samples readings within max_gap_px rows above it");
-  r->AddBool(prefix + "no_return", &o->no_return, "The floor ended at the last floor pixel (rather than leaving the sensor's range) when, before the next reading, every row would have shown the floor plane withi");
-  r->AddDouble(prefix + "floor_visible_max_depth_m", &o->floor_visible_max_depth_m, 0.0, 100.0, "m", "The floor ended at the last floor pixel (rather than leaving the sensor's range) when, before the next reading, every row would have shown the floor plane withi");
-  r->AddInt(prefix + "no_return_min_rows", &o->no_return_min_rows, 1, 1000000, "", "The floor ended at the last floor pixel (rather than leaving the sensor's range) when, before the next reading, every row would have shown the floor plane withi");
-  r->AddDouble(prefix + "no_return_ramp_deg", &o->no_return_ramp_deg, 0.0, 90.0, "deg", "The floor ended at the last floor pixel (rather than leaving the sensor's range) when, before the next reading, every row would have shown the floor plane withi");
-  r->AddBool(prefix + "no_return_first_reading_below", &o->no_return_first_reading_below, "A lip with no reading beyond also needs the first reading farther up its column (if any) below the floor");
-  r->AddBool(prefix + "beyond_shape", &o->beyond_shape, "Readings beyond a lip below the floor must look like what lies past a real drop");
-  r->AddBool(prefix + "beyond_shape_seed_variants", &o->beyond_shape_seed_variants, "Readings beyond a lip below the floor must look like what lies past a real drop");
-  r->AddInt(prefix + "beyond_shape_samples", &o->beyond_shape_samples, 2, 1000000, "", "Readings beyond a lip below the floor must look like what lies past a real drop");
-  r->AddDouble(prefix + "beyond_max_descent_deg", &o->beyond_max_descent_deg, 0.0, 90.0, "deg", "Readings beyond a lip below the floor must look like what lies past a real drop");
-  r->AddInt(prefix + "beyond_hover_min_run", &o->beyond_hover_min_run, 1, 1000000, "", "Readings beyond a lip below the floor must look like what lies past a real drop");
-  r->AddDouble(prefix + "beyond_hover_margin_m", &o->beyond_hover_margin_m, 0.0, 100.0, "m", "Readings beyond a lip below the floor must look like what lies past a real drop");
-  r->AddBool(prefix + "truncated_lips", &o->truncated_lips, "A floor run that starts at the image's bottom row may be shorter than min_ground_run_px, and a column whose first reading lies below the floor gives a lip at th");
-  r->AddBool(prefix + "appearance", &o->appearance, "Appearance lip");
-  r->AddDouble(prefix + "appearance_min_drop_m", &o->appearance_min_drop_m, 0.0, 100.0, "m", "Appearance lip");
-  r->AddDouble(prefix + "appearance_min_beyond_m", &o->appearance_min_beyond_m, 0.0, 100.0, "m", "Appearance lip");
-  r->AddInt(prefix + "appearance_rows", &o->appearance_rows, 1, 1000000, "", "Appearance lip");
-  r->AddInt(prefix + "appearance_half_width_px", &o->appearance_half_width_px, 0, 10000, "px", "Appearance lip");
-  r->AddInt(prefix + "appearance_model_rows", &o->appearance_model_rows, 2, 1000000, "", "Appearance lip");
-  r->AddDouble(prefix + "appearance_min_delta", &o->appearance_min_delta, 0.0, 1000000.0, "", "BGR distance, 8-bit units");
-  r->AddDouble(prefix + "appearance_sigmas", &o->appearance_sigmas, 0.0, 1000000.0, "", "BGR distance, 8-bit units");
-  r->AddInt(prefix + "lip_extension_px", &o->lip_extension_px, 0, 10000, "px", "A depth sensor that loses readings next to a depth edge (the Kinect's 9x9 correlation window");
-  r->AddDouble(prefix + "max_distance_m", &o->max_distance_m, 0.0, 100.0, "m", "Lip points farther than this (horizontal) are ignored");
-  r->AddDouble(prefix + "fit_inlier_m", &o->fit_inlier_m, 0.0, 100.0, "m", "Line fit of the lip points in the floor's (x, z)");
-  r->AddDouble(prefix + "fit_inlier_per_m", &o->fit_inlier_per_m, 0.0, 1000000.0, "1/m", "Line fit of the lip points in the floor's (x, z)");
-  r->AddInt(prefix + "min_support", &o->min_support, 2, 1000000, "", "Line fit of the lip points in the floor's (x, z)");
-  r->AddDouble(prefix + "min_column_density", &o->min_column_density, 0.0, 1.0, "", "Inliers per scanned column over the line's column span");
-  r->AddDouble(prefix + "min_length_m", &o->min_length_m, 0.0, 100.0, "m", "Inliers per scanned column over the line's column span");
-  r->AddInt(prefix + "max_lines", &o->max_lines, 1, 1000000, "", "Inliers per scanned column over the line's column span");
-  r->AddInt(prefix + "ransac_iterations", &o->ransac_iterations, 1, 1000000, "", "Inliers per scanned column over the line's column span");
-  r->AddUInt64(prefix + "seed", &o->seed, "Inliers per scanned column over the line's column span");
+  r->AddInt(prefix + "column_stride_px", &o->column_stride_px, 1, 64, "px",
+            "The frontier scans every n-th image column (px) for the far end of the floor");
+  r->AddDouble(
+      prefix + "ground_tolerance_m", &o->ground_tolerance_m, 0.0, 0.5, "m",
+      "Frontier floor points lie within max(this, noise_sigmas x the reading's height noise) of the floor (m)");
+  r->AddDouble(
+      prefix + "noise_sigmas", &o->noise_sigmas, 0.0, 10.0, "",
+      "Frontier: standard deviations of each reading's height noise in the floor band and in the drop thresholds");
+  r->AddDouble(prefix + "min_drop_m", &o->min_drop_m, 0.0, 1.0, "m",
+               "Readings beyond a lip lie at least max(this, noise_sigmas x height noise) below the floor (m; 0.05 "
+               "clears a 10 cm curb)");
+  r->AddInt(
+      prefix + "min_ground_run_px", &o->min_ground_run_px, 1, 4096, "px",
+      "A lip needs a run of at least this many floor pixels below it in its column (holes of max_hole_px bridged)");
+  r->AddInt(prefix + "max_hole_px", &o->max_hole_px, 0, 256, "px",
+            "Holes of up to this many pixels inside a column's run of floor pixels are bridged");
+  r->AddInt(
+      prefix + "beyond_samples", &o->beyond_samples, 1, 1000, "",
+      "The decision beyond a lip uses the median height of this many first readings above it (within max_gap_px rows)");
+  r->AddInt(prefix + "max_gap_px", &o->max_gap_px, 1, 4096, "px",
+            "Readings beyond a lip are looked for within this many rows (px) above its last floor pixel");
+  r->AddBool(
+      prefix + "no_return", &o->no_return,
+      "Allow lips with no reading beyond where the floor should be seen; the depth model sets it (no return = far)");
+  r->AddDouble(prefix + "floor_visible_max_depth_m", &o->floor_visible_max_depth_m, 0.0, 20.0, "m",
+               "Depth (m) to which the sensor sees the floor: rows whose floor point lies nearer and return nothing "
+               "show it ended");
+  r->AddInt(prefix + "no_return_min_rows", &o->no_return_min_rows, 1, 4096, "",
+            "This many rows without a reading where the floor should be seen show that it ended (8: Kinect half window "
+            "+ 4 rows)");
+  r->AddDouble(prefix + "no_return_ramp_deg", &o->no_return_ramp_deg, 0.0, 90.0, "deg",
+               "Lips with no reading beyond count only rows where a surface sloping down this much (deg) would be "
+               "seen; 0 = off");
+  r->AddBool(prefix + "no_return_first_reading_below", &o->no_return_first_reading_below,
+             "A lip with no reading beyond needs the first reading farther up its column below the floor (a far wall's "
+             "base, not a ramp)");
+  r->AddBool(prefix + "beyond_shape", &o->beyond_shape,
+             "Refuse lips whose readings beyond descend steeply or hover over the void, unlike a lower floor or far "
+             "wall (stereo preset: on)");
+  r->AddBool(prefix + "beyond_shape_seed_variants", &o->beyond_shape_seed_variants,
+             "Apply the beyond-shape test to each sample the seed's line and mask drop-off variants pass as well");
+  r->AddInt(prefix + "beyond_shape_samples", &o->beyond_shape_samples, 2, 1000, "",
+            "Beyond-shape test: number of first readings beyond a lip whose Theil-Sen slope (height over distance) "
+            "judges a descent");
+  r->AddDouble(prefix + "beyond_max_descent_deg", &o->beyond_max_descent_deg, 0.0, 90.0, "deg",
+               "Beyond-shape test: readings beyond a lip falling away steeper than this (deg) are a descending "
+               "surface, refused");
+  r->AddInt(prefix + "beyond_hover_min_run", &o->beyond_hover_min_run, 1, 1000, "",
+            "Beyond-shape test: this many consecutive readings at floor level between the lip and the readings beyond "
+            "refuse it");
+  r->AddDouble(prefix + "beyond_hover_margin_m", &o->beyond_hover_margin_m, 0.0, 5.0, "m",
+               "Beyond-shape test: readings hover when at least this (m) nearer than the readings beyond the lip, yet "
+               "past the lip");
+  r->AddBool(prefix + "truncated_lips", &o->truncated_lips,
+             "Allow lips whose floor run starts at the image's bottom row, shorter runs included (the chair standing "
+             "at the edge)");
+  r->AddBool(prefix + "appearance", &o->appearance,
+             "Where the floor may have left the sensor's range, put the lip where the floor's colour ends (needs a "
+             "colour image)");
+  r->AddDouble(prefix + "appearance_min_drop_m", &o->appearance_min_drop_m, 0.0, 2.0, "m",
+               "Appearance lip: the readings beyond must lie at least max(this, noise_sigmas x height noise) below the "
+               "floor (m)");
+  r->AddDouble(prefix + "appearance_min_beyond_m", &o->appearance_min_beyond_m, 0.0, 20.0, "m",
+               "Appearance lip: the readings beyond must lie at least this (m) farther than the appearance lip");
+  r->AddInt(prefix + "appearance_rows", &o->appearance_rows, 1, 256, "",
+            "Appearance lip: this many consecutive rows differing in colour from the floor model end the floor");
+  r->AddInt(prefix + "appearance_half_width_px", &o->appearance_half_width_px, 0, 64, "px",
+            "Appearance lip: each colour sample is the mean of 2 x this + 1 pixels of a row (px)");
+  r->AddInt(
+      prefix + "appearance_model_rows", &o->appearance_model_rows, 2, 1024, "",
+      "Appearance lip: floor pixels below the lip whose median colour models the floor (at least half must be found)");
+  r->AddDouble(prefix + "appearance_min_delta", &o->appearance_min_delta, 0.0, 442.0, "",
+               "Appearance lip: least colour difference from the floor model (BGR distance, 8-bit units) that is no "
+               "longer floor");
+  r->AddDouble(prefix + "appearance_sigmas", &o->appearance_sigmas, 0.0, 10.0, "",
+               "Appearance lip: colour threshold in multiples of the floor model's robust spread (1.4826 x MAD) when "
+               "above appearance_min_delta");
+  r->AddInt(prefix + "lip_extension_px", &o->lip_extension_px, 0, 64, "px",
+            "When no reading follows the last floor pixel for this many rows, the lip moves that many rows on (Kinect: "
+            "4); 0 = off");
+  r->AddDouble(prefix + "max_distance_m", &o->max_distance_m, 0.0, 20.0, "m",
+               "Frontier lip points farther than this (m, horizontal) are ignored");
+  r->AddDouble(prefix + "fit_inlier_m", &o->fit_inlier_m, 0.0, 1.0, "m",
+               "Lip line fit (RANSAC in the floor's x, z): inlier band of this (m) + fit_inlier_per_m x distance");
+  r->AddDouble(prefix + "fit_inlier_per_m", &o->fit_inlier_per_m, 0.0, 1.0, "",
+               "Lip line fit: distance-proportional part of the inlier band (m per m of distance)");
+  r->AddInt(prefix + "min_support", &o->min_support, 2, 10000, "",
+            "Lip line fit: a drop-off line needs at least this many inlier lip points");
+  r->AddDouble(
+      prefix + "min_column_density", &o->min_column_density, 0.0, 1.0, "",
+      "A lip line needs inliers in at least this fraction of the scanned columns it spans (chance alignments do not)");
+  r->AddDouble(prefix + "min_length_m", &o->min_length_m, 0.0, 20.0, "m",
+               "Lip line fit: shortest drop-off line (m) reported by the frontier");
+  r->AddInt(prefix + "max_lines", &o->max_lines, 1, 100, "",
+            "Lip line fit: most drop-off lines fitted per frame (sequential RANSAC)");
+  r->AddInt(prefix + "ransac_iterations", &o->ransac_iterations, 1, 100000, "",
+            "Lip line fit: RANSAC iterations spent on each drop-off line of the sequential fit");
+  r->AddUInt64(prefix + "seed", &o->seed,
+               "Seed of the lip line fit's RANSAC sampler (the fit is deterministic for a given seed)");
 }
 
 void RegisterOptions(const std::string& prefix, SeedLineDropOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "max_slope_deg", &o->max_slope_deg, 0.0, 90.0, "deg", "Nearly horizontal");
-  r->AddInt(prefix + "band_px", &o->band_px, 1, 10000, "px", "Bands above and below the line (rows) and their offset from it");
-  r->AddInt(prefix + "offset_px", &o->offset_px, 0, 10000, "px", "Bands above and below the line (rows) and their offset from it");
-  r->AddDouble(prefix + "depth_ratio", &o->depth_ratio, 1.0, 1000000.0, "", "\"Depth above much greater than below\"");
-  r->AddDouble(prefix + "min_depth_jump_m", &o->min_depth_jump_m, 0.0, 100.0, "m", "\"Depth above much greater than below\"");
-  r->AddDouble(prefix + "min_jump_fraction", &o->min_jump_fraction, 0.0, 1.0, "", "Share of the line's samples that must show the jump");
-  r->AddDouble(prefix + "min_ground_fraction", &o->min_ground_fraction, 0.0, 1.0, "", "The seed's FP fix");
-  r->AddInt(prefix + "sample_step_px", &o->sample_step_px, 1, 10000, "px", "The seed's FP fix");
+  r->AddDouble(prefix + "max_slope_deg", &o->max_slope_deg, 0.0, 90.0, "deg",
+               "Seed line variant: ridge segments within this angle (deg) of the image rows are drop-off candidates "
+               "(seed 4.2.7)");
+  r->AddInt(prefix + "band_px", &o->band_px, 1, 256, "px",
+            "Seed line variant: height (rows) of the bands above and below a segment whose depths are compared");
+  r->AddInt(prefix + "offset_px", &o->offset_px, 0, 256, "px",
+            "Seed line variant: rows between a segment and its bands above and below");
+  r->AddDouble(
+      prefix + "depth_ratio", &o->depth_ratio, 1.0, 10.0, "",
+      "Seed line variant: the band above must be at least this many times as deep as the band below (medians)");
+  r->AddDouble(prefix + "min_depth_jump_m", &o->min_depth_jump_m, 0.0, 20.0, "m",
+               "Seed line variant: the band above must also be at least this (m) deeper than the band below");
+  r->AddDouble(prefix + "min_jump_fraction", &o->min_jump_fraction, 0.0, 1.0, "",
+               "Seed line variant: fraction of a segment's samples that must show the depth jump");
+  r->AddDouble(
+      prefix + "min_ground_fraction", &o->min_ground_fraction, 0.0, 1.0, "",
+      "Seed line variant: least mean share of ground-mask pixels in the band below (the seed's false-positive fix)");
+  r->AddInt(prefix + "sample_step_px", &o->sample_step_px, 1, 256, "px",
+            "Seed line variant: a segment is sampled every this many pixels");
 }
 
 void RegisterOptions(const std::string& prefix, SeedMaskDropOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "max_slope_deg", &o->max_slope_deg, 0.0, 90.0, "deg", "Nearly horizontal: within this angle of the image rows");
-  r->AddInt(prefix + "band_px", &o->band_px, 1, 10000, "px", "Rows of the bands above and below the line");
-  r->AddInt(prefix + "offset_px", &o->offset_px, 0, 10000, "px", "Offset of the bands from the line (rows)");
-  r->AddDouble(prefix + "max_below_height_m", &o->max_below_height_m, 0.0, 100.0, "m", "Mean height of the band below must be within this of the floor");
-  r->AddBool(prefix + "require_drop_above", &o->require_drop_above, "Our addition");
-  r->AddDouble(prefix + "min_drop_m", &o->min_drop_m, 0.0, 100.0, "m", "Our addition");
-  r->AddDouble(prefix + "min_drop_fraction", &o->min_drop_fraction, 0.0, 1.0, "", "Our addition");
-  r->AddInt(prefix + "sample_step_px", &o->sample_step_px, 1, 10000, "px", "Our addition");
+  r->AddDouble(
+      prefix + "max_slope_deg", &o->max_slope_deg, 0.0, 90.0, "deg",
+      "Seed mask variant: lines within this angle (deg) of the image rows are drop-off candidates (seed 4.3.4)");
+  r->AddInt(prefix + "band_px", &o->band_px, 1, 256, "px",
+            "Seed mask variant: height (rows) of the bands above and below a line whose floor heights are tested");
+  r->AddInt(prefix + "offset_px", &o->offset_px, 0, 256, "px",
+            "Seed mask variant: rows between a line and its bands above and below");
+  r->AddDouble(prefix + "max_below_height_m", &o->max_below_height_m, 0.0, 1.0, "m",
+               "Seed mask variant: the band below a line must have a mean height within this (m) of the floor");
+  r->AddBool(prefix + "require_drop_above", &o->require_drop_above,
+             "Seed mask variant: the band above must lie min_drop_m below the floor or return nothing (else every wall "
+             "base is a drop)");
+  r->AddDouble(prefix + "min_drop_m", &o->min_drop_m, 0.0, 1.0, "m",
+               "Seed mask variant: a sample shows a drop when its band above lies more than this (m) below the floor");
+  r->AddDouble(prefix + "min_drop_fraction", &o->min_drop_fraction, 0.0, 1.0, "",
+               "Seed mask variant: fraction of a line's samples that must show the drop (or return nothing above)");
+  r->AddInt(prefix + "sample_step_px", &o->sample_step_px, 1, 256, "px",
+            "Seed mask variant: a line is sampled every this many pixels for its band tests");
   RegisterOptions(prefix + "hough.", &o->hough, r);
 }
 
 void RegisterOptions(const std::string& prefix, DropOffOptions* o, core::OptionRegistry* r) {
-  r->AddBool(prefix + "frontier", &o->frontier, "Run the floor-frontier drop-off detector");
-  r->AddBool(prefix + "lines", &o->lines, "needs ridge lines in the input");
-  r->AddBool(prefix + "mask", &o->mask, "needs ridge lines in the input");
+  r->AddBool(prefix + "frontier", &o->frontier,
+             "Run the frontier detector: per column, where the floor ends and readings beyond lie below it or nothing "
+             "returns");
+  r->AddBool(prefix + "lines", &o->lines,
+             "Run the seed's stereo variant: near-horizontal ridge lines with a much deeper band above (needs the "
+             "ridge lines)");
+  r->AddBool(prefix + "mask", &o->mask,
+             "Run the seed's Kinect variant: near-horizontal lines on the ground mask's boundary and the "
+             "depth-discontinuity map");
   RegisterOptions(prefix + "frontier_options.", &o->frontier_options, r);
   RegisterOptions(prefix + "lines_options.", &o->lines_options, r);
   RegisterOptions(prefix + "mask_options.", &o->mask_options, r);
-  r->AddDouble(prefix + "fuse_distance_m", &o->fuse_distance_m, 0.0, 100.0, "m", "Fusion (see the file comment)");
-  r->AddDouble(prefix + "fuse_angle_deg", &o->fuse_angle_deg, 0.0, 90.0, "deg", "Fusion (see the file comment)");
-  r->AddInt(prefix + "min_sources_without_frontier", &o->min_sources_without_frontier, 1, 1000000, "", "Fusion (see the file comment)");
-  r->AddBool(prefix + "require_frontier", &o->require_frontier, "Keep only clusters with a frontier member (min_sources_without_frontier then does not apply)");
-  r->AddDouble(prefix + "max_distance_m", &o->max_distance_m, 0.0, 100.0, "m", "Reported drop-offs only this close (horizontal, m)");
+  r->AddDouble(prefix + "fuse_distance_m", &o->fuse_distance_m, 0.0, 5.0, "m",
+               "Fusion: candidates join a cluster when one's midpoint lies within this (m) of the other's segment");
+  r->AddDouble(prefix + "fuse_angle_deg", &o->fuse_angle_deg, 0.0, 90.0, "deg",
+               "Fusion: candidates join a cluster when their directions differ by less than this (deg)");
+  r->AddInt(
+      prefix + "min_sources_without_frontier", &o->min_sources_without_frontier, 1, 3, "",
+      "Fusion: a cluster without a frontier member needs candidates from at least this many of the three detectors");
+  r->AddBool(prefix + "require_frontier", &o->require_frontier,
+             "Keep only clusters with a frontier member (the seed's variants judge one depth map, no independent "
+             "evidence); stereo preset: on");
+  r->AddDouble(prefix + "max_distance_m", &o->max_distance_m, 0.0, 20.0, "m",
+               "Report drop-offs only this close (m, horizontal): far lips carry large depth errors and the scoring "
+               "stops at 4 m");
 }
 
 }  // namespace wheelsight::detect

@@ -130,13 +130,18 @@ void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, D
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, HazardOptions* o, core::OptionRegistry* r) {
-  r->AddBool(prefix + "drop_offs", &o->drop_offs, "Run the drop-off stage");
-  r->AddBool(prefix + "stairs", &o->stairs, "Run the stairs-up stage");
-  r->AddBool(prefix + "doors", &o->doors, "Run the open-door stage");
+  r->AddBool(prefix + "drop_offs", &o->drop_offs,
+             "Run the drop-off stage: the frontier and the seed's line and mask variants, fused (drop_off.*)");
+  r->AddBool(prefix + "stairs", &o->stairs,
+             "Run the stairs-up stage: geometric risers and treads and/or the seed's parallel lines (stairs_up.*)");
+  r->AddBool(prefix + "doors", &o->doors,
+             "Run the open-door stage (door.*) and its memory across frames (door.memory.*)");
   RegisterOptions(prefix + "lines.", &o->lines, r);
   RegisterOptions(prefix + "depth_discontinuity.", &o->depth_discontinuity, r);
   RegisterOptions(prefix + "drop_off.", &o->drop_off, r);
-  r->AddDouble(prefix + "held_floor_max_s", &o->held_floor_max_s, 0.0, 3600.0, "s", "Frames without a floor plane");
+  r->AddDouble(prefix + "held_floor_max_s", &o->held_floor_max_s, 0.0, 60.0, "s",
+               "With no floor plane in view, run the drop-off and stairs stages on the last plane found for up to this "
+               "long (s); 0 = off");
   RegisterOptions(prefix + "stairs_up.", &o->stairs_up, r);
   RegisterOptions(prefix + "door.", &o->door, r);
 }

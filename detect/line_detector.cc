@@ -280,34 +280,63 @@ cv::Mat DepthDiscontinuityMap(const cv::Mat& depth_m, const DepthDiscontinuityOp
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, HoughOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "rho_px", &o->rho_px, 0.0, 10000.0, "px", "cv::HoughLinesP resolution");
-  r->AddDouble(prefix + "theta_deg", &o->theta_deg, 0.0, 90.0, "deg", "cv::HoughLinesP resolution");
-  r->AddInt(prefix + "votes", &o->votes, 1, 1000000, "", "Accumulator votes needed (pixels on the line), minimum segment length and the largest gap bridged within one segment (pixels of the full-size grid)");
-  r->AddDouble(prefix + "min_length_px", &o->min_length_px, 0.0, 10000.0, "px", "Accumulator votes needed (pixels on the line), minimum segment length and the largest gap bridged within one segment (pixels of the full-size grid)");
-  r->AddDouble(prefix + "max_gap_px", &o->max_gap_px, 0.0, 10000.0, "px", "Accumulator votes needed (pixels on the line), minimum segment length and the largest gap bridged within one segment (pixels of the full-size grid)");
+  r->AddDouble(
+      prefix + "rho_px", &o->rho_px, 0.0, 100.0, "px",
+      "Distance resolution (px) of the probabilistic Hough transform (cv::HoughLinesP) that extracts the segments");
+  r->AddDouble(
+      prefix + "theta_deg", &o->theta_deg, 0.0, 90.0, "deg",
+      "Angle resolution (deg) of the probabilistic Hough transform (cv::HoughLinesP) that extracts the segments");
+  r->AddInt(prefix + "votes", &o->votes, 1, 10000, "",
+            "Accumulator votes (edge pixels on the line, counted on the full-size grid) a Hough segment needs");
+  r->AddDouble(prefix + "min_length_px", &o->min_length_px, 0.0, 4096.0, "px",
+               "Shortest Hough segment kept, in pixels of the full-size grid; shorter segments are dropped");
+  r->AddDouble(prefix + "max_gap_px", &o->max_gap_px, 0.0, 4096.0, "px",
+               "Largest gap between edge pixels (px of the full-size grid) bridged within one Hough segment");
 }
 
 void RegisterOptions(const std::string& prefix, RidgeLineOptions* o, core::OptionRegistry* r) {
-  r->AddInt(prefix + "scale_k", &o->scale_k, 2, 64, "", "Scale k of the detector (Hidayat & Green's k");
-  r->AddInt(prefix + "downsample", &o->downsample, 1, 8, "", "Work on the image shrunk by this factor (the seed ran at 320x240");
-  r->AddDouble(prefix + "boundary_threshold", &o->boundary_threshold, 0.0, 1000000.0, "", "Binarisation of the boundary image b_k (CIELAB units, like s_k)");
-  r->AddInt(prefix + "min_edge_length_px", &o->min_edge_length_px, 0, 10000, "px", "Edges (8-connected skeleton components) with fewer pixels than this are removed (\"edges with short lengths were removed\"), working-grid pixels");
+  r->AddInt(prefix + "scale_k", &o->scale_k, 2, 64, "",
+            "Scale k of the ridge line detector (Hidayat & Green 2009): k x k deviation window, probes k/2 px apart "
+            "(seed: 8)");
+  r->AddInt(
+      prefix + "downsample", &o->downsample, 1, 8, "",
+      "The ridge detector runs on the image shrunk by this factor (the seed ran at 320x240); segments are scaled back");
+  r->AddDouble(
+      prefix + "boundary_threshold", &o->boundary_threshold, 0.0, 100.0, "",
+      "Binarisation threshold of the ridge boundary image b_k (seed eq. 4.9; CIELAB units, like the deviation s_k)");
+  r->AddInt(prefix + "min_edge_length_px", &o->min_edge_length_px, 0, 4096, "px",
+            "Thinned edges of fewer pixels (working grid) than this are removed (the seed: \"edges with short lengths "
+            "were removed\")");
   RegisterOptions(prefix + "hough.", &o->hough, r);
 }
 
 void RegisterOptions(const std::string& prefix, CannyLineOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "low", &o->low, 0.0, 1000000.0, "", "The baseline");
-  r->AddDouble(prefix + "high", &o->high, 0.0, 1000000.0, "", "The baseline");
-  r->AddDouble(prefix + "blur_sigma_px", &o->blur_sigma_px, 0.0, 10000.0, "px", "Gaussian pre-blur sigma in pixels (0 = none)");
+  r->AddDouble(
+      prefix + "low", &o->low, 0.0, 2040.0, "",
+      "Lower Canny threshold (grey-level gradient, 3x3 Sobel, L1) of the baseline line detector (the seed's 40)");
+  r->AddDouble(
+      prefix + "high", &o->high, 0.0, 2040.0, "",
+      "Upper Canny threshold (grey-level gradient, 3x3 Sobel, L1) of the baseline line detector (the seed's 120)");
+  r->AddDouble(prefix + "blur_sigma_px", &o->blur_sigma_px, 0.0, 20.0, "px",
+               "Sigma (px) of the Gaussian blur before the baseline's Canny edges; 0 = no blur");
   RegisterOptions(prefix + "hough.", &o->hough, r);
 }
 
 void RegisterOptions(const std::string& prefix, DepthDiscontinuityOptions* o, core::OptionRegistry* r) {
-  r->AddInt(prefix + "probe_px", &o->probe_px, 1, 32, "px", "A pixel is a discontinuity when a neighbour `probe_px` away differs in depth by more than threshold_m + threshold_per_m * z (the seed's map marks changes > 0.5 ");
-  r->AddInt(prefix + "max_hole_px", &o->max_hole_px, 0, 64, "px", "Sensors lose readings next to depth edges (the Kinect projector's shadow, 10-40 px wide beside a door jamb at 2-4 m, and its correlation window)");
-  r->AddDouble(prefix + "threshold_m", &o->threshold_m, 0.0, 100.0, "m", "Sensors lose readings next to depth edges (the Kinect projector's shadow, 10-40 px wide beside a door jamb at 2-4 m, and its correlation window)");
-  r->AddDouble(prefix + "threshold_per_m", &o->threshold_per_m, 0.0, 1000000.0, "1/m", "Sensors lose readings next to depth edges (the Kinect projector's shadow, 10-40 px wide beside a door jamb at 2-4 m, and its correlation window)");
-  r->AddBool(prefix + "mark_holes", &o->mark_holes, "Sensors lose readings next to depth edges (the Kinect projector's shadow, 10-40 px wide beside a door jamb at 2-4 m, and its correlation window)");
+  r->AddInt(prefix + "probe_px", &o->probe_px, 1, 32, "px",
+            "A pixel is a depth discontinuity when the reading this many pixels away lies deeper than the threshold "
+            "(seed 4.3.4)");
+  r->AddInt(prefix + "max_hole_px", &o->max_hole_px, 0, 64, "px",
+            "The far side of a discontinuity is looked for across up to this many pixels without a reading (the "
+            "Kinect's shadow)");
+  r->AddDouble(prefix + "threshold_m", &o->threshold_m, 0.0, 5.0, "m",
+               "Depth jump (m) that marks a discontinuity, plus threshold_per_m x depth (the seed's map marks jumps "
+               "over 0.5 m)");
+  r->AddDouble(
+      prefix + "threshold_per_m", &o->threshold_per_m, 0.0, 1.0, "",
+      "Depth-proportional part of the discontinuity threshold (m per m of depth); keeps far quantisation steps out");
+  r->AddBool(prefix + "mark_holes", &o->mark_holes,
+             "Mark a pixel whose probe meets no reading as a discontinuity too, instead of looking past the hole");
   RegisterOptions(prefix + "hough.", &o->hough, r);
 }
 

@@ -417,49 +417,102 @@ StairsResult DetectStairsUp(const StairsInput& input, const StairsOptions& optio
 // ------------------------------------------------------------ options
 
 void RegisterOptions(const std::string& prefix, GeometricStairsOptions* o, core::OptionRegistry* r) {
-  r->AddInt(prefix + "stride_px", &o->stride_px, 1, 10000, "px", "Normals from neighbours probe_px away, on every stride_px-th pixel");
-  r->AddInt(prefix + "probe_px", &o->probe_px, 1, 10000, "px", "Normals from neighbours probe_px away, on every stride_px-th pixel");
-  r->AddDouble(prefix + "max_neighbour_gap_m", &o->max_neighbour_gap_m, 0.0, 100.0, "m", "Neighbours farther apart than max_neighbour_gap_m + neighbour_gap_per_m * depth (3D) are across an edge");
-  r->AddDouble(prefix + "neighbour_gap_per_m", &o->neighbour_gap_per_m, 0.0, 1000000.0, "1/m", "Neighbours farther apart than max_neighbour_gap_m + neighbour_gap_per_m * depth (3D) are across an edge");
-  r->AddDouble(prefix + "horizontal_max_tilt_deg", &o->horizontal_max_tilt_deg, 0.0, 90.0, "deg", "Horizontal");
-  r->AddDouble(prefix + "vertical_max_tilt_deg", &o->vertical_max_tilt_deg, 0.0, 90.0, "deg", "Horizontal");
-  r->AddDouble(prefix + "min_rise_m", &o->min_rise_m, 0.0, 100.0, "m", "Rise of a step (issue 7");
-  r->AddDouble(prefix + "max_rise_m", &o->max_rise_m, 0.0, 100.0, "m", "Rise of a step (issue 7");
-  r->AddDouble(prefix + "level_tolerance_m", &o->level_tolerance_m, 0.0, 100.0, "m", "Level k must sit within this of k * rise");
-  r->AddDouble(prefix + "level_bin_m", &o->level_bin_m, 0.0, 100.0, "m", "Histogram of tread heights");
-  r->AddInt(prefix + "min_level_samples", &o->min_level_samples, 1, 1000000, "", "Histogram of tread heights");
-  r->AddInt(prefix + "min_levels", &o->min_levels, 1, 1000000, "", "Two steps at least (one step up is a curb, an obstacle)");
-  r->AddDouble(prefix + "min_run_m", &o->min_run_m, 0.0, 100.0, "m", "Each tread's median offset beyond the first riser grows by at least this");
-  r->AddDouble(prefix + "max_run_m", &o->max_run_m, 0.0, 100.0, "m", "Each tread's median offset beyond the first riser grows by at least this");
-  r->AddDouble(prefix + "riser_inlier_m", &o->riser_inlier_m, 0.0, 100.0, "m", "Riser line fit (floor x, z) of the vertical samples in the band from 0.02 m to min_rise_m - 0.02 m (every first riser covers it)");
-  r->AddInt(prefix + "min_riser_support", &o->min_riser_support, 2, 1000000, "", "Riser line fit (floor x, z) of the vertical samples in the band from 0.02 m to min_rise_m - 0.02 m (every first riser covers it)");
-  r->AddDouble(prefix + "min_riser_length_m", &o->min_riser_length_m, 0.0, 100.0, "m", "Riser line fit (floor x, z) of the vertical samples in the band from 0.02 m to min_rise_m - 0.02 m (every first riser covers it)");
-  r->AddInt(prefix + "max_riser_candidates", &o->max_riser_candidates, 1, 1000000, "", "Riser line fit (floor x, z) of the vertical samples in the band from 0.02 m to min_rise_m - 0.02 m (every first riser covers it)");
-  r->AddInt(prefix + "max_riser_points", &o->max_riser_points, 0, 1000000, "", "Riser line fit (floor x, z) of the vertical samples in the band from 0.02 m to min_rise_m - 0.02 m (every first riser covers it)");
-  r->AddDouble(prefix + "max_riser_view_angle_deg", &o->max_riser_view_angle_deg, 0.0, 90.0, "deg", "Riser line fit (floor x, z) of the vertical samples in the band from 0.02 m to min_rise_m - 0.02 m (every first riser covers it)");
-  r->AddDouble(prefix + "riser_facing_max_deg", &o->riser_facing_max_deg, 0.0, 90.0, "deg", "Samples of riser k");
-  r->AddDouble(prefix + "max_riser_overrun_fraction", &o->max_riser_overrun_fraction, 0.0, 1000000.0, "", "A riser ends at its top (a tread follows)");
-  r->AddInt(prefix + "ransac_iterations", &o->ransac_iterations, 1, 1000000, "", "A riser ends at its top (a tread follows)");
-  r->AddUInt64(prefix + "seed", &o->seed, "A riser ends at its top (a tread follows)");
-  r->AddDouble(prefix + "max_distance_m", &o->max_distance_m, 0.0, 100.0, "m", "Only this close (horizontal) and this high");
-  r->AddDouble(prefix + "max_height_m", &o->max_height_m, 0.0, 100.0, "m", "Only this close (horizontal) and this high");
+  r->AddInt(prefix + "stride_px", &o->stride_px, 1, 64, "px",
+            "Geometric stairs: surface normals are computed on every n-th pixel (px) in u and v");
+  r->AddInt(prefix + "probe_px", &o->probe_px, 1, 64, "px",
+            "Geometric stairs: each normal comes from the four neighbours this many pixels away");
+  r->AddDouble(prefix + "max_neighbour_gap_m", &o->max_neighbour_gap_m, 0.0, 2.0, "m",
+               "Neighbours farther (3D) than this (m) + neighbour_gap_per_m x depth from a pixel lie across an edge: "
+               "no normal there");
+  r->AddDouble(
+      prefix + "neighbour_gap_per_m", &o->neighbour_gap_per_m, 0.0, 1.0, "",
+      "Depth-proportional part of the neighbour gap (m per m of depth), for treads seen at grazing incidence far away");
+  r->AddDouble(prefix + "horizontal_max_tilt_deg", &o->horizontal_max_tilt_deg, 0.0, 90.0, "deg",
+               "A sample is horizontal (a tread) when its normal lies within this angle (deg) of up");
+  r->AddDouble(prefix + "vertical_max_tilt_deg", &o->vertical_max_tilt_deg, 0.0, 90.0, "deg",
+               "A sample is vertical (a riser) when its normal lies within this angle (deg) of level");
+  r->AddDouble(prefix + "min_rise_m", &o->min_rise_m, 0.0, 1.0, "m",
+               "Smallest rise (m) of a step; building codes span about 0.10-0.22 m");
+  r->AddDouble(prefix + "max_rise_m", &o->max_rise_m, 0.0, 1.0, "m",
+               "Largest rise (m) of a step; building codes span about 0.10-0.22 m");
+  r->AddDouble(prefix + "level_tolerance_m", &o->level_tolerance_m, 0.0, 0.5, "m",
+               "Tread level k must lie within this (m) of k x rise; also the tolerance of the riser tops");
+  r->AddDouble(prefix + "level_bin_m", &o->level_bin_m, 0.0, 0.1, "m",
+               "Bin width (m) of the histogram of tread heights in which the levels are found");
+  r->AddInt(prefix + "min_level_samples", &o->min_level_samples, 1, 100000, "",
+            "Horizontal samples a tread level needs in the height histogram (half as many to place a tread)");
+  r->AddInt(prefix + "min_levels", &o->min_levels, 1, 100, "",
+            "Steps (treads or risers) a staircase needs; 2: a single step up is a curb, an obstacle");
+  r->AddDouble(prefix + "min_run_m", &o->min_run_m, 0.0, 2.0, "m",
+               "Each riser and tread must lie at least this much (m) beyond the previous one (the step's run)");
+  r->AddDouble(prefix + "max_run_m", &o->max_run_m, 0.0, 2.0, "m",
+               "Each riser and tread may lie at most this much (m) beyond the previous one (the step's run)");
+  r->AddDouble(
+      prefix + "riser_inlier_m", &o->riser_inlier_m, 0.0, 0.5, "m",
+      "Riser line fit (RANSAC in the floor's x, z) of the vertical samples just above the floor: inlier band (m)");
+  r->AddInt(
+      prefix + "min_riser_support", &o->min_riser_support, 2, 100000, "",
+      "Riser line fit: a first-riser line needs at least this many inlier samples (each further riser half as many)");
+  r->AddDouble(prefix + "min_riser_length_m", &o->min_riser_length_m, 0.0, 10.0, "m",
+               "Riser line fit: shortest first-riser line (m); its bottom line is the reported stairs segment");
+  r->AddInt(prefix + "max_riser_candidates", &o->max_riser_candidates, 1, 100, "",
+            "Riser line fit: most candidate first-riser lines, each tried in turn");
+  r->AddInt(
+      prefix + "max_riser_points", &o->max_riser_points, 2, 100000, "",
+      "Riser line fit: at most this many vertical samples, evenly thinned (RANSAC cost); at least min_riser_support");
+  r->AddDouble(prefix + "max_riser_view_angle_deg", &o->max_riser_view_angle_deg, 0.0, 90.0, "deg",
+               "A riser faces the camera: its normal within this (deg) of the line of sight (side walls are seen at "
+               "grazing incidence)");
+  r->AddDouble(prefix + "riser_facing_max_deg", &o->riser_facing_max_deg, 0.0, 90.0, "deg",
+               "Samples of a riser: vertical samples whose normal lies within this (deg) of the riser line's normal");
+  r->AddDouble(
+      prefix + "max_riser_overrun_fraction", &o->max_riser_overrun_fraction, 0.0, 10.0, "",
+      "A riser must end at its top: vertical samples up to 0.3 m above it may number at most this share of its own");
+  r->AddInt(prefix + "ransac_iterations", &o->ransac_iterations, 1, 100000, "",
+            "Riser line fit: RANSAC iterations spent on each candidate first-riser line");
+  r->AddUInt64(prefix + "seed", &o->seed,
+               "Seed of the riser line fit's RANSAC sampler (the fit is deterministic for a given seed)");
+  r->AddDouble(prefix + "max_distance_m", &o->max_distance_m, 0.0, 20.0, "m",
+               "Geometric stairs: only points this close (m, horizontal) are sampled");
+  r->AddDouble(
+      prefix + "max_height_m", &o->max_height_m, 0.0, 5.0, "m",
+      "Geometric stairs: only points up to this height (m) above the floor are sampled; must exceed max_rise_m");
 }
 
 void RegisterOptions(const std::string& prefix, LineStairsOptions* o, core::OptionRegistry* r) {
-  r->AddDouble(prefix + "max_slope_deg", &o->max_slope_deg, 0.0, 90.0, "deg", "Nearly horizontal segments: within this angle of the image rows");
-  r->AddInt(prefix + "band_px", &o->band_px, 1, 10000, "px", "Bands above/below a segment (rows) for its depth and ground tests");
-  r->AddInt(prefix + "offset_px", &o->offset_px, 0, 10000, "px", "Bands above/below a segment (rows) for its depth and ground tests");
-  r->AddDouble(prefix + "max_depth_jump_m", &o->max_depth_jump_m, 0.0, 100.0, "m", "\"Large change in depth around them\"");
-  r->AddDouble(prefix + "ground_fraction", &o->ground_fraction, 0.0, 1.0, "", "On the floor");
-  r->AddDouble(prefix + "endpoint_tolerance_px", &o->endpoint_tolerance_px, 0.0, 10000.0, "px", "Adjacent segments");
-  r->AddDouble(prefix + "endpoint_tolerance_fraction", &o->endpoint_tolerance_fraction, 0.0, 1000000.0, "", "Adjacent segments");
-  r->AddDouble(prefix + "max_vertical_gap_px", &o->max_vertical_gap_px, 0.0, 10000.0, "px", "Adjacent segments");
-  r->AddDouble(prefix + "min_depth_step_m", &o->min_depth_step_m, 0.0, 100.0, "m", "Adjacent segments");
-  r->AddInt(prefix + "min_lines", &o->min_lines, 2, 1000000, "", "Lines in a staircase, the starting line included");
+  r->AddDouble(prefix + "max_slope_deg", &o->max_slope_deg, 0.0, 90.0, "deg",
+               "Seed line stairs: ridge segments within this angle (deg) of the image rows are step-edge candidates "
+               "(seed 4.2.8)");
+  r->AddInt(prefix + "band_px", &o->band_px, 1, 256, "px",
+            "Seed line stairs: height (rows) of the bands above and below a segment for its depth and ground tests");
+  r->AddInt(prefix + "offset_px", &o->offset_px, 0, 256, "px",
+            "Seed line stairs: rows between a segment and its bands above and below");
+  r->AddDouble(prefix + "max_depth_jump_m", &o->max_depth_jump_m, 0.0, 20.0, "m",
+               "Seed line stairs: segments whose bands differ in depth by more than this (m) are removed (\"large "
+               "change in depth\")");
+  r->AddDouble(prefix + "ground_fraction", &o->ground_fraction, 0.0, 1.0, "",
+               "Seed line stairs: ground share marking a band as floor; floor on both sides is texture, floor only "
+               "below a start");
+  r->AddDouble(prefix + "endpoint_tolerance_px", &o->endpoint_tolerance_px, 0.0, 4096.0, "px",
+               "Seed line stairs: adjacent segments' endpoints lie within max(this in px, endpoint_tolerance_fraction "
+               "x length)");
+  r->AddDouble(prefix + "endpoint_tolerance_fraction", &o->endpoint_tolerance_fraction, 0.0, 1.0, "",
+               "Seed line stairs: endpoint tolerance as a fraction of the adjacent segment's length, if above "
+               "endpoint_tolerance_px");
+  r->AddDouble(prefix + "max_vertical_gap_px", &o->max_vertical_gap_px, 0.0, 4096.0, "px",
+               "Seed line stairs: most rows (px) between adjacent segments of one staircase");
+  r->AddDouble(prefix + "min_depth_step_m", &o->min_depth_step_m, 0.0, 2.0, "m",
+               "Seed line stairs: each next segment up must lie at least this much (m) deeper than the previous one");
+  r->AddInt(prefix + "min_lines", &o->min_lines, 2, 100, "",
+            "Seed line stairs: lines a staircase needs, the starting line at the ground's edge included");
 }
 
 void RegisterOptions(const std::string& prefix, StairsOptions* o, core::OptionRegistry* r) {
-  r->AddEnum<StairsMethod>(prefix + "method", &o->method, {{"geometric", StairsMethod::kGeometric}, {"lines", StairsMethod::kLines}, {"both", StairsMethod::kBoth}}, "Stairs detector: the geometric riser test, the seed's lines, or both");
+  r->AddEnum<StairsMethod>(
+      prefix + "method", &o->method,
+      {{"geometric", StairsMethod::kGeometric}, {"lines", StairsMethod::kLines}, {"both", StairsMethod::kBoth}},
+      "Stairs detector: geometric (risers and treads from normals), the seed's parallel lines, or both (geometric "
+      "confirmed by lines)");
   RegisterOptions(prefix + "geometric.", &o->geometric, r);
   RegisterOptions(prefix + "lines.", &o->lines, r);
 }
