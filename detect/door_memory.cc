@@ -79,7 +79,7 @@ Eigen::Vector3d OnFloor(Eigen::Vector3d p) {
 }  // namespace
 
 bool DoorMemoryOptions::Check(std::string* why) const {
-  if (!(max_age_s >= 0) || !(same_door_m > 0) || probe_px < 0) return Fail(why, "door memory age, radius or probe out of range");
+  if (!(max_age_s >= 0) || !(same_door_m > 0)) return Fail(why, "door memory age or radius out of range");
   if (!(gap_depth_m > 0 && min_open_samples >= 1 && min_open_fraction > 0 && min_open_fraction <= 1))
     return Fail(why, "door memory opening options out of range");
   if (!(min_wall_samples >= 1 && min_wall_fraction > 0 && min_wall_fraction <= 1 && wall_tolerance_m > 0 &&
@@ -151,9 +151,6 @@ void RegisterOptions(const std::string& prefix, DoorMemoryOptions* o, core::Opti
   r->AddDouble(prefix + "same_door_m", &o->same_door_m, 0.0, 5.0, "m",
                "A measured door replaces a held one whose midpoint lies within this (m; the scorer's matching radius, "
                "docs/metrics.md)");
-  r->AddInt(prefix + "probe_px", &o->probe_px, 0, 64, "px",
-            "Search radius (px) for a post's readings; currently unused: readings are taken at the projected pixel and "
-            "its row neighbours");
   r->AddDouble(prefix + "gap_depth_m", &o->gap_depth_m, 0.0, 20.0, "m",
                "Held-door confirmation: opening samples (0.4-1.2 m high) count as open when read at least this (m) "
                "behind the door line");

@@ -28,15 +28,13 @@ namespace wheelsight::detect {
 
 struct DoorMemoryOptions {
   bool enabled = true;
-  // Held at most this long after the door was last measured (the approach's
-  // last metre at a walking pace), in frames of the source's nominal rate.
+  // Held at most this long (s) after the door was last measured (the
+  // approach's last metre at a walking pace); counted in frames of the
+  // source's nominal rate.
   double max_age_s = 2.0;
   // A measured door replaces a held one whose midpoint is within this
   // (the scorer's matching radius, docs/metrics.md).
   double same_door_m = 0.30;
-  // A post counts as measured when a reading lies within probe_px of one of
-  // its projected points (heights probe_heights_m) inside the image.
-  int probe_px = 3;
   // Confirmation in this frame: samples of the opening (along the door line,
   // heights 0.4-1.2 m) with a reading, at least min_open_samples of them and
   // min_open_fraction seen at least gap_depth_m behind the door line; samples

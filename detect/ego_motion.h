@@ -103,8 +103,10 @@ struct RigidRansacOptions {
   int iterations = 200;
   int min_iterations = 30;
   // Inlier test on the 3D residual: base + per_m2 * z^2 (z of the farther
-  // point); the Kinect's depth noise grows as ~2.9e-3 z^2 (Khoshelham and
-  // Elberink 2012): 3.5 sigma.
+  // point). The residual of a pair of points carries both points' depth
+  // noise, about sqrt(2) x 1.425e-3 z^2 for the Kinect (Khoshelham & Oude
+  // Elberink 2012): 0.01 is about 5 sigma there; a tuned threshold
+  // (docs/ego-motion.md), not derived from the depth model.
   double inlier_base_m = 0.01;
   double inlier_per_m2 = 0.01;
   int min_inliers = 12;

@@ -85,16 +85,16 @@ struct GroundPlaneOptions {
   // the camera height between frames (a wheelchair at 30 fps moves little).
   double max_tilt_from_previous_deg = 8.0;
   double max_height_change_from_previous_m = 0.15;
-  // A previous plane older than this is not used as a prior (s; in frames of
-  // the source's nominal rate: 5 at 30 Hz).
+  // A previous plane older than this (s) is not used as a prior; counted in
+  // frames of the source's nominal rate (5 at 30 Hz).
   double max_prior_age_s = 0.17;
   // Reference camera height: the camera sits at a fixed height above the
   // floor under the wheels (ramps included), so a plane much lower than the
   // height of the last well-supported floor is the lower floor beyond a
   // drop-off (the demo's 40 cm drop: once the near floor leaves the view the
   // lower floor is the largest plane), not the floor we stand on. Gate on
-  // the reference height; 0.08 m is below the suite's smallest drop-off and
-  // above the plane noise of a thin floor strip. The reference expires after
+  // the reference height; 0.05 m is below the suite's smallest drop-off
+  // (0.12 m) and above the plane noise of a thin floor strip. The reference expires after
   // max_reference_age_s without any plane.
   double max_height_change_from_reference_m = 0.05;
   double max_reference_age_s = 10.0;

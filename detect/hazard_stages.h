@@ -36,12 +36,12 @@ struct HazardOptions {
   DepthDiscontinuityOptions depth_discontinuity;
   DropOffOptions drop_off;
   // Frames without a floor plane: the pipeline still runs the drop-off and
-  // stairs stages on the last plane found, for up to this many frames (the
+  // stairs stages on the last plane found, for up to this long (the
   // camera is rigidly mounted, so the floor the chair stands on is where it
   // was; at a drop-off's edge that floor has left the view and only the floor
   // below is seen, which the plane's reference-height gate rightly refuses;
-  // stopped 1 m before stairs no floor is in view at all). In frames of the
-  // source's nominal rate. 0 = off.
+  // stopped 1 m before stairs no floor is in view at all). Seconds, counted
+  // in frames of the source's nominal rate; 0 = off.
   double held_floor_max_s = 5.0;
   StairsOptions stairs_up;
   DoorOptions door;
