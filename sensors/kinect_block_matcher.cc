@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::sensors {
 
@@ -23,6 +24,23 @@ void BlockMatchOptions::Validate(const std::string& where) const {
   if (!(min_peak_margin >= 0 && min_peak_margin <= 2)) bad("min_peak_margin", "must be in [0, 2]");
   if (window_shift_px < 0 || window_shift_px > window_px / 2) bad("window_shift_px", "must be in [0, window_px / 2]");
   if (!(min_window_stddev_dn >= 0) || !std::isfinite(min_window_stddev_dn)) bad("min_window_stddev_dn", "must be >= 0");
+}
+
+void RegisterOptions(BlockMatchOptions* o, core::OptionRegistry* r) {
+  r->AddInt("window_px", &o->window_px, 3, 31, "px",
+            "Correlation window side, odd: 9 (Konolige & Mihelich 2011, from the PS1080's edge behaviour)");
+  r->AddInt("search_range_px", &o->search_range_px, 4, 256, "px",
+            "Integer shifts searched: 64, the PS1080's disparity range (Konolige & Mihelich 2011)");
+  r->AddDouble("min_peak_zncc", &o->min_peak_zncc, -1.0, 1.0, "",
+               "A match needs its ZNCC peak to reach this (in-range walls read everywhere, out-of-range walls nowhere)");
+  r->AddDouble("min_peak_margin", &o->min_peak_margin, 0.0, 2.0, "",
+               "A match needs its peak to exceed every correlation at least 2 px away by this margin");
+  r->AddDouble("min_window_stddev_dn", &o->min_window_stddev_dn, 0.0, std::numeric_limits<double>::infinity(), "DN",
+               "A match needs the IR window's standard deviation to reach this (rejects saturated windows; just above "
+               "the 0.4 DN read noise)");
+  r->AddInt("window_shift_px", &o->window_shift_px, 0, 31 / 2, "px",
+            "Shiftable windows (Fusiello, Roberto & Trucco 1997): the best valid window centred up to this far along "
+            "the row; at most window_px / 2, 0 = off");
 }
 
 ReferenceImage::ReferenceImage(cv::Mat image, int x_begin, int window_px)

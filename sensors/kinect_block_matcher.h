@@ -8,6 +8,10 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::sensors {
 
 struct BlockMatchOptions {
@@ -37,6 +41,10 @@ struct BlockMatchOptions {
 
   void Validate(const std::string& where) const;
 };
+// Registers every member under its flat name (core/options.h) with the
+// closed range of what Validate accepts (Validate still refuses an even
+// window and a shift beyond window_px / 2).
+void RegisterOptions(BlockMatchOptions* options, core::OptionRegistry* registry);
 
 // The reference image with its window statistics precomputed once.
 class ReferenceImage {

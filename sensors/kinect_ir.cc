@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include "core/check.h"
+#include "core/options.h"
 #include "sensors/kinect_random.h"
 
 namespace wheelsight::sensors {
@@ -22,6 +24,27 @@ void IrFormationOptions::Validate(const std::string& where) const {
   if (!(electrons_per_dn > 0) || !std::isfinite(electrons_per_dn)) bad("electrons_per_dn", "must be > 0");
   if (!(saturation_dn >= 1 && saturation_dn <= 65535)) bad("saturation_dn", "must be in [1, 65535]");
   if (!(specular_return >= 0 && specular_return <= 1)) bad("specular_return", "must be in [0, 1]");
+}
+
+void RegisterOptions(IrFormationOptions* o, core::OptionRegistry* r) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  r->AddDouble("projector_peak_dn", &o->projector_peak_dn, 0.0, kInf, "DN",
+               "Brightest dot (10-bit) on a white Lambertian surface facing the device at 1 m, scaling as albedo "
+               "cos(incidence) / r^2 (assumed: white walls saturate the dots nearer than ~0.75 m)");
+  r->AddDouble("ambient_ir", &o->ambient_ir, 0.0, kInf, "DN",
+               "Ambient IR radiance for a white surface: ~2 indoors; sunlight reaches full scale and washes the pattern "
+               "out (Khoshelham & Oude Elberink 2012, Smisek et al. 2011)");
+  r->AddDouble("speckle_contrast", &o->speckle_contrast, 0.0, kInf, "",
+               "Laser speckle, multiplicative on the dot light (sigma / mean), fitted to the real frames' flat-wall raw "
+               "spread of ~0.6 raw units");
+  r->AddDouble("read_noise_dn", &o->read_noise_dn, 0.0, kInf, "DN",
+               "IR sensor read noise: 1023 / 10^(68.2/20) = 0.4 DN from the 68.2 dB dynamic range (MT9M001 data sheet)");
+  r->AddDouble("electrons_per_dn", &o->electrons_per_dn, 0.0, kInf, "e-/DN",
+               "IR sensor conversion gain (shot noise): full well 10^(45/10) = 31.6 ke- over 10 bits (MT9M001 data "
+               "sheet, 45 dB max SNR); must be > 0");
+  r->AddDouble("saturation_dn", &o->saturation_dn, 1.0, 65535.0, "DN", "Full scale of the IR image (10-bit: 1023)");
+  r->AddDouble("specular_return", &o->specular_return, 0.0, 1.0, "",
+               "Fraction of the dot light a specular surface returns to the camera (~0: the pattern is reflected away)");
 }
 
 IrGeometry IrGeometry::Plane(const core::PinholeCamera& camera, const Eigen::Vector3d& normal_in_rig, double offset_m,

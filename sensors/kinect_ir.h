@@ -11,6 +11,10 @@
 #include "core/camera.h"
 #include "sensors/kinect_pattern.h"
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::sensors {
 
 // What the IR camera sees, per pixel of its grid (rig = IR camera frame).
@@ -61,6 +65,9 @@ struct IrFormationOptions {
 
   void Validate(const std::string& where) const;
 };
+// Registers every member under its flat name (core/options.h) with the
+// closed range of what Validate accepts (Validate still refuses an open end).
+void RegisterOptions(IrFormationOptions* options, core::OptionRegistry* registry);
 
 // The IR image (CV_16U, 10-bit DN). Noise is a pure function of (noise_key,
 // pixel): deterministic whatever the thread count. `noise` false gives the

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/check.h"
+#include "core/options.h"
 #include "sensors/kinect_random.h"
 
 namespace wheelsight::sensors {
@@ -16,6 +17,23 @@ void DotPatternOptions::Validate(const std::string& where) const {
   if (!(pattern_brightness_min >= 0.0 && pattern_brightness_min <= 1.0)) bad("pattern_brightness_min", "must be in [0, 1]");
   if (pattern_margin_px < 0 || pattern_margin_px > 1000) bad("pattern_margin_px", "must be in [0, 1000]");
   if (pattern_supersample < 1 || pattern_supersample > 16) bad("pattern_supersample", "must be in [1, 16]");
+}
+
+void RegisterOptions(DotPatternOptions* o, core::OptionRegistry* r) {
+  r->AddUInt64("pattern_seed", &o->pattern_seed,
+               "Seed of the dot layout (a device's pattern is fixed; other seeds are other devices)");
+  r->AddDouble("pattern_density", &o->pattern_density, 0.005, 0.5, "dots/px",
+               "Dots per projector pixel: ~3x10^4 over the 640x480 view, ~0.1 (Konolige & Mihelich 2011; Khoshelham & "
+               "Oude Elberink 2012); lower end excluded");
+  r->AddDouble("dot_sigma_px", &o->dot_sigma_px, 0.2, 3.0, "px",
+               "Gaussian footprint (sigma) of one dot on the IR sensor: optics blur and pixel extent (Kinect IR frames "
+               "show dots ~1-2 px wide)");
+  r->AddDouble("pattern_brightness_min", &o->pattern_brightness_min, 0.0, 1.0, "",
+               "Dot brightness is uniform in [pattern_brightness_min, 1] (the PS1080's dots vary in brightness)");
+  r->AddInt("pattern_margin_px", &o->pattern_margin_px, 0, 1000, "px",
+            "Pattern extent beyond the IR camera's view, each side (the projector's field is wider than the camera's)");
+  r->AddInt("pattern_supersample", &o->pattern_supersample, 1, 16, "",
+            "Samples per pixel per axis of the stored pattern (bilinear error < 1% of a dot's peak at 4)");
 }
 
 DotPattern::DotPattern(int width, int height, const DotPatternOptions& options) : options_(options) {

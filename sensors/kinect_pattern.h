@@ -7,6 +7,10 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::sensors {
 
 struct DotPatternOptions {
@@ -33,6 +37,9 @@ struct DotPatternOptions {
 
   void Validate(const std::string& where) const;
 };
+// Registers every member under its flat name (core/options.h) with the
+// closed range of what Validate accepts (Validate still refuses an open end).
+void RegisterOptions(DotPatternOptions* options, core::OptionRegistry* registry);
 
 class DotPattern {
  public:

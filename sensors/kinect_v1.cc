@@ -16,6 +16,7 @@
 #include <emmintrin.h>
 
 #include "core/check.h"
+#include "core/options.h"
 #include "sensors/kinect_analytic_cells.h"
 #include "sensors/kinect_random.h"
 #include "sensors/kinect_round.h"
@@ -30,75 +31,6 @@ constexpr uint16_t kNoReading = 2047;
 constexpr uint64_t kTagIr = 1, kTagAnalytic = 2, kTagRgb = 3;
 
 
-// ---------------------------------------------------------------- options
-enum class FieldType { kDouble, kInt, kUInt64, kBool };
-struct Field {
-  const char* name;
-  FieldType type;
-  void* ptr;
-};
-
-std::vector<Field> Fields(KinectOptions& o) {
-  KinectCalibration& c = o.calibration;
-  return {
-      {"ir_width", FieldType::kInt, &c.ir_camera.width},
-      {"ir_height", FieldType::kInt, &c.ir_camera.height},
-      {"ir_fx", FieldType::kDouble, &c.ir_camera.fx},
-      {"ir_fy", FieldType::kDouble, &c.ir_camera.fy},
-      {"ir_cx", FieldType::kDouble, &c.ir_camera.cx},
-      {"ir_cy", FieldType::kDouble, &c.ir_camera.cy},
-      {"baseline_m", FieldType::kDouble, &c.baseline_m},
-      {"rgb_width", FieldType::kInt, &c.rgb_camera.width},
-      {"rgb_height", FieldType::kInt, &c.rgb_camera.height},
-      {"rgb_fx", FieldType::kDouble, &c.rgb_camera.fx},
-      {"rgb_fy", FieldType::kDouble, &c.rgb_camera.fy},
-      {"rgb_cx", FieldType::kDouble, &c.rgb_camera.cx},
-      {"rgb_cy", FieldType::kDouble, &c.rgb_camera.cy},
-      {"rgb_offset_x_m", FieldType::kDouble, &c.rgb_offset_x_m},
-      {"rgb_offset_y_m", FieldType::kDouble, &c.rgb_offset_y_m},
-      {"rgb_offset_z_m", FieldType::kDouble, &c.rgb_offset_z_m},
-      {"raw_at_infinity", FieldType::kDouble, &c.raw_at_infinity},
-      {"raw_per_px", FieldType::kInt, &c.raw_per_px},
-      {"reference_distance_m", FieldType::kDouble, &c.reference_distance_m},
-      {"range_min_m", FieldType::kDouble, &c.range_min_m},
-      {"range_max_m", FieldType::kDouble, &c.range_max_m},
-      {"invalid_right_px", FieldType::kInt, &c.invalid_right_px},
-      {"pattern_seed", FieldType::kUInt64, &o.pattern.pattern_seed},
-      {"pattern_density", FieldType::kDouble, &o.pattern.pattern_density},
-      {"dot_sigma_px", FieldType::kDouble, &o.pattern.dot_sigma_px},
-      {"pattern_brightness_min", FieldType::kDouble, &o.pattern.pattern_brightness_min},
-      {"pattern_margin_px", FieldType::kInt, &o.pattern.pattern_margin_px},
-      {"pattern_supersample", FieldType::kInt, &o.pattern.pattern_supersample},
-      {"projector_peak_dn", FieldType::kDouble, &o.ir.projector_peak_dn},
-      {"ambient_ir", FieldType::kDouble, &o.ir.ambient_ir},
-      {"speckle_contrast", FieldType::kDouble, &o.ir.speckle_contrast},
-      {"read_noise_dn", FieldType::kDouble, &o.ir.read_noise_dn},
-      {"electrons_per_dn", FieldType::kDouble, &o.ir.electrons_per_dn},
-      {"saturation_dn", FieldType::kDouble, &o.ir.saturation_dn},
-      {"specular_return", FieldType::kDouble, &o.ir.specular_return},
-      {"window_px", FieldType::kInt, &o.matcher.window_px},
-      {"search_range_px", FieldType::kInt, &o.matcher.search_range_px},
-      {"min_peak_zncc", FieldType::kDouble, &o.matcher.min_peak_zncc},
-      {"min_peak_margin", FieldType::kDouble, &o.matcher.min_peak_margin},
-      {"min_window_stddev_dn", FieldType::kDouble, &o.matcher.min_window_stddev_dn},
-      {"window_shift_px", FieldType::kInt, &o.matcher.window_shift_px},
-      {"nguyen_axial_a_m", FieldType::kDouble, &o.nguyen_axial_a_m},
-      {"nguyen_axial_b_per_m", FieldType::kDouble, &o.nguyen_axial_b_per_m},
-      {"nguyen_axial_c_m", FieldType::kDouble, &o.nguyen_axial_c_m},
-      {"nguyen_axial_d_m", FieldType::kDouble, &o.nguyen_axial_d_m},
-      {"nguyen_lateral_e_px", FieldType::kDouble, &o.nguyen_lateral_e_px},
-      {"nguyen_lateral_g_px", FieldType::kDouble, &o.nguyen_lateral_g_px},
-      {"analytic_noise_scale", FieldType::kDouble, &o.analytic_noise_scale},
-      {"analytic_max_incidence_deg", FieldType::kDouble, &o.analytic_max_incidence_deg},
-      {"analytic_min_snr", FieldType::kDouble, &o.analytic_min_snr},
-      {"speckle_filter_px", FieldType::kInt, &o.speckle_filter_px},
-      {"speckle_filter_raw_diff", FieldType::kInt, &o.speckle_filter_raw_diff},
-      {"render_rgb", FieldType::kBool, &o.render_rgb},
-      {"rgb_read_noise_dn", FieldType::kDouble, &o.rgb_read_noise_dn},
-      {"rgb_electrons_per_dn", FieldType::kDouble, &o.rgb_electrons_per_dn},
-  };
-}
-
 // Adds the time since construction (or the last Lap) to *ms when ms is set.
 class StageTimer {
  public:
@@ -112,8 +44,6 @@ class StageTimer {
  private:
   std::chrono::steady_clock::time_point t0_;
 };
-
-const char* ModeName(KinectMode mode) { return mode == KinectMode::kPhysical ? "physical" : "analytic"; }
 
 }  // namespace
 
@@ -179,88 +109,118 @@ void KinectOptions::Validate(const std::string& where) const {
   if (!(rgb_electrons_per_dn > 0) || !std::isfinite(rgb_electrons_per_dn)) bad("rgb_electrons_per_dn", "must be > 0");
 }
 
-std::vector<std::string> KinectOptionNames() {
-  KinectOptions o;
-  std::vector<std::string> names = {"mode"};
-  for (const Field& f : Fields(o)) names.push_back(f.name);
-  return names;
+void RegisterOptions(KinectCalibration* c, core::OptionRegistry* r) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  // Image sizes: core::PinholeCamera::Validate's 1..16384.
+  r->AddInt("ir_width", &c->ir_camera.width, 1, 16384, "px", "IR camera image width (640x480 PS1080 depth)");
+  r->AddInt("ir_height", &c->ir_camera.height, 1, 16384, "px", "IR camera image height");
+  r->AddDouble("ir_fx", &c->ir_camera.fx, 0.0, kInf, "px",
+               "IR camera focal length x, ~580 px (Konolige & Mihelich 2011; ROS kinect_calibration \"technical\"); "
+               "must be > 0");
+  r->AddDouble("ir_fy", &c->ir_camera.fy, 0.0, kInf, "px", "IR camera focal length y (as ir_fx); must be > 0");
+  r->AddDouble("ir_cx", &c->ir_camera.cx, -kInf, kInf, "px", "IR camera principal point x (the image centre)");
+  r->AddDouble("ir_cy", &c->ir_camera.cy, -kInf, kInf, "px", "IR camera principal point y (the image centre)");
+  r->AddDouble("baseline_m", &c->baseline_m, 0.001, 1.0, "m",
+               "Projector centre along +x of the IR camera: 7.5 cm (Khoshelham & Oude Elberink 2012; Konolige & "
+               "Mihelich 2011); ends excluded");
+  r->AddInt("rgb_width", &c->rgb_camera.width, 1, 16384, "px", "RGB camera image width");
+  r->AddInt("rgb_height", &c->rgb_camera.height, 1, 16384, "px", "RGB camera image height");
+  r->AddDouble("rgb_fx", &c->rgb_camera.fx, 0.0, kInf, "px",
+               "RGB camera focal length x, ~525 px (ROS/OpenNI default, Konolige & Mihelich 2011; Smisek et al. 2011: "
+               "~523 px); must be > 0");
+  r->AddDouble("rgb_fy", &c->rgb_camera.fy, 0.0, kInf, "px", "RGB camera focal length y (as rgb_fx); must be > 0");
+  r->AddDouble("rgb_cx", &c->rgb_camera.cx, -kInf, kInf, "px", "RGB camera principal point x (the image centre)");
+  r->AddDouble("rgb_cy", &c->rgb_camera.cy, -kInf, kInf, "px", "RGB camera principal point y (the image centre)");
+  r->AddDouble("rgb_offset_x_m", &c->rgb_offset_x_m, -1.0, 1.0, "m",
+               "RGB camera centre in the IR camera frame, x: ~2.5 cm towards the projector (Smisek et al. 2011)");
+  r->AddDouble("rgb_offset_y_m", &c->rgb_offset_y_m, -1.0, 1.0, "m", "RGB camera centre in the IR camera frame, y");
+  r->AddDouble("rgb_offset_z_m", &c->rgb_offset_z_m, -1.0, 1.0, "m", "RGB camera centre in the IR camera frame, z");
+  r->AddDouble("raw_at_infinity", &c->raw_at_infinity, 100.0, 2047.0, "raw",
+               "Raw disparity at infinite depth (doff): z = raw_per_px f b / (doff - raw), doff ~ 1090 (Konolige & "
+               "Mihelich 2011); ends excluded");
+  r->AddInt("raw_per_px", &c->raw_per_px, 1, 64, "raw/px",
+            "Raw units per pixel of disparity: 1/8-px steps (Konolige & Mihelich 2011; Khoshelham & Oude Elberink "
+            "2012)");
+  r->AddDouble("reference_distance_m", &c->reference_distance_m, 0.1, 100.0, "m",
+               "Distance of the factory reference plane the pattern is matched against; only shifts the search origin; "
+               "ends excluded");
+  r->AddDouble("range_min_m", &c->range_min_m, 0.05, kInf, "m",
+               "Working range, near end (no reading nearer): ~0.7 m (seed thesis ch. 5 after [76]; data sheet 1.2 m); "
+               "must be > 0.05");
+  r->AddDouble("range_max_m", &c->range_max_m, 0.05, kInf, "m",
+               "Working range, far end (no reading farther): ~7 m (seed thesis ch. 5 after [76]; data sheet 3.5 m); "
+               "must be > range_min_m");
+  r->AddInt("invalid_right_px", &c->invalid_right_px, 0, 16384 / 2, "px",
+            "No-reading band at the right image edge: every libfreenect depth frame has its last 8 columns at 2047 "
+            "(realdata frames); at most ir_width / 2");
+}
+
+void RegisterOptions(KinectOptions* o, core::OptionRegistry* r) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  r->AddEnum<KinectMode>("mode", &o->mode, {{"physical", KinectMode::kPhysical}, {"analytic", KinectMode::kAnalytic}},
+                         "physical: IR image formation and block matching; analytic: true disparity plus the noise of "
+                         "Nguyen et al. 2012");
+  RegisterOptions(&o->calibration, r);
+  RegisterOptions(&o->pattern, r);
+  RegisterOptions(&o->ir, r);
+  RegisterOptions(&o->matcher, r);
+  // Validate: finite and >= 0.
+  r->AddDouble("nguyen_axial_a_m", &o->nguyen_axial_a_m, 0.0, kInf, "m",
+               "Analytic axial noise sigma_z = a + b (z - c)^2 + d / sqrt(z) theta^2 / (pi/2 - theta)^2: a (Nguyen, "
+               "Izadi & Lovell 2012)");
+  r->AddDouble("nguyen_axial_b_per_m", &o->nguyen_axial_b_per_m, 0.0, kInf, "1/m",
+               "Analytic axial noise: b (Nguyen et al. 2012)");
+  r->AddDouble("nguyen_axial_c_m", &o->nguyen_axial_c_m, 0.0, kInf, "m", "Analytic axial noise: c (Nguyen et al. 2012)");
+  r->AddDouble("nguyen_axial_d_m", &o->nguyen_axial_d_m, 0.0, kInf, "m", "Analytic axial noise: d (Nguyen et al. 2012)");
+  r->AddDouble("nguyen_lateral_e_px", &o->nguyen_lateral_e_px, 0.0, kInf, "px",
+               "Analytic lateral noise sigma_L = e + g theta / (pi/2 - theta): e (Nguyen et al. 2012)");
+  r->AddDouble("nguyen_lateral_g_px", &o->nguyen_lateral_g_px, 0.0, kInf, "px",
+               "Analytic lateral noise: g (Nguyen et al. 2012)");
+  r->AddDouble("analytic_noise_scale", &o->analytic_noise_scale, 0.0, 100.0, "",
+               "Analytic mode: multiplies both noise terms (1 = Nguyen's figures; 0 = only the 1/8-px quantisation)");
+  r->AddDouble("analytic_max_incidence_deg", &o->analytic_max_incidence_deg, 0.0, 90.0, "deg",
+               "Analytic mode: no reading beyond this incidence angle (Nguyen et al. 2012 measured up to ~70-80 deg); "
+               "ends excluded");
+  r->AddDouble("analytic_min_snr", &o->analytic_min_snr, 0.0, kInf, "",
+               "Analytic mode: a reading needs the expected dot contrast to exceed this many noise sigmas (the IR "
+               "parameters of physical mode)");
+  r->AddInt("speckle_filter_px", &o->speckle_filter_px, 0, 100000, "px",
+            "Physical mode: regions of similar raw disparity smaller than this are removed as spurious peaks (150: "
+            "none left on near saturated walls, 50 left some); 0 = off");
+  r->AddInt("speckle_filter_raw_diff", &o->speckle_filter_raw_diff, 0, 2047, "raw",
+            "Physical mode: neighbours within this many raw units belong to one region of the speckle filter");
+  r->AddBool("render_rgb", &o->render_rgb, "Render the RGB camera and the registered depth (one more render)");
+  r->AddDouble("rgb_read_noise_dn", &o->rgb_read_noise_dn, 0.0, kInf, "DN",
+               "RGB read noise (8-bit): sigma^2 = read^2 + value / rgb_electrons_per_dn (assumed)");
+  r->AddDouble("rgb_electrons_per_dn", &o->rgb_electrons_per_dn, 0.0, kInf, "e-/DN",
+               "RGB photon noise: sigma^2 = read^2 + value / rgb_electrons_per_dn (assumed); must be > 0");
 }
 
 KinectOptions ParseKinectOptions(const nlohmann::json& json, const std::string& where) {
+  if (!json.is_null() && !json.is_object()) core::ThrowInputError(where, "options must be a JSON object");
   KinectOptions o;
-  if (json.is_null()) return o;
-  if (!json.is_object()) core::ThrowInputError(where, "options must be a JSON object");
-  std::vector<Field> fields = Fields(o);
-  for (const auto& item : json.items()) {
-    // Named copies, not a structured binding: clang (<= 15) cannot capture a
-    // structured binding in the lambda below.
-    const std::string key = item.key();
-    const nlohmann::json& value = item.value();
-    if (key == "mode") {
-      if (!value.is_string()) core::ThrowInputError(where, "mode: must be \"physical\" or \"analytic\"");
-      const std::string mode = value.get<std::string>();
-      if (mode == "physical") o.mode = KinectMode::kPhysical;
-      else if (mode == "analytic") o.mode = KinectMode::kAnalytic;
-      else core::ThrowInputError(where + " option 'mode'", "unknown mode '" + mode + "' (known: physical, analytic)");
-      continue;
-    }
-    auto it = std::find_if(fields.begin(), fields.end(), [&](const Field& f) { return key == f.name; });
-    if (it == fields.end()) core::ThrowInputError(where + " option '" + key + "'", "unknown option (known: see docs/sensors/kinect.md)");
-    const Field& f = *it;
-    const std::string name = where + " option '" + key + "'";
-    if (f.type == FieldType::kBool) {
-      // "--set key=value" arrives as text.
-      if (value.is_boolean()) *static_cast<bool*>(f.ptr) = value.get<bool>();
-      else if (value == "true" || value == "1") *static_cast<bool*>(f.ptr) = true;
-      else if (value == "false" || value == "0") *static_cast<bool*>(f.ptr) = false;
-      else core::ThrowInputError(name, "must be true or false");
-      continue;
-    }
-    double v = 0;
-    if (value.is_number()) {
-      v = value.get<double>();
-    } else if (value.is_string()) {
-      const std::string text = value.get<std::string>();
-      char* end = nullptr;
-      v = std::strtod(text.c_str(), &end);
-      if (text.empty() || *end != '\0') core::ThrowInputError(name, "'" + text + "' is not a number");
-    } else {
-      core::ThrowInputError(name, "must be a number");
-    }
-    if (!std::isfinite(v)) core::ThrowInputError(name, "must be finite");
-    if (f.type == FieldType::kDouble) {
-      *static_cast<double*>(f.ptr) = v;
-    } else if (f.type == FieldType::kInt) {
-      if (v != std::floor(v) || std::abs(v) > 1e9) core::ThrowInputError(name, "must be an integer");
-      *static_cast<int*>(f.ptr) = static_cast<int>(v);
-    } else {
-      if (value.is_number_unsigned()) {
-        *static_cast<uint64_t*>(f.ptr) = value.get<uint64_t>();
-      } else if (v >= 0 && v == std::floor(v) && v < 1.8e19) {
-        *static_cast<uint64_t*>(f.ptr) = value.is_string() ? std::strtoull(value.get<std::string>().c_str(), nullptr, 10)
-                                                           : static_cast<uint64_t>(v);
-      } else {
-        core::ThrowInputError(name, "must be a non-negative integer");
-      }
-    }
-  }
+  core::OptionRegistry registry(where + " option");
+  registry.set_unknown_hint(" (known: see docs/sensors/kinect.md)");
+  RegisterOptions(&o, &registry);
+  registry.Apply(json);
   o.Validate(where);
   return o;
 }
 
 nlohmann::json KinectOptionsToJson(const KinectOptions& options) {
-  KinectOptions copy = options;
-  nlohmann::json j = nlohmann::json::object();
-  j["mode"] = ModeName(copy.mode);
-  for (const Field& f : Fields(copy)) {
-    switch (f.type) {
-      case FieldType::kDouble: j[f.name] = *static_cast<double*>(f.ptr); break;
-      case FieldType::kInt: j[f.name] = *static_cast<int*>(f.ptr); break;
-      case FieldType::kUInt64: j[f.name] = *static_cast<uint64_t*>(f.ptr); break;
-      case FieldType::kBool: j[f.name] = *static_cast<bool*>(f.ptr); break;
-    }
-  }
-  return j;
+  KinectOptions copy = options;  // the registry binds to members it may write
+  core::OptionRegistry registry;
+  RegisterOptions(&copy, &registry);
+  return registry.ToJson();
+}
+
+// The options `wheelsight options --sensor kinect_v1` lists: ParseKinectOptions
+// of `json`, registered again to be listed (sensor.cc's table holds this).
+std::vector<core::OptionInfo> KinectV1OptionInfo(const nlohmann::json& json) {
+  KinectOptions o = ParseKinectOptions(json, "kinect_v1");
+  core::OptionRegistry registry("kinect_v1 option");
+  RegisterOptions(&o, &registry);
+  return registry.List();
 }
 
 core::DepthModel KinectV1DepthModel(const KinectCalibration& cal, bool simulated) {

@@ -76,6 +76,10 @@ struct KinectCalibration {
   double RawToDepthM(double raw) const;
   void Validate(const std::string& where) const;
 };
+// Registers every member under its flat name (ir_fx, baseline_m, ...;
+// core/options.h) with the closed range of what Validate accepts (Validate
+// still refuses an open end and the cross-field rules).
+void RegisterOptions(KinectCalibration* calibration, core::OptionRegistry* registry);
 
 enum class KinectMode { kPhysical, kAnalytic };
 
@@ -142,13 +146,18 @@ struct KinectOptions {
 
   void Validate(const std::string& where) const;
 };
+// Registers "mode" and every member of the options and their sub-structs
+// (calibration, pattern, ir, matcher) under its flat name: the keys the
+// sensor takes (`wheelsight options --sensor kinect_v1` lists them).
+void RegisterOptions(KinectOptions* options, core::OptionRegistry* registry);
 
-// Parses options from JSON: flat keys "mode" ("physical"|"analytic"),
-// "render_rgb" and every numeric field by name (see OptionNames()); unknown
-// keys throw InputError naming the key.
+// Parses options from JSON (flat keys as registered above; strings as --set
+// gives them): the defaults, every key through the option registry, then
+// Validate. Unknown keys and bad values throw InputError naming the key
+// ("<where> option 'key': ...").
 KinectOptions ParseKinectOptions(const nlohmann::json& json, const std::string& where = "kinect_v1");
+// Every registered option, name -> value (the registry's ToJson()).
 nlohmann::json KinectOptionsToJson(const KinectOptions& options);
-std::vector<std::string> KinectOptionNames();
 
 // The seed thesis' conversion (eq. 5.1, after the OpenKinect wiki):
 // z = 0.1236 tan(raw / 2842.5 + 1.1863) m. An empirical fit for one device;
@@ -211,5 +220,7 @@ class KinectV1Sensor : public Sensor {
 };
 
 std::unique_ptr<Sensor> MakeKinectV1Sensor(const nlohmann::json& options);
+// Every option with the values `options` give it (SensorOptionInfo).
+std::vector<core::OptionInfo> KinectV1OptionInfo(const nlohmann::json& options);
 
 }  // namespace wheelsight::sensors

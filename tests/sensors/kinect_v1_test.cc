@@ -42,7 +42,12 @@ TEST(KinectOptions, UnknownKeyIsRefusedNamingIt) {
 
 TEST(KinectOptions, EveryNumericOptionIsSettableByName) {
   const nlohmann::json defaults = KinectOptionsToJson(KinectOptions{});
-  for (const std::string& name : KinectOptionNames()) {
+  KinectOptions bound;
+  core::OptionRegistry registry;
+  RegisterOptions(&bound, &registry);
+  ASSERT_EQ(registry.size(), defaults.size());
+  for (const core::OptionInfo& info : registry.List()) {
+    const std::string& name = info.name;
     ASSERT_TRUE(defaults.contains(name)) << name;
     nlohmann::json j = nlohmann::json::object();
     j[name] = defaults[name];  // round trip of each default by name, also as text (--set k=v)
