@@ -13,7 +13,7 @@
 
 #include "core/check.h"
 #include "core/image_io.h"
-#include "sensors/sensor_options.h"
+#include "core/options.h"
 #include "sim/ground_truth.h"
 
 namespace wheelsight::sensors {
@@ -357,67 +357,108 @@ core::Frame Bumblebee2Sensor::CaptureImpl(const CaptureContext& context, sim::Re
   return frame;
 }
 
-std::unique_ptr<Sensor> MakeBumblebee2Sensor(const nlohmann::json& json) {
-  SensorOptionReader r(json, "bumblebee2");
-  Bumblebee2Options o;
-  o.mode = r.String("mode", o.mode, {"physical", "analytic"});
-  o.baseline_m = r.Number("baseline_m", o.baseline_m, 0.01, 1.0);
-  o.lens_mm = r.Number("lens_mm", o.lens_mm, 2.5, 6.0);
-  const std::string resolution = r.String("resolution", "", {"", "640x480", "1024x768", "1280x960"});
-  if (!resolution.empty()) {
-    o.width = std::stoi(resolution.substr(0, resolution.find('x')));
-    o.height = std::stoi(resolution.substr(resolution.find('x') + 1));
+namespace {
+
+// What a user sets by name: the options (their matcher's keys flat, as
+// StereoMatcherOptions names them), plus two keys that are not members.
+struct Bumblebee2Settings {
+  Bumblebee2Options options;
+  // An image mode of the data sheet; sets width and height unless they are
+  // given themselves ("" = width x height).
+  std::string resolution;
+  // The renderer's ambient light, all three channels (options.render.ambient).
+  double ambient = options.render.ambient.x();
+};
+
+void RegisterOptions(Bumblebee2Settings* s, core::OptionRegistry* r) {
+  Bumblebee2Options& o = s->options;
+  // Choices in alphabetical order, as the refusal lists them.
+  r->AddString("mode", &o.mode, {"analytic", "physical"},
+               "physical: render both views, form the camera images, match like Triclops; analytic: true disparity "
+               "plus sub-pixel noise");
+  r->AddDouble("baseline_m", &o.baseline_m, 0.01, 1.0, "m", "Stereo baseline: 12 cm (Bumblebee2 data sheet, BB2-03S2/08S2)");
+  r->AddDouble("lens_mm", &o.lens_mm, 2.5, 6.0, "mm",
+               "Lens focal length: 2.5, 3.8, 6 mm give 97, 66, 43 deg HFOV (data sheet; others interpolated in 1/f); "
+               "3.8 mm = the seed thesis' 66 deg (Table 5.2)");
+  r->AddString("resolution", &s->resolution, {"", "1024x768", "1280x960", "640x480"},
+               "Image mode: 640x480 (BB2-08S2), 1024x768 (BB2-03S2), 1280x960 (BB2-14S2; seed Table 5.2); sets width "
+               "and height unless they are given");
+  r->AddInt("width", &o.width, 32, core::kMaxImageEdgeForSensors, "px", "Image width (640: BB2-08S2 native)");
+  r->AddInt("height", &o.height, 32, core::kMaxImageEdgeForSensors, "px", "Image height (480: BB2-08S2 native)");
+  r->AddDouble("k1", &o.k1, -2.0, 2.0, "",
+               "Lens distortion of the raw cameras (OpenCV order); non-zero: rendered distorted, then rectified with "
+               "initUndistortRectifyMap/remap as Triclops does (0 = the rectified pinhole)");
+  r->AddDouble("k2", &o.k2, -2.0, 2.0, "", "Lens distortion k2 (see k1)");
+  r->AddDouble("p1", &o.p1, -0.5, 0.5, "", "Lens distortion p1, tangential (see k1)");
+  r->AddDouble("p2", &o.p2, -0.5, 0.5, "", "Lens distortion p2, tangential (see k1)");
+  r->AddDouble("k3", &o.k3, -2.0, 2.0, "", "Lens distortion k3 (see k1)");
+  r->AddDouble("range_min_m", &o.range_min_m, 0.05, 100.0, "m",
+               "Working range, near end (seed thesis Table 5.2: 0.5 m): depth nearer is 0; num_disparities 0 reaches it");
+  r->AddDouble("range_max_m", &o.range_max_m, 0.05, 1000.0, "m",
+               "Working range, far end (seed thesis Table 5.2: 4.5 m): depth farther is 0; must exceed range_min_m");
+  r->AddDouble("exposure", &o.exposure, 0.0, 100.0, "",
+               "Rendered linear radiance 1.0 -> exposure x full_well_e electrons (0.25 at 12 dB: indoor auto exposure, "
+               "assumed; docs/sensors/bumblebee2.md)");
+  r->AddDouble("full_well_e", &o.full_well_e, 1.0, 1e7, "e-",
+               "Electrons at saturation (assumed: typical of the BB2's Sony ICX204/ICX424 CCDs)");
+  r->AddDouble("read_noise_e", &o.read_noise_e, 0.0, 1e4, "e-",
+               "Read noise, rms (assumed: typical of the BB2's Sony ICX204/ICX424 CCDs)");
+  r->AddDouble("gain_db", &o.gain_db, -20.0, 40.0, "dB",
+               "Analog gain, amplifying signal and noise (12 dB: indoor auto exposure, assumed)");
+  r->AddDouble("image_noise", &o.image_noise, 0.0, 100.0, "",
+               "Scale on every noise std (0 = noiseless; studies sweep it)");
+  r->AddDouble("vignetting", &o.vignetting, 0.0, 1.0, "", "Blend towards cos^4 falloff (0 = off)");
+  r->AddDouble("optics_blur_px", &o.optics_blur_px, 0.0, 20.0, "px",
+               "Lens point spread and Bayer demosaicing as one Gaussian blur (std) of the irradiance before noise (0 = "
+               "the renderer's sharp pixels)");
+  r->AddInt("motion_blur_samples", &o.motion_blur_samples, 1, 64, "",
+            "Renders averaged over the shutter while moving (1 = no motion blur)");
+  r->AddDouble("shutter_s", &o.shutter_s, 0.0, 1.0, "s", "Exposure time, for motion blur");
+  r->AddDouble("subpixel_noise_px", &o.subpixel_noise_px, -1.0, 10.0, "px",
+               "Analytic mode: sub-pixel disparity noise std; < 0 = from the mask size, FLIR's 0.18 px at 5x5 to 0.10 "
+               "px at 15x15 (linear between)");
+  r->AddDouble("disparity_scale", &o.disparity_scale, 1.0, 65535.0, "",
+               "Disparity PNG units per pixel: Triclops' 16-bit sub-pixel disparity counts 1/256 px");
+  r->AddDouble("ambient", &s->ambient, 0.0, 10.0, "", "Ambient light of the renderer (all channels)");
+  RegisterOptions(&o.matcher, r);
+}
+
+// Defaults, every key of `json` through the registry, then what the keys
+// imply (resolution, ambient) and the rules across keys; the sensor's
+// constructor checks the disparity range against the width.
+Bumblebee2Settings ParseBumblebee2Settings(const nlohmann::json& json) {
+  Bumblebee2Settings s;
+  core::OptionRegistry registry("bumblebee2 option");
+  registry.set_unknown_hint("");
+  RegisterOptions(&s, &registry);
+  registry.Apply(json);
+  Bumblebee2Options& o = s.options;
+  const StereoMatcherOptions& m = o.matcher;
+  if (!s.resolution.empty()) {
+    auto given = [&](const char* key) { return json.is_object() && json.contains(key); };
+    if (!given("width")) o.width = std::stoi(s.resolution.substr(0, s.resolution.find('x')));
+    if (!given("height")) o.height = std::stoi(s.resolution.substr(s.resolution.find('x') + 1));
   }
-  o.width = r.Integer("width", o.width, 32, core::kMaxImageEdgeForSensors);
-  o.height = r.Integer("height", o.height, 32, core::kMaxImageEdgeForSensors);
-  o.k1 = r.Number("k1", o.k1, -2.0, 2.0);
-  o.k2 = r.Number("k2", o.k2, -2.0, 2.0);
-  o.p1 = r.Number("p1", o.p1, -0.5, 0.5);
-  o.p2 = r.Number("p2", o.p2, -0.5, 0.5);
-  o.k3 = r.Number("k3", o.k3, -2.0, 2.0);
-  o.range_min_m = r.Number("range_min_m", o.range_min_m, 0.05, 100.0);
-  o.range_max_m = r.Number("range_max_m", o.range_max_m, 0.05, 1000.0);
-  o.exposure = r.Number("exposure", o.exposure, 0.0, 100.0);
-  o.full_well_e = r.Number("full_well_e", o.full_well_e, 1.0, 1e7);
-  o.read_noise_e = r.Number("read_noise_e", o.read_noise_e, 0.0, 1e4);
-  o.gain_db = r.Number("gain_db", o.gain_db, -20.0, 40.0);
-  o.image_noise = r.Number("image_noise", o.image_noise, 0.0, 100.0);
-  o.vignetting = r.Number("vignetting", o.vignetting, 0.0, 1.0);
-  o.optics_blur_px = r.Number("optics_blur_px", o.optics_blur_px, 0.0, 20.0);
-  o.motion_blur_samples = r.Integer("motion_blur_samples", o.motion_blur_samples, 1, 64);
-  o.shutter_s = r.Number("shutter_s", o.shutter_s, 0.0, 1.0);
-  o.subpixel_noise_px = r.Number("subpixel_noise_px", o.subpixel_noise_px, -1.0, 10.0);
-  o.disparity_scale = r.Number("disparity_scale", o.disparity_scale, 1.0, 65535.0);
-  const double ambient = r.Number("ambient", o.render.ambient.x(), 0.0, 10.0);
-  o.render.ambient = Eigen::Vector3f::Constant(static_cast<float>(ambient));
-  StereoMatcherOptions& m = o.matcher;
-  m.matcher = r.String("matcher", m.matcher, {"bm", "sgbm"});
-  m.min_disparity_px = r.Integer("min_disparity_px", m.min_disparity_px, 0, 4096);
-  m.num_disparities = r.Integer("num_disparities", m.num_disparities, 0, 4096);
-  m.mask_size = r.Integer("mask_size", m.mask_size, 1, 255);
-  m.edge_correlation = r.Bool("edge_correlation", m.edge_correlation);
-  m.edge_filter = r.String("edge_filter", m.edge_filter, {"sobel", "log"});
-  m.edge_mask = r.Integer("edge_mask", m.edge_mask, 5, 255);
-  m.prefilter_cap = r.Integer("prefilter_cap", m.prefilter_cap, 1, 63);
-  m.texture_validation = r.Bool("texture_validation", m.texture_validation);
-  m.texture_threshold = r.Number("texture_threshold", m.texture_threshold, 0.0, 63.0);
-  m.uniqueness_validation = r.Bool("uniqueness_validation", m.uniqueness_validation);
-  m.uniqueness_ratio_percent = r.Integer("uniqueness_ratio_percent", m.uniqueness_ratio_percent, 0, 100);
-  m.surface_validation = r.Bool("surface_validation", m.surface_validation);
-  m.surface_size_px = r.Integer("surface_size_px", m.surface_size_px, 0, 1 << 24);
-  m.surface_difference_px = r.Number("surface_difference_px", m.surface_difference_px, 0.0, 256.0);
-  m.back_forth_validation = r.Bool("back_forth_validation", m.back_forth_validation);
-  m.back_forth_max_diff_px = r.Integer("back_forth_max_diff_px", m.back_forth_max_diff_px, 0, 256);
-  m.subpixel = r.Bool("subpixel", m.subpixel);
-  m.sgbm_p1_factor = r.Integer("sgbm_p1_factor", m.sgbm_p1_factor, 0, 1000);
-  m.sgbm_p2_factor = r.Integer("sgbm_p2_factor", m.sgbm_p2_factor, 1, 4000);
-  r.Finish();
+  o.render.ambient = Eigen::Vector3f::Constant(static_cast<float>(s.ambient));
   if (o.range_max_m <= o.range_min_m) core::ThrowInputError("bumblebee2 option 'range_max_m'", "must exceed range_min_m");
   if (m.matcher == "bm" && (m.mask_size < 5 || m.mask_size % 2 == 0)) {
     core::ThrowInputError("bumblebee2 option 'mask_size'", "must be odd and >= 5 for matcher bm (StereoBM)");
   }
   if (m.num_disparities % 16 != 0) core::ThrowInputError("bumblebee2 option 'num_disparities'", "must be a multiple of 16 (0 = auto)");
-  return std::make_unique<Bumblebee2Sensor>(std::move(o));
+  return s;
+}
+
+}  // namespace
+
+std::unique_ptr<Sensor> MakeBumblebee2Sensor(const nlohmann::json& json) {
+  return std::make_unique<Bumblebee2Sensor>(ParseBumblebee2Settings(json).options);
+}
+
+std::vector<core::OptionInfo> Bumblebee2OptionInfo(const nlohmann::json& json) {
+  Bumblebee2Settings s = ParseBumblebee2Settings(json);
+  core::OptionRegistry registry("bumblebee2 option");
+  RegisterOptions(&s, &registry);
+  return registry.List();
 }
 
 }  // namespace wheelsight::sensors

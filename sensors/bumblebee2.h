@@ -127,11 +127,14 @@ class Bumblebee2Sensor : public Sensor, public TruthViewSensor {
   cv::Mat vignette_;               // CV_32F gain per raw pixel, empty when off
 };
 
-// Options (flat JSON): mode, baseline_m, lens_mm, width, height, k1..k3,
-// p1, p2, range_min_m, range_max_m, exposure, full_well_e, read_noise_e,
-// gain_db, image_noise, vignetting, motion_blur_samples, shutter_s,
+// Options (flat JSON, through a core::OptionRegistry): mode, baseline_m,
+// lens_mm, resolution, width, height, k1..k3, p1, p2, range_min_m,
+// range_max_m, exposure, full_well_e, read_noise_e, gain_db, image_noise,
+// vignetting, optics_blur_px, motion_blur_samples, shutter_s,
 // subpixel_noise_px, disparity_scale, ambient, and every matcher option by
 // its StereoMatcherOptions name (matcher, mask_size, num_disparities, ...).
 std::unique_ptr<Sensor> MakeBumblebee2Sensor(const nlohmann::json& options);
+// Every option with the values `options` give it (SensorOptionInfo).
+std::vector<core::OptionInfo> Bumblebee2OptionInfo(const nlohmann::json& options);
 
 }  // namespace wheelsight::sensors

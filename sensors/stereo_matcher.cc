@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
+#include "core/options.h"
 
 namespace wheelsight::sensors {
 namespace {
@@ -67,6 +68,56 @@ void StereoMatcherOptions::Validate(const std::string& where) const {
   if (!std::isfinite(surface_difference_px) || surface_difference_px < 0) fail("surface_difference_px", "must be >= 0");
   if (back_forth_max_diff_px < 0) fail("back_forth_max_diff_px", "must be >= 0");
   if (sgbm_p1_factor < 0 || sgbm_p2_factor <= sgbm_p1_factor) fail("sgbm_p2_factor", "must exceed sgbm_p1_factor >= 0");
+}
+
+void RegisterOptions(StereoMatcherOptions* o, core::OptionRegistry* r) {
+  // Choices in alphabetical order, as the refusal lists them.
+  r->AddString("matcher", &o->matcher, {"bm", "sgbm"},
+               "bm: Triclops-style block matching (OpenCV StereoBM); sgbm: StereoSGBM with the same validations");
+  r->AddInt("min_disparity_px", &o->min_disparity_px, 0, 4096, "px",
+            "Smallest disparity searched (Triclops triclopsSetDisparity min; OpenCV minDisparity)");
+  r->AddInt("num_disparities", &o->num_disparities, 0, 4096, "px",
+            "Disparities searched, a multiple of 16 (OpenCV numDisparities); 0 = enough for range_min_m");
+  r->AddInt("mask_size", &o->mask_size, 1, 255, "px",
+            "Triclops stereo mask, the correlation window side, odd (OpenCV blockSize, >= 5 for bm); Triclops' "
+            "default is 11");
+  r->AddBool("edge_correlation", &o->edge_correlation,
+             "Triclops edge correlation: correlate a band-passed image (off: brightness-normalised intensity)");
+  r->AddString("edge_filter", &o->edge_filter, {"log", "sobel"},
+               "Edge prefilter: sobel = OpenCV PREFILTER_XSOBEL; log = NORMALIZED_RESPONSE over edge_mask (a DoG/LoG-like "
+               "band pass)");
+  r->AddInt("edge_mask", &o->edge_mask, 5, 255, "px",
+            "Triclops edge mask: OpenCV preFilterSize of the log prefilter, odd");
+  r->AddInt("prefilter_cap", &o->prefilter_cap, 1, 63, "",
+            "Clamp of the prefiltered value (OpenCV preFilterCap; 31 = OpenCV's default)");
+  r->AddBool("texture_validation", &o->texture_validation,
+             "Triclops texture validation: reject windows whose prefiltered response is too flat");
+  r->AddDouble("texture_threshold", &o->texture_threshold, 0.0, 63.0, "DN",
+               "Texture validation: mean |prefiltered - cap| per window pixel (OpenCV textureThreshold = threshold x "
+               "mask_size^2); 4 rejects windows no busier than ~1-2 DN of sensor noise");
+  r->AddBool("uniqueness_validation", &o->uniqueness_validation, "Triclops uniqueness validation");
+  r->AddInt("uniqueness_ratio_percent", &o->uniqueness_ratio_percent, 0, 100, "%",
+            "Uniqueness: the best SAD must beat every other disparity (beyond +-1) by this margin (OpenCV "
+            "uniquenessRatio; larger = more rejection, unlike Triclops' threshold)");
+  r->AddBool("surface_validation", &o->surface_validation,
+             "Triclops surface validation: reject small regions of similar disparity (cv::filterSpeckles)");
+  r->AddInt("surface_size_px", &o->surface_size_px, 0, 1 << 24, "px",
+            "Surface validation: regions smaller than this are rejected (Triclops' common range 100-500; 200 at "
+            "640x480)");
+  r->AddDouble("surface_difference_px", &o->surface_difference_px, 0.0, 256.0, "px",
+               "Surface validation: neighbours within this disparity difference belong to one region");
+  r->AddBool("back_forth_validation", &o->back_forth_validation,
+             "Triclops back-forth validation: the right-to-left match must come back to the same pixel (OpenCV "
+             "disp12MaxDiff)");
+  r->AddInt("back_forth_max_diff_px", &o->back_forth_max_diff_px, 0, 256, "px",
+            "Back-forth validation: largest difference accepted (whole pixels)");
+  r->AddBool("subpixel", &o->subpixel,
+             "Triclops sub-pixel interpolation (StereoBM/SGBM give 1/16 px; off = rounded to whole pixels)");
+  r->AddInt("sgbm_p1_factor", &o->sgbm_p1_factor, 0, 1000, "",
+            "SGBM smoothness penalty P1 in multiples of channels x mask_size^2 (OpenCV's documented 8)");
+  r->AddInt("sgbm_p2_factor", &o->sgbm_p2_factor, 1, 4000, "",
+            "SGBM smoothness penalty P2 in multiples of channels x mask_size^2 (OpenCV's documented 32); must exceed "
+            "sgbm_p1_factor");
 }
 
 void to_json(nlohmann::json& j, const StereoMatcherOptions& o) {

@@ -12,6 +12,10 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+namespace wheelsight::core {
+class OptionRegistry;
+}  // namespace wheelsight::core
+
 namespace wheelsight::sensors {
 
 struct StereoMatcherOptions {
@@ -70,8 +74,17 @@ struct StereoMatcherOptions {
   void Validate(const std::string& where) const;
 };
 
+// Registers every member under its flat name, the key of to_json (mask_size,
+// num_disparities, ...; core/options.h), with the ranges a sensor accepts by
+// name (bumblebee2); Validate keeps the rules beyond a range (odd sizes,
+// multiples of 16, sgbm_p2_factor > sgbm_p1_factor). num_disparities 0 is in
+// range for a sensor to resolve ("enough for range_min_m"); Validate refuses it.
+void RegisterOptions(StereoMatcherOptions* options, core::OptionRegistry* registry);
+
 void to_json(nlohmann::json& j, const StereoMatcherOptions& options);
-// Sets every key given (unknown keys refused, naming `where` and the key).
+// Sets every key given (unknown keys refused, naming `where` and the key),
+// typed JSON only, no range check: `wheelsight stereo-eval --matcher-options`
+// calls Validate after it.
 void UpdateFromJson(const nlohmann::json& j, const std::string& where, StereoMatcherOptions* options);
 
 // Left-view disparity in pixels (CV_32F, 0 = no match) of a rectified pair
