@@ -2,7 +2,7 @@
 
 #include "core/check.h"
 #include "core/image_io.h"
-#include "sensors/sensor_options.h"
+#include "core/options.h"
 #include "sim/ground_truth.h"
 
 namespace wheelsight::sensors {
@@ -84,29 +84,83 @@ bool IdealSensor::CaptureWithTruthView(const CaptureContext& context, core::Fram
   return true;
 }
 
-std::unique_ptr<Sensor> MakeIdealSensor(const nlohmann::json& json) {
-  SensorOptionReader reader(json, "ideal");
+namespace {
+
+// What a user sets by name: the options' camera and range, plus keys that
+// are not members of them.
+struct IdealSettings {
   IdealSensorOptions options;
-  core::PinholeCamera& c = options.camera;
-  c.width = reader.Integer("width", c.width, 1, core::kMaxImageEdgeForSensors);
-  c.height = reader.Integer("height", c.height, 1, core::kMaxImageEdgeForSensors);
-  const double hfov_deg = reader.Number("hfov_deg", 0.0, 0.0, 170.0);
-  if (hfov_deg > 0) {
-    c = core::PinholeCamera::FromHorizontalFov(c.width, c.height, hfov_deg);
+  // > 0: the camera becomes the pinhole of this horizontal FOV (fx, fy, cx,
+  // cy cannot be given then).
+  double hfov_deg = 0.0;
+  // The renderer's ambient light, all three channels (options.render.ambient).
+  double ambient = options.render.ambient.x();
+  // Accepted for a CLI uniform across sensors; the ideal sensor has one mode.
+  std::string mode = "physical";
+};
+
+void RegisterOptions(IdealSettings* s, core::OptionRegistry* r) {
+  core::PinholeCamera& c = s->options.camera;
+  r->AddInt("width", &c.width, 1, core::kMaxImageEdgeForSensors, "px",
+            "Image width (640x480: the TUM RGB-D defaults, a Kinect-like camera)");
+  r->AddInt("height", &c.height, 1, core::kMaxImageEdgeForSensors, "px", "Image height");
+  r->AddDouble("hfov_deg", &s->hfov_deg, 0.0, 170.0, "deg",
+               "Horizontal field of view: > 0 gives the pinhole of this FOV in place of fx, fy, cx, cy (0 = use them)");
+  r->AddDouble("fx", &c.fx, 1.0, 1e5, "px", "Focal length x (default 525 x width / 640: the TUM RGB-D camera, scaled)");
+  r->AddDouble("fy", &c.fy, 1.0, 1e5, "px", "Focal length y (default 525 x width / 640)");
+  r->AddDouble("cx", &c.cx, -1e5, 1e5, "px", "Principal point x (default the image centre, (width - 1) / 2)");
+  r->AddDouble("cy", &c.cy, -1e5, 1e5, "px", "Principal point y (default the image centre, (height - 1) / 2)");
+  r->AddDouble("range_min_m", &s->options.range_min_m, 0.0, 1e3, "m",
+               "Working range, near end: depth nearer is no reading (0 = no near limit)");
+  r->AddDouble("range_max_m", &s->options.range_max_m, 0.0, 1e4, "m",
+               "Working range, far end: depth farther is no reading (0); must exceed range_min_m");
+  r->AddDouble("ambient", &s->ambient, 0.0, 10.0, "", "Ambient light of the colour image (renderer, all channels)");
+  // Choices in alphabetical order, as the refusal lists them.
+  r->AddString("mode", &s->mode, {"analytic", "physical"},
+               "Accepted for a CLI uniform across sensors; the ideal sensor has one mode");
+}
+
+// Defaults, every key of `json` through the registry, then what the keys
+// imply: the camera of hfov_deg, or the defaults of fx, fy, cx, cy for the
+// image size; the ambient light; range_max_m above range_min_m.
+IdealSettings ParseIdealSettings(const nlohmann::json& json) {
+  IdealSettings s;
+  core::OptionRegistry registry("ideal option");
+  registry.set_unknown_hint("");
+  RegisterOptions(&s, &registry);
+  registry.Apply(json);
+  auto given = [&](const char* key) { return json.is_object() && json.contains(key); };
+  core::PinholeCamera& c = s.options.camera;
+  if (s.hfov_deg > 0) {
+    for (const char* key : {"cx", "cy", "fx", "fy"}) {
+      if (given(key)) core::ThrowInputError(std::string("ideal option '") + key + "'", "cannot be given with hfov_deg");
+    }
+    c = core::PinholeCamera::FromHorizontalFov(c.width, c.height, s.hfov_deg);
   } else {
-    c.fx = reader.Number("fx", c.fx * c.width / 640.0, 1.0, 1e5);
-    c.fy = reader.Number("fy", c.fy * c.width / 640.0, 1.0, 1e5);
-    c.cx = reader.Number("cx", 0.5 * (c.width - 1), -1e5, 1e5);
-    c.cy = reader.Number("cy", 0.5 * (c.height - 1), -1e5, 1e5);
+    // The default camera (640 px wide) scaled to the width.
+    if (!given("fx")) c.fx = c.fx * c.width / 640.0;
+    if (!given("fy")) c.fy = c.fy * c.width / 640.0;
+    if (!given("cx")) c.cx = 0.5 * (c.width - 1);
+    if (!given("cy")) c.cy = 0.5 * (c.height - 1);
   }
-  options.range_min_m = reader.Number("range_min_m", options.range_min_m, 0.0, 1e3);
-  options.range_max_m = reader.Number("range_max_m", options.range_max_m, 0.0, 1e4);
-  const double ambient = reader.Number("ambient", options.render.ambient.x(), 0.0, 10.0);
-  options.render.ambient = Eigen::Vector3f::Constant(static_cast<float>(ambient));
-  reader.String("mode", "physical", {"physical", "analytic"});  // accepted for a uniform CLI; ideal has one mode
-  reader.Finish();
-  if (options.range_max_m <= options.range_min_m) core::ThrowInputError("ideal option 'range_max_m'", "must exceed range_min_m");
-  return std::make_unique<IdealSensor>(std::move(options));
+  s.options.render.ambient = Eigen::Vector3f::Constant(static_cast<float>(s.ambient));
+  if (s.options.range_max_m <= s.options.range_min_m) {
+    core::ThrowInputError("ideal option 'range_max_m'", "must exceed range_min_m");
+  }
+  return s;
+}
+
+}  // namespace
+
+std::unique_ptr<Sensor> MakeIdealSensor(const nlohmann::json& json) {
+  return std::make_unique<IdealSensor>(ParseIdealSettings(json).options);
+}
+
+std::vector<core::OptionInfo> IdealSensorOptionInfo(const nlohmann::json& json) {
+  IdealSettings s = ParseIdealSettings(json);
+  core::OptionRegistry registry("ideal option");
+  RegisterOptions(&s, &registry);
+  return registry.List();
 }
 
 }  // namespace wheelsight::sensors

@@ -38,7 +38,10 @@ class IdealSensor : public Sensor, public TruthViewSensor {
   IdealSensorOptions options_;
 };
 
-// Options: width, height, fx, fy, cx, cy (or hfov_deg), range_min_m, range_max_m, ambient.
+// Options (flat JSON, through a core::OptionRegistry): width, height, fx,
+// fy, cx, cy (or hfov_deg), range_min_m, range_max_m, ambient, mode.
 std::unique_ptr<Sensor> MakeIdealSensor(const nlohmann::json& options);
+// Every option with the values `options` give it (SensorOptionInfo).
+std::vector<core::OptionInfo> IdealSensorOptionInfo(const nlohmann::json& options);
 
 }  // namespace wheelsight::sensors
