@@ -5,59 +5,59 @@
 #include "core/check.h"
 
 namespace wheelsight::sensors {
-// Factories of the built-in sensors, defined in their own files. Listed here
-// explicitly: static self-registration is dropped by the linker from a
-// static library. Add one line per new sensor.
+// Factories and option listings of the built-in sensors, defined in their
+// own files. Listed here explicitly: static self-registration is dropped by
+// the linker from a static library. Add one line per new sensor.
 std::unique_ptr<Sensor> MakeIdealSensor(const nlohmann::json& options);
 std::unique_ptr<Sensor> MakeBumblebee2Sensor(const nlohmann::json& options);
 std::unique_ptr<Sensor> MakeKinectV1Sensor(const nlohmann::json& options);
+std::vector<core::OptionInfo> IdealSensorOptionInfo(const nlohmann::json& options);
+std::vector<core::OptionInfo> Bumblebee2OptionInfo(const nlohmann::json& options);
+std::vector<core::OptionInfo> KinectV1OptionInfo(const nlohmann::json& options);
 
 namespace {
-std::map<std::string, SensorFactory>& Registry() {
-  static std::map<std::string, SensorFactory> registry = {
-      {"ideal", &MakeIdealSensor},
-      {"bumblebee2", &MakeBumblebee2Sensor},
-      {"kinect_v1", &MakeKinectV1Sensor},
+struct SensorEntry {
+  SensorFactory make = nullptr;
+  SensorOptionLister list_options = nullptr;
+};
+
+std::map<std::string, SensorEntry>& Registry() {
+  static std::map<std::string, SensorEntry> registry = {
+      {"ideal", {&MakeIdealSensor, &IdealSensorOptionInfo}},
+      {"bumblebee2", {&MakeBumblebee2Sensor, &Bumblebee2OptionInfo}},
+      {"kinect_v1", {&MakeKinectV1Sensor, &KinectV1OptionInfo}},
   };
   return registry;
 }
-}  // namespace
 
-void RegisterSensor(const std::string& name, SensorFactory factory) { Registry()[name] = factory; }
-
-std::vector<std::string> SensorNames() {
-  std::vector<std::string> names;
-  for (const auto& [name, factory] : Registry()) names.push_back(name);
-  return names;
-}
-
-std::unique_ptr<Sensor> MakeSensor(const std::string& name, const nlohmann::json& options) {
+const SensorEntry& Find(const std::string& name) {
   auto it = Registry().find(name);
   if (it == Registry().end()) {
     std::string known;
     for (const auto& n : SensorNames()) known += (known.empty() ? "" : ", ") + n;
     core::ThrowInputError("--sensor", "unknown sensor '" + name + "' (known: " + known + ")");
   }
-  return it->second(options);
+  return it->second;
+}
+}  // namespace
+
+void RegisterSensor(const std::string& name, SensorFactory factory, SensorOptionLister list_options) {
+  WS_CHECK(factory && list_options, "sensor '" << name << "' registered without a factory or an option listing");
+  Registry()[name] = {factory, list_options};
+}
+
+std::vector<std::string> SensorNames() {
+  std::vector<std::string> names;
+  for (const auto& [name, entry] : Registry()) names.push_back(name);
+  return names;
+}
+
+std::unique_ptr<Sensor> MakeSensor(const std::string& name, const nlohmann::json& options) {
+  return Find(name).make(options);
 }
 
 std::vector<core::OptionInfo> SensorOptionInfo(const std::string& name, const nlohmann::json& options) {
-  const std::unique_ptr<Sensor> sensor = MakeSensor(name, options);
-  std::vector<core::OptionInfo> list;
-  const nlohmann::json parameters = sensor->Parameters();
-  for (const auto& [key, value] : parameters.items()) {
-    core::OptionInfo info;
-    info.name = key;
-    info.value = value;
-    info.type = value.is_boolean()            ? core::OptionType::kBool
-                : value.is_number_unsigned() ? core::OptionType::kUInt64
-                : value.is_number_integer()  ? core::OptionType::kInt
-                : value.is_number()          ? core::OptionType::kDouble
-                                             : core::OptionType::kString;
-    info.doc = "see docs/sensors/" + name + ".md";
-    list.push_back(info);
-  }
-  return list;
+  return Find(name).list_options(options);
 }
 
 }  // namespace wheelsight::sensors

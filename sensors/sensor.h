@@ -54,16 +54,23 @@ class Sensor {
 };
 
 // Makes a sensor by name ("ideal", "kinect_v1", "bumblebee2") from options
-// given as JSON (parameter name -> value; "mode": "physical"|"analytic").
+// given as JSON (parameter name -> value, a string parsed as --set gives it;
+// "mode": "physical"|"analytic"). Each sensor parses them with a
+// core::OptionRegistry: defaults, then every key, then its rules across keys.
 // Unknown names or keys throw core::InputError naming them.
 std::unique_ptr<Sensor> MakeSensor(const std::string& name, const nlohmann::json& options);
 std::vector<std::string> SensorNames();
-// Every parameter the named sensor takes by name, with the values `options`
-// give it (`wheelsight options --sensor S`). Throws like MakeSensor.
+// Every parameter the named sensor takes by name, as its option registry
+// lists it (type, unit, range, doc), with the values `options` give it
+// (`wheelsight options --sensor S`). Throws as parsing the options does
+// (MakeSensor also refuses what only the built sensor can check, e.g. a
+// range its disparity search cannot cover).
 std::vector<core::OptionInfo> SensorOptionInfo(const std::string& name, const nlohmann::json& options);
 
-// Registry used by MakeSensor; each sensor's .cc registers its factory.
+// Registry used by MakeSensor and SensorOptionInfo: per sensor name, its
+// factory and its option listing.
 using SensorFactory = std::unique_ptr<Sensor> (*)(const nlohmann::json& options);
-void RegisterSensor(const std::string& name, SensorFactory factory);
+using SensorOptionLister = std::vector<core::OptionInfo> (*)(const nlohmann::json& options);
+void RegisterSensor(const std::string& name, SensorFactory factory, SensorOptionLister list_options);
 
 }  // namespace wheelsight::sensors

@@ -40,6 +40,7 @@ std::string RangeText(const core::OptionInfo& o) {
 nlohmann::json InfoJson(const core::OptionInfo& o) {
   nlohmann::json j = {{"name", o.name}, {"type", core::ToString(o.type)}, {"value", o.value}, {"unit", o.unit},
                       {"doc", o.doc}};
+  // Inclusive; an unbounded end (e.g. ambient_ir's [0, inf]) is null, as JSON has no infinity.
   if (o.type == core::OptionType::kInt || o.type == core::OptionType::kDouble) j["range"] = {o.min, o.max};
   if (!o.choices.empty()) j["choices"] = o.choices;
   return j;
