@@ -55,6 +55,10 @@ class ReplayPreset : public ::testing::Test {
                                         Q(std::string(WS_SOURCE_DIR) + "/scenes/suite/dropoff_40cm.traj.json") +
                                         " --sensor bumblebee2 --frames 8 --out " + Q(*dir_ / "seq"));
     ASSERT_EQ(sim.exit_code, 0) << sim.err;
+    // The offline detections the tests compare with, made here: ctest runs
+    // each test in a process of its own.
+    const CliResult offline = RunWheelsight("-q detect --sequence " + Q(*dir_ / "seq") + " --out " + Q(*dir_ / "det"));
+    ASSERT_EQ(offline.exit_code, 0) << offline.err;
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -66,8 +70,6 @@ testing::TempDir* ReplayPreset::dir_ = nullptr;
 
 TEST_F(ReplayPreset, LiveReplayOfABumblebee2SequenceEqualsDetect) {
   const fs::path seq = *dir_ / "seq";
-  const CliResult offline = RunWheelsight("-q detect --sequence " + Q(seq) + " --out " + Q(*dir_ / "det"));
-  ASSERT_EQ(offline.exit_code, 0) << offline.err;
   const CliResult live = RunWheelsight("-q live --source sequence:" + Q(seq) + " --no-window --fast --out " +
                                        Q(*dir_ / "live"));
   ASSERT_EQ(live.exit_code, 0) << live.err;
