@@ -54,15 +54,22 @@ class Sensor {
 };
 
 // Makes a sensor by name ("ideal", "kinect_v1", "bumblebee2") from options
-// given as JSON (parameter name -> value; "mode": "physical"|"analytic").
+// given as JSON (parameter name -> value, a string parsed as --set gives it;
+// "mode": "physical"|"analytic"). Each sensor parses them with a
+// core::OptionRegistry: defaults, then every key, then its rules across keys.
 // Unknown names or keys throw core::InputError naming them.
 std::unique_ptr<Sensor> MakeSensor(const std::string& name, const nlohmann::json& options);
 std::vector<std::string> SensorNames();
-// Every parameter the named sensor takes by name, with the values `options`
-// give it (`wheelsight options --sensor S`). Throws like MakeSensor.
+// Every parameter the named sensor takes by name, as its option registry
+// lists it (type, unit, range, doc), with the values `options` give it
+// (`wheelsight options --sensor S`). Throws as parsing the options does
+// (MakeSensor also refuses what only the built sensor can check, e.g. a
+// range its disparity search cannot cover).
 std::vector<core::OptionInfo> SensorOptionInfo(const std::string& name, const nlohmann::json& options);
 
-// What MakeSensor calls for a name (sensors/sensor.cc lists them).
+// What MakeSensor and SensorOptionInfo call for a name (sensors/sensor.cc
+// lists them): the sensor's factory and its option listing.
 using SensorFactory = std::unique_ptr<Sensor> (*)(const nlohmann::json& options);
+using SensorOptionLister = std::vector<core::OptionInfo> (*)(const nlohmann::json& options);
 
 }  // namespace wheelsight::sensors
