@@ -242,10 +242,10 @@ std::vector<Door> WallGaps(const DoorInput& in, const DoorOptions& o) {
           // wall: where the jamb's reveal is in view (the camera between the
           // posts) the wall's tolerance takes in the reveal's first
           // centimetres, whose bearings lie inside the opening. The edge is the
-          // outer of (a) and (b). (The last column in front of the gap's depth,
-          // used before, is the reveal or the open leaf or a reading mixed
-          // across the depth edge: 0.93-0.98 m for the 0.90 m door at 1.2-1.7 m
-          // through stereo.)
+          // outer of (a) and (b). (Not the last column in front of the gap's
+          // depth: that is the reveal, the open leaf or a reading mixed across
+          // the depth edge, and widens the door; docs/hazards.md, "Doors:
+          // stereo near the door, widths, door memory".)
           auto edge_along = [&](int k, int outward) {
             double t = columns[k].bearing;
             const int k_out = k + outward;

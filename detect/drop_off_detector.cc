@@ -100,8 +100,9 @@ int AppearanceLipRow(const Frame& f, const FrontierOptions& o, int u, int vg, in
   if (static_cast<int>(model.size()) < o.appearance_model_rows / 2) return -1;
   // Robust model: per-channel median and 1.4826 x the median distance to it
   // (a normal's sigma). A textured floor's flecks and grout lines are
-  // outliers: with the mean and RMS spread a terrazzo floor's spread was 41
-  // (threshold 122), more than its difference from the floor below (~80-115).
+  // outliers: a mean and RMS spread would let a terrazzo floor's flecks widen
+  // the threshold past its difference from the floor below (docs/hazards.md,
+  // "Drop-offs: stereo on by default, Kinect lips past the floor's range").
   Eigen::Vector3d mean;
   for (int k = 0; k < 3; ++k) {
     std::vector<double> channel;

@@ -97,9 +97,9 @@ struct FrontierOptions {
   // above the floor) fails one or the other; a lower floor seen past a drop
   // passes both. Default off (on in the passive-stereo preset, detect/presets.h).
   // beyond_shape_seed_variants: the seed's "lines" and "mask" variants apply
-  // the same test to each sample they pass (off; measured in session 3 with
-  // the least-squares slope: stereo 40 cm TP 97.5% -> 35.5%, ramp FP 35% ->
-  // 4.7%; stereo now requires a frontier member instead,
+  // the same test to each sample they pass (off: it clears the ramp but loses
+  // most real drops, docs/hazards.md "Stereo on the ramp: the beyond-shape
+  // test"; stereo requires a frontier member instead,
   // DropOffOptions::require_frontier).
   bool beyond_shape = false;
   bool beyond_shape_seed_variants = false;

@@ -1,4 +1,4 @@
-// Ego-motion from vision (issue 8; seed thesis 4.2.9 and 5.4.8).
+// Ego-motion from vision (seed thesis 4.2.9 and 5.4.8; docs/ego-motion.md).
 //
 // Features: Shi-Tomasi corners (cv::goodFeaturesToTrack) tracked by pyramidal
 // Lucas-Kanade (cv::calcOpticalFlowPyrLK) every Nth frame (the seed used

@@ -78,11 +78,11 @@ struct GroundClassifierOptions {
   double slope_min_rise_m = 0.008;
   // ... except for pixels within max(slope_keep_height_m, the noise band's
   // noise_sigmas sigma_h) of the plane: the floor in front of a wall or a
-  // door has the wall above it, and rejecting it removed a band 3 cm deep
-  // (in the image's metric scale) before every wall base (door_closed,
-  // Kinect: 1.6 % of the floor). 0 = off (every candidate is tested; the
-  // stereo default: its median-smoothed wall bases read as floor to within
-  // a few mm, ground FP rose from 0.26 % to 1.26 % on clutter).
+  // door has the wall above it, and rejecting it removes a band 3 cm deep
+  // (in the image's metric scale) before every wall base. 0 = off (every
+  // candidate is tested; the stereo default: its median-smoothed wall bases
+  // read as floor to within a few mm). Both effects are measured in
+  // docs/detect.md, "Ground classification changes".
   double slope_keep_height_m = 0.004;
   // Morphology: opening then closing (the seed's Kinect variant, 5x5 and 3x3).
   bool morphology = true;
@@ -91,20 +91,19 @@ struct GroundClassifierOptions {
   // The opening's erosion treats pixels without depth as "don't know" (not
   // as non-ground): where the floor's readings thin out (the simulated
   // Kinect's floor fades out at 3-4 m in scattered dots) a plain opening
-  // erased every dot, 1.3-1.9 % of the floor the sensor did read (clutter,
-  // drive_turn). Islands of candidates bordered only by holes survive;
-  // islands bordered by depth that failed the height test still go.
+  // erases every dot, floor the sensor did read (docs/detect.md, "Ground
+  // classification changes"). Islands of candidates bordered only by holes
+  // survive; islands bordered by depth that failed the height test still go.
   bool opening_ignores_holes = true;
   // Stereo edge fattening: a window matcher gives the untextured pixels next
   // to a textured surface that surface's disparity (foreground fattening,
-  // Scharstein & Szeliski 2002), so the base of a white wall reads as floor.
-  // On corridor_white (bumblebee2, physical) these were all the false ground
-  // the thesis protocol counts (~1000 px a frame, 80 % of the non-ground
-  // pixels with a disparity). A ground pixel is dropped when its own
-  // texture_window_px window of the grey image has a standard deviation
-  // below min_texture_std (grey levels; the sensor's noise on a blank wall is
-  // 1-2 DN) and it lies within fattening_px of a pixel without a disparity
-  // (half the Triclops 11 px stereo mask, + 1). Needs
+  // Scharstein & Szeliski 2002), so the base of a white wall reads as floor:
+  // in an untextured corridor, most of the false ground the thesis protocol
+  // counts (docs/detect.md, "Ground classification changes"). A ground pixel
+  // is dropped when its own texture_window_px window of the grey image has a
+  // standard deviation below min_texture_std (grey levels; the sensor's noise
+  // on a blank wall is 1-2 DN) and it lies within fattening_px of a pixel
+  // without a disparity (half the Triclops 11 px stereo mask, + 1). Needs
   // GroundClassifierInput::grey and ::measured; off when either is empty.
   bool untextured_edge_test = false;
   int fattening_px = 6;

@@ -102,22 +102,21 @@ struct GroundPlaneOptions {
   // the chair in the camera frame, fixed by the rigid mount; on a ramp the
   // chair tilts with the floor it stands on, so it stays the same): a plane
   // whose normal is more than this from the reference's is not admissible.
-  // Without it the previous-plane prior let the plane walk, a few degrees a
+  // Without it the previous-plane prior lets the plane walk, a few degrees a
   // frame, onto a tilted plane bridging the near floor and the lower floor
-  // beyond a curb, then onto the lower floor itself (dropoff_curb_12cm:
-  // camera height 1.02 m instead of 0.90 on both sensors). 1 deg: above the
-  // plane noise of a 1 m floor strip (< 0.1 deg on the suite), below the
-  // bridging planes (3-12 deg measured at the curb; 1.5 deg over the floor
-  // and the foot of the 5 deg ramp, where 2 deg let the Kinect's plane tilt
-  // 1.55 deg and the camera height err by 3.3 cm).
+  // beyond a curb, then onto the lower floor itself. 1 deg: above the plane
+  // noise of a 1 m floor strip (< 0.1 deg on the suite), below the bridging
+  // planes (3-12 deg at the curb; 1.5 deg over the floor and the foot of the
+  // 5 deg ramp, which a 2 deg gate lets through). docs/detect.md, "The
+  // reference plane", has the figures.
   double max_tilt_from_reference_deg = 1.0;
   // The reference follows well-supported planes (inliers spanning at least
   // weak_support_forward_extent_m ahead) that lie within
   // reference_update_max_tilt_deg and reference_update_max_height_m of it,
   // slowly: exponential average with this weight per frame (0: fixed at the
   // first well-supported plane), so no sequence of small steps can walk it
-  // onto another plane (a 0.05 rate with the full gates walked 4.6 deg onto
-  // a bridging plane on the stereo curb).
+  // onto another plane (a faster rate with wider gates walks it onto a
+  // bridging plane at a curb: docs/detect.md, "The reference plane").
   double reference_update_rate = 0.02;
   double reference_update_max_tilt_deg = 0.5;
   double reference_update_max_height_m = 0.01;

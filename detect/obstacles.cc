@@ -212,7 +212,7 @@ std::vector<int> GrowRegions(const cv::Mat& candidate, const std::vector<float>&
         ++size;
         const int ax = a % gw, ay = a / gw;
         const float za = grid_depth[a];
-        // Right, left, down, up (as before).
+        // Right, left, down, up.
         const bool inside[4] = {ax + 1 < gw, ax > 0, ay + 1 < gh, ay > 0};
         const int next[4] = {a + 1, a - 1, a + gw, a - gw};
         for (int k = 0; k < 4; ++k) {

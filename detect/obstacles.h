@@ -24,7 +24,7 @@ class OptionRegistry;
 namespace wheelsight::detect {
 
 struct ObstacleOptions {
-  // Occupancy grid in the floor frame: 2 cm cells, 5 m ahead, 2.5 m to each side (issue 6).
+  // Occupancy grid in the floor frame: 2 cm cells, 5 m ahead, 2.5 m to each side.
   double cell_size_m = 0.02;
   double grid_ahead_m = 5.0;
   double grid_half_width_m = 2.5;
@@ -133,8 +133,8 @@ struct ObstacleTemporalOptions {
   // Persistence: a point agrees with an earlier frame only where that frame
   // also had an obstacle candidate (3x3; before its own confirmation). Floor
   // noise blobs just above the height band (Kinect quantisation at 3-4 m)
-  // measure the right depth but come and go from frame to frame.
-  // On the suite (kinect_v1, corridor): false alarm frames 13 -> 0, the 3-4 m bin 0.67 -> 0.11 m.
+  // measure the right depth but come and go from frame to frame (their effect
+  // on the suite: docs/detect.md, "Obstacles: nearest in the drive corridor").
   bool confirm_persistence = true;
   bool memory = true;
   double memory_max_age_s = 1.5;           // a remembered point's longest unseen time

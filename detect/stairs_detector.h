@@ -50,7 +50,7 @@ struct GeometricStairsOptions {
   // Horizontal: normal within this of up; vertical: within this of level.
   double horizontal_max_tilt_deg = 12.0;
   double vertical_max_tilt_deg = 20.0;
-  // Rise of a step (issue 7: 0.10-0.22 m; building codes span about that).
+  // Rise of a step: 0.10-0.22 m, about the span of building codes.
   double min_rise_m = 0.10;
   double max_rise_m = 0.22;
   // Level k must sit within this of k * rise.
