@@ -27,7 +27,8 @@ struct BlockMatchOptions {
   // rejects saturated (exactly flat) windows; shadowed and unlit ones fail
   // the correlation tests. Just above the read noise (0.4 DN): a faint
   // pattern at grazing incidence (far floor) is still matched, as by the
-  // real device (was 2 DN: the binding limit of the floor range).
+  // real device; a threshold well above the noise rejects those windows and
+  // shortens the floor's range (docs/sensors/kinect.md "Floor range").
   double min_window_stddev_dn = 0.5;
   // Shiftable windows (Fusiello, Roberto & Trucco 1997; Bobick & Intille
   // 1999): a pixel takes the best valid window centred up to this many px

@@ -47,10 +47,9 @@ struct IrFormationOptions {
   // from the Aptina/Micron MT9M001 data sheet (the Kinect's IR imager,
   // 10-bit): dynamic range 68.2 dB -> read noise = 1023 / 10^(68.2/20) =
   // 0.4 DN; maximum SNR 45 dB -> full well 10^(45/10) = 31.6 ke-, i.e. ~31
-  // e-/DN. (Were 1.5 DN and 10 e-/DN, assumed: with them and the 2 DN
-  // texture test the simulated floor vanished at ~3.5 m at the suite mount,
-  // where a real Kinect reads a floor to ~6.7 m at a similar grazing angle;
-  // docs/sensors/kinect.md "Floor range".)
+  // e-/DN. With the matcher's window texture test it sets how far the faint
+  // pattern on a floor at grazing incidence is read (docs/sensors/kinect.md
+  // "Floor range").
   double read_noise_dn = 0.4;
   double electrons_per_dn = 31.0;
   // 10-bit full scale.

@@ -127,9 +127,9 @@ struct KinectOptions {
   // within speckle_filter_raw_diff raw units) smaller than speckle_filter_px
   // pixels are removed, as the PS1080's output shows no isolated readings
   // (spurious correlation peaks). 0 disables.
-  // 150 px: with 50, 8 of 48 frames of a white wall at 0.4-0.65 m (nearer
-  // than the search reaches; dots saturated) kept one spurious 52-127 px
-  // region of chance peaks (ZNCC 0.60-0.64); with 150 none did.
+  // 150 px: larger than the regions of chance peaks (52-127 px, ZNCC
+  // 0.60-0.64) that a saturated white wall nearer than the search reaches
+  // leaves (docs/sensors/kinect.md, "Parameters").
   int speckle_filter_px = 150;
   int speckle_filter_raw_diff = 8;
 
