@@ -1,4 +1,4 @@
-// The disparity cleanup's effect against the truth (issue 6, item 1): each
+// The disparity cleanup's effect against the truth (docs/detect.md): each
 // step of detect/disparity_cleanup (small-region removal, linear hole
 // filling, the median) applied in the pipeline's order to the sensor's
 // disparity, and every pixel compared with the true disparity f B / z_true

@@ -1,6 +1,6 @@
-// Where does the ego-motion error come from? (issue 8; the seed's open
-// question in 5.4.8/5.6: its stereo motion was "unreliable because of the
-// incorrectly interpolated disparity values".)
+// Where does the ego-motion error come from? (docs/ego-motion.md; the
+// seed's open question in 5.4.8/5.6: its stereo motion was "unreliable
+// because of the incorrectly interpolated disparity values".)
 //
 // Re-runs detect::EgoMotionEstimator over a simulated sequence several times
 // on the same images and tracks, changing only the depth the tracked points

@@ -1,6 +1,6 @@
-// Line quality against exact truth (issue 7): the true boundary image of a
-// frame from its ground truth (depth, normal and class discontinuities, on
-// the depth grid), and for a set of detected image segments
+// Line quality against exact truth (docs/hazards.md): the true boundary
+// image of a frame from its ground truth (depth, normal and class
+// discontinuities, on the depth grid), and for a set of detected image segments
 //   precision = share of the detected segment length within tolerance_px of a
 //               true boundary pixel,
 //   recall    = share of true boundary pixels within tolerance_px of a

@@ -1,11 +1,12 @@
-// The ground-plane RANSAC fit measured on its own (issue 6, the side-by-side
-// with Open3D's RANSAC): per frame of a sequence, the depth the pipeline
-// would fit (stereo: cleaned disparity -> depth, as detect::Pipeline does),
-// detect::EstimateGroundPlaneRansac timed with no prior (each frame on its
-// own: Open3D gets no prior either), and the plane against the truth
-// (normal angle error, offset error). The point cloud the RANSAC samples
-// from (the subsampling grid, depth in range) can be exported as .npy files
-// with the figures, so tools/bench_plane_open3d.py fits the very same points.
+// The ground-plane RANSAC fit measured on its own (for the side-by-side
+// with Open3D's RANSAC, docs/detect.md): per frame of a sequence, the depth
+// the pipeline would fit (stereo: cleaned disparity -> depth, as
+// detect::Pipeline does), detect::EstimateGroundPlaneRansac timed with no
+// prior (each frame on its own: Open3D gets no prior either), and the plane
+// against the truth (normal angle error, offset error). The point cloud the
+// RANSAC samples from (the subsampling grid, depth in range) can be exported
+// as .npy files with the figures, so tools/bench_plane_open3d.py fits the
+// very same points.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -26,7 +27,7 @@ struct PlaneBenchOptions {
   // from a context switch does not move it).
   int repeats = 3;
   // Accuracy is taken on frames whose true ground mask covers at least this
-  // share of the image ("floor in view"; issue 6 asks no plane elsewhere).
+  // share of the image ("floor in view"; no plane is required elsewhere).
   double min_true_ground_fraction = 0.05;
   // The fit and the cleanup, by default the preset of the sequence's depth
   // model (detect::OptionsForDepthModel).

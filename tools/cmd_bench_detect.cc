@@ -78,7 +78,7 @@ int Run(const BenchDetectFlags& flags, const GlobalFlags& global) {
   const double budget_ms = stereo ? 30.0 : 15.0;
   const double path_median = core::UpperMedian(&path_ms);
   const double hazard_median = core::UpperMedian(&hazard_ms);
-  constexpr double kHazardBudgetMs = 20.0;  // issue 7: lines + the three hazard detectors
+  constexpr double kHazardBudgetMs = 20.0;  // lines + the three hazard detectors (docs/detect.md, Benchmark)
   if (flags.json) {
     nlohmann::json j = {{"sequence", flags.sequence}, {"sensor", sensor}, {"frames", frames.size()},
                         {"repeats", flags.repeats}, {"threads", flags.threads}, {"width", width},

@@ -1,6 +1,6 @@
 // wheelsight line-quality --sequence SEQ... [--stride N] [--json]
-// The line-quality table of issue 7: the standard-deviation ridge line
-// detector and Canny + Hough scored against the exact boundary image.
+// The line-quality table of docs/hazards.md: the standard-deviation ridge
+// line detector and Canny + Hough scored against the exact boundary image.
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
