@@ -49,7 +49,7 @@ FUZZ_PACKAGES := clang-14 libclang-rt-14-dev libfuzzer-14-dev
 FUZZ_TARGETS ?= fuzz_gltf fuzz_glb fuzz_trajectory fuzz_sequence_manifest fuzz_tum_list \
   fuzz_image fuzz_fakenect_pgm fuzz_detections_jsonl
 # The live-source readers (they need the live and sensors libraries, which
-# build with clang 14 since 408b2ef); FUZZ_LIVE=0 leaves them out.
+# must build with clang 14: fuzz/CMakeLists.txt); FUZZ_LIVE=0 leaves them out.
 FUZZ_LIVE ?= 1
 ifeq ($(FUZZ_LIVE),1)
 FUZZ_TARGETS += fuzz_stereo_calib fuzz_fakenect_index

@@ -29,10 +29,10 @@ ws_fuzz_target(fuzz_detections_jsonl
 
 
 # Live-source readers (live/*.cc): these need the whole live library and
-# the sensors library under it, which clang 14 compiles since
-# sensors/kinect_v1.cc no longer captures a structured binding in a lambda
-# (a C++20 feature clang supports from 16). Off unless
-# -DWHEELSIGHT_FUZZ_LIVE=ON; `make fuzz` turns it on (FUZZ_LIVE=0 leaves them out).
+# the sensors library under it, which clang 14 compiles as long as no lambda
+# there captures a structured binding (a C++20 feature clang supports from
+# 16). Off unless -DWHEELSIGHT_FUZZ_LIVE=ON; `make fuzz` turns it on
+# (FUZZ_LIVE=0 leaves them out).
 option(WHEELSIGHT_FUZZ_LIVE "Also build the live-source reader fuzz targets" OFF)
 if(WHEELSIGHT_FUZZ_LIVE)
   ws_fuzz_target(fuzz_stereo_calib LIBS wheelsight_live)

@@ -1,5 +1,5 @@
 // Stereo calibration (CALIB.yml, the cv::FileStorage YAML/XML subset read by
-// live/opencv_storage_reader.h, no longer OpenCV's own parser): the input
+// live/opencv_storage_reader.h, not by OpenCV's own parser): the input
 // is calib.yml (YAML, or XML when it starts with '<'). An accepted
 // calibration must hold only finite numbers, and its rectification is
 // computed (for image sizes up to 1280x1024, so the maps stay small; absurd
