@@ -15,8 +15,8 @@ set(WS_TEST_LIBS_jobs wheelsight_jobs)
 set(WS_TEST_LIBS_tools wheelsight_jobs wheelsight_eval wheelsight_live wheelsight_detect wheelsight_sensors)
 # Every test's scratch files (::testing::TempDir() and
 # std::filesystem::temp_directory_path() both follow TMPDIR) go to one folder
-# in the build tree, emptied when a ctest run starts (fixture ws_test_tmp):
-# before, each `make test` left about 1 GB of ws_* folders in /tmp.
+# in the build tree, emptied when a ctest run starts (fixture ws_test_tmp),
+# so a run's ws_* folders (about 1 GB a `make test`) do not pile up in /tmp.
 set(WS_TEST_TMPDIR ${PROJECT_BINARY_DIR}/test-tmp)
 add_test(NAME ws_test_tmp_fresh
          COMMAND ${CMAKE_COMMAND} -DDIR=${WS_TEST_TMPDIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/fresh_dir.cmake)

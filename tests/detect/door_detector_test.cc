@@ -68,8 +68,8 @@ TEST(DoorDetector, WidthPositionAndPassable) {
 // Where the sensor's depth noise exceeds the wall's inlier band no gap is
 // judged: stereo's sigma_z = 4.2e-3 z^2 (0.25 px over f B = 493 px x 0.12 m)
 // passes the band (0.04 + 0.01 z) at 4.5 m; the Kinect's 1.425e-3 z^2 not
-// before 9 m. (A white corridor seen through the Bumblebee2 gave a door at
-// 5.4 m from a line through a few noisy columns.)
+// before 9 m. (Without the gate, a line through a few noisy columns there
+// makes a door: docs/hazards.md, "Doors: stereo near the door", noise gate.)
 TEST(DoorDetector, NoGapJudgedWhereTheNoiseExceedsTheWallBand) {
   const double stereo = 0.25 / (492.76 * 0.12);
   EXPECT_EQ(Detect(Doorway(5.2, -0.45, 0.45, 6.7)).doors.size(), 1u);

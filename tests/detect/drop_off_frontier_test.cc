@@ -188,8 +188,8 @@ TEST(DropOffFrontier, BeyondShapeToleratesAMixedReadingAtTheLipsDepthEdge) {
   // window straddles the lip's depth edge: the first reading beyond it is a
   // mix, a quarter of the way from the lip's depth to the lower floor's
   // (nearer and higher than the floor it belongs to). One such reading must
-  // not make the level floor beyond look like a descent (the least-squares
-  // slope through it did: 40 cm TP 16.5% for the stereo frontier).
+  // not make the level floor beyond look like a descent (a least-squares
+  // slope through it does: docs/hazards.md, "Drop-offs: stereo on by default").
   HazardScene s;
   s.AddFloor(-1.0, 2.0, 0.0);
   s.AddFloor(2.0, 9.0, -0.4, 3.0, cv::Vec3b(140, 90, 90));

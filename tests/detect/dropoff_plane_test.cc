@@ -1,10 +1,11 @@
-// Regression: the demo's 40 cm drop-off corridor through the simulated
-// Kinect v1 (physical mode). Near the edge only a thin strip of the floor we
-// stand on is in view (its tilt is then set by depth quantisation) and then
-// none at all while the lower floor fills the view. Before the fix the plane
-// tilted by up to 4 deg on the strip and then jumped to the lower floor
-// (camera height 1.30 m instead of 0.90 m), labelling it ground: mean height
-// error 5.8 cm and ground FP 8.7 % over the demo.
+// The demo's 40 cm drop-off corridor through the simulated Kinect v1
+// (physical mode). Near the edge only a thin strip of the floor we stand on
+// is in view (its tilt is then set by depth quantisation) and then none at
+// all while the lower floor fills the view. The plane must stay within 2 cm
+// and 1 deg of the truth on the strip (a least-squares fit of the strip alone
+// tilts by up to 4 deg) and must not jump to the lower floor (camera height
+// 1.30 m instead of 0.90 m), which would label it ground: ground FP <= 0.5 %,
+// TP >= 98 % (docs/detect.md, "The floor we stand on near a drop-off").
 #include <gtest/gtest.h>
 #include <unistd.h>
 

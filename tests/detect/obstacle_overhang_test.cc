@@ -93,8 +93,8 @@ TEST(ObstacleOverhang, TableEdgeHeldThroughInterpolatedFramesAndReconfirmed) {
 }
 
 TEST(ObstacleOverhang, WithoutHysteresisAndInterpolatedMemoryTheEdgeIsLost) {
-  // The behaviour before: memory dropped wherever the cleanup put a depth,
-  // regions confirmed by the hole-filled history alone.
+  // Both options off: a remembered point goes wherever the cleanup put a
+  // depth, and regions are confirmed by the hole-filled history alone.
   const ObstacleOptions options;
   ObstacleTemporalOptions temporal = PresetFor("bumblebee2").obstacle_tracking;
   temporal.confirm_by_memory = false;

@@ -1,10 +1,9 @@
-// The speed-ups of issue 9 leave the detections unchanged:
-// - concurrent stages (PipelineOptions::concurrent_stages) against the same
-//   pipeline run one stage after the other, on simulated Kinect v1 and
-//   Bumblebee2 frames of the suite's drive_turn (motion, obstacles, the
-//   obstacle tracker's history and memory, the hazard stages). That the
-//   detections equal those before the speed-ups was checked on the whole
-//   drive_turn sequence (docs/live.md, "Latency figures").
+// Concurrent stages (PipelineOptions::concurrent_stages) leave the
+// detections unchanged: the same pipeline run one stage after the other
+// gives the same detections on simulated Kinect v1 and Bumblebee2 frames of
+// the suite's drive_turn (motion, obstacles, the obstacle tracker's history
+// and memory, the hazard stages). The comparison over whole sequences is in
+// docs/live.md, "Latency figures".
 #include <gtest/gtest.h>
 
 #include <memory>

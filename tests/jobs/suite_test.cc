@@ -259,16 +259,16 @@ TEST(Study, SweepsASensorParameterWritesCsvAndPlotsAndMergesExactly) {
 // The reduced suite as a regression test: every scene of scenes/suite through
 // both sensors, analytic mode, the first 8 frames of each trajectory. Accuracy
 // thresholds only (never timing): a change that makes detection worse fails.
-// Thresholds: issue 6's targets where they are met by the pipeline today
+// Thresholds: the project's accuracy targets where the pipeline meets them
 // (ground Kinect TP >= 99.0% / FP <= 0.5%, stereo TP >= 98.6% / FP <= 0.8%;
 // height 2 cm, pitch/roll 1 deg; corridor obstacle within 3 m: 0.10 m Kinect,
 // 0.20 m stereo), the seed's published rates as the bound for hazard false
 // positives (drop-off 14%, stairs 30%, doors 6%). One documented exception:
 // the untextured corridor is stereo's failure case (nothing to match on the
-// walls), its ground FP bound is 5%. Two more, measured in session 2: the
-// analytic Kinect reads the floor out to 5.7 m since 6d83b73 and misses more
-// of the far floor in clutter's first frames (98.4 %; physical 99.3 %), bound
-// 98 % there; stereo reports an obstacle only once a second frame confirms it
+// walls), its ground FP bound is 5%. Two more: the analytic Kinect reads the
+// floor out to 5.7 m and misses more of the far floor in clutter's first
+// frames (98.4 %; physical 99.3 %), bound 98 % there; stereo reports an
+// obstacle only once a second frame confirms it
 // (ObstacleTemporalOptions), so 7 of 8 frames is the most it can detect.
 struct Threshold {
   double ground_tp_min, ground_fp_max, obstacle_error_max_m;

@@ -114,7 +114,7 @@ TEST(StereoCalibrationReader, ReadsWhatFileStorageWritesExactly) {
   EXPECT_GT(MaxDiff(read.t, known.t), 0.0);  // float rounding did happen
 }
 
-// The seeds the previous (cv::FileStorage) reader accepted read the same.
+// The seed files read exactly as cv::FileStorage reads them.
 TEST(StereoCalibrationReader, AgreesWithFileStorageOnTheSeedFiles) {
   for (const std::string seed : {"wh.yml", "size_f.yml", "calib.xml"}) {
     SCOPED_TRACE(seed);
@@ -354,7 +354,7 @@ TEST(StereoCalibrationReader, MalformedYamlIsRefusedNamingLineAndKey) {
   ExpectRefused(dir, Mutate("---\n", ""), {"line 2", "'---'"});
   ExpectRefused(dir, "", {"empty file"});
   ExpectRefused(dir, "{ \"K1\": 1 }\n", {"JSON calibration files are not supported"}, "calib.json");
-  // Values the old checks refused still are, now with the line.
+  // Values the calibration checks refuse (baseline, rotation, camera matrix, image size), naming the line.
   ExpectRefused(dir, Mutate("[ -0.12, 0., 0. ]", "[ -120., 0., 0. ]"), {"line 31", "key 'T'", "baseline in metres"});
   ExpectRefused(dir, Mutate("[ 1., 0., 0., 0., 1., 0., 0., 0., 1. ]", "[ 1., 0., 0., 0., 1., 0., 0., 0., -1. ]"),
                 {"line 26", "key 'R'", "not a rotation"});

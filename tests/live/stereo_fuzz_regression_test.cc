@@ -28,7 +28,7 @@ std::string Calibration(const std::string& r_rows) {
 
 // crash-e7ca1c27: "rows: ZZZ...3" in a matrix header made OpenCV allocate
 // 51 GB (cv::Mat::create in `node >> m`) before any check; ASan reported
-// out-of-memory. The header is now checked first.
+// out-of-memory. The header must be refused before anything is allocated.
 TEST(LiveStereoFuzzRegression, GarbledOrHugeMatrixHeaderIsRefusedBeforeAllocating) {
   testing::TempDir dir("live_stereo_fuzz");
   {
@@ -75,8 +75,8 @@ TEST(LiveStereoFuzzRegression, GarbledOrHugeMatrixHeaderIsRefusedBeforeAllocatin
     EXPECT_NE(std::string(e.what()).find("offset"), std::string::npos) << e.what();
   }
   // crash-9a36891d: misspelt type tags on D1 and R were accepted and gave a
-  // rectification whose focal length was not a positive number; refused now,
-  // naming the file, before any camera is opened.
+  // rectification whose focal length was not a positive number; they must be
+  // refused, naming the file, before any camera is opened.
   const std::string degenerate =
       std::string(WS_SOURCE_DIR) + "/fuzz/corpus/fuzz_stereo_calib/regress_degenerate_rectification.yml";
   try {

@@ -113,9 +113,8 @@ TEST(KinectRealData, FloorRangeOfRealFrameAndOfSimulatedFloorAtTheSameMount) {
       EXPECT_NEAR(sim.height_m, mount.height_m, 0.05) << mode << " " << mount.name;
       // The real sensor reads the floor to ~6.7 m (where the second room
       // ends: a lower bound of its reach); the model must not fall short of
-      // it by more than 20% at the same mount (it fell to 4.1 m before the
-      // IR noise took the MT9M001 data-sheet figures), nor lose the floor
-      // before 4 m at the suite mount (3.5 m before).
+      // it by more than 20% at the same mount, nor lose the floor before 4 m
+      // at the suite mount (docs/sensors/kinect.md, "Floor range").
       if (std::string(mount.name) == "NYU mount") {
         EXPECT_GT(sim.depth_p99_m, 0.8 * real.depth_p99_m) << mode;
       } else {

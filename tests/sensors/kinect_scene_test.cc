@@ -85,9 +85,8 @@ TEST_P(KinectShadow, BoxLeavesBandOfPredictedWidthOnTheProjectorsFarSide) {
   EXPECT_NEAR(unlit[unlit.size() / 2], predicted, 1.0);
   EXPECT_NEAR(median, predicted, 2.0);
   // No shadow band on the projector's side. The physical matcher does lose
-  // windows that straddle the box's edge there: 2.6 px a row with the noise
-  // and filter defaults of 6d83b73 (under 2 before), far from the 11.6 px
-  // shadow: at most 3 px a row.
+  // windows that straddle the box's edge there (about 2.6 px a row with the
+  // default noise and filter), far from the 11.6 px shadow: at most 3 px a row.
   EXPECT_LE(right_side_invalid, static_cast<int>(widths.size()) * 3);
 }
 

@@ -1,4 +1,4 @@
-// Bad input everywhere (issue 10, docs/hardening.md "Bad input"): every
+// Bad input everywhere (docs/hardening.md "Bad input"): every
 // subcommand refuses a missing or malformed input with exit code 2 and one
 // line "error: <file or flag>: <rule>"; a sequence with a missing or
 // truncated frame stops `detect` naming that frame and leaves no

@@ -1,4 +1,4 @@
-// Determinism (issue 10, docs/hardening.md "Determinism rules"): the same
+// Determinism (docs/hardening.md "Determinism rules"): the same
 // scene, trajectory, sensor and seed give byte-identical sequences and
 // metrics whatever the thread count. `wheelsight run` (simulate + detect +
 // evaluate) runs with --threads 1 and --threads 2, each in its own working
