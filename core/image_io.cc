@@ -153,22 +153,22 @@ cv::Mat ReadPfm(const std::string& path) {
   return image;
 }
 
-void WritePfm(const std::string& path, const cv::Mat& image) {
-  WS_CHECK(image.depth() == CV_32F && (image.channels() == 1 || image.channels() == 3), "WritePfm needs CV_32F");
+std::vector<unsigned char> EncodePfm(const cv::Mat& image) {
+  WS_CHECK(image.depth() == CV_32F && (image.channels() == 1 || image.channels() == 3), "EncodePfm needs CV_32F");
   cv::Mat rgb = image;
   if (image.channels() == 3) cv::cvtColor(image, rgb, cv::COLOR_BGR2RGB);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) ThrowInputError(path, "cannot open for writing");
-    out << (image.channels() == 1 ? "Pf" : "PF") << "\n" << image.cols << " " << image.rows << "\n-1\n";
-    for (int row = image.rows - 1; row >= 0; --row) {  // bottom-up
-      out.write(reinterpret_cast<const char*>(rgb.ptr(row)), static_cast<std::streamsize>(rgb.cols * rgb.elemSize()));
-    }
-    if (!out) ThrowInputError(path, "write failed");
+  const std::string header = std::string(image.channels() == 1 ? "Pf" : "PF") + "\n" + std::to_string(image.cols) +
+                             " " + std::to_string(image.rows) + "\n-1\n";
+  const size_t row_bytes = static_cast<size_t>(rgb.cols) * rgb.elemSize();
+  std::vector<unsigned char> bytes(header.begin(), header.end());
+  bytes.reserve(header.size() + row_bytes * rgb.rows);
+  for (int row = image.rows - 1; row >= 0; --row) {  // bottom-up
+    bytes.insert(bytes.end(), rgb.ptr(row), rgb.ptr(row) + row_bytes);
   }
-  std::filesystem::rename(tmp, path);
+  return bytes;
 }
+
+void WritePfm(const std::string& path, const cv::Mat& image) { WriteBytesAtomic(path, EncodePfm(image)); }
 
 cv::Mat ReadFakenectPgm(const std::string& path) {
   const cv::Mat image = ReadNetpbm(ReadFileBytes(path), path, /*little_endian=*/true);
@@ -238,30 +238,45 @@ cv::Mat ReadGrayImage(const std::string& path) {
   return image;
 }
 
-void WriteImageAtomic(const std::string& path, const cv::Mat& image) {
-  WS_CHECK(!image.empty(), "WriteImageAtomic of an empty image: " << path);
+std::vector<unsigned char> EncodeImage(const std::string& path, const cv::Mat& image, int png_compression) {
+  WS_CHECK(!image.empty(), "EncodeImage of an empty image: " << path);
+  WS_CHECK(png_compression >= -1 && png_compression <= 9, "png_compression " << png_compression);
+  if (EndsWith(path, ".pfm")) return EncodePfm(image);
   std::string extension = std::filesystem::path(path).extension().string();
   if (extension.empty()) extension = ".png";
-  if (EndsWith(path, ".pfm")) {
-    WritePfm(path, image);
-    return;
-  }
   std::vector<unsigned char> encoded;
   bool ok = false;
   try {
-    ok = cv::imencode(extension, image, encoded);
-  } catch (const cv::Exception& e) {
+    std::vector<int> params;
+    if (extension == ".png" && png_compression >= 0) params = {cv::IMWRITE_PNG_COMPRESSION, png_compression};
+    ok = cv::imencode(extension, image, encoded, params);
+  } catch (const cv::Exception&) {
     ok = false;
   }
   if (!ok) ThrowInputError(path, "cannot encode image");
+  return encoded;
+}
+
+void WriteBytesAtomic(const std::string& path, const std::vector<unsigned char>& bytes) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary);
     if (!out) ThrowInputError(path, "cannot open for writing");
-    out.write(reinterpret_cast<const char*>(encoded.data()), static_cast<std::streamsize>(encoded.size()));
-    if (!out) ThrowInputError(path, "write failed (disk full?)");
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) {
+      std::error_code ignored;
+      std::filesystem::remove(tmp, ignored);
+      ThrowInputError(path, "write failed (disk full?)");
+    }
   }
-  std::filesystem::rename(tmp, path);
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) ThrowInputError(path, "cannot rename into place: " + ec.message());
+}
+
+void WriteImageAtomic(const std::string& path, const cv::Mat& image, int png_compression) {
+  WriteBytesAtomic(path, EncodeImage(path, image, png_compression));
 }
 
 }  // namespace wheelsight::core

@@ -5,6 +5,7 @@
 
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
 
 namespace wheelsight::core {
 
@@ -17,14 +18,30 @@ cv::Mat ReadGrayImage(const std::string& path);
 // Reads a PFM (Pf = 1 channel, PF = 3), rows returned top-down.
 cv::Mat ReadPfm(const std::string& path);
 void WritePfm(const std::string& path, const cv::Mat& image);  // CV_32F, little-endian
+std::vector<unsigned char> EncodePfm(const cv::Mat& image);    // the file's bytes
 
 // libfreenect/fakenect PGM: "P5 W H 65535" on one line, little-endian uint16.
 cv::Mat ReadFakenectPgm(const std::string& path);
 void WriteFakenectPgm(const std::string& path, const cv::Mat& raw16);
 
-// Writes PNG via a temporary file and rename, so a reader never sees a
-// half-written image. Throws InputError naming the file on failure.
-void WriteImageAtomic(const std::string& path, const cv::Mat& image);
+// PNG compression every writer uses unless told otherwise: OpenCV's
+// IMWRITE_PNG_COMPRESSION level, 0 (stored) .. 9 (smallest), or -1 for
+// OpenCV's own speed tuning (zlib level 1 with the Sub filter and the RLE
+// strategy, what imwrite does without parameters). Chosen by measurement:
+// docs/run-and-report.md, "Stream writing".
+inline constexpr int kDefaultPngCompression = -1;
+
+// The file bytes of `image` in the format of `path`'s extension (PNG unless
+// .pfm), PNG at `png_compression` (above). Throws InputError naming `path`
+// when OpenCV cannot encode it. Thread-safe.
+std::vector<unsigned char> EncodeImage(const std::string& path, const cv::Mat& image,
+                                       int png_compression = kDefaultPngCompression);
+// Writes bytes via a temporary file and rename, so a reader never sees a
+// half-written file. Throws InputError naming the file on failure (a full
+// disk included); `path` then keeps its previous content or stays absent.
+void WriteBytesAtomic(const std::string& path, const std::vector<unsigned char>& bytes);
+// EncodeImage then WriteBytesAtomic.
+void WriteImageAtomic(const std::string& path, const cv::Mat& image, int png_compression = kDefaultPngCompression);
 
 // Largest image edge any reader accepts (absurd sizes are refused, bounded memory).
 inline constexpr int kMaxImageEdge = 16384;

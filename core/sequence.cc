@@ -12,6 +12,8 @@
 #include "core/file_io.h"
 #include "core/image_io.h"
 
+#include <tbb/parallel_for.h>
+
 namespace wheelsight::core {
 namespace fs = std::filesystem;
 
@@ -24,6 +26,29 @@ const char* const kListFiles[] = {"rgb.txt", "depth.txt", "groundtruth.txt", "ac
                                   "sequence.json"};
 
 constexpr double kStandardGravity = 9.80665;  // m/s^2
+
+// accelerometer.txt's text after the timestamp: the unit gravity direction
+// times standard gravity, in m/s^2.
+std::string FormatAccelerometer(const Eigen::Vector3d& gravity_in_cam) {
+  const Eigen::Vector3d g = gravity_in_cam * kStandardGravity;
+  char buffer[128];
+  std::snprintf(buffer, sizeof(buffer), "%.6f %.6f %.6f", g.x(), g.y(), g.z());
+  return buffer;
+}
+
+// The gravity direction of an accelerometer.txt entry; nullopt when it is
+// not three finite numbers of non-zero length. A reading of standard gravity
+// (this writer's) is divided back out, so a read-write round trip is
+// byte-exact; other recordings are normalised.
+std::optional<Eigen::Vector3d> ParseAccelerometer(const std::string& text) {
+  std::istringstream in(text);
+  Eigen::Vector3d g;
+  if (!(in >> g.x() >> g.y() >> g.z()) || !g.allFinite() || g.norm() < 1e-6) return std::nullopt;
+  return std::abs(g.norm() - kStandardGravity) < 1e-3 ? Eigen::Vector3d(g / kStandardGravity) : g.normalized();
+}
+
+// A timestamp as sequence.json stores it.
+double StoredTimestamp(double timestamp_s) { return std::strtod(FormatTimestamp(timestamp_s).c_str(), nullptr); }
 
 cv::Mat DepthToPng(const cv::Mat& depth_m, double scale) {
   WS_CHECK(depth_m.type() == CV_32FC1, "depth must be CV_32FC1");
@@ -203,6 +228,7 @@ void to_json(nlohmann::json& j, const SequenceManifest& m) {
                      {"has_ground_truth", m.has_ground_truth},
                      {"class_ids", classes},
                      {"frame_count", m.frame_count},
+                     {"written_streams", m.written_streams},
                      {"extra", m.extra}};
 }
 
@@ -233,6 +259,7 @@ void from_json(const nlohmann::json& j, SequenceManifest& m) {
   get("disparity_scale", &m.disparity_scale, false);
   get("has_ground_truth", &m.has_ground_truth, false);
   get("frame_count", &m.frame_count, true);
+  get("written_streams", &m.written_streams, false);
   if (!(m.depth_scale > 0) || !(m.disparity_scale > 0) || !(m.fps > 0)) {
     ThrowInputError(where, "depth_scale, disparity_scale and fps must be positive");
   }
@@ -269,10 +296,51 @@ void from_json(const nlohmann::json& j, SequenceManifest& m) {
   }
 }
 
+// ---------------------------------------------------------------- streams
+
+const std::vector<std::string>& SequenceStreamNames() {
+  static const std::vector<std::string> names = {"depth", "depth_registered", "rgb", "raw", "ir",
+                                                 "left",  "right",            "disparity", "gt"};
+  return names;
+}
+
+std::set<std::string> MinimalStreams() { return {"depth", "depth_registered", "rgb", "left", "disparity", "gt"}; }
+
+std::set<std::string> ParseStreams(const std::string& text, const std::string& where) {
+  std::set<std::string> streams;
+  std::stringstream list(text);
+  std::string name;
+  const std::vector<std::string>& known = SequenceStreamNames();
+  while (std::getline(list, name, ',')) {
+    if (name == "all") {
+      streams.insert(known.begin(), known.end());
+    } else if (name == "minimal") {
+      const std::set<std::string> minimal = MinimalStreams();
+      streams.insert(minimal.begin(), minimal.end());
+    } else if (std::find(known.begin(), known.end(), name) != known.end()) {
+      streams.insert(name);
+    } else {
+      std::string names = "all, minimal";
+      for (const std::string& k : known) names += ", " + k;
+      ThrowInputError(where, "unknown stream '" + name + "' (known: " + names + ")");
+    }
+  }
+  if (!streams.count("depth")) {
+    ThrowInputError(where, "'" + text + "' lacks depth: every sequence holds it (the frames' calibration lives on it)");
+  }
+  return streams;
+}
+
 // ---------------------------------------------------------------- writer
 
-SequenceWriter::SequenceWriter(std::string dir, SequenceManifest manifest)
-    : dir_(std::move(dir)), manifest_(std::move(manifest)) {
+SequenceWriter::SequenceWriter(std::string dir, SequenceManifest manifest, SequenceWriterOptions options)
+    : dir_(std::move(dir)), manifest_(std::move(manifest)), options_(std::move(options)) {
+  WS_CHECK(options_.png_compression >= -1 && options_.png_compression <= 9, "png_compression");
+  // Only the selected streams are listed: readers read what is listed.
+  manifest_.streams.erase(std::remove_if(manifest_.streams.begin(), manifest_.streams.end(),
+                                         [&](const StreamInfo& s) { return !Writes(s.name); }),
+                          manifest_.streams.end());
+  stored_manifest_ = nlohmann::json(manifest_).get<SequenceManifest>();
   std::error_code ec;
   if (fs::exists(dir_, ec) && !fs::is_directory(dir_, ec)) ThrowInputError(dir_, "exists and is not a folder");
   if (fs::is_directory(dir_, ec) && !fs::is_empty(dir_, ec)) {
@@ -288,38 +356,98 @@ SequenceWriter::SequenceWriter(std::string dir, SequenceManifest manifest)
   if (ec) ThrowInputError(dir_, "cannot create folder: " + ec.message());
 }
 
-void SequenceWriter::WriteFrame(const Frame& frame) {
-  WS_CHECK(!finished_, "WriteFrame after Finish");
+EncodedFrame SequenceWriter::Encode(const Frame& frame) const {
+  EncodedFrame out;
+  out.timestamp_s = frame.timestamp_s;
+  const std::string ts = FormatTimestamp(frame.timestamp_s);
+  // The frame's images of the selected streams, in a fixed order.
+  std::vector<std::pair<std::string, cv::Mat>> images;
+  auto add = [&](const char* stream, const cv::Mat& image) {
+    if (!image.empty() && Writes(stream)) images.emplace_back(std::string(stream) + "/" + ts + ".png", image);
+  };
+  add("rgb", frame.color_bgr);
+  if (!frame.depth_m.empty()) add("depth", DepthToPng(frame.depth_m, manifest_.depth_scale));
+  if (!frame.registered_depth_m.empty() && Writes("depth_registered")) {
+    add("depth_registered", DepthToPng(frame.registered_depth_m, manifest_.depth_scale));
+  }
+  add("raw", frame.raw_disparity);
+  add("ir", frame.ir);
+  add("left", frame.left);
+  add("right", frame.right);
+  if (!frame.disparity_px.empty() && Writes("disparity")) {
+    add("disparity", DepthToPng(frame.disparity_px, manifest_.disparity_scale));
+  }
+  // PNG encoding is single-threaded: the images of a frame are encoded side by side.
+  out.files.resize(images.size());
+  tbb::parallel_for(size_t{0}, images.size(), [&](size_t k) {
+    out.files[k] = {images[k].first, EncodeImage(images[k].first, images[k].second, options_.png_compression)};
+  });
+  for (const auto& [path, bytes] : out.files) {
+    if (path.rfind("rgb/", 0) == 0) out.rgb_path = path;
+    if (path.rfind("depth/", 0) == 0) out.depth_path = path;
+  }
+  if (frame.gravity_in_cam) out.accelerometer_line = ts + " " + FormatAccelerometer(*frame.gravity_in_cam);
+  return out;
+}
+
+void SequenceWriter::Write(const EncodedFrame& frame) {
+  WS_CHECK(!finished_, "Write after Finish");
   if (!timestamps_.empty() && frame.timestamp_s <= timestamps_.back()) {
     ThrowInputError(dir_, "frame timestamps must increase (" + FormatTimestamp(frame.timestamp_s) + ")");
   }
   const std::string ts = FormatTimestamp(frame.timestamp_s);
-  auto write = [&](const char* stream, const cv::Mat& image) {
-    if (image.empty()) return std::string();
-    const fs::path folder = fs::path(dir_) / stream;
-    fs::create_directories(folder);
-    const std::string relative = std::string(stream) + "/" + ts + ".png";
-    WriteImageAtomic((fs::path(dir_) / relative).string(), image);
-    return relative;
-  };
-  const std::string rgb = write("rgb", frame.color_bgr);
-  const std::string depth =
-      frame.depth_m.empty() ? std::string() : write("depth", DepthToPng(frame.depth_m, manifest_.depth_scale));
-  if (!frame.registered_depth_m.empty()) write("depth_registered", DepthToPng(frame.registered_depth_m, manifest_.depth_scale));
-  write("raw", frame.raw_disparity);
-  write("ir", frame.ir);
-  write("left", frame.left);
-  write("right", frame.right);
-  if (!frame.disparity_px.empty()) write("disparity", DepthToPng(frame.disparity_px, manifest_.disparity_scale));
-  if (!rgb.empty()) rgb_lines_.push_back(ts + " " + rgb);
-  if (!depth.empty()) depth_lines_.push_back(ts + " " + depth);
-  if (frame.gravity_in_cam) {
-    const Eigen::Vector3d g = *frame.gravity_in_cam * kStandardGravity;
-    char buffer[128];
-    std::snprintf(buffer, sizeof(buffer), "%s %.6f %.6f %.6f", ts.c_str(), g.x(), g.y(), g.z());
-    accel_lines_.push_back(buffer);
+  for (const auto& [relative, bytes] : frame.files) {
+    const fs::path path = fs::path(dir_) / relative;
+    const std::string stream = path.parent_path().filename().string();
+    if (written_.insert(stream).second) {
+      std::error_code ec;
+      fs::create_directories(path.parent_path(), ec);
+      if (ec) ThrowInputError(path.parent_path().string(), "cannot create folder: " + ec.message());
+    }
+    WriteBytesAtomic(path.string(), bytes);
   }
+  if (!frame.rgb_path.empty()) rgb_lines_.push_back(ts + " " + frame.rgb_path);
+  if (!frame.depth_path.empty()) depth_lines_.push_back(ts + " " + frame.depth_path);
+  if (!frame.accelerometer_line.empty()) accel_lines_.push_back(frame.accelerometer_line);
   timestamps_.push_back(frame.timestamp_s);
+}
+
+Frame SequenceWriter::AsStored(const Frame& frame) const {
+  // What SequenceReader::ReadFrame does, on the frame's images instead of the files.
+  const SequenceManifest& m = stored_manifest_;
+  Frame out;
+  out.index = frame.index;
+  out.timestamp_s = StoredTimestamp(frame.timestamp_s);
+  out.sensor = m.sensor;
+  out.depth_model = m.depth_model;
+  const StreamInfo* depth_stream = m.FindStream("depth");
+  const StreamInfo* rgb_stream = m.FindStream("rgb");
+  if (depth_stream) out.depth_camera = depth_stream->camera;
+  if (rgb_stream) {
+    out.color_camera = rgb_stream->camera;
+    if (depth_stream) out.depth_from_color = depth_stream->rig_from_stream.inverse() * rgb_stream->rig_from_stream;
+  }
+  auto stored = [&](const char* stream, const cv::Mat& image) {
+    return m.FindStream(stream) && !image.empty() ? image : cv::Mat();
+  };
+  auto quantised = [&](const char* stream, const cv::Mat& image, double scale) {
+    return m.FindStream(stream) && !image.empty() ? PngToFloat(DepthToPng(image, scale), scale, stream) : cv::Mat();
+  };
+  out.depth_m = quantised("depth", frame.depth_m, m.depth_scale);
+  out.registered_depth_m = quantised("depth_registered", frame.registered_depth_m, m.depth_scale);
+  out.disparity_px = quantised("disparity", frame.disparity_px, m.disparity_scale);
+  out.color_bgr = stored("rgb", frame.color_bgr);
+  out.raw_disparity = stored("raw", frame.raw_disparity);
+  out.ir = stored("ir", frame.ir);
+  out.left = stored("left", frame.left);
+  out.right = stored("right", frame.right);
+  out.baseline_m = BaselineM(m);
+  if (frame.gravity_in_cam) out.gravity_in_cam = ParseAccelerometer(FormatAccelerometer(*frame.gravity_in_cam));
+  return out;
+}
+
+Rigid3d SequenceWriter::StoredPose(const Rigid3d& world_from_cam) {
+  return ParseTumPose(FormatTumPose(world_from_cam), "pose");
 }
 
 void SequenceWriter::WriteGroundTruthPose(double timestamp_s, const Rigid3d& world_from_cam) {
@@ -355,6 +483,12 @@ void SequenceWriter::Finish() {
                          accel_lines_));
   }
   manifest_.frame_count = static_cast<int>(timestamps_.size());
+  manifest_.written_streams.clear();
+  for (const std::string& stream : SequenceStreamNames()) {
+    if (written_.count(stream) || (stream == "gt" && manifest_.has_ground_truth)) {
+      manifest_.written_streams.push_back(stream);
+    }
+  }
   nlohmann::json j = manifest_;
   std::vector<std::string> stamps;
   for (double t : timestamps_) stamps.push_back(FormatTimestamp(t));
@@ -432,14 +566,10 @@ SequenceReader::SequenceReader(std::string dir, std::optional<PinholeCamera> tum
   for (size_t i = 0; i < timestamps_.size() && !accel_list.empty(); ++i) {
     const int k = Nearest(accel_list, timestamps_[i], is_tum_ ? 0.02 : 1e-6);
     if (k < 0) continue;
-    std::istringstream in(accel_list[k].rest);
-    Eigen::Vector3d g;
-    if (!(in >> g.x() >> g.y() >> g.z()) || !g.allFinite() || g.norm() < 1e-6) {
+    gravity_in_cam_[i] = ParseAccelerometer(accel_list[k].rest);
+    if (!gravity_in_cam_[i]) {
       ThrowInputError(accel_path, "bad accelerometer line at " + FormatTimestamp(accel_list[k].timestamp));
     }
-    // Written as the unit direction times standard gravity: divide it back out
-    // (so a read-write round trip is byte-exact); other recordings are normalised.
-    gravity_in_cam_[i] = std::abs(g.norm() - kStandardGravity) < 1e-3 ? Eigen::Vector3d(g / kStandardGravity) : g.normalized();
   }
 }
 
@@ -501,6 +631,23 @@ Frame SequenceReader::ReadFrame(int index) const {
   frame.baseline_m = BaselineM(manifest_);
   frame.gravity_in_cam = gravity_in_cam_[index];
   return frame;
+}
+
+bool SequenceReader::HasStream(const std::string& stream) const {
+  const std::vector<std::string>& written = manifest_.written_streams;
+  if (!written.empty()) return std::find(written.begin(), written.end(), stream) != written.end();
+  if (stream == "gt") return manifest_.has_ground_truth;
+  return manifest_.FindStream(stream) != nullptr;
+}
+
+void SequenceReader::RequireStream(const std::string& stream, const std::string& what_for) const {
+  if (HasStream(stream)) return;
+  std::string present;
+  for (const std::string& name : SequenceStreamNames()) {
+    if (HasStream(name)) present += (present.empty() ? "" : ",") + name;
+  }
+  ThrowInputError(dir_, "has no '" + stream + "' stream (it holds " + (present.empty() ? "none" : present) + "); " +
+                            what_for);
 }
 
 std::optional<Rigid3d> SequenceReader::GroundTruthPose(int index) const { return poses_.at(index); }

@@ -9,10 +9,13 @@
 
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/frame.h"
+#include "core/image_io.h"
 #include "core/pose.h"
 
 namespace wheelsight::core {
@@ -28,6 +31,18 @@ inline constexpr const char* kClassIdNames[kNumClassIds] = {
 
 // "%.6f", the TUM timestamp spelling, used for file names too.
 std::string FormatTimestamp(double timestamp_s);
+
+// The streams a sequence can hold: the image streams a sensor provides
+// ("depth", "depth_registered", "rgb", "raw", "ir", "left", "right",
+// "disparity") and "gt", the exact truth (gt/ and groundtruth.txt).
+const std::vector<std::string>& SequenceStreamNames();
+// What detection and scoring need: depth, depth_registered, rgb, left,
+// disparity and gt (not the Kinect's raw and IR images, not the right view).
+std::set<std::string> MinimalStreams();
+// "all", "minimal", or a comma-separated list of stream names and those
+// two; every selection holds "depth" (the frames' calibration lives on it).
+// Throws InputError naming `where` and the unknown name.
+std::set<std::string> ParseStreams(const std::string& text, const std::string& where = "--streams");
 
 struct StreamInfo {
   std::string name;           // "depth", "rgb", "raw", "ir", "left", "right", "disparity", "depth_registered"
@@ -53,6 +68,10 @@ struct SequenceManifest {
   double disparity_scale = 16.0;           // disparity PNG units per pixel
   bool has_ground_truth = false;
   int frame_count = 0;                     // written by Finish()
+  // The streams written, "gt" included (written by Finish()); empty for a
+  // sequence written before the field existed: every listed stream, and gt
+  // when has_ground_truth.
+  std::vector<std::string> written_streams;
   nlohmann::json extra = nlohmann::json::object();  // anything a stage adds
 
   const StreamInfo* FindStream(const std::string& name) const;
@@ -61,13 +80,44 @@ struct SequenceManifest {
 void to_json(nlohmann::json& j, const SequenceManifest& manifest);
 void from_json(const nlohmann::json& j, SequenceManifest& manifest);
 
+struct SequenceWriterOptions {
+  // PNG compression of every image (core::EncodeImage): -1 = OpenCV's speed tuning, 0-9 = zlib level.
+  int png_compression = kDefaultPngCompression;
+  // The streams written (SequenceStreamNames; ParseStreams). The manifest
+  // lists only these of the sensor's streams; "gt" decides whether the
+  // caller's truth is written (Writes("gt")).
+  std::set<std::string> streams = ParseStreams("all");
+};
+
+// One frame's files, encoded: what SequenceWriter::Write puts on disk.
+struct EncodedFrame {
+  double timestamp_s = 0.0;
+  std::vector<std::pair<std::string, std::vector<unsigned char>>> files;  // relative path, bytes
+  std::string rgb_path, depth_path;                                      // for the TUM lists; "" = none
+  std::string accelerometer_line;                                        // "" = none
+};
+
 class SequenceWriter {
  public:
   // Creates `dir` (and parents) and removes a stale sequence.json in it.
-  SequenceWriter(std::string dir, SequenceManifest manifest);
-  // Writes the frame's non-empty images into their stream folders and
-  // appends to the TUM lists. Frames must come in time order.
-  void WriteFrame(const Frame& frame);
+  SequenceWriter(std::string dir, SequenceManifest manifest, SequenceWriterOptions options = SequenceWriterOptions());
+  // Encodes the frame's non-empty images of the selected streams (PNG, in
+  // parallel). Thread-safe: frames may be encoded concurrently, out of order.
+  EncodedFrame Encode(const Frame& frame) const;
+  // Writes an encoded frame into its stream folders (each file through a
+  // temporary and a rename) and appends to the TUM lists. Frames must come in
+  // time order.
+  void Write(const EncodedFrame& frame);
+  // Encode, then Write.
+  void WriteFrame(const Frame& frame) { Write(Encode(frame)); }
+  // The frame exactly as SequenceReader::ReadFrame returns it once written:
+  // depth and disparity quantised to the PNG units, timestamps and gravity
+  // through their text, cameras and poses through sequence.json, only the
+  // selected streams. Thread-safe.
+  Frame AsStored(const Frame& frame) const;
+  // A stored pose, through groundtruth.txt's text.
+  static Rigid3d StoredPose(const Rigid3d& world_from_cam);
+  bool Writes(const std::string& stream) const { return options_.streams.count(stream) > 0; }
   // Records the true world_from_cam pose of the depth camera for groundtruth.txt.
   void WriteGroundTruthPose(double timestamp_s, const Rigid3d& world_from_cam);
   // Folder gt/<ts>/ for the frame (created); the simulator writes truth there.
@@ -79,8 +129,11 @@ class SequenceWriter {
  private:
   std::string dir_;
   SequenceManifest manifest_;
+  SequenceWriterOptions options_;
+  SequenceManifest stored_manifest_;  // manifest_ through its JSON, as a reader sees it
   std::vector<double> timestamps_;
   std::vector<std::string> rgb_lines_, depth_lines_, pose_lines_, accel_lines_;
+  std::set<std::string> written_;     // streams some frame wrote
   bool finished_ = false;
 };
 
@@ -101,6 +154,11 @@ class SequenceReader {
 
   // Reads frame `index`; throws InputError naming the missing/corrupt file.
   Frame ReadFrame(int index) const;
+  // Whether the sequence holds the stream (SequenceStreamNames).
+  bool HasStream(const std::string& stream) const;
+  // Throws InputError "<dir>: has no '<stream>' stream (written: ...); <what_for>"
+  // when the sequence lacks a stream a command needs.
+  void RequireStream(const std::string& stream, const std::string& what_for) const;
 
   // Ground truth (empty when the sequence has none).
   std::optional<Rigid3d> GroundTruthPose(int index) const;

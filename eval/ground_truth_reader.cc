@@ -69,18 +69,7 @@ std::vector<GtHazard> ReadHazards(const json& list, const std::string& where, co
 
 }  // namespace
 
-GroundTruthFrame ReadGroundTruthFrame(const std::string& dir, bool load_images) {
-  const std::string where = (fs::path(dir) / "gt.json").string();
-  std::ifstream in(where, std::ios::binary);
-  if (!in) core::ThrowInputError(where, "missing or unreadable");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  json j;
-  try {
-    j = json::parse(buffer.str());
-  } catch (const json::exception& e) {  // parse errors and number overflow (out_of_range.406, e.g. 1e309)
-    core::ThrowInputError(where, std::string("invalid JSON: ") + e.what());
-  }
+GroundTruthFrame GroundTruthFromJson(const json& j, const std::string& where) {
   if (!j.is_object()) core::ThrowInputError(where, "expected a JSON object");
   GroundTruthFrame truth;
   truth.camera_height_m = Number(j, "camera_height_m", where, "");
@@ -98,6 +87,22 @@ GroundTruthFrame ReadGroundTruthFrame(const std::string& dir, bool load_images) 
   if (j.contains("nearest_obstacle_in_floor") && !j["nearest_obstacle_in_floor"].is_null()) {
     truth.nearest_obstacle_in_floor = Vector3(j["nearest_obstacle_in_floor"], where, "nearest_obstacle_in_floor");
   }
+  return truth;
+}
+
+GroundTruthFrame ReadGroundTruthFrame(const std::string& dir, bool load_images) {
+  const std::string where = (fs::path(dir) / "gt.json").string();
+  std::ifstream in(where, std::ios::binary);
+  if (!in) core::ThrowInputError(where, "missing or unreadable");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  json j;
+  try {
+    j = json::parse(buffer.str());
+  } catch (const json::exception& e) {  // parse errors and number overflow (out_of_range.406, e.g. 1e309)
+    core::ThrowInputError(where, std::string("invalid JSON: ") + e.what());
+  }
+  GroundTruthFrame truth = GroundTruthFromJson(j, where);
   if (!load_images) return truth;
 
   const fs::path pfm = fs::path(dir) / "depth.pfm";

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
@@ -47,5 +48,9 @@ struct GroundTruthFrame {
 // Throws InputError naming the file and field. With load_images false only
 // gt.json is read.
 GroundTruthFrame ReadGroundTruthFrame(const std::string& dir, bool load_images = true);
+// The non-image part of a frame's truth from gt.json's content (`where`
+// names it in errors): what ReadGroundTruthFrame reads, for a truth held in
+// memory (the caller sets depth_m, class_id and ground_mask).
+GroundTruthFrame GroundTruthFromJson(const nlohmann::json& gt, const std::string& where);
 
 }  // namespace wheelsight::eval

@@ -2,6 +2,7 @@
 // definitions and the gt.json schema.
 #include "sim/ground_truth.h"
 
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 
 #include <algorithm>
@@ -13,6 +14,7 @@
 #include <stdexcept>
 
 #include "core/check.h"
+#include "core/file_io.h"
 #include "core/image_io.h"
 
 namespace wheelsight::sim {
@@ -318,12 +320,7 @@ nlohmann::json FrameTruth::ToJson() const {
   return j;
 }
 
-void WriteGroundTruth(const std::string& dir, const FrameTruth& truth) {
-  std::error_code error;
-  std::filesystem::create_directories(dir, error);
-  if (error) core::ThrowInputError(dir, "cannot create folder: " + error.message());
-  const std::filesystem::path folder(dir);
-
+EncodedTruth EncodeGroundTruth(const FrameTruth& truth, int png_compression) {
   // TUM depth: 5000 units per metre; depths beyond 65535 / 5000 = 13.1 m do
   // not fit and are written as 0 (no reading); depth.pfm keeps them exactly.
   cv::Mat depth16(truth.depth_m.size(), CV_16U);
@@ -335,24 +332,32 @@ void WriteGroundTruth(const std::string& dir, const FrameTruth& truth) {
       out[u] = units > 0 && units <= 65535 ? static_cast<uint16_t>(units) : 0;
     }
   }
+  const std::pair<const char*, const cv::Mat*> images[] = {{"depth.png", &depth16},
+                                                           {"depth.pfm", &truth.depth_m},
+                                                           {"class.png", &truth.class_id},
+                                                           {"instance.png", &truth.instance_id},
+                                                           {"ground.png", &truth.ground_mask}};
+  EncodedTruth out;
+  out.files.resize(std::size(images));
   // Five independent files, encoded concurrently (PNG encoding is single-threaded).
-  tbb::parallel_invoke([&] { core::WriteImageAtomic((folder / "depth.png").string(), depth16); },
-                       [&] { core::WritePfm((folder / "depth.pfm").string(), truth.depth_m); },
-                       [&] { core::WriteImageAtomic((folder / "class.png").string(), truth.class_id); },
-                       [&] { core::WriteImageAtomic((folder / "instance.png").string(), truth.instance_id); },
-                       [&] { core::WriteImageAtomic((folder / "ground.png").string(), truth.ground_mask); });
+  tbb::parallel_for(size_t{0}, std::size(images), [&](size_t k) {
+    out.files[k] = {images[k].first, core::EncodeImage(images[k].first, *images[k].second, png_compression)};
+  });
+  out.json_text = truth.ToJson().dump(1) + "\n";
+  return out;
+}
 
-  // gt.json last, through a temporary file: its presence marks a complete folder.
-  const std::string path = (folder / "gt.json").string();
-  const std::string temporary = path + ".tmp";
-  {
-    std::ofstream out(temporary);
-    if (!out) core::ThrowInputError(temporary, "cannot write");
-    out << truth.ToJson().dump(1) << "\n";
-    if (!out) core::ThrowInputError(temporary, "write failed");
-  }
-  std::filesystem::rename(temporary, path, error);
-  if (error) core::ThrowInputError(path, "cannot rename into place: " + error.message());
+void WriteEncodedGroundTruth(const std::string& dir, const EncodedTruth& truth) {
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) core::ThrowInputError(dir, "cannot create folder: " + error.message());
+  const std::filesystem::path folder(dir);
+  for (const auto& [name, bytes] : truth.files) core::WriteBytesAtomic((folder / name).string(), bytes);
+  core::WriteTextFileAtomic((folder / "gt.json").string(), truth.json_text);
+}
+
+void WriteGroundTruth(const std::string& dir, const FrameTruth& truth, int png_compression) {
+  WriteEncodedGroundTruth(dir, EncodeGroundTruth(truth, png_compression));
 }
 
 }  // namespace wheelsight::sim

@@ -59,6 +59,7 @@
 #include <vector>
 
 #include "core/camera.h"
+#include "core/image_io.h"
 #include "core/pose.h"
 #include "scenes/scene.h"
 #include "sim/raycaster.h"
@@ -147,6 +148,19 @@ FrameTruth ComputeGroundTruth(const RayCaster& caster, const core::PinholeCamera
 // Writes depth.png (TUM 5000/m; depths beyond 65535/5000 = 13.1 m are 0
 // there), depth.pfm (exact float), class.png, instance.png (16-bit),
 // ground.png and, last, gt.json (via a temporary file) into `dir`.
-void WriteGroundTruth(const std::string& dir, const FrameTruth& truth);
+void WriteGroundTruth(const std::string& dir, const FrameTruth& truth,
+                      int png_compression = core::kDefaultPngCompression);
+
+// One frame's truth files, encoded (depth.png, depth.pfm, class.png,
+// instance.png, ground.png, in parallel) and gt.json's text: what
+// WriteEncodedGroundTruth puts in gt/<ts>/. Thread-safe.
+struct EncodedTruth {
+  std::vector<std::pair<std::string, std::vector<unsigned char>>> files;  // file name, bytes
+  std::string json_text;
+};
+EncodedTruth EncodeGroundTruth(const FrameTruth& truth, int png_compression = core::kDefaultPngCompression);
+// Writes the files (each through a temporary and a rename), gt.json last:
+// its presence marks a complete folder.
+void WriteEncodedGroundTruth(const std::string& dir, const EncodedTruth& truth);
 
 }  // namespace wheelsight::sim

@@ -38,6 +38,7 @@ struct BenchSensorFlags {
 int Run(const BenchSensorFlags& flags, const GlobalFlags& global) {
   if (flags.frames < 1) core::ThrowInputError("--frames", "must be at least 1");
   if (flags.warmup < 0) core::ThrowInputError("--warmup", "must not be negative");
+  RefuseDetectOverrides(flags.sensor, "bench sensor");
   const nlohmann::json sensor_options = flags.sensor.OptionsJson();
   const std::unique_ptr<sensors::Sensor> sensor = sensors::MakeSensor(flags.sensor.sensor, sensor_options);
 

@@ -16,6 +16,7 @@ struct SimulateFlags {
   uint64_t seed = 0;
   int frames = -1;
   bool no_ground_truth = false;
+  StreamFlags streams;
 };
 
 std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
@@ -26,10 +27,14 @@ std::function<int()> Setup(CLI::App* app, const GlobalFlags* global) {
   app->add_option("--seed", flags->seed, "Random seed of the sensor noise")->capture_default_str();
   app->add_option("--frames", flags->frames, "Render at most N frames (default: all)");
   app->add_flag("--no-ground-truth", flags->no_ground_truth, "Do not write gt/ and groundtruth.txt");
+  AddStreamFlags(app, &flags->streams);
   app->add_option("--out", flags->out, "Output sequence folder")->required();
   return [flags, global]() {
+    RefuseDetectOverrides(flags->sensor, "simulate");
     const sim::Trajectory trajectory = sim::LoadTrajectory(flags->trajectory);
     sensors::SimulateOptions options;
+    options.streams = flags->streams.Streams();
+    options.png_compression = flags->streams.png_compression;
     options.scene_path = flags->scene;
     options.sensor = flags->sensor.sensor;
     options.sensor_options = flags->sensor.OptionsJson();

@@ -32,6 +32,26 @@ nlohmann::json DetectOverrides(const std::vector<std::string>& settings, bool on
   return overrides;
 }
 
+void AddStreamFlags(CLI::App* app, StreamFlags* flags) {
+  app->add_option("--streams", flags->streams,
+                  "Streams written: all, minimal (what detection and scoring need: depth, depth_registered, rgb, "
+                  "left, disparity, gt) or a comma list of depth, depth_registered, rgb, raw, ir, left, right, "
+                  "disparity, gt")
+      ->capture_default_str();
+  app->add_option("--png-compression", flags->png_compression,
+                  "PNG compression: -1 = OpenCV's speed tuning (default), 0 (stored) .. 9 (smallest)")
+      ->check(CLI::Range(-1, 9))
+      ->capture_default_str();
+}
+
+void RefuseDetectOverrides(const SensorFlags& flags, const std::string& command) {
+  const nlohmann::json overrides = flags.DetectOverrides();
+  if (!overrides.empty()) {
+    core::ThrowInputError("--set " + overrides.begin().key(), command + " runs no detection; detect.* options "
+                                                                        "apply to detect, run, suite, study and live");
+  }
+}
+
 core::DepthModel DepthModelFor(const core::SequenceReader& reader, const std::string& sensor_override) {
   const core::DepthModel& m = reader.manifest().depth_model;
   if (sensor_override.empty()) return m;

@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,17 @@ struct SensorFlags {
 // only_detect, any other key is refused (detect and live take no sensor
 // parameters).
 nlohmann::json DetectOverrides(const std::vector<std::string>& settings, bool only_detect);
+
+// --streams LIST and --png-compression N (simulate, run, suite).
+struct StreamFlags {
+  std::string streams = "all";
+  int png_compression = core::kDefaultPngCompression;
+  std::set<std::string> Streams() const { return core::ParseStreams(streams); }
+};
+void AddStreamFlags(CLI::App* app, StreamFlags* flags);
+
+// Refuses --set detect.* on a command that runs no detection.
+void RefuseDetectOverrides(const SensorFlags& flags, const std::string& command);
 
 // The depth model a command runs the pipeline with: the sequence's, or, for
 // a --sensor NAME given to pick the defaults, that name's
