@@ -44,6 +44,196 @@ std::string Fixed(const std::optional<double>& v, int digits) {
   return s.str();
 }
 
+// The truth's floor plane as a detected one (unit normal towards the camera).
+detect::GroundPlane TruthGroundPlane(const GroundTruthFrame& truth) {
+  detect::GroundPlane g;
+  g.normal_in_cam = truth.floor_normal_in_cam;
+  g.offset_m = truth.floor_offset_m;
+  g.camera_height_m = truth.camera_height_m;
+  return g;
+}
+
+// The detections folder, when one is given, with its frames by timestamp.
+struct DiagnosisDetections {
+  std::optional<detect::DetectionsReader> reader;
+  std::map<int64_t, int> frame_of_timestamp_us;  // llround(timestamp_s * 1e6) -> frame
+  // The frame's detections at `timestamp_s`; null without a folder or without that frame.
+  const detect::Detections* At(double timestamp_s) const {
+    if (!reader) return nullptr;
+    const auto it = frame_of_timestamp_us.find(std::llround(timestamp_s * 1e6));
+    return it == frame_of_timestamp_us.end() ? nullptr : &reader->frame(it->second);
+  }
+};
+
+// Opens `detections_dir` ("" = none) and indexes its frames by timestamp.
+DiagnosisDetections OpenDiagnosisDetections(const std::string& detections_dir) {
+  DiagnosisDetections d;
+  if (detections_dir.empty()) return d;
+  d.reader.emplace(detections_dir);
+  for (int k = 0; k < d.reader->size(); ++k) {
+    d.frame_of_timestamp_us[std::llround(d.reader->frame(k).timestamp_s * 1e6)] = k;
+  }
+  return d;
+}
+
+// The pipeline options the detections recorded in detections.json, else the
+// preset of the sequence's depth model.
+detect::PipelineOptions DiagnosisPipelineOptions(const core::SequenceReader& reader,
+                                                 const DiagnosisDetections& detections,
+                                                 const std::string& detections_dir) {
+  if (detections.reader && detections.reader->summary().contains("options")) {
+    return detect::OptionsFromJson(detections.reader->summary().at("options"), detections_dir + "/detections.json",
+                                   detect::PipelineOptions());
+  }
+  return detect::OptionsForDepthModel(reader.manifest().depth_model);
+}
+
+// One depth source's estimator and the trajectories it produced.
+struct VariantRun {
+  std::string depth;  // "sensor", "cleaned", "truth"
+  detect::EgoMotionEstimator estimator;
+  // Per method, chains of world_from_cam poses; a chain ends where the method
+  // gives no motion and the next starts at identity.
+  std::array<std::vector<std::vector<StampedPose>>, kMethods> chains;
+  std::array<int, kMethods> with_motion{0, 0, 0};
+};
+
+// The depth sources to run: "sensor", then "cleaned" (stereo frames only,
+// when enabled), then "truth" (when enabled); each with a fresh estimator.
+std::vector<VariantRun> MakeVariantRuns(bool stereo, const detect::EgoMotionOptions& ego,
+                                        const EgoMotionDiagnosisOptions& options) {
+  std::vector<std::string> depths = {"sensor"};
+  if (stereo && options.cleaned_depth) depths.push_back("cleaned");
+  if (options.truth_depth) depths.push_back("truth");
+  std::vector<VariantRun> runs;
+  for (const std::string& depth : depths) runs.push_back(VariantRun{depth, detect::EgoMotionEstimator(ego), {}, {0, 0, 0}});
+  return runs;
+}
+
+// The depth the variant's tracked points read: empty for "sensor" (the
+// frame's own), the hole-filled disparity's depth for "cleaned", the exact
+// depth for "truth".
+cv::Mat VariantDepth(const std::string& depth, const core::Frame& frame, const GroundTruthFrame& truth,
+                     const detect::DisparityCleanupOptions& cleanup) {
+  if (depth == "truth") return truth.depth_m;
+  if (depth == "cleaned") {
+    const detect::DisparityCleanupResult cleaned = detect::CleanDisparity(frame.disparity_px, cleanup);
+    return detect::DepthFromDisparity(cleaned.disparity_px, frame.depth_camera.fx, frame.baseline_m);
+  }
+  return cv::Mat();
+}
+
+// Extends each method's last chain by the motion it found in `result`, or
+// starts a new chain at identity where it found none.
+void ExtendChains(const detect::EgoMotionResult& result, double timestamp_s, VariantRun* run) {
+  for (int m = 0; m < kMethods; ++m) {
+    auto& method_chains = run->chains[m];
+    if (result.by_method[m] && !method_chains.empty()) {
+      method_chains.back().push_back(
+          {timestamp_s, method_chains.back().back().pose * detect::FromEgoMotion(*result.by_method[m])});
+      ++run->with_motion[m];
+    } else {
+      method_chains.push_back({StampedPose{timestamp_s, core::Rigid3d::Identity()}});
+    }
+  }
+}
+
+// Appends, for each tracked point where the true depth is valid (bilinear,
+// four valid neighbours), its signed error (tracked - true, m) and relative
+// error (|tracked - true| / true).
+void AppendDepthErrors(const std::vector<detect::TrackedPoint>& points, const cv::Mat& true_depth_m,
+                       std::vector<double>* signed_m, std::vector<double>* relative) {
+  for (const detect::TrackedPoint& p : points) {
+    double z_true = 0;
+    if (!Bilinear(true_depth_m, p.depth_px, &z_true)) continue;
+    signed_m->push_back(p.depth_m - z_true);
+    relative->push_back(std::abs(p.depth_m - z_true) / z_true);
+  }
+}
+
+// Everything gathered over the frames, summarised at the end.
+struct DiagnosisSamples {
+  std::vector<VariantRun> runs;                                  // decided on the first frame
+  std::map<std::string, std::vector<double>> depth_errors_m;     // by depth source: signed errors
+  std::map<std::string, std::vector<double>> depth_relative;     // by depth source: relative errors
+  std::vector<StampedPose> truth_poses;
+  std::vector<double> tracks, points_with_depth;                 // per frame, of the "sensor" run
+  int ttc_frames = 0, ttc_reported = 0;
+  std::vector<double> ttc_relative_errors;
+};
+
+// Runs every depth source's estimator on one frame (the same image and
+// tracks, a different depth) and collects the depth errors at the tracked points.
+void RunVariantsOnFrame(const core::Frame& frame, const GroundTruthFrame& truth,
+                        const std::optional<detect::GroundPlane>& plane, const detect::EgoMotionOptions& ego,
+                        const detect::DisparityCleanupOptions& cleanup, DiagnosisSamples* samples) {
+  for (size_t v = 0; v < samples->runs.size(); ++v) {
+    VariantRun& run = samples->runs[v];
+    const cv::Mat depth_override = VariantDepth(run.depth, frame, truth, cleanup);
+    const detect::EgoMotionInput input = detect::MakeEgoMotionInput(frame, plane, ego, depth_override);
+    const detect::EgoMotionResult result = run.estimator.Process(input);
+    ExtendChains(result, frame.timestamp_s, &run);
+    if (v == 0) {
+      samples->tracks.push_back(result.tracks);
+      samples->points_with_depth.push_back(static_cast<double>(result.points.size()));
+    }
+    if (run.depth != "truth" && !truth.depth_m.empty()) {
+      AppendDepthErrors(result.points, truth.depth_m, &samples->depth_errors_m[run.depth],
+                        &samples->depth_relative[run.depth]);
+    }
+  }
+}
+
+// Scores the detections' time to contact at frame i against the truth's,
+// over frames with a true obstacle within range, both neighbouring true
+// poses and a closing speed above the minimum.
+void ScoreTimeToContact(const core::SequenceReader& reader, int i, const GroundTruthFrame& truth,
+                        const std::optional<core::Rigid3d>& world_from_cam, const detect::Detections& det,
+                        const EgoMotionDiagnosisOptions& options, DiagnosisSamples* samples) {
+  const bool in_range = truth.nearest_obstacle_m && *truth.nearest_obstacle_m <= options.ttc_max_distance_m;
+  if (!in_range || i == 0 || i + 1 >= reader.size()) return;
+  const std::optional<core::Rigid3d> before = reader.GroundTruthPose(i - 1), after = reader.GroundTruthPose(i + 1);
+  if (!before || !after || !world_from_cam) return;
+  const std::optional<double> ttc_true =
+      TrueTimeToContactS(truth, *world_from_cam, *before, *after, reader.Timestamp(i + 1) - reader.Timestamp(i - 1),
+                         options.ttc_min_speed_mps);
+  if (!ttc_true) return;
+  ++samples->ttc_frames;
+  if (det.ego_motion && det.ego_motion->time_to_contact_s) {
+    ++samples->ttc_reported;
+    samples->ttc_relative_errors.push_back(std::abs(*det.ego_motion->time_to_contact_s - *ttc_true) / *ttc_true);
+  }
+}
+
+// sqrt(mean(x^2)); nullopt for no values.
+std::optional<double> RootMeanSquare(const std::vector<double>& values) {
+  if (values.empty()) return std::nullopt;
+  double sum = 0;
+  for (const double x : values) sum += x * x;
+  return std::sqrt(sum / values.size());
+}
+
+// One RPE row per (depth source, method): the RMS of the RPE over every chain.
+std::vector<EgoMotionRpeRow> RpeRows(const std::vector<VariantRun>& runs, const std::vector<StampedPose>& truth_poses,
+                                     double rpe_delta_s) {
+  std::vector<EgoMotionRpeRow> rows;
+  for (const VariantRun& run : runs) {
+    for (int m = 0; m < kMethods; ++m) {
+      EgoMotionRpeRow row;
+      row.method = detect::EgoMotionMethodName(static_cast<detect::EgoMotionMethod>(m));
+      row.depth = run.depth;
+      std::vector<double> trans, rot;
+      for (const auto& chain : run.chains[m]) AppendRpeErrors(chain, truth_poses, rpe_delta_s, &trans, &rot);
+      row.pairs = static_cast<int>(trans.size());
+      row.frames_with_motion = run.with_motion[m];
+      row.rpe_trans_m = RootMeanSquare(trans);
+      if (const std::optional<double> rot_rad = RootMeanSquare(rot)) row.rpe_rot_deg = *rot_rad * 180.0 / M_PI;
+      rows.push_back(row);
+    }
+  }
+  return rows;
+}
+
 }  // namespace
 
 bool EgoMotionDiagnosisOptions::Check(std::string* why) const {
@@ -54,6 +244,56 @@ bool EgoMotionDiagnosisOptions::Check(std::string* why) const {
   return true;
 }
 
+DepthErrorStats SummarizeDepthErrors(const std::string& depth, const std::vector<double>& signed_m,
+                                     const std::vector<double>& relative) {
+  DepthErrorStats s;
+  s.depth = depth;
+  s.points = static_cast<int>(signed_m.size());
+  if (signed_m.empty()) return s;
+  std::vector<double> abs_errors;
+  double sum = 0;
+  int over = 0;
+  for (double e : signed_m) abs_errors.push_back(std::abs(e)), sum += e, over += std::abs(e) > 0.05;
+  s.median_abs_m = core::Quantile(abs_errors, 0.5);
+  s.p90_abs_m = core::Quantile(abs_errors, 0.9);
+  s.mean_signed_m = sum / signed_m.size();
+  s.fraction_over_5cm = static_cast<double>(over) / signed_m.size();
+  s.median_relative = core::Quantile(relative, 0.5);
+  return s;
+}
+
+TtcStats SummarizeTimeToContact(int frames, int reported, const std::vector<double>& relative_errors) {
+  TtcStats t;
+  t.frames = frames;
+  t.reported = reported;
+  if (!relative_errors.empty()) {
+    t.median_relative_error = core::Quantile(relative_errors, 0.5);
+    t.p90_relative_error = core::Quantile(relative_errors, 0.9);
+    t.max_relative_error = *std::max_element(relative_errors.begin(), relative_errors.end());
+  }
+  return t;
+}
+
+std::optional<double> TrueTimeToContactS(const GroundTruthFrame& truth, const core::Rigid3d& world_from_cam,
+                                         const core::Rigid3d& world_from_cam_before,
+                                         const core::Rigid3d& world_from_cam_after, double dt_s,
+                                         double min_closing_speed_mps) {
+  if (!truth.nearest_obstacle_m) return std::nullopt;
+  const Eigen::Vector3d v_cam =
+      world_from_cam.rotation().transpose() * (world_from_cam_after.translation() - world_from_cam_before.translation()) /
+      dt_s;
+  const detect::FloorFrame floor(TruthGroundPlane(truth));
+  const Eigen::Vector3d v = floor.floor_from_cam_linear() * v_cam;
+  Eigen::Vector2d dir(0, 1);
+  if (truth.nearest_obstacle_in_floor) {
+    const Eigen::Vector2d d(truth.nearest_obstacle_in_floor->x(), truth.nearest_obstacle_in_floor->z());
+    if (d.norm() > 1e-6) dir = d.normalized();
+  }
+  const double closing = Eigen::Vector2d(v.x(), v.z()).dot(dir);
+  if (!(closing >= min_closing_speed_mps)) return std::nullopt;
+  return *truth.nearest_obstacle_m / closing;
+}
+
 EgoMotionDiagnosis DiagnoseEgoMotion(const std::string& sequence_dir, const std::string& detections_dir,
                                      const EgoMotionDiagnosisOptions& options) {
   std::string why;
@@ -62,183 +302,46 @@ EgoMotionDiagnosis DiagnoseEgoMotion(const std::string& sequence_dir, const std:
   if (!reader.manifest().has_ground_truth) {
     core::ThrowInputError(sequence_dir, "the ego-motion diagnosis needs a sequence with ground truth (gt/)");
   }
-  EgoMotionDiagnosis out;
-  out.sensor = reader.manifest().sensor;
-  std::optional<detect::DetectionsReader> detections;
-  std::map<int64_t, int> detection_of_timestamp_us;
-  if (!detections_dir.empty()) detections.emplace(detections_dir);
-  // The options the detections ran with where they are recorded, else the preset.
-  const detect::PipelineOptions pipeline_options =
-      detections && detections->summary().contains("options")
-          ? detect::OptionsFromJson(detections->summary().at("options"), detections_dir + "/detections.json",
-                                    detect::PipelineOptions())
-          : detect::OptionsForDepthModel(reader.manifest().depth_model);
+  // The detections (their planes and time to contact) and the options they ran with.
+  const DiagnosisDetections detections = OpenDiagnosisDetections(detections_dir);
+  const detect::PipelineOptions pipeline_options = DiagnosisPipelineOptions(reader, detections, detections_dir);
   detect::EgoMotionOptions ego = options.ego_motion ? *options.ego_motion : pipeline_options.ego_motion;
   ego.alternatives = true;
-  if (detections) {
-    for (int k = 0; k < detections->size(); ++k) {
-      detection_of_timestamp_us[std::llround(detections->frame(k).timestamp_s * 1e6)] = k;
-    }
-  }
-  out.plane_source = detections ? "detections" : "truth";
 
+  // Every depth source over the frames, on the plane the pipeline saw (or the truth's).
   const int count = options.max_frames >= 0 ? std::min(options.max_frames, reader.size()) : reader.size();
-  // Variants decided on the first frame (stereo or not).
-  std::vector<std::string> variants;
-  std::vector<detect::EgoMotionEstimator> estimators;
-  std::vector<std::array<std::vector<std::vector<StampedPose>>, kMethods>> chains;
-  std::vector<std::array<int, kMethods>> with_motion;
-  std::map<std::string, std::vector<double>> depth_errors, depth_relative;
-  std::vector<StampedPose> truth_poses;
-  std::vector<double> tracks, points;
-  std::vector<double> ttc_errors;
-  int ttc_frames = 0, ttc_reported = 0;
-
+  DiagnosisSamples samples;
   for (int i = 0; i < count; ++i) {
+    // The frame, its truth (images included) and its true pose.
     const core::Frame frame = reader.ReadFrame(i);
     const std::string gt_dir = reader.GroundTruthDir(i);
     if (gt_dir.empty()) core::ThrowInputError(sequence_dir, "frame " + std::to_string(i) + " has no gt/ folder");
     const GroundTruthFrame truth = ReadGroundTruthFrame(gt_dir, true);
     const std::optional<core::Rigid3d> world_from_cam = reader.GroundTruthPose(i);
-    if (world_from_cam) truth_poses.push_back({frame.timestamp_s, *world_from_cam});
-    const bool stereo = !frame.left.empty() && frame.baseline_m > 0.0;
-    if (variants.empty()) {
-      variants.push_back("sensor");
-      if (stereo && options.cleaned_depth) variants.push_back("cleaned");
-      if (options.truth_depth) variants.push_back("truth");
-      for (size_t v = 0; v < variants.size(); ++v) estimators.emplace_back(ego);
-      chains.resize(variants.size());
-      with_motion.assign(variants.size(), {0, 0, 0});
-    }
-    // The plane the pipeline saw (or the truth's).
-    std::optional<detect::GroundPlane> plane;
-    const detect::Detections* det = nullptr;
-    if (detections) {
-      auto it = detection_of_timestamp_us.find(std::llround(frame.timestamp_s * 1e6));
-      if (it != detection_of_timestamp_us.end()) {
-        det = &detections->frame(it->second);
-        plane = det->ground_plane;
-      }
-    } else {
-      detect::GroundPlane g;
-      g.normal_in_cam = truth.floor_normal_in_cam;
-      g.offset_m = truth.floor_offset_m;
-      g.camera_height_m = truth.camera_height_m;
-      plane = g;
-    }
-    for (size_t v = 0; v < variants.size(); ++v) {
-      cv::Mat depth_override;
-      if (variants[v] == "truth") {
-        depth_override = truth.depth_m;
-      } else if (variants[v] == "cleaned") {
-        const detect::DisparityCleanupResult cleaned =
-            detect::CleanDisparity(frame.disparity_px, pipeline_options.disparity_cleanup);
-        depth_override = detect::DepthFromDisparity(cleaned.disparity_px, frame.depth_camera.fx, frame.baseline_m);
-      }
-      const detect::EgoMotionInput input = detect::MakeEgoMotionInput(frame, plane, ego, depth_override);
-      const detect::EgoMotionResult result = estimators[v].Process(input);
-      for (int m = 0; m < kMethods; ++m) {
-        auto& method_chains = chains[v][m];
-        if (result.by_method[m] && !method_chains.empty()) {
-          method_chains.back().push_back(
-              {frame.timestamp_s, method_chains.back().back().pose * detect::FromEgoMotion(*result.by_method[m])});
-          ++with_motion[v][m];
-        } else {
-          method_chains.push_back({StampedPose{frame.timestamp_s, core::Rigid3d::Identity()}});
-        }
-      }
-      if (v == 0) {
-        tracks.push_back(result.tracks);
-        points.push_back(static_cast<double>(result.points.size()));
-      }
-      if (variants[v] != "truth" && !truth.depth_m.empty()) {
-        for (const detect::TrackedPoint& p : result.points) {
-          double z_true = 0;
-          if (!Bilinear(truth.depth_m, p.depth_px, &z_true)) continue;
-          depth_errors[variants[v]].push_back(p.depth_m - z_true);
-          depth_relative[variants[v]].push_back(std::abs(p.depth_m - z_true) / z_true);
-        }
-      }
-    }
-    // Time to contact against the truth: r / closing speed from the true poses.
-    if (det && truth.nearest_obstacle_m && *truth.nearest_obstacle_m <= options.ttc_max_distance_m && i > 0 &&
-        i + 1 < reader.size()) {
-      const std::optional<core::Rigid3d> a = reader.GroundTruthPose(i - 1), b = reader.GroundTruthPose(i + 1);
-      if (a && b && world_from_cam) {
-        const double dt = reader.Timestamp(i + 1) - reader.Timestamp(i - 1);
-        const Eigen::Vector3d v_cam = world_from_cam->rotation().transpose() * (b->translation() - a->translation()) / dt;
-        detect::GroundPlane g;
-        g.normal_in_cam = truth.floor_normal_in_cam;
-        g.offset_m = truth.floor_offset_m;
-        const detect::FloorFrame floor(g);
-        const Eigen::Vector3d v = floor.floor_from_cam_linear() * v_cam;
-        Eigen::Vector2d dir(0, 1);
-        if (truth.nearest_obstacle_in_floor) {
-          const Eigen::Vector2d d(truth.nearest_obstacle_in_floor->x(), truth.nearest_obstacle_in_floor->z());
-          if (d.norm() > 1e-6) dir = d.normalized();
-        }
-        const double closing = Eigen::Vector2d(v.x(), v.z()).dot(dir);
-        if (closing >= options.ttc_min_speed_mps) {
-          const double ttc_true = *truth.nearest_obstacle_m / closing;
-          ++ttc_frames;
-          if (det->ego_motion && det->ego_motion->time_to_contact_s) {
-            ++ttc_reported;
-            ttc_errors.push_back(std::abs(*det->ego_motion->time_to_contact_s - ttc_true) / ttc_true);
-          }
-        }
-      }
-    }
+    if (world_from_cam) samples.truth_poses.push_back({frame.timestamp_s, *world_from_cam});
+    // The depth sources, decided on the first frame (stereo or not).
+    if (samples.runs.empty()) samples.runs = MakeVariantRuns(!frame.left.empty() && frame.baseline_m > 0.0, ego, options);
+    // The plane the pipeline saw (none where its folder lacks the frame), else the truth's.
+    const detect::Detections* det = detections.At(frame.timestamp_s);
+    const std::optional<detect::GroundPlane> plane =
+        detections.reader ? (det ? det->ground_plane : std::nullopt) : std::optional(TruthGroundPlane(truth));
+    RunVariantsOnFrame(frame, truth, plane, ego, pipeline_options.disparity_cleanup, &samples);
+    if (det) ScoreTimeToContact(reader, i, truth, world_from_cam, *det, options, &samples);
   }
+
+  // The summaries: RPE per depth source and method, depth errors, time to contact.
+  EgoMotionDiagnosis out;
+  out.sensor = reader.manifest().sensor;
+  out.plane_source = detections.reader ? "detections" : "truth";
   out.frames = count;
-  for (size_t v = 0; v < variants.size(); ++v) {
-    for (int m = 0; m < kMethods; ++m) {
-      EgoMotionRpeRow row;
-      row.method = detect::EgoMotionMethodName(static_cast<detect::EgoMotionMethod>(m));
-      row.depth = variants[v];
-      std::vector<double> trans, rot;
-      for (const auto& chain : chains[v][m]) AppendRpeErrors(chain, truth_poses, options.rpe_delta_s, &trans, &rot);
-      row.pairs = static_cast<int>(trans.size());
-      row.frames_with_motion = with_motion[v][m];
-      if (!trans.empty()) {
-        double st = 0, sr = 0;
-        for (size_t k = 0; k < trans.size(); ++k) st += trans[k] * trans[k], sr += rot[k] * rot[k];
-        row.rpe_trans_m = std::sqrt(st / trans.size());
-        row.rpe_rot_deg = std::sqrt(sr / rot.size()) * 180.0 / M_PI;
-      }
-      out.rows.push_back(row);
-    }
+  out.rows = RpeRows(samples.runs, samples.truth_poses, options.rpe_delta_s);
+  for (const auto& [depth, errors] : samples.depth_errors_m) {
+    out.depth_errors.push_back(SummarizeDepthErrors(depth, errors, samples.depth_relative[depth]));
   }
-  for (const auto& [name, errors] : depth_errors) {
-    DepthErrorStats s;
-    s.depth = name;
-    s.points = static_cast<int>(errors.size());
-    if (!errors.empty()) {
-      std::vector<double> abs_errors;
-      double sum = 0;
-      int over = 0;
-      for (double e : errors) abs_errors.push_back(std::abs(e)), sum += e, over += std::abs(e) > 0.05;
-      s.median_abs_m = core::Quantile(abs_errors, 0.5);
-      s.p90_abs_m = core::Quantile(abs_errors, 0.9);
-      s.mean_signed_m = sum / errors.size();
-      s.fraction_over_5cm = static_cast<double>(over) / errors.size();
-      s.median_relative = core::Quantile(depth_relative[name], 0.5);
-    }
-    out.depth_errors.push_back(s);
-  }
-  if (detections) {
-    TtcStats t;
-    t.frames = ttc_frames;
-    t.reported = ttc_reported;
-    if (!ttc_errors.empty()) {
-      t.median_relative_error = core::Quantile(ttc_errors, 0.5);
-      t.p90_relative_error = core::Quantile(ttc_errors, 0.9);
-      t.max_relative_error = *std::max_element(ttc_errors.begin(), ttc_errors.end());
-    }
-    out.ttc = t;
-  }
-  if (!tracks.empty()) {
-    out.median_tracks = core::Quantile(tracks, 0.5);
-    out.median_points_with_depth = core::Quantile(points, 0.5);
+  if (detections.reader) out.ttc = SummarizeTimeToContact(samples.ttc_frames, samples.ttc_reported, samples.ttc_relative_errors);
+  if (!samples.tracks.empty()) {
+    out.median_tracks = core::Quantile(samples.tracks, 0.5);
+    out.median_points_with_depth = core::Quantile(samples.points_with_depth, 0.5);
   }
   return out;
 }

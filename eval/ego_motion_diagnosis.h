@@ -1,6 +1,6 @@
-// Where does the ego-motion error come from? (issue 8; the seed's open
-// question in 5.4.8/5.6: its stereo motion was "unreliable because of the
-// incorrectly interpolated disparity values".)
+// Where does the ego-motion error come from? (The seed's open question in
+// 5.4.8/5.6: its stereo motion was "unreliable because of the incorrectly
+// interpolated disparity values".)
 //
 // Re-runs detect::EgoMotionEstimator over a simulated sequence several times
 // on the same images and tracks, changing only the depth the tracked points
@@ -22,7 +22,9 @@
 #include <string>
 #include <vector>
 
+#include "core/pose.h"
 #include "detect/ego_motion.h"
+#include "eval/ground_truth_reader.h"
 
 namespace wheelsight::eval {
 
@@ -86,5 +88,27 @@ EgoMotionDiagnosis DiagnoseEgoMotion(const std::string& sequence_dir, const std:
 std::string EgoMotionDiagnosisMarkdown(const EgoMotionDiagnosis& diagnosis);
 // The same figures as JSON (null where a figure is undefined).
 nlohmann::json EgoMotionDiagnosisToJson(const EgoMotionDiagnosis& diagnosis);
+
+// ---- DiagnoseEgoMotion's steps, exposed for tests -----------------------------------
+// The statistics of one depth source's errors at the tracked points:
+// `signed_m` (tracked - true depth, m) and `relative` (|error| / true depth).
+// Quantiles are core::Quantile's; all figures stay 0 for no points.
+DepthErrorStats SummarizeDepthErrors(const std::string& depth, const std::vector<double>& signed_m,
+                                     const std::vector<double>& relative);
+// `frames` scored, `reported` of them with a time to contact, and the
+// relative errors |reported - true| / true of those: median, p90
+// (core::Quantile) and max; unset without errors.
+TtcStats SummarizeTimeToContact(int frames, int reported, const std::vector<double>& relative_errors);
+// The true time to contact (s) with the truth's nearest corridor obstacle:
+// its distance over the closing speed. The camera's velocity is the central
+// difference of the true positions dt_s apart (world_from_cam_before,
+// world_from_cam_after), rotated into the camera by world_from_cam and into
+// the truth's floor frame; the closing speed is its floor component towards
+// the obstacle (straight ahead when its position is unknown). nullopt without
+// an obstacle or when closing slower than min_closing_speed_mps.
+std::optional<double> TrueTimeToContactS(const GroundTruthFrame& truth, const core::Rigid3d& world_from_cam,
+                                         const core::Rigid3d& world_from_cam_before,
+                                         const core::Rigid3d& world_from_cam_after, double dt_s,
+                                         double min_closing_speed_mps);
 
 }  // namespace wheelsight::eval
