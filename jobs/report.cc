@@ -555,17 +555,56 @@ ReportData CollectReportData(const std::string& sequence_dir, const std::string&
   return data;
 }
 
-std::string RenderReportHtml(const ReportInput& input, const ReportOptions& options) {
-  std::string why;
-  if (!options.Check(&why)) core::ThrowInputError("report options", why);
-  WS_CHECK(input.metrics != nullptr, "ReportInput::metrics is required");
-  const Metrics& metrics = *input.metrics;
-  const core::SequenceReader sequence(input.sequence_dir);
-  const detect::DetectionsReader detections(input.detections_dir);
-  const ReportData data = CollectReportData(input.sequence_dir, input.detections_dir, input.evaluate);
-
+std::string RenderRunSection(const json& run_info, const Metrics& metrics, const std::string& sequence_sensor) {
   std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" << HtmlEscape(input.title)
+  h << "<h2>Run</h2>\n<table><tbody>\n";
+  if (run_info.is_object()) {
+    for (const auto& [key, value] : run_info.items()) {
+      h << "<tr><th>" << HtmlEscape(key) << "</th><td>"
+        << HtmlEscape(value.is_string() ? value.get<std::string>() : value.dump()) << "</td></tr>\n";
+    }
+  }
+  h << "<tr><th>frames</th><td>" << metrics.frames << " (" << metrics.frames_with_gt << " with truth, "
+    << metrics.frames_detected << " detected)</td></tr>\n";
+  if (!run_info.is_object() || !run_info.contains("sensor")) {
+    h << "<tr><th>sensor</th><td>" << HtmlEscape(sequence_sensor) << "</td></tr>\n";
+  }
+  h << "</tbody></table>\n";
+  return h.str();
+}
+
+std::string RenderThesisSection(const std::string& thesis_markdown) {
+  const size_t timing = thesis_markdown.find("### Timings");
+  std::ostringstream h;
+  h << "<h2>Results against the seed thesis</h2>\n";
+  h << MarkdownToHtml(thesis_markdown.substr(0, timing));
+  h << kReportTimingBegin << "\n";
+  if (timing != std::string::npos) h << MarkdownToHtml(thesis_markdown.substr(timing));
+  h << kReportTimingEnd << "\n";
+  return h.str();
+}
+
+std::string RenderTimelineCounts(const std::map<std::string, std::vector<HazardFrameStatus>>& timeline) {
+  std::ostringstream h;
+  h << "<table id=\"timeline-counts\"><thead><tr><th>hazard</th><th>frames</th><th>truth visible</th>"
+       "<th>matched (TP)</th><th>missed (FN)</th><th>unmatched detection (FP)</th></tr></thead><tbody>\n";
+  for (int k = 0; k < 3; ++k) {
+    const auto it = timeline.find(kHazardTypes[k]);
+    const HazardTimelineCounts c = CountTimeline(it == timeline.end() ? std::vector<HazardFrameStatus>{} : it->second);
+    h << "<tr id=\"timeline-counts-" << kHazardTypes[k] << "\"><td>" << kHazardTitles[k] << "</td><td>" << c.frames
+      << "</td><td>" << c.visible << "</td><td>" << c.matched << "</td><td>" << c.missed << "</td><td>"
+      << c.false_detection << "</td></tr>\n";
+  }
+  h << "</tbody></table>\n";
+  return h.str();
+}
+
+namespace {
+
+// The page from <!DOCTYPE> to its <h1>: the inline style sheet and the title.
+std::string RenderPageHead(const std::string& title) {
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" << HtmlEscape(title)
     << "</title>\n<style>\n"
        "body{font-family:sans-serif;margin:1.5em;color:#222;max-width:1400px}\n"
        "table{border-collapse:collapse;margin:0.5em 0 1em 0;font-size:13px}\n"
@@ -574,120 +613,101 @@ std::string RenderReportHtml(const ReportInput& input, const ReportOptions& opti
        "figcaption{font-size:11px;color:#555}\n.strip{margin-bottom:10px;border-bottom:1px solid #ddd}\n"
        ".plots svg{margin-right:12px}\n.note{color:#555;font-size:13px}\n"
        "</style>\n</head>\n<body>\n";
-  h << "<h1>" << HtmlEscape(input.title) << "</h1>\n";
+  h << "<h1>" << HtmlEscape(title) << "</h1>\n";
+  return h.str();
+}
 
-  // The run.
-  h << "<h2>Run</h2>\n<table><tbody>\n";
-  if (input.run_info.is_object()) {
-    for (const auto& [key, value] : input.run_info.items()) {
-      h << "<tr><th>" << HtmlEscape(key) << "</th><td>"
-        << HtmlEscape(value.is_string() ? value.get<std::string>() : value.dump()) << "</td></tr>\n";
-    }
+// Which estimator, and how much of the ego-motion error is wrong depth
+// (eval::DiagnoseEgoMotion), or a note why not; "" when the option is off,
+// the sequence has no truth or no frame has an ego-motion estimate.
+std::string RenderEgoMotionSection(const ReportInput& input, const ReportOptions& options,
+                                   const core::SequenceReader& sequence, const detect::DetectionsReader& detections) {
+  if (!options.ego_motion_diagnosis || !sequence.manifest().has_ground_truth) return "";
+  bool any_motion = false;
+  for (int k = 0; k < detections.size() && !any_motion; ++k) any_motion = detections.frame(k).ego_motion.has_value();
+  if (!any_motion) return "";
+  std::ostringstream h;
+  h << "<h2>Ego-motion diagnosis</h2>\n";
+  try {
+    const EgoMotionDiagnosis diagnosis =
+        DiagnoseEgoMotion(input.sequence_dir, input.detections_dir, EgoMotionDiagnosisOptions());
+    h << MarkdownToHtml(EgoMotionDiagnosisMarkdown(diagnosis));
+  } catch (const core::InputError& e) {
+    h << "<p class=\"note\">Not available: " << HtmlEscape(e.what()) << "</p>\n";
   }
-  h << "<tr><th>frames</th><td>" << metrics.frames << " (" << metrics.frames_with_gt << " with truth, "
-    << metrics.frames_detected << " detected)</td></tr>\n";
-  if (!input.run_info.is_object() || !input.run_info.contains("sensor")) {
-    h << "<tr><th>sensor</th><td>" << HtmlEscape(sequence.manifest().sensor) << "</td></tr>\n";
-  }
-  h << "</tbody></table>\n";
+  return h.str();
+}
 
-  // Thesis-style tables with the seed's figures; the timing section is marked.
-  const std::string markdown = ThesisTablesMarkdown(metrics, input.evaluate);
-  const size_t timing = markdown.find("### Timings");
-  h << "<h2>Results against the seed thesis</h2>\n";
-  h << MarkdownToHtml(markdown.substr(0, timing));
-  h << kReportTimingBegin << "\n";
-  if (timing != std::string::npos) h << MarkdownToHtml(markdown.substr(timing));
-  h << kReportTimingEnd << "\n";
-
-  // Ego-motion: which estimator, and how much of the error is wrong depth.
-  if (options.ego_motion_diagnosis && sequence.manifest().has_ground_truth) {
-    bool any_motion = false;
-    for (int k = 0; k < detections.size() && !any_motion; ++k) any_motion = detections.frame(k).ego_motion.has_value();
-    if (any_motion) {
-      h << "<h2>Ego-motion diagnosis</h2>\n";
-      try {
-        const EgoMotionDiagnosis diagnosis =
-            DiagnoseEgoMotion(input.sequence_dir, input.detections_dir, EgoMotionDiagnosisOptions());
-        h << MarkdownToHtml(EgoMotionDiagnosisMarkdown(diagnosis));
-      } catch (const core::InputError& e) {
-        h << "<p class=\"note\">Not available: " << HtmlEscape(e.what()) << "</p>\n";
-      }
-    }
-  }
-
-  // Figure 5.30: measured against true distance.
+// The seed's Figure 5.30 from the matched detections: measured against true
+// distance per type, and the absolute error with the seed's published bounds.
+std::string RenderDistanceSection(const std::vector<DistanceSample>& distances) {
+  std::ostringstream h;
   h << "<h2>Distance to detected features (seed Figure 5.30)</h2>\n<div class=\"plots\">\n";
-  {
-    std::vector<PlotSeries> measured, error;
-    const char* types[4] = {"drop_off", "stairs_up", "door_open", "obstacle"};
-    const char* names[4] = {"drop-off", "stairs up", "open door", "nearest obstacle (corridor)"};
-    for (int k = 0; k < 4; ++k) {
-      PlotSeries m, e;
-      m.label = e.label = names[k];
-      m.lines = e.lines = false;
-      m.color = e.color = PlotPalette()[k];
-      for (const DistanceSample& s : data.distances) {
-        if (s.type != types[k]) continue;
-        m.x.push_back(s.true_m);
-        m.y.push_back(s.measured_m);
-        e.x.push_back(s.true_m);
-        e.y.push_back(std::abs(s.measured_m - s.true_m));
-      }
-      if (m.x.empty()) continue;
-      measured.push_back(m);
-      error.push_back(e);
+  std::vector<PlotSeries> measured, error;
+  const char* types[4] = {"drop_off", "stairs_up", "door_open", "obstacle"};
+  const char* names[4] = {"drop-off", "stairs up", "open door", "nearest obstacle (corridor)"};
+  for (int k = 0; k < 4; ++k) {
+    PlotSeries m, e;
+    m.label = e.label = names[k];
+    m.lines = e.lines = false;
+    m.color = e.color = PlotPalette()[k];
+    for (const DistanceSample& s : distances) {
+      if (s.type != types[k]) continue;
+      m.x.push_back(s.true_m);
+      m.y.push_back(s.measured_m);
+      e.x.push_back(s.true_m);
+      e.y.push_back(std::abs(s.measured_m - s.true_m));
     }
-    // The seed's published bounds (section 5.6.5).
-    PlotSeries drop_bound{"seed bound, drop-off (stereo, <= 4 m)", {0.0, 4.0}, {0.25, 0.25}, true, false, true,
-                          PlotPalette()[0]};
-    PlotSeries stairs_bound{"seed bound, stairs up (stereo, <= 3 m)", {0.0, 3.0}, {0.3, 0.3}, true, false, true,
-                            PlotPalette()[1]};
-    PlotSeries obstacle_bound{"seed bound, obstacle (Kinect, <= 3 m)", {0.0, 3.0}, {0.1, 0.1}, true, false, true,
-                              PlotPalette()[3]};
-    error.push_back(drop_bound);
-    error.push_back(stairs_bound);
-    error.push_back(obstacle_bound);
-    if (measured.empty()) {
-      h << "<p class=\"note\">No matched detection in this run: nothing to plot.</p>\n";
-    } else {
-      PlotOptions po;
-      po.id = "distance-measured";
-      po.title = "Measured against true distance";
-      po.x_label = "true distance (m)";
-      po.y_label = "measured distance (m)";
-      po.identity_line = true;
-      po.x_min = po.y_min = 0.0;
-      h << SvgLinePlot(measured, po);
-    }
-    PlotOptions pe;
-    pe.id = "distance-error";
-    pe.title = "Absolute distance error against true distance";
-    pe.x_label = "true distance (m)";
-    pe.y_label = "absolute error (m)";
-    pe.x_min = pe.y_min = 0.0;
-    h << SvgLinePlot(error, pe);
+    if (m.x.empty()) continue;
+    measured.push_back(m);
+    error.push_back(e);
   }
+  // The seed's published bounds (section 5.6.5).
+  PlotSeries drop_bound{"seed bound, drop-off (stereo, <= 4 m)", {0.0, 4.0}, {0.25, 0.25}, true, false, true,
+                        PlotPalette()[0]};
+  PlotSeries stairs_bound{"seed bound, stairs up (stereo, <= 3 m)", {0.0, 3.0}, {0.3, 0.3}, true, false, true,
+                          PlotPalette()[1]};
+  PlotSeries obstacle_bound{"seed bound, obstacle (Kinect, <= 3 m)", {0.0, 3.0}, {0.1, 0.1}, true, false, true,
+                            PlotPalette()[3]};
+  error.push_back(drop_bound);
+  error.push_back(stairs_bound);
+  error.push_back(obstacle_bound);
+  if (measured.empty()) {
+    h << "<p class=\"note\">No matched detection in this run: nothing to plot.</p>\n";
+  } else {
+    PlotOptions po;
+    po.id = "distance-measured";
+    po.title = "Measured against true distance";
+    po.x_label = "true distance (m)";
+    po.y_label = "measured distance (m)";
+    po.identity_line = true;
+    po.x_min = po.y_min = 0.0;
+    h << SvgLinePlot(measured, po);
+  }
+  PlotOptions pe;
+  pe.id = "distance-error";
+  pe.title = "Absolute distance error against true distance";
+  pe.x_label = "true distance (m)";
+  pe.y_label = "absolute error (m)";
+  pe.x_min = pe.y_min = 0.0;
+  h << SvgLinePlot(error, pe);
   h << "</div>\n";
+  return h.str();
+}
 
-  // Timeline per hazard type: status per frame index, then distance over time.
+// Per hazard type the status per frame index, then the distance over time:
+// the counts table, and per type its timeline and distance plot (or a note
+// when it is neither visible nor detected).
+std::string RenderTimelineSection(const std::map<std::string, std::vector<HazardFrameStatus>>& timeline) {
+  std::ostringstream h;
   h << "<h2>Detections against truth over time</h2>\n<p class=\"note\">One cell per frame index; by the scorer's "
        "rules (a detection is matched when it matches a visible hazard of its type, unmatched (FP) when it matches no "
        "annotated hazard of its type). The distance plot shows the nearest visible true hazard against the nearest "
        "detection and the nearest matched one (gaps = none).</p>\n";
-  h << "<table id=\"timeline-counts\"><thead><tr><th>hazard</th><th>frames</th><th>truth visible</th>"
-       "<th>matched (TP)</th><th>missed (FN)</th><th>unmatched detection (FP)</th></tr></thead><tbody>\n";
+  h << RenderTimelineCounts(timeline);
   for (int k = 0; k < 3; ++k) {
-    const auto it = data.timeline.find(kHazardTypes[k]);
-    const HazardTimelineCounts c = CountTimeline(it == data.timeline.end() ? std::vector<HazardFrameStatus>{} : it->second);
-    h << "<tr id=\"timeline-counts-" << kHazardTypes[k] << "\"><td>" << kHazardTitles[k] << "</td><td>" << c.frames
-      << "</td><td>" << c.visible << "</td><td>" << c.matched << "</td><td>" << c.missed << "</td><td>"
-      << c.false_detection << "</td></tr>\n";
-  }
-  h << "</tbody></table>\n";
-  for (int k = 0; k < 3; ++k) {
-    const auto it = data.timeline.find(kHazardTypes[k]);
-    const std::vector<HazardFrameStatus> frames = it == data.timeline.end() ? std::vector<HazardFrameStatus>{} : it->second;
+    const auto it = timeline.find(kHazardTypes[k]);
+    const std::vector<HazardFrameStatus> frames = it == timeline.end() ? std::vector<HazardFrameStatus>{} : it->second;
     int visible = 0, detected = 0;
     for (const auto& f : frames) visible += f.visible, detected += f.detections > 0;
     h << "<h3>" << kHazardTitles[k] << "</h3>\n";
@@ -701,103 +721,176 @@ std::string RenderReportHtml(const ReportInput& input, const ReportOptions& opti
                          std::string(kHazardTitles[k]) + ": distance over time")
       << "</div>\n";
   }
+  return h.str();
+}
 
-  // Per-frame strips.
+// What the frame strips share: the inputs, the detections by timestamp and
+// the depth colour map's range.
+struct StripContext {
+  const ReportInput& input;
+  const ReportOptions& options;
+  const core::SequenceReader& sequence;
+  const detect::DetectionsReader& detections;
+  std::unordered_map<std::string, int> detection_of;  // FormatTimestamp -> detections frame
+  double depth_scale_max = 8.0;                       // m
+};
+
+// Segments drawn into the hazard overlay, per hazard type (kHazardTypes order).
+struct HazardsDrawn {
+  int detected[3] = {0, 0, 0};
+  int truth[3] = {0, 0, 0};
+};
+
+// The frame's detected hazard segments through the detected floor frame:
+// thin on the ground/obstacle overlay, thick on the hazard overlay (counted).
+void DrawDetectedHazards(const detect::Detections& det, const core::PinholeCamera& camera, cv::Mat* overlay,
+                         cv::Mat* hazards, HazardsDrawn* drawn) {
+  if (!det.ground_plane) return;
+  const detect::FloorFrame floor(*det.ground_plane);
+  for (int k = 0; k < 3; ++k) {
+    for (const auto& s : DetectedSegments(det, kHazardTypes[k])) {
+      DrawFloorSegment(overlay, camera, floor, s, HazardColour(k), 2);
+      drawn->detected[k] += DrawFloorSegment(hazards, camera, floor, s, HazardColour(k), 3);
+    }
+  }
+}
+
+// The frame's visible true hazard segments through the true floor frame:
+// thin yellow on the ground/obstacle overlay, dashed in the type's colour
+// with a black edge on the hazard overlay (counted).
+void DrawTrueHazards(const GroundTruthFrame& truth, const core::PinholeCamera& camera, const EvaluateOptions& evaluate,
+                     cv::Mat* overlay, cv::Mat* hazards, HazardsDrawn* drawn) {
+  detect::GroundPlane plane;
+  plane.normal_in_cam = truth.floor_normal_in_cam;
+  plane.offset_m = truth.floor_offset_m;
+  plane.camera_height_m = truth.camera_height_m;
+  const detect::FloorFrame floor(plane);
+  for (const GtHazard& hz : truth.hazards) {
+    const std::string type = ScoredType(hz.type);
+    const int k = type == "drop_off" ? 0 : type == "stairs_up" ? 1 : type == "door_open" ? 2 : -1;
+    if (k < 0 || !HazardVisible(hz, evaluate)) continue;
+    detect::Segment3 s;
+    s.a_in_floor = hz.a_in_floor;
+    s.b_in_floor = hz.b_in_floor;
+    DrawFloorSegment(overlay, camera, floor, s, cv::Scalar(0, 230, 255), 1);
+    DrawFloorSegment(hazards, camera, floor, s, cv::Scalar(0, 0, 0), 5, true);
+    drawn->truth[k] += DrawFloorSegment(hazards, camera, floor, s, HazardColour(k), 2, true);
+  }
+}
+
+// The hazard overlay's figure: the counts per type as data-* attributes and in the caption.
+std::string HazardOverlayFigure(const cv::Mat& hazards, const std::string& ts, const HazardsDrawn& drawn) {
+  std::ostringstream attributes, caption;
+  caption << "hazards: detected solid, truth dashed with black edges (";
+  for (int k = 0; k < 3; ++k) {
+    attributes << " data-detected-" << kHazardTypes[k] << "=\"" << drawn.detected[k] << "\" data-true-"
+               << kHazardTypes[k] << "=\"" << drawn.truth[k] << "\"";
+    caption << (k ? "; " : "") << kHazardTitles[k] << " " << drawn.detected[k] << "/" << drawn.truth[k];
+  }
+  caption << ")";
+  return "<figure class=\"hazard-overlay\"" + attributes.str() + ">" + Img(hazards, "hazards " + ts) +
+         "<figcaption>" + HtmlEscape(caption.str()) + "</figcaption></figure>";
+}
+
+// The figures of frame i that need depth: the colour-mapped depth, the
+// ground (green) / obstacles (red) overlay with the hazard lines, and the
+// hazard overlay.
+std::string RenderDepthFigures(int i, const core::Frame& frame, const cv::Mat& depth, const std::string& ts,
+                               const StripContext& c) {
+  const int width_px = c.options.thumbnail_width_px;
+  std::ostringstream h;
+  h << Figure(Img(Thumbnail(ColorMapDepth(depth, c.depth_scale_max), width_px), "depth " + ts),
+              "depth (0-" + FormatNumber(c.depth_scale_max, 3) + " m)");
+  const detect::RayTable rays(frame.depth_camera);
+  cv::Mat base = detect::ColorOnDepthGrid(frame, depth, rays);
+  base = base.empty() ? To8BitBgr(ColorMapDepth(depth, c.depth_scale_max)) : To8BitBgr(base);
+  // The frame's detections, ground mask and obstacle pixels, when it has detections.
+  const auto it = c.detection_of.find(ts);
+  cv::Mat ground, obstacles;
+  std::optional<detect::Detections> det;
+  if (it != c.detection_of.end()) {
+    det = c.detections.frame(it->second);
+    ground = c.detections.LoadGroundMask(it->second);
+    if (!ground.empty() && ground.size() != depth.size()) ground.release();
+    if (det->ground_plane) obstacles = ObstacleMask(depth, rays, detect::FloorFrame(*det->ground_plane), *det, ground);
+  }
+  cv::Mat thumb = Thumbnail(detect::RenderOverlay(base, ground, obstacles), width_px);
+  // The hazard overlay: the plain image, detected segments solid and thick,
+  // the visible true ones dashed on top (type colour with a black edge, so a
+  // matched pair shows both).
+  cv::Mat hazards = Thumbnail(base, width_px).clone();
+  HazardsDrawn drawn;
+  if (det) DrawDetectedHazards(*det, frame.depth_camera, &thumb, &hazards, &drawn);
+  const std::string gt_dir = c.sequence.GroundTruthDir(i);
+  if (!gt_dir.empty()) {
+    DrawTrueHazards(ReadGroundTruthFrame(gt_dir, false), frame.depth_camera, c.input.evaluate, &thumb, &hazards,
+                    &drawn);
+  }
+  h << Figure(Img(thumb, "overlay " + ts), det ? "ground / obstacles / hazards" : "no detections for this frame");
+  h << HazardOverlayFigure(hazards, ts, drawn);
+  return h.str();
+}
+
+// Frame i's strip: colour, the depth figures (when it has depth) and the
+// detections' top-down map (when the folder has one).
+std::string RenderFrameStrip(int i, const StripContext& c) {
+  const core::Frame frame = c.sequence.ReadFrame(i);
+  const std::string ts = core::FormatTimestamp(c.sequence.Timestamp(i));
+  std::ostringstream h;
+  h << "<div class=\"strip\"><h3>frame " << i << ", t = " << ts << " s</h3>\n";
+  const cv::Mat depth = FrameDepth(frame);
+  const cv::Mat colour = To8BitBgr(!frame.color_bgr.empty() ? frame.color_bgr : frame.left);
+  if (!colour.empty()) h << Figure(Img(Thumbnail(colour, c.options.thumbnail_width_px), "colour " + ts), "colour");
+  if (!depth.empty()) h << RenderDepthFigures(i, frame, depth, ts, c);
+  const fs::path top_down = fs::path(c.input.detections_dir) / "top_down" / (ts + ".png");
+  if (fs::exists(top_down)) {
+    const cv::Mat map = To8BitBgr(core::ReadImage(top_down.string()));
+    h << Figure(Img(Thumbnail(map, c.options.thumbnail_width_px), "top-down " + ts), "top-down map");
+  }
+  h << "</div>\n";
+  return h.str();
+}
+
+// The strips of options.strip_frames frames spread over the sequence, after a note on what they show.
+std::string RenderFramesSection(const ReportInput& input, const ReportOptions& options,
+                                const core::SequenceReader& sequence, const detect::DetectionsReader& detections) {
+  std::ostringstream h;
   h << "<h2>Frames</h2>\n<p class=\"note\">Colour; depth (TURBO colour map, black = no reading); ground (green) "
        "and obstacles (red) as detected, detected hazard lines (drop-off magenta, stairs cyan, door blue) and the "
        "visible true hazard lines (thin yellow); the hazard overlay (detected segments solid and thick through the "
        "detected floor frame, visible true ones dashed with black edges through the true floor frame; drop-off magenta, stairs cyan, "
        "door blue; the caption gives detected/true segments in view); the detections' top-down map.</p>\n";
-  std::unordered_map<std::string, int> detection_of;
+  StripContext context{input, options, sequence, detections, {}, 8.0};
   for (int k = 0; k < detections.size(); ++k) {
-    detection_of[core::FormatTimestamp(detections.frame(k).timestamp_s)] = k;
+    context.detection_of[core::FormatTimestamp(detections.frame(k).timestamp_s)] = k;
   }
   const double depth_max =
       options.depth_max_m > 0 ? options.depth_max_m : SensorRangeMax(sequence.manifest()).value_or(8.0);
-  const double depth_scale_max = std::isfinite(depth_max) && depth_max > 0 ? std::min(depth_max, 20.0) : 8.0;
-  for (const int i : SampleFrames(sequence.size(), options.strip_frames)) {
-    const core::Frame frame = sequence.ReadFrame(i);
-    const double t = sequence.Timestamp(i);
-    const std::string ts = core::FormatTimestamp(t);
-    h << "<div class=\"strip\"><h3>frame " << i << ", t = " << ts << " s</h3>\n";
-    const cv::Mat depth = FrameDepth(frame);
-    cv::Mat colour = To8BitBgr(!frame.color_bgr.empty() ? frame.color_bgr : frame.left);
-    if (!colour.empty()) h << Figure(Img(Thumbnail(colour, options.thumbnail_width_px), "colour " + ts), "colour");
-    if (!depth.empty()) {
-      h << Figure(Img(Thumbnail(ColorMapDepth(depth, depth_scale_max), options.thumbnail_width_px), "depth " + ts),
-                  "depth (0-" + FormatNumber(depth_scale_max, 3) + " m)");
-      const detect::RayTable rays(frame.depth_camera);
-      cv::Mat base = detect::ColorOnDepthGrid(frame, depth, rays);
-      base = base.empty() ? To8BitBgr(ColorMapDepth(depth, depth_scale_max)) : To8BitBgr(base);
-      const auto it = detection_of.find(ts);
-      cv::Mat ground, obstacles;
-      std::optional<detect::Detections> det;
-      if (it != detection_of.end()) {
-        det = detections.frame(it->second);
-        ground = detections.LoadGroundMask(it->second);
-        if (!ground.empty() && ground.size() != depth.size()) ground.release();
-        if (det->ground_plane) {
-          obstacles = ObstacleMask(depth, rays, detect::FloorFrame(*det->ground_plane), *det, ground);
-        }
-      }
-      cv::Mat overlay = detect::RenderOverlay(base, ground, obstacles);
-      cv::Mat thumb = Thumbnail(overlay, options.thumbnail_width_px);
-      // The hazard overlay: the plain image, detected segments solid and
-      // thick, the visible true ones dashed on top (type colour with a black
-      // edge, so a matched pair shows both).
-      cv::Mat hazards = Thumbnail(base, options.thumbnail_width_px).clone();
-      int true_drawn[3] = {0, 0, 0}, detected_drawn[3] = {0, 0, 0};
-      if (det && det->ground_plane) {
-        const detect::FloorFrame floor(*det->ground_plane);
-        for (int k = 0; k < 3; ++k) {
-          for (const auto& s : DetectedSegments(*det, kHazardTypes[k])) {
-            DrawFloorSegment(&thumb, frame.depth_camera, floor, s, HazardColour(k), 2);
-            detected_drawn[k] += DrawFloorSegment(&hazards, frame.depth_camera, floor, s, HazardColour(k), 3);
-          }
-        }
-      }
-      const std::string gt_dir = sequence.GroundTruthDir(i);
-      if (!gt_dir.empty()) {
-        const GroundTruthFrame truth = ReadGroundTruthFrame(gt_dir, false);
-        detect::GroundPlane plane;
-        plane.normal_in_cam = truth.floor_normal_in_cam;
-        plane.offset_m = truth.floor_offset_m;
-        plane.camera_height_m = truth.camera_height_m;
-        const detect::FloorFrame floor(plane);
-        for (const GtHazard& hz : truth.hazards) {
-          const std::string type = ScoredType(hz.type);
-          const int k = type == "drop_off" ? 0 : type == "stairs_up" ? 1 : type == "door_open" ? 2 : -1;
-          if (k < 0 || !HazardVisible(hz, input.evaluate)) continue;
-          detect::Segment3 s;
-          s.a_in_floor = hz.a_in_floor;
-          s.b_in_floor = hz.b_in_floor;
-          DrawFloorSegment(&thumb, frame.depth_camera, floor, s, cv::Scalar(0, 230, 255), 1);
-          DrawFloorSegment(&hazards, frame.depth_camera, floor, s, cv::Scalar(0, 0, 0), 5, true);
-          true_drawn[k] += DrawFloorSegment(&hazards, frame.depth_camera, floor, s, HazardColour(k), 2, true);
-        }
-      }
-      h << Figure(Img(thumb, "overlay " + ts), det ? "ground / obstacles / hazards" : "no detections for this frame");
-      std::ostringstream attributes, caption;
-      caption << "hazards: detected solid, truth dashed with black edges (";
-      for (int k = 0; k < 3; ++k) {
-        attributes << " data-detected-" << kHazardTypes[k] << "=\"" << detected_drawn[k] << "\" data-true-"
-                   << kHazardTypes[k] << "=\"" << true_drawn[k] << "\"";
-        caption << (k ? "; " : "") << kHazardTitles[k] << " " << detected_drawn[k] << "/" << true_drawn[k];
-      }
-      caption << ")";
-      h << "<figure class=\"hazard-overlay\"" << attributes.str() << ">" << Img(hazards, "hazards " + ts)
-        << "<figcaption>" << HtmlEscape(caption.str()) << "</figcaption></figure>";
-    }
-    const fs::path top_down = fs::path(input.detections_dir) / "top_down" / (ts + ".png");
-    if (fs::exists(top_down)) {
-      const cv::Mat map = To8BitBgr(core::ReadImage(top_down.string()));
-      h << Figure(Img(Thumbnail(map, options.thumbnail_width_px), "top-down " + ts), "top-down map");
-    }
-    h << "</div>\n";
-  }
-  h << "<p class=\"note\">Generated by wheelsight " << HtmlEscape(WHEELSIGHT_VERSION)
-    << "; metric definitions: docs/metrics.md.</p>\n</body>\n</html>\n";
+  context.depth_scale_max = std::isfinite(depth_max) && depth_max > 0 ? std::min(depth_max, 20.0) : 8.0;
+  for (const int i : SampleFrames(sequence.size(), options.strip_frames)) h << RenderFrameStrip(i, context);
   return h.str();
+}
+
+}  // namespace
+
+std::string RenderReportHtml(const ReportInput& input, const ReportOptions& options) {
+  std::string why;
+  if (!options.Check(&why)) core::ThrowInputError("report options", why);
+  WS_CHECK(input.metrics != nullptr, "ReportInput::metrics is required");
+  const core::SequenceReader sequence(input.sequence_dir);
+  const detect::DetectionsReader detections(input.detections_dir);
+  const ReportData data = CollectReportData(input.sequence_dir, input.detections_dir, input.evaluate);
+
+  std::string page = RenderPageHead(input.title);
+  page += RenderRunSection(input.run_info, *input.metrics, sequence.manifest().sensor);
+  page += RenderThesisSection(ThesisTablesMarkdown(*input.metrics, input.evaluate));
+  page += RenderEgoMotionSection(input, options, sequence, detections);
+  page += RenderDistanceSection(data.distances);
+  page += RenderTimelineSection(data.timeline);
+  page += RenderFramesSection(input, options, sequence, detections);
+  page += "<p class=\"note\">Generated by wheelsight " + HtmlEscape(WHEELSIGHT_VERSION) +
+          "; metric definitions: docs/metrics.md.</p>\n</body>\n</html>\n";
+  return page;
 }
 
 void WriteReport(const ReportInput& input, const ReportOptions& options, const std::string& path) {

@@ -26,6 +26,7 @@
 // markers kReportTimingBegin and kReportTimingEnd).
 #pragma once
 
+#include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -124,5 +125,17 @@ std::string MarkdownToHtml(const std::string& markdown);
 std::vector<int> SampleFrames(int count, int wanted);
 // Depth (CV_32F m, 0 = none) as a colour image: TURBO-like map over (0, max_m], black where none.
 cv::Mat ColorMapDepth(const cv::Mat& depth_m, double max_m);
+// The page's sections that RenderReportHtml assembles, given their data:
+// the run's table: run_info's entries (strings as they are, other values as
+// JSON), the frame counts, and `sequence_sensor` unless run_info names the sensor.
+std::string RenderRunSection(const nlohmann::json& run_info, const eval::Metrics& metrics,
+                             const std::string& sequence_sensor);
+// The thesis-style tables (eval::ThesisTablesMarkdown) as HTML, the part from
+// "### Timings" on between kReportTimingBegin and kReportTimingEnd (the
+// markers are there, adjacent, when the Markdown has no timings).
+std::string RenderThesisSection(const std::string& thesis_markdown);
+// The timeline's counts table (CountTimeline per hazard type; zeros for a
+// type the timeline lacks), one row per type.
+std::string RenderTimelineCounts(const std::map<std::string, std::vector<HazardFrameStatus>>& timeline);
 
 }  // namespace wheelsight::jobs

@@ -114,6 +114,62 @@ TEST(Report, MarkdownTablesAndHeadingsBecomeEscapedHtml) {
   EXPECT_NE(html.find("<p>some text more</p>"), std::string::npos) << html;
 }
 
+TEST(Report, RunSectionListsTheRunInfoThenTheFrames) {
+  Metrics metrics;
+  metrics.frames = 8;
+  metrics.frames_with_gt = 6;
+  metrics.frames_detected = 7;
+  // Keys in order, text escaped, non-strings as JSON; the sequence's sensor when the info has none.
+  EXPECT_EQ(RenderRunSection({{"seed", 3}, {"scene", "a<b"}}, metrics, "kinect_v1"),
+            "<h2>Run</h2>\n<table><tbody>\n"
+            "<tr><th>scene</th><td>a&lt;b</td></tr>\n"
+            "<tr><th>seed</th><td>3</td></tr>\n"
+            "<tr><th>frames</th><td>8 (6 with truth, 7 detected)</td></tr>\n"
+            "<tr><th>sensor</th><td>kinect_v1</td></tr>\n"
+            "</tbody></table>\n");
+  EXPECT_EQ(RenderRunSection({{"sensor", "bumblebee2"}}, metrics, "kinect_v1"),
+            "<h2>Run</h2>\n<table><tbody>\n"
+            "<tr><th>sensor</th><td>bumblebee2</td></tr>\n"
+            "<tr><th>frames</th><td>8 (6 with truth, 7 detected)</td></tr>\n"
+            "</tbody></table>\n");
+}
+
+TEST(Report, ThesisSectionMarksTheTimingsOnly) {
+  EXPECT_EQ(RenderThesisSection("### Ground\n\n| a | b |\n|---|---|\n| 1 | 2 |\n\n### Timings\n\n| stage | ms |\n"
+                                "|---|---|\n| total | 3 |\n"),
+            "<h2>Results against the seed thesis</h2>\n"
+            "<h3>Ground</h3>\n<table>\n<thead><tr><th>a</th><th>b</th></tr></thead>\n<tbody>\n"
+            "<tr><td>1</td><td>2</td></tr>\n</tbody></table>\n"
+            "<!-- timing:begin -->\n"
+            "<h3>Timings</h3>\n<table>\n<thead><tr><th>stage</th><th>ms</th></tr></thead>\n<tbody>\n"
+            "<tr><td>total</td><td>3</td></tr>\n</tbody></table>\n"
+            "<!-- timing:end -->\n");
+  // No timings: the markers stay, with nothing between them.
+  EXPECT_EQ(RenderThesisSection("### Ground\n\nSome text.\n"),
+            "<h2>Results against the seed thesis</h2>\n<h3>Ground</h3>\n<p>Some text.</p>\n"
+            "<!-- timing:begin -->\n<!-- timing:end -->\n");
+}
+
+TEST(Report, TimelineCountsTableHasOneRowPerHazardType) {
+  HazardFrameStatus matched, missed, false_only, nothing, door;
+  matched.visible = matched.matched = true;
+  missed.visible = true;
+  false_only.false_detection = true;
+  door.visible = door.matched = door.false_detection = true;
+  const std::map<std::string, std::vector<HazardFrameStatus>> timeline = {
+      {"drop_off", {matched, missed, false_only, nothing}}, {"door_open", {door}}};
+  EXPECT_EQ(RenderTimelineCounts(timeline),
+            "<table id=\"timeline-counts\"><thead><tr><th>hazard</th><th>frames</th><th>truth visible</th>"
+            "<th>matched (TP)</th><th>missed (FN)</th><th>unmatched detection (FP)</th></tr></thead><tbody>\n"
+            "<tr id=\"timeline-counts-drop_off\"><td>Drop-offs</td><td>4</td><td>2</td><td>1</td><td>1</td>"
+            "<td>1</td></tr>\n"
+            "<tr id=\"timeline-counts-stairs_up\"><td>Stairs up</td><td>0</td><td>0</td><td>0</td><td>0</td>"
+            "<td>0</td></tr>\n"
+            "<tr id=\"timeline-counts-door_open\"><td>Open doors</td><td>1</td><td>1</td><td>1</td><td>0</td>"
+            "<td>1</td></tr>\n"
+            "</tbody></table>\n");
+}
+
 TEST(Report, SvgPlotHasTicksSeriesAndGaps) {
   EXPECT_EQ(NiceTicks(0.0, 1.0, 5), (std::vector<double>{0, 0.2, 0.4, 0.6, 0.8, 1.0}));
   EXPECT_EQ(NiceTicks(0.3, 4.1, 4), (std::vector<double>{0, 1, 2, 3, 4, 5}));
