@@ -18,6 +18,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -37,11 +38,11 @@ struct LiveRunOptions {
   // dropped (stale), so detection never lags by more than this many frames.
   // 2 (default): a single frame costing up to ~3 frame periods (the first
   // frame of a stream or after tracking restarts: feature detection, no
-  // plane prior, obstacle tracker start; 4-5x a steady frame) is absorbed
-  // without a drop, where 1 dropped a frame as soon as one took over 2
-  // periods (docs/live.md, "Latency figures"). When detection is steadily
-  // faster than the camera the queue is empty at each arrival, so the usual
-  // latency is the same as with 1; 1 = only the newest frame waits.
+  // plane prior, obstacle tracker start) is absorbed without a drop; with 1
+  // any frame over 2 periods costs one (docs/live.md, "Why 2 frames"). When
+  // detection is steadily faster than the camera the queue is empty at each
+  // arrival, so the usual latency is the same as with 1; 1 = only the
+  // newest frame waits.
   int queue_capacity = 2;
   // Capture waits for detection instead of dropping (replays, tests, bench).
   bool lossless = false;
@@ -98,6 +99,22 @@ struct LiveRunResult {
   nlohmann::json ToJson() const;
   std::string SummaryLine() const;
 };
+
+// What RunLive measures while it runs, for LiveRunResult's figures.
+struct LiveTimings {
+  using Clock = std::chrono::steady_clock;
+  std::vector<double> latencies_ms;  // per processed frame: capture -> detections
+  std::vector<double> pipeline_ms;   // per processed frame: Pipeline::Process alone
+  std::optional<Clock::time_point> first_capture, last_capture;  // frames handed to detection
+  std::optional<Clock::time_point> first_done, last_done;        // detections completed
+  double cpu_at_first_capture_ms = 0.0;  // process CPU time at first_capture
+};
+// Sets result's wall_s (first capture to last detection), capture_fps and
+// fps ((count - 1) over the first-to-last span), cpu_ms_per_frame (CPU time
+// since the first capture per processed frame) and the nearest-rank latency
+// and pipeline percentiles; a figure without its data is left as it is.
+void SummarizeLiveTimings(const LiveTimings& timings, int captured, int processed, double cpu_end_ms,
+                          LiveRunResult* result);
 
 // Opens `source` (LiveFault from Open() is returned as a fault, nothing
 // written), runs until it ends and returns the statistics. Throws

@@ -122,6 +122,57 @@ TEST(LiveRunner, DroppedIndicesMatchTheCountsWhateverTheTiming) {
   }
 }
 
+TEST(LiveRunner, TimingSummaryOfKnownTimes) {
+  using Ms = std::chrono::milliseconds;
+  const live::LiveTimings::Clock::time_point t0{std::chrono::seconds(100)};
+  live::LiveTimings t;
+  t.first_capture = t0;
+  t.last_capture = t0 + Ms(300);  // 4 captures over 0.3 s: 10 frames/s
+  t.first_done = t0 + Ms(50);
+  t.last_done = t0 + Ms(450);     // 3 completions over 0.4 s: 5 frames/s
+  t.latencies_ms = {50, 90, 70};
+  t.pipeline_ms = {30, 20, 40};
+  t.cpu_at_first_capture_ms = 100.0;
+  live::LiveRunResult r;
+  live::SummarizeLiveTimings(t, 4, 3, 400.0, &r);
+  EXPECT_NEAR(r.wall_s, 0.45, 1e-12);
+  EXPECT_NEAR(r.capture_fps, 10.0, 1e-9);
+  EXPECT_NEAR(r.fps, 5.0, 1e-9);
+  EXPECT_EQ(r.cpu_ms_per_frame, 100.0);  // 300 ms of CPU over 3 frames
+  // Nearest rank of 3 values: p50 the 2nd smallest, p95 and max the largest.
+  EXPECT_EQ(r.latency_p50_ms, 70.0);
+  EXPECT_EQ(r.latency_p95_ms, 90.0);
+  EXPECT_EQ(r.latency_max_ms, 90.0);
+  EXPECT_EQ(r.pipeline_p50_ms, 30.0);
+  EXPECT_EQ(r.pipeline_p95_ms, 40.0);
+}
+
+TEST(LiveRunner, TimingSummaryWithoutEnoughFramesLeavesZeros) {
+  const live::LiveTimings::Clock::time_point t0{std::chrono::seconds(100)};
+  // One frame captured and none processed (a fault on the first frame).
+  live::LiveTimings t;
+  t.first_capture = t.last_capture = t0;
+  live::LiveRunResult r;
+  live::SummarizeLiveTimings(t, 1, 0, 400.0, &r);
+  EXPECT_EQ(r.wall_s, 0.0);
+  EXPECT_EQ(r.capture_fps, 0.0);
+  EXPECT_EQ(r.fps, 0.0);
+  EXPECT_EQ(r.cpu_ms_per_frame, 0.0);
+  EXPECT_EQ(r.latency_p50_ms, 0.0);
+  EXPECT_EQ(r.pipeline_p95_ms, 0.0);
+  // One frame processed: a wall time and a CPU figure, no rates.
+  t.first_done = t.last_done = t0 + std::chrono::milliseconds(40);
+  t.latencies_ms = {40};
+  t.pipeline_ms = {35};
+  live::SummarizeLiveTimings(t, 1, 1, 400.0, &r);
+  EXPECT_NEAR(r.wall_s, 0.04, 1e-12);
+  EXPECT_EQ(r.capture_fps, 0.0);
+  EXPECT_EQ(r.fps, 0.0);
+  EXPECT_EQ(r.cpu_ms_per_frame, 400.0);
+  EXPECT_EQ(r.latency_max_ms, 40.0);
+  EXPECT_EQ(r.pipeline_p50_ms, 35.0);
+}
+
 TEST(LiveSequence, ResyncReanchorsThePacedClockAfterTheWarmUp) {
   TempDir dir("live_runner_resync");
   const std::string seq = Simulate(dir, 3);
