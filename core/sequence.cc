@@ -331,6 +331,47 @@ std::set<std::string> ParseStreams(const std::string& text, const std::string& w
   return streams;
 }
 
+SequenceManifest StoredManifest(const SequenceManifest& manifest, const std::set<std::string>& streams) {
+  SequenceManifest listed = manifest;
+  listed.streams.erase(std::remove_if(listed.streams.begin(), listed.streams.end(),
+                                      [&](const StreamInfo& s) { return !streams.count(s.name); }),
+                       listed.streams.end());
+  return nlohmann::json(listed).get<SequenceManifest>();
+}
+
+Frame StoredFrame(const Frame& frame, const SequenceManifest& m) {
+  // What SequenceReader::ReadFrame does, on the frame's images instead of the files.
+  Frame out;
+  out.index = frame.index;
+  out.timestamp_s = StoredTimestamp(frame.timestamp_s);
+  out.sensor = m.sensor;
+  out.depth_model = m.depth_model;
+  const StreamInfo* depth_stream = m.FindStream("depth");
+  const StreamInfo* rgb_stream = m.FindStream("rgb");
+  if (depth_stream) out.depth_camera = depth_stream->camera;
+  if (rgb_stream) {
+    out.color_camera = rgb_stream->camera;
+    if (depth_stream) out.depth_from_color = depth_stream->rig_from_stream.inverse() * rgb_stream->rig_from_stream;
+  }
+  auto stored = [&](const char* stream, const cv::Mat& image) {
+    return m.FindStream(stream) && !image.empty() ? image : cv::Mat();
+  };
+  auto quantised = [&](const char* stream, const cv::Mat& image, double scale) {
+    return m.FindStream(stream) && !image.empty() ? PngToFloat(DepthToPng(image, scale), scale, stream) : cv::Mat();
+  };
+  out.depth_m = quantised("depth", frame.depth_m, m.depth_scale);
+  out.registered_depth_m = quantised("depth_registered", frame.registered_depth_m, m.depth_scale);
+  out.disparity_px = quantised("disparity", frame.disparity_px, m.disparity_scale);
+  out.color_bgr = stored("rgb", frame.color_bgr);
+  out.raw_disparity = stored("raw", frame.raw_disparity);
+  out.ir = stored("ir", frame.ir);
+  out.left = stored("left", frame.left);
+  out.right = stored("right", frame.right);
+  out.baseline_m = BaselineM(m);
+  if (frame.gravity_in_cam) out.gravity_in_cam = ParseAccelerometer(FormatAccelerometer(*frame.gravity_in_cam));
+  return out;
+}
+
 // ---------------------------------------------------------------- writer
 
 SequenceWriter::SequenceWriter(std::string dir, SequenceManifest manifest, SequenceWriterOptions options)
@@ -340,7 +381,7 @@ SequenceWriter::SequenceWriter(std::string dir, SequenceManifest manifest, Seque
   manifest_.streams.erase(std::remove_if(manifest_.streams.begin(), manifest_.streams.end(),
                                          [&](const StreamInfo& s) { return !Writes(s.name); }),
                           manifest_.streams.end());
-  stored_manifest_ = nlohmann::json(manifest_).get<SequenceManifest>();
+  stored_manifest_ = StoredManifest(manifest_, options_.streams);
   std::error_code ec;
   if (fs::exists(dir_, ec) && !fs::is_directory(dir_, ec)) ThrowInputError(dir_, "exists and is not a folder");
   if (fs::is_directory(dir_, ec) && !fs::is_empty(dir_, ec)) {
@@ -410,40 +451,6 @@ void SequenceWriter::Write(const EncodedFrame& frame) {
   if (!frame.depth_path.empty()) depth_lines_.push_back(ts + " " + frame.depth_path);
   if (!frame.accelerometer_line.empty()) accel_lines_.push_back(frame.accelerometer_line);
   timestamps_.push_back(frame.timestamp_s);
-}
-
-Frame SequenceWriter::AsStored(const Frame& frame) const {
-  // What SequenceReader::ReadFrame does, on the frame's images instead of the files.
-  const SequenceManifest& m = stored_manifest_;
-  Frame out;
-  out.index = frame.index;
-  out.timestamp_s = StoredTimestamp(frame.timestamp_s);
-  out.sensor = m.sensor;
-  out.depth_model = m.depth_model;
-  const StreamInfo* depth_stream = m.FindStream("depth");
-  const StreamInfo* rgb_stream = m.FindStream("rgb");
-  if (depth_stream) out.depth_camera = depth_stream->camera;
-  if (rgb_stream) {
-    out.color_camera = rgb_stream->camera;
-    if (depth_stream) out.depth_from_color = depth_stream->rig_from_stream.inverse() * rgb_stream->rig_from_stream;
-  }
-  auto stored = [&](const char* stream, const cv::Mat& image) {
-    return m.FindStream(stream) && !image.empty() ? image : cv::Mat();
-  };
-  auto quantised = [&](const char* stream, const cv::Mat& image, double scale) {
-    return m.FindStream(stream) && !image.empty() ? PngToFloat(DepthToPng(image, scale), scale, stream) : cv::Mat();
-  };
-  out.depth_m = quantised("depth", frame.depth_m, m.depth_scale);
-  out.registered_depth_m = quantised("depth_registered", frame.registered_depth_m, m.depth_scale);
-  out.disparity_px = quantised("disparity", frame.disparity_px, m.disparity_scale);
-  out.color_bgr = stored("rgb", frame.color_bgr);
-  out.raw_disparity = stored("raw", frame.raw_disparity);
-  out.ir = stored("ir", frame.ir);
-  out.left = stored("left", frame.left);
-  out.right = stored("right", frame.right);
-  out.baseline_m = BaselineM(m);
-  if (frame.gravity_in_cam) out.gravity_in_cam = ParseAccelerometer(FormatAccelerometer(*frame.gravity_in_cam));
-  return out;
 }
 
 Rigid3d SequenceWriter::StoredPose(const Rigid3d& world_from_cam) {

@@ -89,6 +89,15 @@ struct SequenceWriterOptions {
   std::set<std::string> streams = ParseStreams("all");
 };
 
+// The manifest of `manifest` with only `streams` of its image streams listed,
+// through its JSON: what a reader of the written sequence.json sees.
+SequenceManifest StoredManifest(const SequenceManifest& manifest, const std::set<std::string>& streams);
+// `frame` exactly as SequenceReader::ReadFrame returns it once written with
+// `stored` (a StoredManifest): depth and disparity quantised to the PNG
+// units, timestamp and gravity through their text, cameras and poses through
+// sequence.json, only the listed streams. Thread-safe.
+Frame StoredFrame(const Frame& frame, const SequenceManifest& stored);
+
 // One frame's files, encoded: what SequenceWriter::Write puts on disk.
 struct EncodedFrame {
   double timestamp_s = 0.0;
@@ -110,14 +119,13 @@ class SequenceWriter {
   void Write(const EncodedFrame& frame);
   // Encode, then Write.
   void WriteFrame(const Frame& frame) { Write(Encode(frame)); }
-  // The frame exactly as SequenceReader::ReadFrame returns it once written:
-  // depth and disparity quantised to the PNG units, timestamps and gravity
-  // through their text, cameras and poses through sequence.json, only the
-  // selected streams. Thread-safe.
-  Frame AsStored(const Frame& frame) const;
+  // The frame exactly as SequenceReader::ReadFrame returns it once written
+  // (StoredFrame). Thread-safe.
+  Frame AsStored(const Frame& frame) const { return StoredFrame(frame, stored_manifest_); }
   // A stored pose, through groundtruth.txt's text.
   static Rigid3d StoredPose(const Rigid3d& world_from_cam);
   bool Writes(const std::string& stream) const { return options_.streams.count(stream) > 0; }
+  int png_compression() const { return options_.png_compression; }
   // Records the true world_from_cam pose of the depth camera for groundtruth.txt.
   void WriteGroundTruthPose(double timestamp_s, const Rigid3d& world_from_cam);
   // Folder gt/<ts>/ for the frame (created); the simulator writes truth there.

@@ -36,28 +36,41 @@ DetectionsWriter::DetectionsWriter(std::string dir) : dir_(std::move(dir)) {
   if (!lines_) core::ThrowInputError(dir_ + "/frames.jsonl", "cannot open for writing");
 }
 
-void DetectionsWriter::Write(const Detections& d) {
+EncodedDetections DetectionsWriter::Encode(const Detections& d) {
+  EncodedDetections out;
+  out.timestamp_s = d.timestamp_s;
+  const nlohmann::json line = DetectionsToJson(d);
+  if (!d.ground_mask.empty()) {
+    WS_CHECK(d.ground_mask.type() == CV_8UC1, "ground mask must be CV_8U");
+    const std::string path = line.at("ground_mask").get<std::string>();
+    out.files.emplace_back(path, core::EncodeImage(path, d.ground_mask));
+  }
+  if (!d.top_down.empty()) {
+    const std::string path = line.at("top_down").get<std::string>();
+    out.files.emplace_back(path, core::EncodeImage(path, d.top_down));
+  }
+  out.line = line.dump();
+  for (const auto& [stage, ms] : d.timing_ms) out.stages.push_back(stage);
+  return out;
+}
+
+void DetectionsWriter::Write(const EncodedDetections& d) {
   WS_CHECK(!finished_, "DetectionsWriter::Write after Finish");
   if (frame_count_ > 0 && !(d.timestamp_s > last_timestamp_s_)) {
     core::ThrowInputError(dir_ + "/frames.jsonl", "frames must come in time order (" +
                                                       core::FormatTimestamp(d.timestamp_s) + " after " +
                                                       core::FormatTimestamp(last_timestamp_s_) + ")");
   }
-  const nlohmann::json line = DetectionsToJson(d);
   // Images first: a line never points at a file that is not there yet.
-  if (!d.ground_mask.empty()) {
-    WS_CHECK(d.ground_mask.type() == CV_8UC1, "ground mask must be CV_8U");
-    fs::create_directories(fs::path(dir_) / "ground");
-    core::WriteImageAtomic((fs::path(dir_) / line.at("ground_mask").get<std::string>()).string(), d.ground_mask);
+  for (const auto& [relative, bytes] : d.files) {
+    const fs::path path = fs::path(dir_) / relative;
+    fs::create_directories(path.parent_path());
+    core::WriteBytesAtomic(path.string(), bytes);
   }
-  if (!d.top_down.empty()) {
-    fs::create_directories(fs::path(dir_) / "top_down");
-    core::WriteImageAtomic((fs::path(dir_) / line.at("top_down").get<std::string>()).string(), d.top_down);
-  }
-  lines_ << line.dump() << '\n';
+  lines_ << d.line << '\n';
   lines_.flush();
-  if (!lines_) core::ThrowInputError(dir_ + "/frames.jsonl", "write failed");
-  for (const auto& [stage, ms] : d.timing_ms) {
+  if (!lines_) core::ThrowInputError(dir_ + "/frames.jsonl", "write failed (disk full?)");
+  for (const std::string& stage : d.stages) {
     if (std::find(stages_.begin(), stages_.end(), stage) == stages_.end()) stages_.push_back(stage);
   }
   last_timestamp_s_ = d.timestamp_s;

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "detect/detections.h"
@@ -17,13 +18,26 @@ namespace wheelsight::detect {
 
 inline constexpr const char* kDetectionsFormat = "wheelsight-detections/1";
 
+// One frame's detections, encoded: its frames.jsonl line and image files.
+struct EncodedDetections {
+  double timestamp_s = 0.0;
+  std::string line;                                                      // without the newline
+  std::vector<std::pair<std::string, std::vector<unsigned char>>> files;  // relative path, bytes
+  std::vector<std::string> stages;                                       // timing keys
+};
+
 class DetectionsWriter {
  public:
   // Creates `dir` (and parents), removes a stale detections.json and starts
   // an empty frames.jsonl. Throws InputError naming the folder on failure.
   explicit DetectionsWriter(std::string dir);
-  // Appends the frame's line and writes its images. Timestamps must increase.
-  void Write(const Detections& detections);
+  // The frame's line and images (ground mask, top-down map) encoded. Thread-safe.
+  static EncodedDetections Encode(const Detections& detections);
+  // Writes an encoded frame: the images first (a line never points at a file
+  // that is not there yet), then the line. Timestamps must increase.
+  void Write(const EncodedDetections& detections);
+  // Encode, then Write.
+  void Write(const Detections& detections) { Write(Encode(detections)); }
   // Writes detections.json: format, frame_count, stages (union of timing
   // keys), plus the caller's `summary` fields. Nothing claims completeness before.
   void Finish(const nlohmann::json& summary = nlohmann::json::object());

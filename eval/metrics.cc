@@ -427,8 +427,9 @@ struct MetricsAccumulator::Impl {
 
     // Ground.
     if (!truth.depth_m.empty()) {
-      const GroundCounts c =
-          CountGround(truth, frame.sensor_depth_m, det.ground_mask, range_min_m, range_max_m, options.boundary_band_px);
+      const GroundCounts c = frame.ground_counts ? *frame.ground_counts
+                                                 : CountGround(truth, frame.sensor_depth_m, det.ground_mask,
+                                                               range_min_m, range_max_m, options.boundary_band_px);
       ground.true_ground += c.true_ground;
       ground.true_non_ground += c.true_non_ground;
       ground.tp += c.tp;
@@ -557,7 +558,8 @@ std::optional<double> SensorParameter(const core::SequenceManifest& manifest, co
   return p.at(key).get<double>();
 }
 
-// Pixels where the sensor returned a reading: depth > 0, else disparity > 0.
+}  // namespace
+
 cv::Mat SensorDepth(const core::Frame& frame) {
   if (!frame.depth_m.empty()) return frame.depth_m;
   if (!frame.disparity_px.empty()) {
@@ -568,18 +570,21 @@ cv::Mat SensorDepth(const core::Frame& frame) {
   return {};
 }
 
-}  // namespace
+std::pair<double, double> EvaluationRange(const core::SequenceManifest& manifest, const EvaluateOptions& options,
+                                          const std::string& where) {
+  const double range_min = options.range_min_m.value_or(SensorParameter(manifest, "range_min_m", where).value_or(0.0));
+  const double range_max = options.range_max_m.value_or(
+      SensorParameter(manifest, "range_max_m", where).value_or(std::numeric_limits<double>::infinity()));
+  if (!(range_max > range_min)) core::ThrowInputError(where, "sensor range_max_m must exceed range_min_m");
+  return {range_min, range_max};
+}
 
 Metrics Evaluate(const EvaluateInput& input, const EvaluateOptions& options) {
   std::string why;
   if (!options.Check(&why)) core::ThrowInputError("evaluate options", why);
   const core::SequenceReader sequence(input.sequence_dir);
-  const std::string manifest_where = (fs::path(input.sequence_dir) / "sequence.json").string();
-  const double range_min =
-      options.range_min_m.value_or(SensorParameter(sequence.manifest(), "range_min_m", manifest_where).value_or(0.0));
-  const double range_max = options.range_max_m.value_or(
-      SensorParameter(sequence.manifest(), "range_max_m", manifest_where).value_or(std::numeric_limits<double>::infinity()));
-  if (!(range_max > range_min)) core::ThrowInputError(manifest_where, "sensor range_max_m must exceed range_min_m");
+  const auto [range_min, range_max] = EvaluationRange(
+      sequence.manifest(), options, (fs::path(input.sequence_dir) / "sequence.json").string());
 
   std::optional<detect::DetectionsReader> detections;
   std::unordered_map<std::string, int> detection_of;

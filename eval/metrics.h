@@ -12,7 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "core/frame.h"
 #include "core/pose.h"
+#include "core/sequence.h"
 #include "detect/detections.h"
 #include "eval/ground_truth_reader.h"
 
@@ -117,16 +119,34 @@ struct EvaluateInput {
 Metrics Evaluate(const EvaluateInput& input, const EvaluateOptions& options);
 
 // One frame as the accumulator sees it (tests build these in memory).
+struct GroundCounts {
+  int64_t true_ground = 0, true_non_ground = 0, tp = 0, fp = 0;          // with sensor depth
+  int64_t all_true_ground = 0, all_true_non_ground = 0, all_tp = 0, all_fp = 0;  // every evaluated pixel
+};
+
 struct FrameInput {
   double timestamp_s = 0.0;
   const GroundTruthFrame* truth = nullptr;         // null: no truth for this frame
   std::optional<core::Rigid3d> world_from_cam;     // true pose (groundtruth.txt)
   cv::Mat sensor_depth_m;                          // CV_32F, 0 = no reading; empty = all read
   const detect::Detections* detections = nullptr;  // null: no frames.jsonl line for the frame
+  // CountGround of this frame when the caller computed it already (the main
+  // job does, frames in parallel); unset = computed by Add.
+  std::optional<GroundCounts> ground_counts;
 };
 
 // Streams frames (in time order) into the metrics, so a long sequence is
 // never held in memory.
+// The sensor's working range the evaluated pixels are restricted to:
+// options.range_*_m, else the sequence's sensor_parameters range_min_m /
+// range_max_m, else [0, inf). Throws InputError naming `where`.
+std::pair<double, double> EvaluationRange(const core::SequenceManifest& manifest, const EvaluateOptions& options,
+                                          const std::string& where);
+
+// What FrameInput::sensor_depth_m takes from a frame: its depth, else its
+// disparity (only "> 0" matters: where the sensor returned a reading).
+cv::Mat SensorDepth(const core::Frame& frame);
+
 class MetricsAccumulator {
  public:
   MetricsAccumulator(const EvaluateOptions& options, double range_min_m, double range_max_m);
@@ -140,10 +160,6 @@ class MetricsAccumulator {
 
 // ---- the pieces, exposed for tests and the report -----------------------------
 
-struct GroundCounts {
-  int64_t true_ground = 0, true_non_ground = 0, tp = 0, fp = 0;          // with sensor depth
-  int64_t all_true_ground = 0, all_true_non_ground = 0, all_tp = 0, all_fp = 0;  // every evaluated pixel
-};
 // Evaluated-pixel mask (CV_8U 255): truth depth in [range_min, range_max] and
 // not within `band_px` of a label boundary (class ids, with the floor split
 // into ground and non-ground floor).

@@ -1,12 +1,16 @@
 #include "jobs/run_job.h"
 
+#include <tbb/parallel_pipeline.h>
+
 #include <algorithm>
 #include <filesystem>
+#include <memory>
 
 #include "core/check.h"
 #include "core/sequence.h"
 #include "detect/detections_io.h"
 #include "detect/presets.h"
+#include "eval/ground_truth_reader.h"
 #include "scenes/scene_builder.h"
 #include "sensors/sensor.h"
 #include "sensors/simulate.h"
@@ -32,6 +36,123 @@ bool Registered(const std::string& sensor) {
   return std::find(names.begin(), names.end(), sensor) != names.end();
 }
 
+// What detections.json records (the sequential DetectSequence writes the same).
+json DetectionsSummary(const core::SequenceManifest& stored, const detect::PipelineOptions& options, int frames) {
+  json summary = detect::DetectionConfigJson(stored.depth_model, options);
+  summary["sensor"] = stored.sensor;
+  summary["frames_in_sequence"] = frames;
+  return summary;
+}
+
+// One frame through the pipelined job.
+struct FrameJob {
+  sensors::CapturedFrame captured;
+  core::Frame stored;                        // as a reader of the files sees it
+  eval::GroundTruthFrame truth;              // as the scorer reads gt/<ts>/
+  core::Rigid3d world_from_cam;              // as groundtruth.txt holds it
+  std::optional<core::EncodedFrame> frame_files;
+  std::optional<sim::EncodedTruth> truth_files;
+  detect::Detections detections;             // as the pipeline made them
+  detect::EncodedDetections detection_files;
+  detect::Detections stored_detections;      // as frames.jsonl and ground/ hold them
+  eval::GroundCounts ground_counts;
+};
+
+// The pipelined job's frames: capture (in order) -> encode and convert (in
+// parallel) -> write the sequence (in order) -> detect (in order) -> encode
+// the detections and count the ground pixels (in parallel) -> write the
+// detections and score (in order). Returns the metrics; finishes `writer`
+// (when given) and `detections`.
+eval::Metrics RunFramesPipelined(const sensors::Simulation& simulation, core::SequenceWriter* writer,
+                                 const core::SequenceManifest& stored_manifest,
+                                 const detect::PipelineOptions& pipeline_options, detect::DetectionsWriter* detections,
+                                 const eval::EvaluateOptions& evaluate, int frames_in_flight,
+                                 const std::function<void(int, int)>& progress) {
+  const int total = simulation.frame_count();
+  const auto [range_min_m, range_max_m] = eval::EvaluationRange(stored_manifest, evaluate, "sequence.json");
+  const bool write_truth = writer && writer->Writes("gt");
+  detect::Pipeline pipeline(pipeline_options);
+  eval::MetricsAccumulator accumulator(evaluate, range_min_m, range_max_m);
+  int next = 0;
+  using Job = std::shared_ptr<FrameJob>;
+  tbb::parallel_pipeline(
+      static_cast<size_t>(std::max(1, frames_in_flight)),
+      tbb::make_filter<void, Job>(tbb::filter_mode::serial_in_order,
+                                  [&](tbb::flow_control& control) -> Job {
+                                    if (next >= total) {
+                                      control.stop();
+                                      return nullptr;
+                                    }
+                                    auto job = std::make_shared<FrameJob>();
+                                    job->captured = simulation.Capture(next++, /*truth=*/true);
+                                    return job;
+                                  }) &
+          tbb::make_filter<Job, Job>(
+              tbb::filter_mode::parallel,
+              [&](Job job) {
+                const sensors::CapturedFrame& c = job->captured;
+                const std::string truth_json = c.truth->ToJson().dump(1) + "\n";
+                job->stored = core::StoredFrame(c.frame, stored_manifest);
+                job->world_from_cam = core::SequenceWriter::StoredPose(c.world_from_rig);
+                job->truth = eval::GroundTruthFromJson(json::parse(truth_json), "gt.json");
+                job->truth.depth_m = c.truth->depth_m;
+                job->truth.class_id = c.truth->class_id;
+                job->truth.ground_mask = c.truth->ground_mask;
+                if (writer) job->frame_files = writer->Encode(c.frame);
+                if (write_truth) job->truth_files = sim::EncodeGroundTruth(*c.truth, writer->png_compression());
+                return job;
+              }) &
+          tbb::make_filter<Job, Job>(tbb::filter_mode::serial_in_order,
+                                     [&](Job job) {
+                                       if (!writer) return job;
+                                       const sensors::CapturedFrame& c = job->captured;
+                                       writer->Write(*job->frame_files);
+                                       if (job->truth_files) {
+                                         sim::WriteEncodedGroundTruth(writer->GroundTruthDir(c.timestamp_s),
+                                                                      *job->truth_files);
+                                         writer->WriteGroundTruthPose(c.timestamp_s, c.world_from_rig);
+                                       }
+                                       job->frame_files.reset();
+                                       job->truth_files.reset();
+                                       return job;
+                                     }) &
+          tbb::make_filter<Job, Job>(tbb::filter_mode::serial_in_order,
+                                     [&](Job job) {
+                                       job->detections = pipeline.Process(job->stored);
+                                       return job;
+                                     }) &
+          tbb::make_filter<Job, Job>(
+              tbb::filter_mode::parallel,
+              [&](Job job) {
+                job->detection_files = detect::DetectionsWriter::Encode(job->detections);
+                // What the scorer reads back: the line's numbers through their text, the mask as is.
+                job->stored_detections = detect::DetectionsFromJson(json::parse(job->detection_files.line),
+                                                                    "frames.jsonl");
+                job->stored_detections.ground_mask = job->detections.ground_mask;
+                job->ground_counts = eval::CountGround(job->truth, eval::SensorDepth(job->stored),
+                                                       job->stored_detections.ground_mask, range_min_m, range_max_m,
+                                                       evaluate.boundary_band_px);
+                return job;
+              }) &
+          tbb::make_filter<Job, void>(tbb::filter_mode::serial_in_order, [&](const Job& job) {
+            detections->Write(job->detection_files);
+            eval::FrameInput frame;
+            frame.timestamp_s = job->stored.timestamp_s;
+            frame.truth = &job->truth;
+            frame.world_from_cam = job->world_from_cam;
+            frame.sensor_depth_m = eval::SensorDepth(job->stored);
+            frame.detections = &job->stored_detections;
+            frame.ground_counts = job->ground_counts;
+            accumulator.Add(frame);
+            if (progress) progress(job->captured.index + 1, total);
+          }));
+  if (writer) writer->Finish();
+  detections->Finish(DetectionsSummary(stored_manifest, pipeline_options, total));
+  eval::Metrics metrics = accumulator.Finish();
+  metrics.sensor = stored_manifest.sensor;
+  return metrics;
+}
+
 }  // namespace
 
 std::string TrajectoryNextToScene(const std::string& scene_path) {
@@ -51,10 +172,7 @@ int DetectSequence(const std::string& sequence_dir, const std::string& detection
     writer.Write(pipeline.Process(frame));
     if (progress) progress(i + 1, sequence.size());
   }
-  nlohmann::json summary = detect::DetectionConfigJson(sequence.manifest().depth_model, options);
-  summary["sensor"] = sequence.manifest().sensor;
-  summary["frames_in_sequence"] = sequence.size();
-  writer.Finish(summary);
+  writer.Finish(DetectionsSummary(sequence.manifest(), options, sequence.size()));
   return writer.frame_count();
 }
 
@@ -131,7 +249,18 @@ RunResult RunJob(const RunOptions& options) {
   result.scene_path = scene_path;
   result.trajectory_path = trajectory_path;
 
-  // Simulate.
+  // The streams: the report reads depth and the truth from sequence/.
+  std::set<std::string> streams = options.keep_sequence ? options.streams : core::MinimalStreams();
+  const bool write_sequence = options.keep_sequence || options.write_report;
+  if (options.write_report) {
+    for (const char* needed : {"depth", "gt"}) {
+      if (!streams.count(needed)) {
+        core::ThrowInputError("--streams", std::string("the report reads '") + needed +
+                                               "' from sequence/: add it, or write no report");
+      }
+    }
+  }
+
   sensors::SimulateOptions simulate;
   simulate.scene_path = scene_path;
   simulate.sensor = result.sensor;
@@ -139,19 +268,33 @@ RunResult RunJob(const RunOptions& options) {
   simulate.seed = options.seed;
   simulate.max_frames = options.max_frames;
   simulate.write_ground_truth = true;
-  if (options.progress) simulate.progress = [&](int done, int total) { options.progress("simulate", done, total); };
-  result.frames = sensors::Simulate(*trajectory, simulate, result.sequence_dir).frames;
-
-  // Detect.
-  std::function<void(int, int)> detect_progress;
-  if (options.progress) detect_progress = [&](int done, int total) { options.progress("detect", done, total); };
-  DetectSequence(result.sequence_dir, result.detections_dir, pipeline_options, detect_progress);
-
-  // Evaluate.
-  EvaluateInput input;
-  input.sequence_dir = result.sequence_dir;
-  input.detections_dir = result.detections_dir;
-  result.metrics = Evaluate(input, options.evaluate);
+  simulate.streams = streams;
+  simulate.png_compression = options.png_compression;
+  if (options.pipelined) {
+    const sensors::Simulation simulation(*trajectory, simulate);
+    result.frames = simulation.frame_count();
+    core::SequenceWriterOptions writer_options;
+    writer_options.streams = streams;
+    writer_options.png_compression = options.png_compression;
+    std::optional<core::SequenceWriter> writer;
+    if (write_sequence) writer.emplace(result.sequence_dir, simulation.manifest(), writer_options);
+    const core::SequenceManifest stored = core::StoredManifest(simulation.manifest(), streams);
+    detect::DetectionsWriter detections(result.detections_dir);
+    std::function<void(int, int)> progress;
+    if (options.progress) progress = [&](int done, int total) { options.progress("run", done, total); };
+    result.metrics = RunFramesPipelined(simulation, writer ? &*writer : nullptr, stored, pipeline_options, &detections,
+                                        options.evaluate, options.frames_in_flight, progress);
+  } else {
+    if (options.progress) simulate.progress = [&](int done, int total) { options.progress("simulate", done, total); };
+    result.frames = sensors::Simulate(*trajectory, simulate, result.sequence_dir).frames;
+    std::function<void(int, int)> detect_progress;
+    if (options.progress) detect_progress = [&](int done, int total) { options.progress("detect", done, total); };
+    DetectSequence(result.sequence_dir, result.detections_dir, pipeline_options, detect_progress);
+    EvaluateInput input;
+    input.sequence_dir = result.sequence_dir;
+    input.detections_dir = result.detections_dir;
+    result.metrics = Evaluate(input, options.evaluate);
+  }
   WriteMetricsJson(result.metrics_path, result.metrics, options.evaluate);
 
   // Report, last.
@@ -174,6 +317,10 @@ RunResult RunJob(const RunOptions& options) {
     for (const std::string& n : result.notices) report.run_info["notice"] = n;
     result.report_path = (out / "report.html").string();
     WriteReport(report, options.report, result.report_path);
+  }
+  if (!options.keep_sequence) {
+    RemoveIfPresent(out / "sequence");
+    result.sequence_dir.clear();
   }
   return result;
 }

@@ -1,7 +1,16 @@
 // The main job, `wheelsight run`: simulate a trajectory through a sensor
-// (sensors::Simulate), run the detection pipeline over every frame
+// (sensors::Simulation), run the detection pipeline over every frame
 // (detect::Pipeline, writing the detections folder), score it against the
-// exact truth (eval::Evaluate) and write the report. Leaves, in out_dir:
+// exact truth (eval::MetricsAccumulator) and write the report.
+//
+// Pipelined (the default): capture, encoding, writing, detection and scoring
+// of a sequence overlap through a bounded TBB pipeline on the one shared
+// pool (a few frames in flight, so memory does not grow with the sequence);
+// detection and scoring take the frames in memory exactly as a reader of
+// the written files would see them (core::StoredFrame, the truth through
+// gt.json's text), so every output equals the sequential run's: simulate to
+// disk, detect from disk, evaluate from disk (RunOptions::pipelined false).
+// Leaves, in out_dir:
 //   scene/            only when no scene was given: the built-in default
 //                     (scenes::BuildDefaultScene, the 40 cm drop-off corridor)
 //   sequence/         the sequence folder (contract "Sequence folder")
@@ -17,9 +26,11 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
+#include "core/sequence.h"
 #include "detect/pipeline.h"
 #include "eval/metrics.h"
 #include "jobs/report.h"
@@ -54,7 +65,19 @@ struct RunOptions {
   // {"detect.<name>": value}, --set detect.*) apply on top of either.
   std::optional<detect::PipelineOptions> pipeline;
   nlohmann::json detect_overrides = nlohmann::json::object();
-  // Progress of a stage ("simulate", "detect"); optional.
+  // The streams of sequence/ (core::ParseStreams) and their PNG compression.
+  // The report reads the sequence: it needs depth and gt.
+  std::set<std::string> streams = core::ParseStreams("all");
+  int png_compression = core::kDefaultPngCompression;
+  // false: sequence/ is not kept. It is written (minimal streams) only for
+  // the report and removed after it; without a report nothing is written.
+  bool keep_sequence = true;
+  // false: the sequential job (simulate, then detect and evaluate from the
+  // files), the reference the pipelined one is tested against.
+  bool pipelined = true;
+  // Frames in flight in the pipelined job (bounds its memory).
+  int frames_in_flight = 4;
+  // Progress ("run" for the pipelined job; "simulate", "detect" for the sequential one); optional.
   std::function<void(const std::string& stage, int done, int total)> progress;
   // Called with each notice as it happens (e.g. the sensor fallback); optional.
   std::function<void(const std::string& notice)> notice;

@@ -281,6 +281,9 @@ SuiteResult RunSuite(const SuiteOptions& options, const std::string& out_dir) {
     run.max_frames = options.max_frames;
     run.out_dir = (fs::path(out_dir) / "jobs" / job.id).string();
     run.write_report = options.write_reports;
+    run.streams = options.streams;
+    run.png_compression = options.png_compression;
+    run.keep_sequence = options.keep_sequences;
     run.evaluate = options.evaluate;
     run.report = options.report;
     run.progress = options.job_progress;

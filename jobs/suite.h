@@ -57,6 +57,11 @@ struct SuiteOptions {
   uint64_t seed = 0;
   Shard shard;
   bool write_reports = true;
+  // Each job's sequence/: its streams and PNG compression, or not kept at all
+  // (RunOptions::keep_sequence).
+  std::set<std::string> streams = core::ParseStreams("all");
+  int png_compression = core::kDefaultPngCompression;
+  bool keep_sequences = true;
   eval::EvaluateOptions evaluate;
   ReportOptions report;
   // Called before each job of this shard (done = jobs finished so far).

@@ -19,6 +19,8 @@ struct RunFlags {
   uint64_t seed = 0;
   int frames = -1;
   bool no_report = false;
+  bool sequential = false;
+  StreamFlags streams;
 };
 
 int Run(const RunFlags& flags, const GlobalFlags& global, const CLI::App& app) {
@@ -33,6 +35,9 @@ int Run(const RunFlags& flags, const GlobalFlags& global, const CLI::App& app) {
   options.max_frames = flags.frames;
   options.out_dir = flags.out;
   options.write_report = !flags.no_report;
+  options.streams = flags.streams.Streams();
+  options.png_compression = flags.streams.png_compression;
+  options.pipelined = !flags.sequential;
   options.notice = [](const std::string& text) { std::fprintf(stderr, "notice: %s\n", text.c_str()); };
   std::unique_ptr<ProgressBar> bar;
   std::string stage;
@@ -66,6 +71,10 @@ const CommandRegistrar kRegistrar(Command{
       app->add_option("--seed", flags->seed, "Random seed of the sensor noise")->capture_default_str();
       app->add_option("--frames", flags->frames, "Run at most N frames (default: all)");
       app->add_flag("--no-report", flags->no_report, "Do not write report.html");
+      AddStreamFlags(app, &flags->streams);
+      app->add_flag("--sequential", flags->sequential,
+                    "Simulate, then detect and evaluate from the written files (the reference the pipelined job "
+                    "equals; slower)");
       app->add_option("--out", flags->out, "Output folder")->required();
       return [flags, global, app] { return Run(*flags, *global, *app); };
     }});

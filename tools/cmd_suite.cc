@@ -1,5 +1,5 @@
 // wheelsight suite [--sensors kinect_v1,bumblebee2] [--scenes DIR] [--frames N] [--mode ...]
-//                  [--set k=v ...] [--seed N] [--shard i/N] --out DIR
+//                  [--set k=v ...] [--seed N] [--shard i/N] [--streams ...] [--no-sequences] --out DIR
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -21,6 +21,8 @@ struct SuiteFlags {
   int frames = -1;
   uint64_t seed = 0;
   bool no_reports = false;
+  bool no_sequences = false;
+  StreamFlags streams;
 };
 
 int RunSuiteCommand(const SuiteFlags& flags, const GlobalFlags& global) {
@@ -37,6 +39,9 @@ int RunSuiteCommand(const SuiteFlags& flags, const GlobalFlags& global) {
   options.seed = flags.seed;
   if (!flags.shard.empty()) options.shard = jobs::ParseShard(flags.shard);
   options.write_reports = !flags.no_reports;
+  options.streams = flags.streams.Streams();
+  options.png_compression = flags.streams.png_compression;
+  options.keep_sequences = !flags.no_sequences;
   options.notice = [](const std::string& text) { std::fprintf(stderr, "notice: %s\n", text.c_str()); };
   ProgressBar bar("suite", global.quiet);
   options.progress = [&](const std::string& id, int done, int total) {
@@ -64,10 +69,15 @@ const CommandRegistrar kRegistrar(Command{
       app->add_option("--frames", flags->frames, "At most N frames per job (default: all)");
       app->add_option("--mode", flags->mode, "Sensor mode: physical (default) or analytic")
           ->check(CLI::IsMember({"physical", "analytic"}));
-      app->add_option("--set", flags->settings, "Sensor parameter key=value for every job (repeatable)");
+      app->add_option("--set", flags->settings,
+                      "Sensor parameter key=value, or detection option detect.<name>=value, for every job "
+                      "(repeatable)");
       app->add_option("--seed", flags->seed, "Random seed of the sensor noise")->capture_default_str();
       app->add_option("--shard", flags->shard, "Run only shard i of N (jobs k with k % N == i - 1)");
       app->add_flag("--no-reports", flags->no_reports, "Do not write each job's report.html");
+      AddStreamFlags(app, &flags->streams);
+      app->add_flag("--no-sequences", flags->no_sequences,
+                    "Keep only each job's detections, metrics and report (no sequence/ folders)");
       app->add_option("--out", flags->out, "Output folder")->required();
       return [flags, global] { return RunSuiteCommand(*flags, *global); };
     }});
