@@ -39,6 +39,8 @@ find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(TinyGLTF CONFIG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 
 add_compile_definitions(WHEELSIGHT_VERSION="${PROJECT_VERSION}")
 

@@ -8,7 +8,7 @@ DEMO_OUT ?= out/demo
 # Debian 12 (bookworm) packages the project builds, tests and runs with.
 DEB_PACKAGES := build-essential cmake ninja-build pkg-config \
   libopencv-dev libopencv-contrib-dev libeigen3-dev libembree-dev libglm-dev \
-  libtinygltf-dev nlohmann-json3-dev libstb-dev libcli11-dev libtbb-dev \
+  libtinygltf-dev nlohmann-json3-dev libstb-dev libcli11-dev libtbb-dev libdeflate-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
   libfreenect-dev libfreenect-bin libopenni2-dev \
   chromium

@@ -7,4 +7,4 @@ else()  # a module whose sources have not landed yet
   set(WS_CORE_SCOPE INTERFACE)
 endif()
 target_include_directories(wheelsight_core ${WS_CORE_SCOPE} ${PROJECT_SOURCE_DIR})
-target_link_libraries(wheelsight_core ${WS_CORE_SCOPE} opencv_core opencv_imgproc opencv_imgcodecs Eigen3::Eigen nlohmann_json::nlohmann_json TBB::tbb Threads::Threads)
+target_link_libraries(wheelsight_core ${WS_CORE_SCOPE} opencv_core opencv_imgproc opencv_imgcodecs Eigen3::Eigen nlohmann_json::nlohmann_json TBB::tbb Threads::Threads PkgConfig::LIBDEFLATE)

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/check.h"
+#include "core/png_encoder.h"
 
 namespace wheelsight::core {
 namespace {
@@ -244,11 +245,13 @@ std::vector<unsigned char> EncodeImage(const std::string& path, const cv::Mat& i
   if (EndsWith(path, ".pfm")) return EncodePfm(image);
   std::string extension = std::filesystem::path(path).extension().string();
   if (extension.empty()) extension = ".png";
+  const int level = png_compression < 0 ? kDefaultPngCompression : png_compression;
+  if (extension == ".png" && PngEncoderSupports(image)) return EncodePng(image, level);
   std::vector<unsigned char> encoded;
   bool ok = false;
   try {
     std::vector<int> params;
-    if (extension == ".png" && png_compression >= 0) params = {cv::IMWRITE_PNG_COMPRESSION, png_compression};
+    if (extension == ".png") params = {cv::IMWRITE_PNG_COMPRESSION, level};
     ok = cv::imencode(extension, image, encoded, params);
   } catch (const cv::Exception&) {
     ok = false;

@@ -24,16 +24,18 @@ std::vector<unsigned char> EncodePfm(const cv::Mat& image);    // the file's byt
 cv::Mat ReadFakenectPgm(const std::string& path);
 void WriteFakenectPgm(const std::string& path, const cv::Mat& raw16);
 
-// PNG compression every writer uses unless told otherwise: OpenCV's
-// IMWRITE_PNG_COMPRESSION level, 0 (stored) .. 9 (smallest), or -1 for
-// OpenCV's own speed tuning (zlib level 1 with the Sub filter and the RLE
-// strategy, what imwrite does without parameters). Chosen by measurement:
-// docs/run-and-report.md, "Stream writing".
-inline constexpr int kDefaultPngCompression = -1;
+// PNG compression every writer uses unless told otherwise: the deflate level,
+// 0 (stored) .. 9 (smallest), of core::EncodePng (png_encoder.h); -1 means
+// this default. Level 1 is chosen by measurement (docs/run-and-report.md,
+// "Stream writing"): against OpenCV's own PNG writer it takes 40% less CPU a
+// frame and writes smaller files; higher levels cost far more time than they
+// save bytes on noisy sensor images.
+inline constexpr int kDefaultPngCompression = 1;
 
 // The file bytes of `image` in the format of `path`'s extension (PNG unless
-// .pfm), PNG at `png_compression` (above). Throws InputError naming `path`
-// when OpenCV cannot encode it. Thread-safe.
+// .pfm), PNG at `png_compression` (above; EncodePng, or OpenCV for the
+// types it does not take). Throws InputError naming `path` when the image
+// cannot be encoded. Thread-safe.
 std::vector<unsigned char> EncodeImage(const std::string& path, const cv::Mat& image,
                                        int png_compression = kDefaultPngCompression);
 // Writes bytes via a temporary file and rename, so a reader never sees a

@@ -184,24 +184,30 @@ void RunVariantsOnFrame(const core::Frame& frame, const GroundTruthFrame& truth,
   }
 }
 
-// Scores the detections' time to contact at frame i against the truth's,
-// over frames with a true obstacle within range, both neighbouring true
-// poses and a closing speed above the minimum.
-void ScoreTimeToContact(const core::SequenceReader& reader, int i, const GroundTruthFrame& truth,
-                        const std::optional<core::Rigid3d>& world_from_cam, const detect::Detections& det,
-                        const EgoMotionDiagnosisOptions& options, DiagnosisSamples* samples) {
-  const bool in_range = truth.nearest_obstacle_m && *truth.nearest_obstacle_m <= options.ttc_max_distance_m;
-  if (!in_range || i == 0 || i + 1 >= reader.size()) return;
-  const std::optional<core::Rigid3d> before = reader.GroundTruthPose(i - 1), after = reader.GroundTruthPose(i + 1);
-  if (!before || !after || !world_from_cam) return;
+// A frame whose time to contact waits for the next frame's true pose.
+struct PendingTimeToContact {
+  GroundTruthFrame truth;
+  std::optional<core::Rigid3d> world_from_cam;
+  std::optional<PoseAt> before;             // unset for the first frame
+  std::optional<double> reported_ttc_s;     // what the detections reported
+};
+
+// Scores a frame's reported time to contact against the truth's, over
+// frames with a true obstacle within range, both neighbouring true poses and
+// a closing speed above the minimum.
+void ScoreTimeToContact(const PendingTimeToContact& p, const PoseAt& after, const EgoMotionDiagnosisOptions& options,
+                        DiagnosisSamples* samples) {
+  const bool in_range = p.truth.nearest_obstacle_m && *p.truth.nearest_obstacle_m <= options.ttc_max_distance_m;
+  if (!in_range || !p.before) return;
+  if (!p.before->world_from_cam || !after.world_from_cam || !p.world_from_cam) return;
   const std::optional<double> ttc_true =
-      TrueTimeToContactS(truth, *world_from_cam, *before, *after, reader.Timestamp(i + 1) - reader.Timestamp(i - 1),
-                         options.ttc_min_speed_mps);
+      TrueTimeToContactS(p.truth, *p.world_from_cam, *p.before->world_from_cam, *after.world_from_cam,
+                         after.timestamp_s - p.before->timestamp_s, options.ttc_min_speed_mps);
   if (!ttc_true) return;
   ++samples->ttc_frames;
-  if (det.ego_motion && det.ego_motion->time_to_contact_s) {
+  if (p.reported_ttc_s) {
     ++samples->ttc_reported;
-    samples->ttc_relative_errors.push_back(std::abs(*det.ego_motion->time_to_contact_s - *ttc_true) / *ttc_true);
+    samples->ttc_relative_errors.push_back(std::abs(*p.reported_ttc_s - *ttc_true) / *ttc_true);
   }
 }
 
@@ -294,6 +300,86 @@ std::optional<double> TrueTimeToContactS(const GroundTruthFrame& truth, const co
   return *truth.nearest_obstacle_m / closing;
 }
 
+struct EgoMotionDiagnoser::State {
+  std::string sensor;
+  EgoMotionDiagnosisOptions options;
+  detect::EgoMotionOptions ego;
+  detect::DisparityCleanupOptions cleanup;
+  bool with_detections = false;
+  int frames = 0;
+  DiagnosisSamples samples;
+  std::optional<PoseAt> last_pose;               // the previous frame's
+  std::optional<PendingTimeToContact> pending;   // the previous frame's, when it had detections
+};
+
+EgoMotionDiagnoser::EgoMotionDiagnoser(std::string sensor, const detect::PipelineOptions& pipeline_options,
+                                       const EgoMotionDiagnosisOptions& options, bool with_detections)
+    : state_(std::make_unique<State>()) {
+  std::string why;
+  if (!options.Check(&why)) core::ThrowInputError("ego-motion diagnosis options", why);
+  State& s = *state_;
+  s.sensor = std::move(sensor);
+  s.options = options;
+  s.ego = options.ego_motion ? *options.ego_motion : pipeline_options.ego_motion;
+  s.ego.alternatives = true;
+  s.cleanup = pipeline_options.disparity_cleanup;
+  s.with_detections = with_detections;
+}
+
+EgoMotionDiagnoser::~EgoMotionDiagnoser() = default;
+
+void EgoMotionDiagnoser::Add(const core::Frame& frame, const GroundTruthFrame& truth,
+                             const std::optional<core::Rigid3d>& world_from_cam, const detect::Detections* det) {
+  State& s = *state_;
+  const PoseAt pose{frame.timestamp_s, world_from_cam};
+  if (world_from_cam) s.samples.truth_poses.push_back({frame.timestamp_s, *world_from_cam});
+  // The depth sources, decided on the first frame (stereo or not).
+  if (s.samples.runs.empty()) {
+    s.samples.runs = MakeVariantRuns(!frame.left.empty() && frame.baseline_m > 0.0, s.ego, s.options);
+  }
+  // The plane the pipeline saw (none where it lacks the frame), else the truth's.
+  const std::optional<detect::GroundPlane> plane =
+      s.with_detections ? (det ? det->ground_plane : std::nullopt) : std::optional(TruthGroundPlane(truth));
+  RunVariantsOnFrame(frame, truth, plane, s.ego, s.cleanup, &s.samples);
+  // The previous frame's time to contact, now that its next pose is known.
+  if (s.pending) ScoreTimeToContact(*s.pending, pose, s.options, &s.samples);
+  s.pending.reset();
+  if (det) {
+    PendingTimeToContact p;
+    p.truth = truth;
+    p.truth.depth_m = p.truth.class_id = p.truth.ground_mask = cv::Mat();  // only its numbers are needed
+    p.world_from_cam = world_from_cam;
+    p.before = s.last_pose;
+    if (det->ego_motion) p.reported_ttc_s = det->ego_motion->time_to_contact_s;
+    s.pending = std::move(p);
+  }
+  s.last_pose = pose;
+  ++s.frames;
+}
+
+EgoMotionDiagnosis EgoMotionDiagnoser::Finish(const std::optional<PoseAt>& after_last) {
+  State& s = *state_;
+  if (s.pending && after_last) ScoreTimeToContact(*s.pending, *after_last, s.options, &s.samples);
+  s.pending.reset();
+  // The summaries: RPE per depth source and method, depth errors, time to contact.
+  EgoMotionDiagnosis out;
+  out.sensor = s.sensor;
+  out.plane_source = s.with_detections ? "detections" : "truth";
+  out.frames = s.frames;
+  out.rows = RpeRows(s.samples.runs, s.samples.truth_poses, s.options.rpe_delta_s);
+  for (const auto& [depth, errors] : s.samples.depth_errors_m) {
+    out.depth_errors.push_back(SummarizeDepthErrors(depth, errors, s.samples.depth_relative[depth]));
+  }
+  if (s.with_detections) {
+    out.ttc = SummarizeTimeToContact(s.samples.ttc_frames, s.samples.ttc_reported, s.samples.ttc_relative_errors);
+  }
+  if (!s.samples.tracks.empty()) {
+    out.median_tracks = core::Quantile(s.samples.tracks, 0.5);
+    out.median_points_with_depth = core::Quantile(s.samples.points_with_depth, 0.5);
+  }
+  return out;
+}
+
 EgoMotionDiagnosis DiagnoseEgoMotion(const std::string& sequence_dir, const std::string& detections_dir,
                                      const EgoMotionDiagnosisOptions& options) {
   std::string why;
@@ -304,46 +390,20 @@ EgoMotionDiagnosis DiagnoseEgoMotion(const std::string& sequence_dir, const std:
   }
   // The detections (their planes and time to contact) and the options they ran with.
   const DiagnosisDetections detections = OpenDiagnosisDetections(detections_dir);
-  const detect::PipelineOptions pipeline_options = DiagnosisPipelineOptions(reader, detections, detections_dir);
-  detect::EgoMotionOptions ego = options.ego_motion ? *options.ego_motion : pipeline_options.ego_motion;
-  ego.alternatives = true;
-
-  // Every depth source over the frames, on the plane the pipeline saw (or the truth's).
+  EgoMotionDiagnoser diagnoser(reader.manifest().sensor, DiagnosisPipelineOptions(reader, detections, detections_dir),
+                               options, detections.reader.has_value());
   const int count = options.max_frames >= 0 ? std::min(options.max_frames, reader.size()) : reader.size();
-  DiagnosisSamples samples;
   for (int i = 0; i < count; ++i) {
     // The frame, its truth (images included) and its true pose.
     const core::Frame frame = reader.ReadFrame(i);
     const std::string gt_dir = reader.GroundTruthDir(i);
     if (gt_dir.empty()) core::ThrowInputError(sequence_dir, "frame " + std::to_string(i) + " has no gt/ folder");
-    const GroundTruthFrame truth = ReadGroundTruthFrame(gt_dir, true);
-    const std::optional<core::Rigid3d> world_from_cam = reader.GroundTruthPose(i);
-    if (world_from_cam) samples.truth_poses.push_back({frame.timestamp_s, *world_from_cam});
-    // The depth sources, decided on the first frame (stereo or not).
-    if (samples.runs.empty()) samples.runs = MakeVariantRuns(!frame.left.empty() && frame.baseline_m > 0.0, ego, options);
-    // The plane the pipeline saw (none where its folder lacks the frame), else the truth's.
-    const detect::Detections* det = detections.At(frame.timestamp_s);
-    const std::optional<detect::GroundPlane> plane =
-        detections.reader ? (det ? det->ground_plane : std::nullopt) : std::optional(TruthGroundPlane(truth));
-    RunVariantsOnFrame(frame, truth, plane, ego, pipeline_options.disparity_cleanup, &samples);
-    if (det) ScoreTimeToContact(reader, i, truth, world_from_cam, *det, options, &samples);
+    diagnoser.Add(frame, ReadGroundTruthFrame(gt_dir, true), reader.GroundTruthPose(i),
+                  detections.At(frame.timestamp_s));
   }
-
-  // The summaries: RPE per depth source and method, depth errors, time to contact.
-  EgoMotionDiagnosis out;
-  out.sensor = reader.manifest().sensor;
-  out.plane_source = detections.reader ? "detections" : "truth";
-  out.frames = count;
-  out.rows = RpeRows(samples.runs, samples.truth_poses, options.rpe_delta_s);
-  for (const auto& [depth, errors] : samples.depth_errors_m) {
-    out.depth_errors.push_back(SummarizeDepthErrors(depth, errors, samples.depth_relative[depth]));
-  }
-  if (detections.reader) out.ttc = SummarizeTimeToContact(samples.ttc_frames, samples.ttc_reported, samples.ttc_relative_errors);
-  if (!samples.tracks.empty()) {
-    out.median_tracks = core::Quantile(samples.tracks, 0.5);
-    out.median_points_with_depth = core::Quantile(samples.points_with_depth, 0.5);
-  }
-  return out;
+  std::optional<PoseAt> after_last;
+  if (count < reader.size()) after_last = PoseAt{reader.Timestamp(count), reader.GroundTruthPose(count)};
+  return diagnoser.Finish(after_last);
 }
 
 std::string EgoMotionDiagnosisMarkdown(const EgoMotionDiagnosis& d) {

@@ -17,13 +17,16 @@
 // a detections folder, the time-to-contact error against the truth.
 #pragma once
 
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "core/pose.h"
+#include "detect/detections.h"
 #include "detect/ego_motion.h"
+#include "detect/pipeline.h"
 #include "eval/ground_truth_reader.h"
 
 namespace wheelsight::eval {
@@ -76,6 +79,42 @@ struct EgoMotionDiagnosis {
   std::vector<DepthErrorStats> depth_errors;
   std::optional<TtcStats> ttc;        // when a detections folder was given
   double median_tracks = 0.0, median_points_with_depth = 0.0;
+};
+
+// A true pose and its time (the pose unset where the sequence has none).
+struct PoseAt {
+  double timestamp_s = 0.0;
+  std::optional<core::Rigid3d> world_from_cam;
+};
+
+// The diagnosis over frames handed over in order, in memory: the pipelined
+// run (jobs/run_job.cc) feeds it each frame as a reader of the files sees it,
+// so its figures equal DiagnoseEgoMotion's on the written folders without
+// decoding them again. DiagnoseEgoMotion is this over a sequence folder.
+class EgoMotionDiagnoser {
+ public:
+  // `pipeline_options`: what detection ran with (its ego-motion options
+  // unless options.ego_motion is set, its disparity clean-up for "cleaned").
+  // `with_detections`: the planes and times to contact come from the
+  // detections given to Add; else the truth's plane, and no time to contact.
+  // Throws core::InputError when `options` fail their Check.
+  EgoMotionDiagnoser(std::string sensor, const detect::PipelineOptions& pipeline_options,
+                     const EgoMotionDiagnosisOptions& options, bool with_detections);
+  ~EgoMotionDiagnoser();
+  EgoMotionDiagnoser(const EgoMotionDiagnoser&) = delete;
+  EgoMotionDiagnoser& operator=(const EgoMotionDiagnoser&) = delete;
+
+  // The next frame: as read back, its truth (with depth_m), its true pose,
+  // and its detections (null when there are none for it).
+  void Add(const core::Frame& frame, const GroundTruthFrame& truth, const std::optional<core::Rigid3d>& world_from_cam,
+           const detect::Detections* detections);
+  // The summaries. `after_last`: the true pose of the frame after the last
+  // one added, when the sequence goes on (the last frame's time to contact).
+  EgoMotionDiagnosis Finish(const std::optional<PoseAt>& after_last = std::nullopt);
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
 };
 
 // Throws core::InputError naming the folder/file when the sequence has no

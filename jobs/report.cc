@@ -630,7 +630,9 @@ std::string RenderEgoMotionSection(const ReportInput& input, const ReportOptions
   h << "<h2>Ego-motion diagnosis</h2>\n";
   try {
     const EgoMotionDiagnosis diagnosis =
-        DiagnoseEgoMotion(input.sequence_dir, input.detections_dir, EgoMotionDiagnosisOptions());
+        input.ego_motion_diagnosis
+            ? *input.ego_motion_diagnosis
+            : DiagnoseEgoMotion(input.sequence_dir, input.detections_dir, EgoMotionDiagnosisOptions());
     h << MarkdownToHtml(EgoMotionDiagnosisMarkdown(diagnosis));
   } catch (const core::InputError& e) {
     h << "<p class=\"note\">Not available: " << HtmlEscape(e.what()) << "</p>\n";

@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "eval/ego_motion_diagnosis.h"
 #include "eval/metrics.h"
 
 namespace wheelsight::jobs {
@@ -61,6 +62,10 @@ struct ReportInput {
   std::string title = "wheelsight run";
   // Shown as the run's description (key -> value), e.g. scene, sensor, seed.
   nlohmann::json run_info = nlohmann::json::object();
+  // The ego-motion diagnosis when the caller computed it already (the
+  // pipelined run, eval::EgoMotionDiagnoser, with default options); else
+  // the report computes it from the folders.
+  std::optional<eval::EgoMotionDiagnosis> ego_motion_diagnosis;
 };
 
 // Per-frame state of one hazard type, for the timeline.

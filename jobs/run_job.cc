@@ -61,13 +61,14 @@ struct FrameJob {
 // The pipelined job's frames: capture (in order) -> encode and convert (in
 // parallel) -> write the sequence (in order) -> detect (in order) -> encode
 // the detections and count the ground pixels (in parallel) -> write the
-// detections and score (in order). Returns the metrics; finishes `writer`
+// detections and score (in order) -> the report's ego-motion diagnosis (in
+// order, when `diagnoser` is given). Returns the metrics; finishes `writer`
 // (when given) and `detections`.
 eval::Metrics RunFramesPipelined(const sensors::Simulation& simulation, core::SequenceWriter* writer,
                                  const core::SequenceManifest& stored_manifest,
                                  const detect::PipelineOptions& pipeline_options, detect::DetectionsWriter* detections,
                                  const eval::EvaluateOptions& evaluate, int frames_in_flight,
-                                 const std::function<void(int, int)>& progress) {
+                                 eval::EgoMotionDiagnoser* diagnoser, const std::function<void(int, int)>& progress) {
   const int total = simulation.frame_count();
   const auto [range_min_m, range_max_m] = eval::EvaluationRange(stored_manifest, evaluate, "sequence.json");
   const bool write_truth = writer && writer->Writes("gt");
@@ -134,6 +135,14 @@ eval::Metrics RunFramesPipelined(const sensors::Simulation& simulation, core::Se
                                                        evaluate.boundary_band_px);
                 return job;
               }) &
+          tbb::make_filter<Job, Job>(tbb::filter_mode::serial_in_order,
+                                     [&](Job job) {
+                                       if (diagnoser) {
+                                         diagnoser->Add(job->stored, job->truth, job->world_from_cam,
+                                                        &job->stored_detections);
+                                       }
+                                       return job;
+                                     }) &
           tbb::make_filter<Job, void>(tbb::filter_mode::serial_in_order, [&](const Job& job) {
             detections->Write(job->detection_files);
             eval::FrameInput frame;
@@ -282,8 +291,16 @@ RunResult RunJob(const RunOptions& options) {
     detect::DetectionsWriter detections(result.detections_dir);
     std::function<void(int, int)> progress;
     if (options.progress) progress = [&](int done, int total) { options.progress("run", done, total); };
+    // The report's ego-motion diagnosis runs alongside, on the frames in
+    // memory, instead of decoding the written folders again afterwards.
+    std::optional<eval::EgoMotionDiagnoser> diagnoser;
+    if (options.write_report && options.report.ego_motion_diagnosis) {
+      diagnoser.emplace(stored.sensor, pipeline_options, eval::EgoMotionDiagnosisOptions(), /*with_detections=*/true);
+    }
     result.metrics = RunFramesPipelined(simulation, writer ? &*writer : nullptr, stored, pipeline_options, &detections,
-                                        options.evaluate, options.frames_in_flight, progress);
+                                        options.evaluate, options.frames_in_flight, diagnoser ? &*diagnoser : nullptr,
+                                        progress);
+    if (diagnoser) result.ego_motion_diagnosis = diagnoser->Finish();
   } else {
     if (options.progress) simulate.progress = [&](int done, int total) { options.progress("simulate", done, total); };
     result.frames = sensors::Simulate(*trajectory, simulate, result.sequence_dir).frames;
@@ -303,6 +320,7 @@ RunResult RunJob(const RunOptions& options) {
     report.sequence_dir = result.sequence_dir;
     report.detections_dir = result.detections_dir;
     report.metrics = &result.metrics;
+    report.ego_motion_diagnosis = result.ego_motion_diagnosis;
     report.evaluate = options.evaluate;
     report.title = "wheelsight run: " + fs::path(scene_path).stem().string() + " / " + result.sensor;
     // Paths as given (relative stays relative): the page holds no absolute path it did not receive.

@@ -32,6 +32,7 @@
 
 #include "core/sequence.h"
 #include "detect/pipeline.h"
+#include "eval/ego_motion_diagnosis.h"
 #include "eval/metrics.h"
 #include "jobs/report.h"
 
@@ -92,6 +93,8 @@ struct RunResult {
   int frames = 0;
   std::string sequence_dir, detections_dir, metrics_path, report_path;  // report_path "" when not written
   eval::Metrics metrics;
+  // The report's ego-motion diagnosis, when the pipelined run computed it.
+  std::optional<eval::EgoMotionDiagnosis> ego_motion_diagnosis;
 };
 
 // Throws core::InputError for bad user input (scene, trajectory, sensor,

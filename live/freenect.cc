@@ -250,7 +250,7 @@ LiveResult FreenectSource::Next(double timeout_s) {
   if (!got) {
     std::ostringstream msg;
     msg << "kinect: no frame for " << timeout_s << " s (unplugged or stalled?)";
-    return LiveResult::Fault(msg.str());
+    return LiveResult::Timeout(msg.str());
   }
   LiveResult r = std::move(queue_.front());
   if (r.kind == LiveResult::Kind::kFrame) queue_.pop_front();  // end/fault stay: every later call sees them

@@ -130,7 +130,7 @@ LiveResult OpenNi2Source::Next(double timeout_s) {
         s.ended = true;
         return LiveResult::End("end of the recording (" + std::to_string(s.depth_frames_read) + " frames)");
       }
-      return LiveResult::Fault(Error("openni2: no frame for " + std::to_string(timeout_s) + " s (unplugged?)"));
+      return LiveResult::Timeout(Error("openni2: no frame for " + std::to_string(timeout_s) + " s (unplugged?)"));
     }
     openni::VideoFrameRef ref;
     if (streams[ready]->readFrame(&ref) != openni::STATUS_OK || !ref.isValid()) {

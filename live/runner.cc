@@ -506,10 +506,9 @@ LiveResult LiveRun::WaitForNext() {
   const auto wait_start = Clock::now();
   while (true) {
     r = source_.Next(std::min(0.25, options_.frame_timeout_s));
-    const bool timed_out = r.kind == LiveResult::Kind::kFault &&
-                           std::chrono::duration<double>(Clock::now() - wait_start).count() < options_.frame_timeout_s &&
-                           r.message.find("no frame for") != std::string::npos;
-    if (!timed_out || (options_.stop && options_.stop->load())) break;
+    const bool wait_on = r.kind == LiveResult::Kind::kTimeout &&
+                         std::chrono::duration<double>(Clock::now() - wait_start).count() < options_.frame_timeout_s;
+    if (!wait_on || (options_.stop && options_.stop->load())) break;
   }
   return r;
 }
@@ -518,12 +517,12 @@ std::string LiveRun::StopOn(const LiveResult& r) {
   if (options_.stop && options_.stop->load()) return "stopped (signal)";
   if (r.kind == LiveResult::Kind::kEndOfStream) return "end of stream: " + r.message;
   std::string message = r.message;
-  if (message.find("no frame for") != std::string::npos) {
+  if (r.kind == LiveResult::Kind::kTimeout) {
     std::ostringstream m;
     m << source_.Name() << ": no frame for " << options_.frame_timeout_s << " s (unplugged or stalled?)";
     message = m.str();
   }
-  if (captured_ == 0 && message.find("no frame") != std::string::npos) message += "; nothing was captured";
+  if (captured_ == 0) message += "; nothing was captured";
   SetFault(message, false);
   return "fault";
 }

@@ -31,6 +31,13 @@ LiveResult LiveResult::Fault(std::string message) {
   return r;
 }
 
+LiveResult LiveResult::Timeout(std::string message) {
+  LiveResult r;
+  r.kind = Kind::kTimeout;
+  r.message = std::move(message);
+  return r;
+}
+
 std::unique_ptr<LiveSource> MakeLiveSource(const std::string& spec, const LiveSourceOptions& options) {
   const size_t colon = spec.find(':');
   const std::string kind = spec.substr(0, colon);

@@ -35,14 +35,18 @@ class LiveFault : public std::runtime_error {
 };
 
 struct LiveResult {
-  enum class Kind { kFrame, kEndOfStream, kFault };
+  // kTimeout: no frame arrived within the timeout Next() was given. The
+  // runner waits on (in short slices, so a signal stops it) until its own
+  // frame timeout has passed, then reports the camera unplugged or stalled.
+  enum class Kind { kFrame, kEndOfStream, kFault, kTimeout };
   Kind kind = Kind::kEndOfStream;
   core::Frame frame;     // kFrame
-  std::string message;   // kFault (one line), kEndOfStream (why, e.g. "end of recording")
+  std::string message;   // kFault, kTimeout (one line), kEndOfStream (why, e.g. "end of recording")
 
   static LiveResult Frame(core::Frame frame);
   static LiveResult End(std::string why);
   static LiveResult Fault(std::string message);
+  static LiveResult Timeout(std::string message);
 };
 
 class LiveSource {
@@ -60,9 +64,9 @@ class LiveSource {
   // Starts the device / opens the recording. Throws LiveFault (camera absent,
   // recording empty or malformed) or core::InputError (bad user input).
   virtual void Open() = 0;
-  // The next frame, or the end of the stream, or a fault (including "no frame
-  // within timeout_s", i.e. unplugged or stalled). Frames come in time order
-  // with increasing Frame::index.
+  // The next frame, or the end of the stream, or a fault, or kTimeout when no
+  // frame came within timeout_s. Frames come in time order with increasing
+  // Frame::index.
   virtual LiveResult Next(double timeout_s) = 0;
   // Stops the device; idempotent.
   virtual void Close() {}

@@ -21,6 +21,7 @@
 #include "sensors/kinect_random.h"
 #include "sensors/kinect_round.h"
 #include "sensors/kinect_register_row.h"
+#include "sim/ground_truth.h"
 #include "sensors/kinect_rgb_noise.h"
 
 namespace wheelsight::sensors {
@@ -312,7 +313,7 @@ nlohmann::json KinectV1Sensor::Parameters() const {
 }
 
 IrGeometry KinectV1Sensor::RenderGeometry(const sim::RayCaster& caster, const core::Rigid3d& world_from_rig,
-                                          KinectStageTimes* times) const {
+                                          KinectStageTimes* times, sim::RenderBuffers* truth_view) const {
   StageTimer timer;
   const KinectCalibration& cal = options_.calibration;
   sim::RenderOptions ro;
@@ -326,7 +327,16 @@ IrGeometry KinectV1Sensor::RenderGeometry(const sim::RayCaster& caster, const co
                sim::kBufferMaterialFlags | sim::kBufferVisible;
   ro.visibility_origin_in_world = (world_from_rig * cal.ProjectorInRig()).cast<float>();
   sim::RenderBuffers b;
-  caster.Render(cal.ir_camera, world_from_rig, ro, &b);
+  if (truth_view) {
+    WS_CHECK(!caster.HasTransparentGeometry(), "the Kinect's IR render is not the truth's view in a scene with glass");
+    ro.skip_transparent = false;  // no glass: the same hits
+    ro.buffers |= sim::kGroundTruthBuffers;
+    WS_CHECK(sim::RenderServesGroundTruth(ro), "the Kinect's IR render options do not serve the ground truth");
+    caster.Render(cal.ir_camera, world_from_rig, ro, truth_view);
+    b = *truth_view;  // shares the memory
+  } else {
+    caster.Render(cal.ir_camera, world_from_rig, ro, &b);
+  }
   IrGeometry g;
   g.point_in_rig = b.point_in_camera;
   g.normal_in_rig = b.normal_in_camera;
@@ -531,6 +541,19 @@ cv::Mat KinectV1Sensor::RegisterDepth(const cv::Mat& depth_m) const {
 core::Frame KinectV1Sensor::Capture(const CaptureContext& context) const { return Capture(context, nullptr); }
 
 core::Frame KinectV1Sensor::Capture(const CaptureContext& context, KinectStageTimes* times) const {
+  return CaptureImpl(context, times, nullptr);
+}
+
+bool KinectV1Sensor::CaptureWithTruthView(const CaptureContext& context, core::Frame* frame,
+                                          sim::RenderBuffers* view) const {
+  WS_CHECK(context.caster != nullptr, "CaptureContext without a ray-caster");
+  const bool share = !context.caster->HasTransparentGeometry();
+  *frame = CaptureImpl(context, nullptr, share ? view : nullptr);
+  return share;
+}
+
+core::Frame KinectV1Sensor::CaptureImpl(const CaptureContext& context, KinectStageTimes* times,
+                                        sim::RenderBuffers* truth_view) const {
   StageTimer total;
   if (times) *times = KinectStageTimes{};
   WS_CHECK(context.caster != nullptr, "CaptureContext without a ray-caster");
@@ -553,7 +576,7 @@ core::Frame KinectV1Sensor::Capture(const CaptureContext& context, KinectStageTi
   RawResult raw;
   cv::Mat color, registered;
   auto depth_chain = [&] {
-    geometry = RenderGeometry(*context.caster, context.world_from_rig, times);
+    geometry = RenderGeometry(*context.caster, context.world_from_rig, times, truth_view);
     raw = FromGeometry(geometry, context.seed, context.frame_index, times);
     if (options_.render_rgb) {  // registration needs only the depth: it overlaps the colour chain's tail
       StageTimer timer;

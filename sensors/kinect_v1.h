@@ -23,6 +23,7 @@
 #include "sensors/kinect_ir.h"
 #include "sensors/kinect_pattern.h"
 #include "sensors/sensor.h"
+#include "sensors/truth_view.h"
 
 namespace wheelsight::sensors {
 
@@ -171,7 +172,7 @@ double OpenKinectRawToDepthM(double raw);
 // sigma_z = 1.425e-3 z^2, 30 Hz, no return = far), simulated or a real device.
 core::DepthModel KinectV1DepthModel(const KinectCalibration& calibration, bool simulated);
 
-class KinectV1Sensor : public Sensor {
+class KinectV1Sensor : public Sensor, public TruthViewSensor {
  public:
   explicit KinectV1Sensor(const KinectOptions& options);
   std::string Name() const override { return "kinect_v1"; }
@@ -184,6 +185,11 @@ class KinectV1Sensor : public Sensor {
   core::Frame Capture(const CaptureContext& context) const override;
   // Same frame, with the time of each stage in *times (may be null).
   core::Frame Capture(const CaptureContext& context, KinectStageTimes* times) const;
+  // The same frame; in a scene without glass the IR render is the truth's
+  // view too (the IR camera is the depth camera, skip_transparent then
+  // changes nothing), rendered once with the truth's buffers added.
+  bool CaptureWithTruthView(const CaptureContext& context, core::Frame* frame,
+                            sim::RenderBuffers* view) const override;
 
   const KinectOptions& options() const { return options_; }
   const DotPattern& pattern() const { return *pattern_; }
@@ -199,13 +205,16 @@ class KinectV1Sensor : public Sensor {
   };
   RawResult FromGeometry(const IrGeometry& geometry, uint64_t seed, int64_t frame_index,
                          KinectStageTimes* times = nullptr) const;
-  // Geometry of the IR camera's view from the ray-caster (shadow rays included).
+  // Geometry of the IR camera's view from the ray-caster (shadow rays
+  // included). With `truth_view`, the scene must have no glass: the render
+  // then also holds the ground truth's buffers, into *truth_view.
   IrGeometry RenderGeometry(const sim::RayCaster& caster, const core::Rigid3d& world_from_rig,
-                            KinectStageTimes* times = nullptr) const;
+                            KinectStageTimes* times = nullptr, sim::RenderBuffers* truth_view = nullptr) const;
 
  private:
   RawResult Physical(const IrGeometry& geometry, uint64_t seed, int64_t frame_index, KinectStageTimes* times) const;
   RawResult Analytic(const IrGeometry& geometry, uint64_t seed, int64_t frame_index, KinectStageTimes* times) const;
+  core::Frame CaptureImpl(const CaptureContext& context, KinectStageTimes* times, sim::RenderBuffers* truth_view) const;
   // Registration of depth onto the RGB grid (forward mapping with a z-buffer, as OpenNI).
   cv::Mat RegisterDepth(const cv::Mat& depth_m) const;
 

@@ -70,8 +70,8 @@ CapturedFrame Simulation::Capture(int i, bool truth) const {
   context.frame_index = i;
   context.seed = options_.seed;
   // The sensor's own render serves as the truth's when it is the same view
-  // (ideal sensor, undistorted stereo left view): one ray-cast fewer per
-  // frame, the same truth bytes.
+  // (ideal sensor, undistorted stereo left view, Kinect IR view in a scene
+  // without glass): one ray-cast fewer per frame, the same truth bytes.
   const auto* truth_view_sensor = dynamic_cast<const TruthViewSensor*>(sensor_.get());
   sim::RenderBuffers view;
   bool have_view = false;

@@ -311,6 +311,7 @@ struct RayCaster::Impl {
 
   std::mutex error_mutex;
   std::string first_error;  // recorded by the device callback, thrown by Check()
+  bool has_transparent = false;  // some mesh's material is transparent (glass)
 
   // Per mesh (index = geomID).
   // A texture decoded once to linear RGB (srgb_to_linear of each byte, in
@@ -635,6 +636,7 @@ RayCaster::RayCaster(const scenes::Scene& scene) : scene_(scene), impl_(std::mak
       for (int k = 0; k < 3; ++k) indices[3 * i + k] = static_cast<unsigned>(mesh.triangles[i][k]);
     }
     if (info.flags & 2) {
+      impl.has_transparent = true;
       rtcSetGeometryIntersectFilterFunction(geometry, &TransparentFilter);
       rtcSetGeometryOccludedFilterFunction(geometry, &TransparentFilter);
     }
@@ -1252,6 +1254,8 @@ std::vector<uint8_t> RayCaster::Visible(const std::vector<Eigen::Vector3f>& from
   impl_->Check("Visible");
   return visible;
 }
+
+bool RayCaster::HasTransparentGeometry() const { return impl_->has_transparent; }
 
 int64_t RayCaster::BareIntersectLoop(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam) const {
   camera.Validate("BareIntersectLoop camera");

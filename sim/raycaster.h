@@ -139,6 +139,10 @@ class RayCaster {
   void Render(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam, const RenderOptions& options,
               RenderBuffers* buffers) const;
 
+  // True when some mesh is transparent (glass). Without glass,
+  // RenderOptions::skip_transparent changes nothing: every buffer is the same.
+  bool HasTransparentGeometry() const;
+
   // Batch closest-hit query (multi-threaded).
   void Intersect(const std::vector<Ray>& rays, std::vector<RayHit>* hits,
                  bool skip_transparent = false) const;

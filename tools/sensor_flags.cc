@@ -39,7 +39,7 @@ void AddStreamFlags(CLI::App* app, StreamFlags* flags) {
                   "disparity, gt")
       ->capture_default_str();
   app->add_option("--png-compression", flags->png_compression,
-                  "PNG compression: -1 = OpenCV's speed tuning (default), 0 (stored) .. 9 (smallest)")
+                  "PNG deflate level: 0 (stored) .. 9 (smallest); -1 = the default")
       ->check(CLI::Range(-1, 9))
       ->capture_default_str();
 }

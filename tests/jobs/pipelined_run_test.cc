@@ -20,6 +20,7 @@
 #include "core/check.h"
 #include "core/file_io.h"
 #include "core/sequence.h"
+#include "eval/ego_motion_diagnosis.h"
 #include "jobs/run_job.h"
 #include "jobs/suite.h"
 #include "sensors/sensor.h"
@@ -129,6 +130,31 @@ TEST_P(PipelinedRun, MinimalStreamsAndNoSequenceGiveTheSameDetectionsAndMetrics)
   EXPECT_TRUE(nothing.sequence_dir.empty());
   EXPECT_FALSE(fs::exists(dir + "/none/sequence"));
   ExpectSameRun(all, nothing);
+}
+
+// The report's ego-motion diagnosis, computed in memory while the frames
+// stream through, equals the one computed afterwards from the written
+// folders (what the sequential run's report does), time to contact included.
+TEST_P(PipelinedRun, EgoMotionDiagnosisInMemoryEqualsTheOneFromTheFolders) {
+  const std::string sensor = GetParam();
+  const std::string dir = FreshDir("diagnosis_" + sensor);
+  const auto scene = WriteSmallScene(dir, "clutter", scenes::SceneType::kClutter);
+  RunOptions options = Options(scene, sensor, dir + "/run");
+  options.max_frames = 30;
+  options.write_report = true;
+  const RunResult run = RunJob(options);
+  ASSERT_TRUE(run.ego_motion_diagnosis.has_value());
+  const eval::EgoMotionDiagnosis from_files =
+      eval::DiagnoseEgoMotion(run.sequence_dir, run.detections_dir, eval::EgoMotionDiagnosisOptions());
+  EXPECT_EQ(eval::EgoMotionDiagnosisToJson(*run.ego_motion_diagnosis), eval::EgoMotionDiagnosisToJson(from_files));
+  EXPECT_EQ(from_files.frames, 30);
+  EXPECT_FALSE(from_files.rows.empty());
+  ASSERT_TRUE(from_files.ttc.has_value());
+  EXPECT_GT(from_files.ttc->frames, 0) << "the scene should bring an obstacle within range";
+  // A cut-short diagnosis (max_frames) covers only its frames.
+  eval::EgoMotionDiagnosisOptions first_ten;
+  first_ten.max_frames = 10;
+  EXPECT_EQ(eval::DiagnoseEgoMotion(run.sequence_dir, run.detections_dir, first_ten).frames, 10);
 }
 
 INSTANTIATE_TEST_SUITE_P(Sensors, PipelinedRun, ::testing::Values("kinect_v1", "bumblebee2"),

@@ -197,3 +197,58 @@ TEST(LiveSequence, ResyncReanchorsThePacedClockAfterTheWarmUp) {
 
 }  // namespace
 }  // namespace wheelsight
+
+namespace wheelsight {
+namespace {
+
+// A camera that delivers `frames` frames of a sequence, then goes silent:
+// every Next() after them times out, as an unplugged USB camera does.
+class SilentAfterSource : public live::LiveSource {
+ public:
+  SilentAfterSource(const std::string& seq, int frames) : inner_(seq, Options()), frames_(frames) {}
+  std::string Name() const override { return "silent"; }
+  std::string SensorModel() const override { return inner_.SensorModel(); }
+  core::DepthModel DescribeDepth() const override { return inner_.DescribeDepth(); }
+  void Open() override { inner_.Open(); }
+  live::LiveResult Next(double timeout_s) override {
+    if (delivered_ < frames_) {
+      ++delivered_;
+      return inner_.Next(timeout_s);
+    }
+    ++timeouts_;
+    std::this_thread::sleep_for(std::chrono::duration<double>(timeout_s));
+    return live::LiveResult::Timeout("silent: no frame for " + std::to_string(timeout_s) + " s");
+  }
+  core::SequenceManifest RecordingManifest() const override { return inner_.RecordingManifest(); }
+  int timeouts() const { return timeouts_; }
+
+ private:
+  static live::LiveSourceOptions Options() {
+    live::LiveSourceOptions o;
+    o.realtime = false;
+    return o;
+  }
+  live::SequenceSource inner_;
+  int frames_ = 0, delivered_ = 0, timeouts_ = 0;
+};
+
+TEST(LiveRunner, ATimeoutIsWaitedOutThenReportedAsUnpluggedOrStalled) {
+  TempDir dir("live_runner_timeout");
+  const std::string seq = Simulate(dir, 3);
+  for (int frames : {0, 2}) {
+    SilentAfterSource source(seq, frames);
+    live::LiveRunOptions options;
+    options.out_dir = dir / ("out" + std::to_string(frames));
+    options.frame_timeout_s = 0.6;
+    const live::LiveRunResult r = live::RunLive(source, options);
+    EXPECT_EQ(r.end, "fault");
+    EXPECT_EQ(r.captured, frames);
+    // Waited in slices (Next gets at most 0.25 s) until the runner's own timeout.
+    EXPECT_GE(source.timeouts(), 3);
+    const std::string expected = "silent: no frame for 0.6 s (unplugged or stalled?)";
+    EXPECT_EQ(r.fault, frames == 0 ? expected + "; nothing was captured" : expected);
+  }
+}
+
+}  // namespace
+}  // namespace wheelsight

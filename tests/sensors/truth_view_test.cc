@@ -32,12 +32,15 @@ void ExpectSameFrame(const core::Frame& a, const core::Frame& b) {
   EXPECT_TRUE(SameBytes(a.left, b.left));
   EXPECT_TRUE(SameBytes(a.right, b.right));
   EXPECT_TRUE(SameBytes(a.disparity_px, b.disparity_px));
+  EXPECT_TRUE(SameBytes(a.raw_disparity, b.raw_disparity));
+  EXPECT_TRUE(SameBytes(a.ir, b.ir));
+  EXPECT_TRUE(SameBytes(a.registered_depth_m, b.registered_depth_m));
   EXPECT_EQ(a.timestamp_s, b.timestamp_s);
   EXPECT_EQ(a.index, b.index);
 }
 
-// Textured floor, a box, a glass pane and a drop-off ahead.
-scenes::Scene TestScene() {
+// Textured floor, a box, a glass pane (unless `glass_pane` is false) and a drop-off ahead.
+scenes::Scene TestScene(bool glass_pane = true) {
   scenes::Scene scene = sim::testing::StepScene(-3.0f, 0.2f, 2.0f);
   scenes::Texture texture;
   texture.rgb = cv::Mat(32, 32, CV_8UC3);
@@ -56,9 +59,11 @@ scenes::Scene TestScene() {
   }
   sim::testing::AddBox(&scene, Eigen::Vector3f(-0.5f, 0.0f, -1.8f), Eigen::Vector3f(-0.1f, 0.4f, -1.5f),
                        scenes::SemanticClass::kObstacle, 5, 0);
-  sim::testing::AddQuad(&scene, Eigen::Vector3f(0.2f, 0.0f, -1.3f), Eigen::Vector3f(0.9f, 0.0f, -1.3f),
-                        Eigen::Vector3f(0.9f, 1.5f, -1.3f), Eigen::Vector3f(0.2f, 1.5f, -1.3f),
-                        scenes::SemanticClass::kGlass, 6, 1);
+  if (glass_pane) {
+    sim::testing::AddQuad(&scene, Eigen::Vector3f(0.2f, 0.0f, -1.3f), Eigen::Vector3f(0.9f, 0.0f, -1.3f),
+                          Eigen::Vector3f(0.9f, 1.5f, -1.3f), Eigen::Vector3f(0.2f, 1.5f, -1.3f),
+                          scenes::SemanticClass::kGlass, 6, 1);
+  }
   return scene;
 }
 
@@ -96,7 +101,9 @@ bool CheckSensor(const Sensor& sensor, const CaptureContext& context) {
     EXPECT_TRUE(SameBytes(from_view.class_id, own.class_id));
     EXPECT_TRUE(SameBytes(from_view.instance_id, own.instance_id));
     EXPECT_TRUE(SameBytes(from_view.ground_mask, own.ground_mask));
-    EXPECT_GT(cv::countNonZero(own.class_id == static_cast<int>(scenes::SemanticClass::kGlass)), 0);
+    EXPECT_EQ(cv::countNonZero(own.class_id == static_cast<int>(scenes::SemanticClass::kGlass)) > 0,
+              context.caster->HasTransparentGeometry());
+    EXPECT_GT(cv::countNonZero(own.class_id == static_cast<int>(scenes::SemanticClass::kObstacle)), 0);
   }
   return shared;
 }
@@ -131,6 +138,22 @@ TEST(TruthViewTest, Bumblebee2SharesItsLeftRenderOnlyWhenItIsTheTruthsView) {
     EXPECT_FALSE(CheckSensor(*MakeSensor("bumblebee2", blurred), Context(caster, true)));
     EXPECT_TRUE(CheckSensor(*MakeSensor("bumblebee2", blurred), Context(caster, false)));  // still: one render
   }
+}
+
+// The Kinect's IR camera is its depth camera, but its render skips glass
+// (IR passes through): it is the truth's view only in a scene without glass.
+TEST(TruthViewTest, KinectSharesItsIrRenderOnlyInAGlasslessScene) {
+  const scenes::Scene glassless = TestScene(false);
+  const sim::RayCaster caster(glassless);
+  ASSERT_FALSE(caster.HasTransparentGeometry());
+  for (const char* mode : {"physical", "analytic"}) {
+    SCOPED_TRACE(mode);
+    EXPECT_TRUE(CheckSensor(*MakeSensor("kinect_v1", {{"mode", mode}}), Context(caster, true)));
+  }
+  const scenes::Scene with_glass = TestScene(true);
+  const sim::RayCaster glass_caster(with_glass);
+  ASSERT_TRUE(glass_caster.HasTransparentGeometry());
+  EXPECT_FALSE(CheckSensor(*MakeSensor("kinect_v1", {}), Context(glass_caster, false)));
 }
 
 }  // namespace
