@@ -192,6 +192,8 @@ json SuiteConfig(const SuiteOptions& options, const std::vector<SuiteJob>& jobs)
   }
   for (const auto& s : scene_set) scenes.push_back(s);
   for (const auto& s : sensor_set) sensors.push_back(s);
+  json streams = json::array();
+  for (const std::string& s : options.streams) streams.push_back(s);  // a std::set: sorted
   return {{"sensors", sensors},
           {"scenes", scenes},
           {"frames", options.max_frames},
@@ -199,6 +201,9 @@ json SuiteConfig(const SuiteOptions& options, const std::vector<SuiteJob>& jobs)
           {"detect_options", options.detect_overrides},
           {"seed", options.seed},
           {"reports", options.write_reports},
+          {"sequences", options.keep_sequences},
+          {"streams", streams},
+          {"png_compression", options.png_compression},
           {"jobs", ids}};
 }
 

@@ -47,9 +47,7 @@ void WriteBytes(const fs::path& path, const std::string& header, const void* dat
 FakenectExportResult ExportFakenect(const std::string& sequence_dir, const std::string& out_dir,
                                     const FakenectExportOptions& options) {
   const core::SequenceReader reader(sequence_dir);
-  if (!reader.manifest().FindStream("raw")) {
-    core::ThrowInputError(sequence_dir, "sequence has no raw/ stream (11-bit Kinect disparity); fakenect needs one");
-  }
+  reader.RequireStream("raw", "fakenect replays the 11-bit Kinect disparity");
   std::error_code error;
   fs::create_directories(out_dir, error);
   if (error) core::ThrowInputError(out_dir, "cannot create folder: " + error.message());
