@@ -17,26 +17,22 @@ LiveResult LiveResult::Frame(core::Frame frame) {
   return r;
 }
 
-LiveResult LiveResult::End(std::string why) {
-  LiveResult r;
-  r.kind = Kind::kEndOfStream;
-  r.message = std::move(why);
-  return r;
-}
+namespace {
 
-LiveResult LiveResult::Fault(std::string message) {
+LiveResult WithMessage(LiveResult::Kind kind, std::string message) {
   LiveResult r;
-  r.kind = Kind::kFault;
+  r.kind = kind;
   r.message = std::move(message);
   return r;
 }
 
-LiveResult LiveResult::Timeout(std::string message) {
-  LiveResult r;
-  r.kind = Kind::kTimeout;
-  r.message = std::move(message);
-  return r;
-}
+}  // namespace
+
+LiveResult LiveResult::End(std::string why) { return WithMessage(Kind::kEndOfStream, std::move(why)); }
+
+LiveResult LiveResult::Fault(std::string message) { return WithMessage(Kind::kFault, std::move(message)); }
+
+LiveResult LiveResult::Timeout(std::string message) { return WithMessage(Kind::kTimeout, std::move(message)); }
 
 std::unique_ptr<LiveSource> MakeLiveSource(const std::string& spec, const LiveSourceOptions& options) {
   const size_t colon = spec.find(':');

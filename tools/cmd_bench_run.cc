@@ -33,6 +33,7 @@
 #include "sensors/simulate.h"
 #include "sim/trajectory.h"
 #include "tools/command.h"
+#include "tools/scratch_dir.h"
 #include "tools/sensor_flags.h"
 
 namespace wheelsight::tools {
@@ -158,15 +159,8 @@ int Run(const BenchRunFlags& flags, const GlobalFlags& global) {
   RefuseDetectOverrides(flags.sensor, "bench run");
   if (flags.frames == 0 || flags.frames < -1) core::ThrowInputError("--frames", "must be at least 1");
   if (flags.repeats < 1) core::ThrowInputError("--repeats", "must be at least 1");
-  const fs::path dir = fs::temp_directory_path() / ("wheelsight-bench-run-" + std::to_string(::getpid()));
-  struct Cleanup {
-    fs::path dir;
-    ~Cleanup() {
-      std::error_code ignored;
-      fs::remove_all(dir, ignored);
-    }
-  } cleanup{dir};
-  fs::create_directories(dir);
+  const ScratchDir scratch("bench-run");
+  const fs::path& dir = scratch.path();
   if (flags.scene.empty() != flags.trajectory.empty()) {
     core::ThrowInputError(flags.scene.empty() ? "--trajectory" : "--scene", "needs --scene and --trajectory together");
   }

@@ -23,6 +23,7 @@
 #include "sim/ground_truth.h"
 #include "sim/trajectory.h"
 #include "tools/command.h"
+#include "tools/scratch_dir.h"
 #include "tools/sensor_flags.h"
 
 namespace wheelsight::tools {
@@ -42,16 +43,8 @@ int Run(const BenchSensorFlags& flags, const GlobalFlags& global) {
   const nlohmann::json sensor_options = flags.sensor.OptionsJson();
   const std::unique_ptr<sensors::Sensor> sensor = sensors::MakeSensor(flags.sensor.sensor, sensor_options);
 
-  namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("wheelsight-bench-sensor-" + std::to_string(::getpid()));
-  struct Cleanup {
-    fs::path dir;
-    ~Cleanup() {
-      std::error_code ignored;
-      fs::remove_all(dir, ignored);
-    }
-  } cleanup{dir};
-  fs::create_directories(dir);
+  const ScratchDir scratch("bench-sensor");
+  const std::filesystem::path& dir = scratch.path();
   const scenes::BuiltScene built = scenes::BuildScene(scenes::ParseSceneSpec("corridor", {}));
   const scenes::WrittenScene written =
       scenes::WriteBuiltScene(built, (dir / "corridor.gltf").string(), (dir / "corridor.traj.json").string());
