@@ -88,14 +88,15 @@ fuzz: deps fuzz-deps
 
 # make test-asan: the test suite built with AddressSanitizer + UBSan
 # (WHEELSIGHT_SANITIZE) in build-asan/, LeakSanitizer on, any report fails
-# the test. ASAN_CTEST_EXCLUDE drops the slowest end-to-end tests (they run
-# unsanitized in `make test`); tests/sanitizers/lsan.supp holds the only
+# the test. ASAN_CTEST_EXCLUDE drops the slowest end-to-end tests, and the
+# OpenNI2 no-device test whose leaks are inside OpenNI2's unloaded drivers
+# (docs/hardening.md); they run unsanitized in `make test`. tests/sanitizers/lsan.supp holds the only
 # suppressions (third-party leaks, each documented there).
 ASAN_BUILD_DIR ?= build-asan
 # Which test executables to build and run sanitized (default: all of them).
 # CI runs a reduced set to stay well inside its time limit (see .ci/run).
 ASAN_TARGETS ?= all
-ASAN_CTEST_EXCLUDE ?= ReportBrowser\.|Merge\.TwoShards|Study\.Sweeps|SceneBuilder\.(SameSpec|Trajectories|ShippedSuite|HazardsPerType|LoadsThrough|EveryType)|KinectWall\.|KinectRange\.|KinectMaterials\.|KinectV1\.Sunlight
+ASAN_CTEST_EXCLUDE ?= ReportBrowser\.|Merge\.TwoShards|Study\.Sweeps|SceneBuilder\.(SameSpec|Trajectories|ShippedSuite|HazardsPerType|LoadsThrough|EveryType)|KinectWall\.|KinectRange\.|KinectMaterials\.|KinectV1\.Sunlight|LiveOpenNi2\.NoDevice
 ASAN_ENV := ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:detect_stack_use_after_return=0:check_initialization_order=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitizers/lsan.supp:print_suppressions=0

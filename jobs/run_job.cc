@@ -242,8 +242,12 @@ RunResult RunJob(const RunOptions& options) {
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) core::ThrowInputError(options.out_dir, "cannot create the output folder: " + ec.message());
+  // The marker files first: interrupted while removing, no folder of the old
+  // run still claims to be complete.
   RemoveIfPresent(out / "report.html");
   RemoveIfPresent(out / "metrics.json");
+  RemoveIfPresent(out / "detections" / "detections.json");
+  RemoveIfPresent(out / "sequence" / "sequence.json");
   RemoveIfPresent(out / "detections");
   RemoveIfPresent(out / "sequence");
 

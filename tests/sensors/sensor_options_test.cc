@@ -116,7 +116,8 @@ TEST_P(SensorOptions, TextValuesAsSetGivesThemEqualNumbers) {
     if (!IsNumeric(o)) continue;
     json options = json::object();
     options[o.name] = o.value.dump();
-    const core::OptionInfo* set = FindOption(SensorOptionInfo(GetParam(), options), o.name);
+    const std::vector<core::OptionInfo> listed = SensorOptionInfo(GetParam(), options);  // outlives `set`
+    const core::OptionInfo* set = FindOption(listed, o.name);
     ASSERT_NE(set, nullptr) << o.name;
     EXPECT_EQ(set->value, o.value) << o.name;
   }
