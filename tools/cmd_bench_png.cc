@@ -142,8 +142,7 @@ int Run(const BenchPngFlags& flags, const GlobalFlags& global) {
   for (const auto& row : rows) {
     std::vector<double> ms;
     std::vector<size_t> bytes;
-    for (const std::string key : {std::string("opencv"), std::string("level 0"), std::string("level 1"),
-                                  std::string("level 3"), std::string("level 6"), std::string("level 9")}) {
+    for (const char* key : {"opencv", "level 0", "level 1", "level 3", "level 6", "level 9"}) {
       ms.push_back(row[key]["ms"]);
       bytes.push_back(row[key]["bytes"]);
     }
