@@ -27,9 +27,10 @@ void WriteFakenectPgm(const std::string& path, const cv::Mat& raw16);
 // PNG compression every writer uses unless told otherwise: the deflate level,
 // 0 (stored) .. 9 (smallest), of core::EncodePng (png_encoder.h); -1 means
 // this default. Level 1 is chosen by measurement (docs/run-and-report.md,
-// "Stream writing"): against OpenCV's own PNG writer it takes 40% less CPU a
-// frame and writes smaller files; higher levels cost far more time than they
-// save bytes on noisy sensor images.
+// "Stream writing"): against OpenCV's own PNG writer it takes about a fifth
+// less CPU for a Kinect frame's images and writes about a fifth fewer bytes;
+// higher levels cost far more time than they save bytes on noisy sensor
+// images.
 inline constexpr int kDefaultPngCompression = 1;
 
 // The file bytes of `image` in the format of `path`'s extension (PNG unless

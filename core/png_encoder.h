@@ -1,6 +1,6 @@
 // A PNG encoder for the images sequences store (8/16-bit, 1, 3 or 4
 // channels), built on libdeflate rather than libpng + zlib: at the same
-// compression level it is about twice as fast on depth images and writes
+// compression level it is about 1.6 times as fast on 16-bit depth images and writes
 // smaller files, since zlib's RLE strategy (OpenCV's default) finds no
 // repeats in smooth 16-bit depth. The files are ordinary PNG (ISO/IEC
 // 15948): one IHDR, one IDAT, IEND, no interlace, one filter type for every
