@@ -1,6 +1,7 @@
 #include "jobs/suite.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -83,6 +84,47 @@ Shard ParseShard(const std::string& text, const std::string& where) {
     core::ThrowInputError(where, "needs 1 <= i <= N, got '" + text + "'");
   }
   return shard;
+}
+
+Shard ShardFromEnvironment(int shard_count, const std::function<const char*(const char*)>& getenv) {
+  const std::string where = "--shard auto";
+  auto number = [&](const char* name, const char* value) {
+    const std::string s = value ? value : "";
+    if (s.empty() || s.size() > 9 || s.find_first_not_of("0123456789") != std::string::npos) {
+      core::ThrowInputError(where, std::string(name) + " is not a whole number: '" + s + "'");
+    }
+    return std::stoi(s);
+  };
+  Shard shard;
+  if (const char* id = getenv("SLURM_ARRAY_TASK_ID")) {
+    const char* count = getenv("SLURM_ARRAY_TASK_COUNT");
+    if (!count) core::ThrowInputError(where, "SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not");
+    const char* min = getenv("SLURM_ARRAY_TASK_MIN");
+    shard.index = number("SLURM_ARRAY_TASK_ID", id) - (min ? number("SLURM_ARRAY_TASK_MIN", min) : 0) + 1;
+    shard.count = number("SLURM_ARRAY_TASK_COUNT", count);
+    if (shard_count > 0 && shard_count != shard.count) {
+      core::ThrowInputError("--shard-count", "is " + std::to_string(shard_count) + " but SLURM_ARRAY_TASK_COUNT is " +
+                                                 std::to_string(shard.count));
+    }
+  } else if (const char* index = getenv("JOB_COMPLETION_INDEX")) {
+    if (shard_count < 1) core::ThrowInputError(where, "JOB_COMPLETION_INDEX needs --shard-count N (the Job's completions)");
+    shard.index = number("JOB_COMPLETION_INDEX", index) + 1;
+    shard.count = shard_count;
+  } else {
+    core::ThrowInputError(where, "needs SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT (a Slurm job array), or "
+                                 "JOB_COMPLETION_INDEX with --shard-count N (a Kubernetes Indexed Job)");
+  }
+  if (shard.count < 1 || shard.index < 1 || shard.index > shard.count) {
+    core::ThrowInputError(where, "gives shard " + std::to_string(shard.index) + " of " + std::to_string(shard.count) +
+                                     ": needs 1 <= i <= N");
+  }
+  return shard;
+}
+
+Shard ParseShardFlags(const std::string& shard, int shard_count) {
+  if (shard == "auto") return ShardFromEnvironment(shard_count, [](const char* name) { return std::getenv(name); });
+  if (shard_count > 0) core::ThrowInputError("--shard-count", "is only for --shard auto");
+  return shard.empty() ? Shard() : ParseShard(shard);
 }
 
 std::vector<SuiteScene> ListSuiteScenes(const std::string& scenes_dir) {

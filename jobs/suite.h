@@ -33,6 +33,17 @@ struct Shard {
 };
 // Parses "i/N" (1 <= i <= N); throws InputError naming `where`.
 Shard ParseShard(const std::string& text, const std::string& where = "--shard");
+// The shard of an array job, from its environment (`getenv`, e.g. ::getenv):
+//   Slurm job arrays: SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN (0 when
+//     unset) + 1 of SLURM_ARRAY_TASK_COUNT;
+//   Kubernetes Indexed Jobs: JOB_COMPLETION_INDEX (0-based) + 1 of
+//     `shard_count` (--shard-count; 0 = not given), which must be given.
+// Throws InputError naming "--shard auto" when neither is set or a value is
+// not a whole number in range.
+Shard ShardFromEnvironment(int shard_count, const std::function<const char*(const char*)>& getenv);
+// --shard and --shard-count as the suite and study take them: "i/N", or
+// "auto" (ShardFromEnvironment with ::getenv); --shard-count only with auto.
+Shard ParseShardFlags(const std::string& shard, int shard_count);
 
 struct SuiteScene {
   std::string name;               // file stem

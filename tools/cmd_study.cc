@@ -1,5 +1,5 @@
 // wheelsight study --sweep PARAM=FROM:TO:STEPS [--sweep ...] --metric NAME [--metric ...]
-//                  [--sensors ...] [--scenes DIR] [--frames N] [--mode ...] [--shard i/N] --out DIR
+//                  [--sensors ...] [--scenes DIR] [--frames N] [--mode ...] [--shard i/N | --shard auto [--shard-count N]] --out DIR
 #include <cstdio>
 
 #include "jobs/study.h"
@@ -15,6 +15,7 @@ struct StudyFlags {
   std::vector<std::string> sensors = {"kinect_v1", "bumblebee2"};
   std::vector<std::string> scene_names;
   std::string scenes = "scenes/suite", shard, out, mode;
+  int shard_count = 0;  // --shard-count (with --shard auto)
   std::vector<std::string> settings;
   int frames = -1;
   uint64_t seed = 0;
@@ -34,7 +35,7 @@ int RunStudyCommand(const StudyFlags& flags, const GlobalFlags& global) {
   options.suite.sensor_options = sensor.OptionsJson();
   options.suite.detect_overrides = sensor.DetectOverrides();
   options.suite.seed = flags.seed;
-  if (!flags.shard.empty()) options.suite.shard = jobs::ParseShard(flags.shard);
+  options.suite.shard = jobs::ParseShardFlags(flags.shard, flags.shard_count);
   options.suite.notice = [](const std::string& text) { std::fprintf(stderr, "notice: %s\n", text.c_str()); };
   ProgressBar bar("study", global.quiet);
   options.suite.progress = [&](const std::string& id, int done, int total) {
@@ -43,7 +44,7 @@ int RunStudyCommand(const StudyFlags& flags, const GlobalFlags& global) {
   };
   const jobs::StudyResult result = jobs::RunStudy(options, flags.out);
   std::printf("study: %zu of %d jobs%s -> %s, %s\n", result.rows.size(), result.jobs_total,
-              options.suite.shard.IsWhole() ? "" : (" (shard " + flags.shard + ")").c_str(), result.csv_path.c_str(),
+              options.suite.shard.IsWhole() ? "" : (" (shard " + std::to_string(options.suite.shard.index) + "/" + std::to_string(options.suite.shard.count) + ")").c_str(), result.csv_path.c_str(),
               result.html_path.c_str());
   return 0;
 }
@@ -65,7 +66,10 @@ const CommandRegistrar kRegistrar(Command{
           ->check(CLI::IsMember({"physical", "analytic"}));
       app->add_option("--set", flags->settings, "Fixed sensor parameter key=value (repeatable)");
       app->add_option("--seed", flags->seed, "Random seed of the sensor noise")->capture_default_str();
-      app->add_option("--shard", flags->shard, "Run only shard i of N (jobs k with k % N == i - 1)");
+      app->add_option("--shard", flags->shard,
+                      "Run only shard i of N (jobs k with k % N == i - 1); 'auto': from a Slurm job array's or a "
+                      "Kubernetes Indexed Job's environment");
+      app->add_option("--shard-count", flags->shard_count, "With --shard auto in a Kubernetes Indexed Job: N");
       app->add_option("--out", flags->out, "Output folder")->required();
       return [flags, global] { return RunStudyCommand(*flags, *global); };
     }});

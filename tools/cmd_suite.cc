@@ -1,5 +1,5 @@
 // wheelsight suite [--sensors kinect_v1,bumblebee2] [--scenes DIR] [--frames N] [--mode ...]
-//                  [--set k=v ...] [--seed N] [--shard i/N] [--streams ...] [--no-sequences] --out DIR
+//                  [--set k=v ...] [--seed N] [--shard i/N | --shard auto [--shard-count N]] [--streams ...] [--no-sequences] --out DIR
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -16,6 +16,7 @@ struct SuiteFlags {
   std::vector<std::string> sensors = {"kinect_v1", "bumblebee2"};
   std::vector<std::string> scene_names;
   std::string scenes = "scenes/suite", shard, out;
+  int shard_count = 0;  // --shard-count (with --shard auto)
   std::string mode;
   std::vector<std::string> settings;
   int frames = -1;
@@ -37,7 +38,7 @@ int RunSuiteCommand(const SuiteFlags& flags, const GlobalFlags& global) {
   options.sensor_options = sensor.OptionsJson();
   options.detect_overrides = sensor.DetectOverrides();
   options.seed = flags.seed;
-  if (!flags.shard.empty()) options.shard = jobs::ParseShard(flags.shard);
+  options.shard = jobs::ParseShardFlags(flags.shard, flags.shard_count);
   options.write_reports = !flags.no_reports;
   options.streams = flags.streams.Streams();
   options.png_compression = flags.streams.png_compression;
@@ -54,7 +55,7 @@ int RunSuiteCommand(const SuiteFlags& flags, const GlobalFlags& global) {
   text << md.rdbuf();
   if (!global.quiet) std::fputs(text.str().c_str(), stdout);
   std::printf("suite: %zu of %d jobs%s -> %s (summary.json, summary.md)\n", result.job_ids.size(), result.jobs_total,
-              options.shard.IsWhole() ? "" : (" (shard " + flags.shard + ")").c_str(), flags.out.c_str());
+              options.shard.IsWhole() ? "" : (" (shard " + std::to_string(options.shard.index) + "/" + std::to_string(options.shard.count) + ")").c_str(), flags.out.c_str());
   return 0;
 }
 
@@ -73,7 +74,10 @@ const CommandRegistrar kRegistrar(Command{
                       "Sensor parameter key=value, or detection option detect.<name>=value, for every job "
                       "(repeatable)");
       app->add_option("--seed", flags->seed, "Random seed of the sensor noise")->capture_default_str();
-      app->add_option("--shard", flags->shard, "Run only shard i of N (jobs k with k % N == i - 1)");
+      app->add_option("--shard", flags->shard,
+                      "Run only shard i of N (jobs k with k % N == i - 1); 'auto': from a Slurm job array's or a "
+                      "Kubernetes Indexed Job's environment");
+      app->add_option("--shard-count", flags->shard_count, "With --shard auto in a Kubernetes Indexed Job: N");
       app->add_flag("--no-reports", flags->no_reports, "Do not write each job's report.html");
       AddStreamFlags(app, &flags->streams);
       app->add_flag("--no-sequences", flags->no_sequences,

@@ -68,6 +68,51 @@ void ExpectSameTree(const std::string& a, const std::string& b) {
   }
 }
 
+// --shard auto: the index and count of a Slurm job array or a Kubernetes
+// Indexed Job, from a given environment.
+TEST(Shard, AutoTakesSlurmArraysAndKubernetesIndexedJobs) {
+  auto env = [](std::map<std::string, std::string> vars) {
+    return [vars](const char* name) -> const char* {
+      const auto it = vars.find(name);
+      return it == vars.end() ? nullptr : it->second.c_str();
+    };
+  };
+  auto is = [](const Shard& s, int index, int count) { return s.index == index && s.count == count; };
+  // sbatch --array=0-3: ids 0..3.
+  EXPECT_TRUE(is(ShardFromEnvironment(0, env({{"SLURM_ARRAY_TASK_ID", "0"}, {"SLURM_ARRAY_TASK_COUNT", "4"},
+                                              {"SLURM_ARRAY_TASK_MIN", "0"}})), 1, 4));
+  EXPECT_TRUE(is(ShardFromEnvironment(0, env({{"SLURM_ARRAY_TASK_ID", "3"}, {"SLURM_ARRAY_TASK_COUNT", "4"}})), 4, 4));
+  // sbatch --array=1-4: ids 1..4 with SLURM_ARRAY_TASK_MIN = 1.
+  EXPECT_TRUE(is(ShardFromEnvironment(0, env({{"SLURM_ARRAY_TASK_ID", "1"}, {"SLURM_ARRAY_TASK_COUNT", "4"},
+                                              {"SLURM_ARRAY_TASK_MIN", "1"}})), 1, 4));
+  // An Indexed Job with completions = 8: JOB_COMPLETION_INDEX 0..7.
+  EXPECT_TRUE(is(ShardFromEnvironment(8, env({{"JOB_COMPLETION_INDEX", "7"}})), 8, 8));
+  EXPECT_TRUE(is(ShardFromEnvironment(8, env({{"JOB_COMPLETION_INDEX", "0"}})), 1, 8));
+  // Refused, naming what is wrong.
+  auto refused = [](const std::function<Shard()>& f, const std::string& names) {
+    try {
+      f();
+    } catch (const core::InputError& e) {
+      return std::string(e.what()).find(names) != std::string::npos;
+    }
+    return false;
+  };
+  EXPECT_TRUE(refused([&] { return ShardFromEnvironment(0, env({})); }, "JOB_COMPLETION_INDEX with --shard-count"));
+  EXPECT_TRUE(refused([&] { return ShardFromEnvironment(0, env({{"JOB_COMPLETION_INDEX", "2"}})); }, "--shard-count"));
+  EXPECT_TRUE(refused([&] { return ShardFromEnvironment(4, env({{"JOB_COMPLETION_INDEX", "4"}})); }, "5 of 4"));
+  EXPECT_TRUE(refused([&] { return ShardFromEnvironment(0, env({{"SLURM_ARRAY_TASK_ID", "2"}})); },
+                      "SLURM_ARRAY_TASK_COUNT is not"));
+  EXPECT_TRUE(refused([&] { return ShardFromEnvironment(0, env({{"SLURM_ARRAY_TASK_ID", "x"},
+                                                                {"SLURM_ARRAY_TASK_COUNT", "4"}})); },
+                      "SLURM_ARRAY_TASK_ID is not a whole number"));
+  EXPECT_TRUE(refused([&] { return ShardFromEnvironment(3, env({{"SLURM_ARRAY_TASK_ID", "0"},
+                                                                {"SLURM_ARRAY_TASK_COUNT", "4"}})); },
+                      "SLURM_ARRAY_TASK_COUNT is 4"));
+  EXPECT_TRUE(refused([&] { return ParseShardFlags("2/4", 4); }, "only for --shard auto"));
+  EXPECT_TRUE(is(ParseShardFlags("", 0), 1, 1));
+  EXPECT_TRUE(is(ParseShardFlags("2/4", 0), 2, 4));
+}
+
 TEST(Shard, ParsesAndPartitionsTheJobs) {
   const Shard s = ParseShard("2/3");
   EXPECT_EQ(s.index, 2);
