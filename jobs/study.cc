@@ -133,7 +133,7 @@ std::vector<StudyJob> ListStudyJobs(const StudyOptions& options) {
   std::vector<StudyJob> jobs;
   for (const SuiteJob& sj : suite_jobs) {
     for (size_t g = 0; g < grid.size(); ++g) {
-      char index[16];
+      char index[24];  // a size_t in decimal always fits
       std::snprintf(index, sizeof(index), "%03zu", g);
       jobs.push_back({sj.id + "__" + index, sj.scene, sj.sensor, static_cast<int>(g), grid[g]});
     }
