@@ -21,6 +21,7 @@
 #include "core/image_io.h"
 #include "core/png_encoder.h"
 #include "core/sequence.h"
+#include "core/statistics.h"
 #include "tools/command.h"
 
 namespace wheelsight::tools {
@@ -53,8 +54,7 @@ double MedianMs(int repeats, const std::function<std::vector<unsigned char>()>& 
     *bytes = encode();
     ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
   }
-  std::sort(ms.begin(), ms.end());
-  return ms[ms.size() / 2];
+  return core::Median(&ms);
 }
 
 bool SamePixels(const cv::Mat& a, const std::vector<unsigned char>& png) {

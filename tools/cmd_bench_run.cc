@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "core/check.h"
+#include "core/statistics.h"
 #include "scenes/scene_builder.h"
 #include "sensors/simulate.h"
 #include "sim/trajectory.h"
@@ -119,13 +120,12 @@ SensorRun SensorOnly(const sensors::Simulation& simulation, int frames) {
   return r;
 }
 
+// core::Median of one figure over the repeats.
 template <typename T, typename F>
 double MedianOf(const std::vector<T>& runs, F figure) {
   std::vector<double> v;
   for (const T& r : runs) v.push_back(figure(r));
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  return core::Median(&v);
 }
 
 // The median of each figure over the repeats.

@@ -9,12 +9,19 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
 #include "scenes/scene_builder.h"
 
 namespace wheelsight::eval::testing_util {
+
+// metrics.json without its per-stage timings (measurements, not results).
+inline nlohmann::json WithoutTiming(nlohmann::json metrics) {
+  metrics.erase("timing_ms");
+  return metrics;
+}
 
 inline std::string FreshDir(const std::string& name) {
   const std::filesystem::path dir =

@@ -35,13 +35,9 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 using eval::testing_util::FreshDir;
+using eval::testing_util::WithoutTiming;
 using eval::testing_util::ReadFile;
 using eval::testing_util::WriteSmallScene;
-
-json WithoutTiming(json metrics) {
-  metrics.erase("timing_ms");
-  return metrics;
-}
 
 // frames.jsonl without the timing (which differs run to run).
 std::vector<json> Lines(const std::string& detections_dir) {

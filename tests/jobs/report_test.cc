@@ -15,6 +15,7 @@
 #include "sensors/simulate.h"
 #include "sim/trajectory.h"
 #include "tests/eval/run_test_util.h"
+#include "tests/jobs/report_test_util.h"
 
 namespace wheelsight::jobs {
 namespace {
@@ -32,24 +33,7 @@ using eval::OracleDetections;
 using eval::ReadGroundTruthFrame;
 using eval::StampedPose;
 
-std::string Base64Decode(const std::string& text) {
-  static const std::string alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  uint32_t buffer = 0;
-  int bits = 0;
-  for (const char c : text) {
-    if (c == '=') break;
-    const size_t v = alphabet.find(c);
-    if (v == std::string::npos) return "<bad>";
-    buffer = (buffer << 6) | static_cast<uint32_t>(v);
-    bits += 6;
-    if (bits >= 8) {
-      bits -= 8;
-      out += static_cast<char>((buffer >> bits) & 0xFF);
-    }
-  }
-  return out;
-}
+using testing_util::Base64Decode;
 
 // The src of every <img> (std::regex recurses per character: no use on megabyte pages).
 std::vector<std::string> ImageSources(const std::string& html) {
