@@ -82,6 +82,16 @@ double Rounded(double x) {
 
 json Figure(const std::optional<double>& x) { return x ? json(Rounded(*x)) : json(nullptr); }
 
+// The 95th percentile (core::Quantile, interpolated); unset when empty.
+std::optional<double> P95(const std::vector<double>& values) {
+  if (values.empty()) return std::nullopt;
+  return core::Quantile(values, 0.95);
+}
+
+// The nearest-obstacle error samples cover true distances up to this (the
+// contract's obstacle goal: within 0.1 m at 3 m).
+constexpr double kObstacleErrorRangeM = 3.0;
+
 json BinsJson(const DistanceBins& bins, const EvaluateOptions& options) {
   json j = json::object();
   for (int b = 0; b < static_cast<int>(bins.size()); ++b) j[DistanceBinLabel(b, options)] = Figure(bins[b]);
@@ -99,8 +109,25 @@ json HazardJson(const HazardMetrics& h, const EvaluateOptions& options) {
             {"fn_rate", Figure(h.fn_rate)},       {"fp_rate", Figure(h.fp_rate)},
             {"distance_abs_error_m", BinsJson(h.distance_abs_error_m, options)},
             {"frames", h.frames}, {"tp_frames", h.tp_frames}, {"fp_frames", h.fp_frames},
-            {"detections", h.detections}, {"matched_detections", h.matched_detections}};
-  if (h.has_width) j["width_abs_error_m"] = Figure(h.width_abs_error_m);
+            {"detections", h.detections}, {"matched_detections", h.matched_detections},
+            {"distance_abs_error_m_p95", Figure(P95(h.distance_errors_m))}};
+  json by_distance = json::object();
+  for (size_t b = 0; b < h.bin_frames_with_gt.size(); ++b) {
+    by_distance[DistanceBinLabel(static_cast<int>(b), options)] = {{"frames_with_gt", h.bin_frames_with_gt[b]},
+                                                                   {"tp_frames", h.bin_tp_frames[b]}};
+  }
+  j["tp_by_distance"] = by_distance;
+  if (h.has_width) {
+    j["width_abs_error_m"] = Figure(h.width_abs_error_m);
+    j["width_abs_error_m_p95"] = Figure(P95(h.width_errors_m));
+  }
+  return j;
+}
+
+// Errors rounded to 1e-6 m / deg for error_samples (what pooling needs).
+json Samples(const std::vector<double>& values) {
+  json j = json::array();
+  for (double v : values) j.push_back(std::round(v * 1e6) / 1e6);
   return j;
 }
 
@@ -363,6 +390,13 @@ struct MetricsAccumulator::Impl {
       }
       ++acc.m.frames;
       if (!visible.empty()) ++acc.m.frames_with_gt;
+      int frame_bin = -1;
+      if (!visible.empty()) {
+        double nearest = std::numeric_limits<double>::infinity();
+        for (const GtHazard* h : visible) nearest = std::min(nearest, h->distance_m);
+        frame_bin = DistanceBin(nearest, options);
+        if (frame_bin >= 0) ++acc.m.bin_frames_with_gt[static_cast<size_t>(frame_bin)];
+      }
       bool tp_frame = false, fp_frame = false;
       for (const ScoredDetection& d : detected[k]) {
         ++acc.m.detections;
@@ -384,6 +418,7 @@ struct MetricsAccumulator::Impl {
             auto& slot = acc.m.distance_abs_error_m[bin];
             slot = slot ? std::max(*slot, error) : error;
           }
+          acc.m.distance_errors_m.push_back(error);
           if (d.width_m) acc.widths.push_back(std::abs(*d.width_m - HorizontalLength(SegmentOf(*best))));
         }
         // False positive: matches no annotated hazard of its type (visible or not).
@@ -394,7 +429,10 @@ struct MetricsAccumulator::Impl {
         }
         if (!matches_any) fp_frame = true;
       }
-      if (tp_frame && !visible.empty()) ++acc.m.tp_frames;
+      if (tp_frame && !visible.empty()) {
+        ++acc.m.tp_frames;
+        if (frame_bin >= 0) ++acc.m.bin_tp_frames[static_cast<size_t>(frame_bin)];
+      }
       if (fp_frame) ++acc.m.fp_frames;
     }
   }
@@ -448,6 +486,8 @@ struct MetricsAccumulator::Impl {
       const double ep = std::abs(WrapDeg(det.ground_plane->pitch_deg - truth.pitch_deg));
       const double er = std::abs(WrapDeg(det.ground_plane->roll_deg - truth.roll_deg));
       camera.height += eh, camera.pitch += ep, camera.roll += er;
+      m.camera.height_errors_m.push_back(eh);
+      m.camera.pitch_errors_deg.push_back(ep);
       camera.height_max = std::max(camera.height_max, eh);
       camera.pitch_max = std::max(camera.pitch_max, ep);
       camera.roll_max = std::max(camera.roll_max, er);
@@ -467,6 +507,7 @@ struct MetricsAccumulator::Impl {
           auto& slot = m.obstacle.distance_abs_error_m[bin];
           slot = slot ? std::max(*slot, error) : error;
         }
+        if (*truth.nearest_obstacle_m <= kObstacleErrorRangeM) m.obstacle.distance_errors_m.push_back(error);
       }
     } else if (det.nearest_obstacle_m) {
       ++m.obstacle.false_alarm_frames;
@@ -500,6 +541,7 @@ struct MetricsAccumulator::Impl {
         if (!hazards[k].widths.empty()) {
           h.width_abs_error_m = *std::max_element(hazards[k].widths.begin(), hazards[k].widths.end());
         }
+        h.width_errors_m = hazards[k].widths;
       }
     }
     if (out.obstacle.frames_with_gt > 0) {
@@ -537,7 +579,11 @@ MetricsAccumulator::MetricsAccumulator(const EvaluateOptions& options, double ra
   impl_->range_min_m = range_min_m;
   impl_->range_max_m = range_max_m;
   const DistanceBins empty(options.num_distance_bins);
-  for (auto& h : impl_->hazards) h.m.distance_abs_error_m = empty;
+  for (auto& h : impl_->hazards) {
+    h.m.distance_abs_error_m = empty;
+    h.m.bin_frames_with_gt.assign(static_cast<size_t>(options.num_distance_bins), 0);
+    h.m.bin_tp_frames.assign(static_cast<size_t>(options.num_distance_bins), 0);
+  }
   impl_->m.obstacle.distance_abs_error_m = empty;
 }
 
@@ -661,7 +707,9 @@ json MetricsToJson(const Metrics& m, const EvaluateOptions& options) {
                  {"pitch_max_abs_error_deg", Figure(m.camera.pitch_max_abs_error_deg)},
                  {"roll_max_abs_error_deg", Figure(m.camera.roll_max_abs_error_deg)},
                  {"frames_with_gt", m.camera.frames_with_gt},
-                 {"frames_with_plane", m.camera.frames_with_plane}};
+                 {"frames_with_plane", m.camera.frames_with_plane},
+                 {"height_abs_error_m_p95", Figure(P95(m.camera.height_errors_m))},
+                 {"pitch_abs_error_deg_p95", Figure(P95(m.camera.pitch_errors_deg))}};
   j["drop_off"] = HazardJson(m.drop_off, options);
   j["stairs_up"] = HazardJson(m.stairs_up, options);
   j["door_open"] = HazardJson(m.door_open, options);
@@ -671,7 +719,8 @@ json MetricsToJson(const Metrics& m, const EvaluateOptions& options) {
                    {"frames_detected", m.obstacle.frames_detected},
                    {"detected_rate", Figure(m.obstacle.detected_rate)},
                    {"false_alarm_frames", m.obstacle.false_alarm_frames},
-                   {"false_alarm_rate", Figure(m.obstacle.false_alarm_rate)}};
+                   {"false_alarm_rate", Figure(m.obstacle.false_alarm_rate)},
+                   {"distance_abs_error_m_p95", Figure(P95(m.obstacle.distance_errors_m))}};
   j["ego_motion"] = {{"rpe_trans_m", Figure(m.ego_motion.rpe_trans_m)},
                      {"rpe_rot_deg", Figure(m.ego_motion.rpe_rot_deg)},
                      {"delta_s", m.ego_motion.delta_s},
@@ -681,6 +730,15 @@ json MetricsToJson(const Metrics& m, const EvaluateOptions& options) {
     timing[stage] = {{"median", Rounded(s.median_ms)}, {"p95", Rounded(s.p95_ms)}, {"frames", s.frames}};
   }
   j["timing_ms"] = std::move(timing);
+  // Every error the p95 figures come from, so that suites can pool scenes
+  // exactly (jobs/suite.h, the random block).
+  j["error_samples"] = {{"camera.height_abs_error_m", Samples(m.camera.height_errors_m)},
+                        {"camera.pitch_abs_error_deg", Samples(m.camera.pitch_errors_deg)},
+                        {"drop_off.distance_abs_error_m", Samples(m.drop_off.distance_errors_m)},
+                        {"stairs_up.distance_abs_error_m", Samples(m.stairs_up.distance_errors_m)},
+                        {"door_open.distance_abs_error_m", Samples(m.door_open.distance_errors_m)},
+                        {"door_open.width_abs_error_m", Samples(m.door_open.width_errors_m)},
+                        {"obstacle.distance_abs_error_m", Samples(m.obstacle.distance_errors_m)}};
   return j;
 }
 

@@ -56,6 +56,8 @@ struct CameraMetrics {
   // Largest absolute errors over the same frames (an addition to the contract).
   std::optional<double> height_max_abs_error_m, pitch_max_abs_error_deg, roll_max_abs_error_deg;
   int frames_with_gt = 0, frames_with_plane = 0;
+  // Every frame's absolute errors (frames with a plane), for quantiles and pooling.
+  std::vector<double> height_errors_m, pitch_errors_deg;
 };
 
 using DistanceBins = std::vector<std::optional<double>>;  // largest abs error per bin, null = empty
@@ -69,6 +71,12 @@ struct HazardMetrics {
   bool has_width = false;          // door_open only
   std::optional<double> width_abs_error_m;   // largest abs width error of matched doors
   int detections = 0, matched_detections = 0;
+  // Absolute distance error of every matched detection (its hazard is
+  // visible, so within hazard_max_distance_m) and, doors, width error.
+  std::vector<double> distance_errors_m, width_errors_m;
+  // Frames with a visible hazard and TP frames, binned by the nearest
+  // visible hazard's true distance (the distance bins).
+  std::vector<int> bin_frames_with_gt, bin_tp_frames;
 };
 
 struct ObstacleMetrics {
@@ -78,6 +86,8 @@ struct ObstacleMetrics {
   int false_alarm_frames = 0;      // frames with no true corridor obstacle but one reported
   std::optional<double> detected_rate, false_alarm_rate;
   DistanceBins distance_abs_error_m;
+  // Absolute error of every frame whose true nearest obstacle is within 3 m.
+  std::vector<double> distance_errors_m;
 };
 
 struct EgoMotionMetrics {

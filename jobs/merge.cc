@@ -129,13 +129,29 @@ MergeResult MergeShards(const std::vector<std::string>& shard_dirs, const std::s
     fs::copy(from, to, fs::copy_options::recursive, ec);
     if (ec) core::ThrowInputError(to.string(), "cannot copy the job folder from " + from.string() + ": " + ec.message());
   }
+  // A random suite's generated worlds: every shard wrote the same bytes for
+  // the scenes it ran.
+  if (config.contains("random")) {
+    fs::create_directories(fs::path(out_dir) / "scenes", ec);
+    for (const ShardInput& s : shards) {
+      const fs::path from = fs::path(s.dir) / "scenes";
+      if (!fs::is_directory(from)) continue;
+      for (const auto& entry : fs::directory_iterator(from)) {
+        fs::copy_file(entry.path(), fs::path(out_dir) / "scenes" / entry.path().filename(),
+                      fs::copy_options::overwrite_existing, ec);
+        if (ec) core::ThrowInputError(entry.path().string(), "cannot copy into " + out_dir + ": " + ec.message());
+      }
+    }
+  }
   MergeResult result;
   result.kind = kind;
   result.shards = static_cast<int>(shards.size());
   result.jobs = static_cast<int>(rows.size());
   if (kind == "suite") {
+    fs::remove(fs::path(out_dir) / "summary.html", ec);
     WriteSuiteSummary(out_dir, config, rows, nullptr);
     result.written = {(fs::path(out_dir) / "summary.json").string(), (fs::path(out_dir) / "summary.md").string()};
+    if (config.contains("random")) result.written.push_back((fs::path(out_dir) / "summary.html").string());
   } else {
     WriteStudyOutputs(out_dir, config, rows, nullptr);
     result.written = {(fs::path(out_dir) / "study.json").string(), (fs::path(out_dir) / "study.csv").string(),

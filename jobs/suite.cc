@@ -160,7 +160,21 @@ std::vector<SuiteJob> ListSuiteJobs(const SuiteOptions& options) {
   for (size_t i = 1; i < sensors.size(); ++i) {
     if (sensors[i] == sensors[i - 1]) core::ThrowInputError("--sensors", "'" + sensors[i] + "' given twice");
   }
-  std::vector<SuiteScene> scenes = ListSuiteScenes(options.scenes_dir);
+  std::vector<SuiteScene> scenes;
+  if (options.random) {
+    if (options.random->count < 1) core::ThrowInputError("--random", "needs at least one scene");
+    if (!options.scene_names.empty()) core::ThrowInputError("--scene-names", "does not go with --random");
+    if (options.random->first > UINT64_MAX - static_cast<uint64_t>(options.random->count)) {
+      core::ThrowInputError("--random-first", "seed range overflows 64 bits");
+    }
+    for (int k = 0; k < options.random->count; ++k) {
+      const uint64_t seed = options.random->first + static_cast<uint64_t>(k);
+      scenes.push_back({RandomSceneName(seed), "", "", seed});
+    }
+    std::sort(scenes.begin(), scenes.end(), [](const SuiteScene& a, const SuiteScene& b) { return a.name < b.name; });
+  } else {
+    scenes = ListSuiteScenes(options.scenes_dir);
+  }
   if (!options.scene_names.empty()) {
     std::vector<SuiteScene> chosen;
     for (const std::string& name : options.scene_names) {
@@ -236,7 +250,7 @@ json SuiteConfig(const SuiteOptions& options, const std::vector<SuiteJob>& jobs)
   for (const auto& s : sensor_set) sensors.push_back(s);
   json streams = json::array();
   for (const std::string& s : options.streams) streams.push_back(s);  // a std::set: sorted
-  return {{"sensors", sensors},
+  json config = {{"sensors", sensors},
           {"scenes", scenes},
           {"frames", options.max_frames},
           {"sensor_options", options.sensor_options},
@@ -247,6 +261,10 @@ json SuiteConfig(const SuiteOptions& options, const std::vector<SuiteJob>& jobs)
           {"streams", streams},
           {"png_compression", options.png_compression},
           {"jobs", ids}};
+  if (options.random) {
+    config["random"] = {{"seed_first", options.random->first}, {"count", options.random->count}, {"fps", options.random->fps}};
+  }
+  return config;
 }
 
 std::string SuiteSummaryMarkdown(const json& config, const json& rows, const json& shard) {
@@ -288,6 +306,11 @@ void WriteSuiteSummary(const std::string& out_dir, const json& config, const jso
   json summary = {{"format", kSuiteFormat}, {"kind", "suite"}, {"config", config},
                   {"jobs_total", config.at("jobs").size()}, {"rows", rows}};
   if (!shard.is_null()) summary["shard"] = shard;
+  if (config.contains("random")) {
+    summary["random"] = RandomSummaryBlock(config, rows);
+    core::WriteTextFileAtomic((fs::path(out_dir) / "summary.html").string(),
+                              RandomSummaryHtml(config, summary["random"], rows));
+  }
   // summary.md first: summary.json is the marker of a complete folder.
   core::WriteTextFileAtomic((fs::path(out_dir) / "summary.md").string(), SuiteSummaryMarkdown(config, rows, shard));
   core::WriteTextFileAtomic((fs::path(out_dir) / "summary.json").string(), summary.dump(2) + "\n");
@@ -307,10 +330,13 @@ SuiteResult RunSuite(const SuiteOptions& options, const std::string& out_dir) {
   if (ec) core::ThrowInputError(out_dir, "cannot create the output folder: " + ec.message());
   fs::remove(fs::path(out_dir) / "summary.json", ec);
   fs::remove(fs::path(out_dir) / "summary.md", ec);
+  fs::remove(fs::path(out_dir) / "summary.html", ec);
+  const std::string random_scenes = (fs::path(out_dir) / "scenes").string();
 
   SuiteResult result;
   result.jobs_total = static_cast<int>(jobs.size());
   result.rows = json::array();
+  std::set<std::string> written_scenes;
   std::vector<const SuiteJob*> mine;
   for (size_t k = 0; k < jobs.size(); ++k) {
     if (options.shard.Takes(static_cast<int>(k))) mine.push_back(&jobs[k]);
@@ -319,14 +345,32 @@ SuiteResult RunSuite(const SuiteOptions& options, const std::string& out_dir) {
     const SuiteJob& job = *mine[n];
     if (options.progress) options.progress(job.id, static_cast<int>(n), static_cast<int>(mine.size()));
     RunOptions run;
-    run.scene_path = job.scene.scene_path;
-    run.trajectory_path = job.scene.trajectory_path;
+    run.out_dir = (fs::path(out_dir) / "jobs" / job.id).string();
+    const fs::path metrics_path = fs::path(run.out_dir) / "metrics.json";
+    json description;
+    SuiteScene scene = job.scene;
+    if (scene.random_seed) {
+      // The world of this job's seed: written once per shard (every sensor of
+      // a scene uses the same files), and on a resumed run only when gone.
+      const fs::path base = fs::path(random_scenes) / scene.name;
+      scene.scene_path = base.string() + ".gltf";
+      scene.trajectory_path = base.string() + ".traj.json";
+      const std::string describe_path = base.string() + ".describe.json";
+      if (!written_scenes.count(scene.name) &&
+          !(options.resume && fs::exists(scene.scene_path) && fs::exists(scene.trajectory_path) && fs::exists(describe_path))) {
+        WriteRandomScene(*scene.random_seed, options.random->fps, random_scenes);
+      }
+      written_scenes.insert(scene.name);
+      description = json::parse(core::ReadTextFile(describe_path));
+    }
+    const bool reuse = options.resume && fs::exists(metrics_path);
+    run.scene_path = scene.scene_path;
+    run.trajectory_path = scene.trajectory_path;
     run.sensor = job.sensor;
     run.sensor_options = options.sensor_options;
     run.detect_overrides = options.detect_overrides;
     run.seed = options.seed;
     run.max_frames = options.max_frames;
-    run.out_dir = (fs::path(out_dir) / "jobs" / job.id).string();
     run.write_report = options.write_reports;
     run.streams = options.streams;
     run.png_compression = options.png_compression;
@@ -335,10 +379,12 @@ SuiteResult RunSuite(const SuiteOptions& options, const std::string& out_dir) {
     run.report = options.report;
     run.progress = options.job_progress;
     run.notice = options.notice;
-    RunJob(run);
+    if (!reuse) RunJob(run);
     // The row comes from the written metrics.json, exactly as merge reads it.
-    const json metrics = json::parse(core::ReadTextFile((fs::path(run.out_dir) / "metrics.json").string()));
-    result.rows.push_back(SuiteRow(job.id, job.scene.name, job.sensor, metrics));
+    const json metrics = json::parse(core::ReadTextFile(metrics_path.string()));
+    json row = SuiteRow(job.id, job.scene.name, job.sensor, metrics);
+    if (scene.random_seed) row.update(RandomRowExtras(description, metrics));
+    result.rows.push_back(row);
     result.job_ids.push_back(job.id);
   }
   if (options.progress) options.progress("", static_cast<int>(mine.size()), static_cast<int>(mine.size()));

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "jobs/random_suite.h"
 #include "jobs/run_job.h"
 
 namespace wheelsight::jobs {
@@ -48,6 +49,7 @@ Shard ParseShardFlags(const std::string& shard, int shard_count);
 struct SuiteScene {
   std::string name;               // file stem
   std::string scene_path, trajectory_path;
+  std::optional<uint64_t> random_seed;  // a random-suite world (paths set when it is written)
 };
 // The scenes of a folder: every *.gltf / *.glb with its <stem>.traj.json,
 // sorted by name. Throws InputError when the folder has none, or a scene
@@ -59,6 +61,12 @@ struct SuiteOptions {
   std::string scenes_dir = "scenes/suite";
   // Only these scene names (empty = all of the folder).
   std::vector<std::string> scene_names;
+  // Set: the random suite (jobs/random_suite.h) instead of scenes_dir; its
+  // worlds are generated into DIR/scenes/.
+  std::optional<RandomSuite> random;
+  // Keep the jobs of DIR whose metrics.json exists (an interrupted or
+  // preempted run goes on where it stopped); their rows are re-read.
+  bool resume = false;
   int max_frames = -1;            // per job; -1 = whole trajectories
   // Sensor options of every job ("mode" and --set values).
   nlohmann::json sensor_options = nlohmann::json::object();
@@ -98,7 +106,8 @@ nlohmann::json SuiteRow(const std::string& id, const std::string& scene, const s
 nlohmann::json SuiteConfig(const SuiteOptions& options, const std::vector<SuiteJob>& jobs);
 
 // Writes DIR/summary.json and DIR/summary.md for `rows` (sorted by the caller
-// in job order). `shard` null = the whole suite.
+// in job order). `shard` null = the whole suite. A random suite's summary
+// also gets its "random" block and DIR/summary.html.
 void WriteSuiteSummary(const std::string& out_dir, const nlohmann::json& config, const nlohmann::json& rows,
                        const nlohmann::json& shard);
 // The Markdown table of summary rows.

@@ -253,6 +253,92 @@ void Paint(cv::Mat* img, uint32_t seed) {
     }
 }
 
+void FineNoise(cv::Mat* img, uint32_t seed) {
+  const int n = img->rows;
+  const Rgb base{160, 160, 158};
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) {
+      const double u = (c + 0.5) / n, v = (r + 0.5) / n;
+      const double delta = 10.0 * Fbm(u, v, 16, 3, seed + 1) + 36.0 * (Uniform(c, r, seed + 2) - 0.5);
+      Put(img, r, c, Shade(base, delta));
+    }
+}
+
+void CoarseFlecks(cv::Mat* img, uint32_t seed) {
+  const int n = img->rows;
+  const Rgb base{150, 148, 142};
+  // Flecks on an 8 x 8 pixel lattice of cells: each cell may hold one disc
+  // of radius 1.5-3.5 px, dark or light, centred at a random point of the cell.
+  const int cell = 8, cells = n / cell;
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) {
+      const double u = (c + 0.5) / n, v = (r + 0.5) / n;
+      double delta = 8.0 * Fbm(u, v, 4, 3, seed + 1) + 6.0 * (Uniform(c, r, seed + 2) - 0.5);
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          const int ci = Wrap(c / cell + di, cells), cj = Wrap(r / cell + dj, cells);
+          const double pick = Uniform(ci, cj, seed + 3);
+          if (pick > 0.35) continue;
+          const double fx = (c / cell + di) * cell + cell * Uniform(ci, cj, seed + 4);
+          const double fy = (r / cell + dj) * cell + cell * Uniform(ci, cj, seed + 5);
+          const double radius = 1.5 + 2.0 * Uniform(ci, cj, seed + 6);
+          if ((c + 0.5 - fx) * (c + 0.5 - fx) + (r + 0.5 - fy) * (r + 0.5 - fy) <= radius * radius) {
+            delta = pick < 0.2 ? -85.0 : 70.0;
+          }
+        }
+      Put(img, r, c, Shade(base, delta));
+    }
+}
+
+void Planks(cv::Mat* img, uint32_t seed) {
+  const int n = img->rows;
+  const int planks = 4, plank = n / planks, joint = std::max(1, n / 128);
+  const Rgb light{176, 128, 82}, dark{126, 84, 50};
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) {
+      const double u = (c + 0.5) / n, v = (r + 0.5) / n;
+      const int row = r / plank;
+      // Joints: along each plank's long side, and one butt joint per plank
+      // staggered by row (the image repeats, so the planks tile).
+      const int butt = static_cast<int>(Uniform(row, 0, seed + 1) * n);
+      if (r % plank < joint || std::abs(Wrap(c - butt, n)) < joint) {
+        Put(img, r, c, {70, 48, 30});
+        continue;
+      }
+      const double warp = 0.05 * Fbm(u, v, 3, 3, seed + 2);
+      const double grain = 0.5 + 0.5 * std::sin(2.0 * kPi * (24.0 * (v + warp)));
+      const double tint = 0.25 * (Uniform(row, 1, seed + 3) - 0.5);
+      const double t = std::clamp(grain * 0.6 + 0.2 + tint + 0.15 * Fbm(u, v, 32, 4, 2, seed + 4), 0.0, 1.0);
+      const Rgb color{light.r + (dark.r - light.r) * t, light.g + (dark.g - light.g) * t,
+                      light.b + (dark.b - light.b) * t};
+      Put(img, r, c, Shade(color, 6.0 * (Uniform(c, r, seed + 5) - 0.5)));
+    }
+}
+
+void Carpet(cv::Mat* img, uint32_t seed) {
+  const int n = img->rows;
+  const Rgb base{96, 92, 104};
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) {
+      const double u = (c + 0.5) / n, v = (r + 0.5) / n;
+      // Loops: a 2-pixel checker of tufts, each tuft's brightness random.
+      const double tuft = 28.0 * (Uniform(c / 2, r / 2, seed + 1) - 0.5);
+      const double pattern = 10.0 * std::sin(2.0 * kPi * 8.0 * u) * std::sin(2.0 * kPi * 8.0 * v);
+      const double delta = tuft + pattern + 8.0 * Fbm(u, v, 8, 2, seed + 2) + 10.0 * (Uniform(c, r, seed + 3) - 0.5);
+      Put(img, r, c, Shade(base, delta));
+    }
+}
+
+void LowContrast(cv::Mat* img, uint32_t seed) {
+  const int n = img->rows;
+  const Rgb base{190, 188, 184};
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) {
+      const double u = (c + 0.5) / n, v = (r + 0.5) / n;
+      Put(img, r, c, Shade(base, 5.0 * Fbm(u, v, 2, 3, seed + 1) + 2.0 * (Uniform(c, r, seed + 2) - 0.5)));
+    }
+}
+
 }  // namespace
 
 const char* TextureKindName(TextureKind kind) {
@@ -267,6 +353,11 @@ const char* TextureKindName(TextureKind kind) {
     case TextureKind::kCardboard: return "cardboard";
     case TextureKind::kRubber: return "rubber";
     case TextureKind::kPaint: return "paint";
+    case TextureKind::kFineNoise: return "fine_noise";
+    case TextureKind::kCoarseFlecks: return "coarse_flecks";
+    case TextureKind::kPlanks: return "wood_planks";
+    case TextureKind::kCarpet: return "carpet";
+    case TextureKind::kLowContrast: return "low_contrast";
   }
   return "invalid";
 }
@@ -295,8 +386,23 @@ cv::Mat MakeTexture(TextureKind kind, const TextureOptions& options) {
     case TextureKind::kCardboard: Cardboard(&img, seed); break;
     case TextureKind::kRubber: Rubber(&img, seed); break;
     case TextureKind::kPaint: Paint(&img, seed); break;
+    case TextureKind::kFineNoise: FineNoise(&img, seed); break;
+    case TextureKind::kCoarseFlecks: CoarseFlecks(&img, seed); break;
+    case TextureKind::kPlanks: Planks(&img, seed); break;
+    case TextureKind::kCarpet: Carpet(&img, seed); break;
+    case TextureKind::kLowContrast: LowContrast(&img, seed); break;
   }
   return img;
+}
+
+void AdjustContrast(cv::Mat* rgb, double contrast) {
+  WS_CHECK(rgb->type() == CV_8UC3 && !rgb->empty(), "AdjustContrast needs a CV_8UC3 image");
+  const cv::Scalar mean = cv::mean(*rgb);
+  for (int r = 0; r < rgb->rows; ++r)
+    for (int c = 0; c < rgb->cols; ++c) {
+      cv::Vec3b& px = rgb->at<cv::Vec3b>(r, c);
+      for (int k = 0; k < 3; ++k) px[k] = Clamp8(mean[k] + contrast * (px[k] - mean[k]));
+    }
 }
 
 std::vector<uint8_t> EncodePngRgb(const cv::Mat& rgb) {

@@ -23,6 +23,12 @@ enum class TextureKind {
   kCardboard,   // brown corrugated cardboard
   kRubber,      // dark anti-slip rubber with raised dots (ramps)
   kPaint,       // near-white painted wood (door frames)
+  // Floor and wall families of the random worlds (scenes/random_scene.h):
+  kFineNoise,    // grey with pixel-scale noise and fine mottling (vinyl, fine concrete)
+  kCoarseFlecks, // mid-grey with sparse large dark and light flecks (terrazzo, linoleum chips)
+  kPlanks,       // wood planks: grain along u, staggered joints across v
+  kCarpet,       // dense short-pile loop carpet: fine high-frequency noise with a faint pattern
+  kLowContrast,  // nearly uniform: faint large-scale cloudiness only
 };
 const char* TextureKindName(TextureKind kind);
 
@@ -37,6 +43,10 @@ struct TextureOptions {
 // A size x size CV_8UC3 image in RGB order, sRGB-encoded (as glTF expects
 // of baseColorTexture). WS_CHECKs the options.
 cv::Mat MakeTexture(TextureKind kind, const TextureOptions& options);
+
+// Scales every pixel's difference from the image's mean by `contrast`
+// (1 = unchanged, 0 = flat), in place, clamped to 0..255.
+void AdjustContrast(cv::Mat* rgb, double contrast);
 
 // PNG bytes of an RGB image (cv::imencode, fixed compression level, so the
 // bytes are deterministic for a given OpenCV/zlib build).

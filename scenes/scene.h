@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -75,6 +76,16 @@ struct Hazard {
   double slope_deg = 0.0;              // ramp
 };
 
+// The scene's light (scenes[0].extras.lighting, docs/scene-format.md):
+// the key light's direction of travel and its intensity relative to the
+// renderer's default light, and a factor on the sensor's ambient light.
+// Colour renders (stereo, RGB) use it; the IR projector does not care.
+struct SceneLighting {
+  Eigen::Vector3f direction = Eigen::Vector3f(0.3f, -1.0f, 0.2f).normalized();
+  float intensity = 1.0f;
+  float ambient = 1.0f;
+};
+
 struct Scene {
   std::string path;                    // file it was loaded from
   std::string sha256;                  // of the file's bytes
@@ -82,6 +93,7 @@ struct Scene {
   std::vector<Material> materials;
   std::vector<Texture> textures;
   std::vector<Hazard> hazards;
+  std::optional<SceneLighting> lighting;  // unset: the sensor's own lighting
 
   // Axis-aligned bounds of all vertices.
   Eigen::Vector3f BoundsMin() const;

@@ -1327,6 +1327,34 @@ void ConvertHazards(const json& scene_json, const std::string& scene_where, Scen
   }
 }
 
+// scenes[i].extras.lighting: {"direction": [x,y,z], "intensity": k, "ambient": a}.
+void ConvertLighting(const json& scene_json, const std::string& scene_where, Scene* scene, const JsonChecker& j) {
+  const Reporter& r = j.reporter();
+  const json* extras = Member(scene_json, "extras");
+  if (extras == nullptr || !extras->is_object()) return;
+  const json* light = Member(*extras, "lighting");
+  if (light == nullptr) return;
+  const std::string where = scene_where + ".extras.lighting";
+  if (!light->is_object()) r.Fail(where, "must be an object, got " + Describe(*light));
+  SceneLighting out;
+  for (auto it = light->begin(); it != light->end(); ++it) {
+    const std::string& key = it.key();
+    if (key == "direction") {
+      const std::vector<double> d = j.Numbers(it.value(), where + ".direction", 3);
+      const Eigen::Vector3d v(d[0], d[1], d[2]);
+      if (v.norm() < 1e-9) r.Fail(where + ".direction", "must not be zero");
+      out.direction = v.normalized().cast<float>();
+    } else if (key == "intensity" || key == "ambient") {
+      const double v = j.Number(it.value(), where + "." + key);
+      if (v < 0.0 || v > 10.0) r.Fail(where + "." + key, "must be in [0, 10], got " + FormatNumber(v));
+      (key == "intensity" ? out.intensity : out.ambient) = static_cast<float>(v);
+    } else {
+      r.Fail(where + "." + key, "unknown key (direction, intensity, ambient)");
+    }
+  }
+  scene->lighting = out;
+}
+
 // ---- Pass 3: node hierarchy and geometry ---------------------------------------------------
 
 Eigen::Matrix4d LocalTransform(const tinygltf::Node& node) {
@@ -1355,6 +1383,7 @@ class GeometryBuilder {
     const json& scene_json = root_.at("scenes").at(size_t(checked.scene));
     const std::string scene_where = Indexed("scenes", size_t(checked.scene));
     ConvertHazards(scene_json, scene_where, scene_, j_);
+    ConvertLighting(scene_json, scene_where, scene_, j_);
     std::vector<int> roots;
     if (const json* nodes = Member(scene_json, "nodes")) {
       for (const json& n : *nodes) roots.push_back(n.get<int>());

@@ -209,6 +209,7 @@ cv::Mat Bumblebee2Sensor::CaptureView(const CaptureContext& context, const core:
     }
     // Only colour and depth are used: the other buffers are not filled.
     sim::RenderOptions render = o.render;
+    sim::ApplySceneLighting(context.caster->scene(), &render);
     render.buffers = sim::kGroundTruthBuffers;  // when shared with the truth; else depth only
     sim::RenderBuffers buffers;
     const bool share = truth_view != nullptr && samples == 1 && !raw_.HasDistortion() &&

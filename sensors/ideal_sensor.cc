@@ -62,6 +62,7 @@ core::Frame FrameFromRender(const IdealSensorOptions& options, const std::string
 core::Frame IdealSensor::Capture(const CaptureContext& context) const {
   WS_CHECK(context.caster != nullptr, "CaptureContext without a ray-caster");
   sim::RenderOptions render = options_.render;
+  sim::ApplySceneLighting(context.caster->scene(), &render);
   render.buffers = sim::kBufferDepth;  // plus colour: all the frame holds
   const sim::RenderBuffers buffers = context.caster->Render(options_.camera, context.world_from_rig, render);
   core::Frame frame = FrameFromRender(options_, Name(), context, buffers);
@@ -73,6 +74,7 @@ bool IdealSensor::CaptureWithTruthView(const CaptureContext& context, core::Fram
                                        sim::RenderBuffers* view) const {
   WS_CHECK(context.caster != nullptr, "CaptureContext without a ray-caster");
   sim::RenderOptions render = options_.render;
+  sim::ApplySceneLighting(context.caster->scene(), &render);
   render.buffers = sim::kGroundTruthBuffers;  // includes depth_m; plus colour
   if (!sim::RenderServesGroundTruth(render)) {
     *frame = Capture(context);

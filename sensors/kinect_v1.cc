@@ -590,6 +590,7 @@ core::Frame KinectV1Sensor::CaptureImpl(const CaptureContext& context, KinectSta
     ro.skip_transparent = true;  // the colour camera sees through glass too
     ro.compute_color = true;
     ro.buffers = 0;  // the colour image only
+    sim::ApplySceneLighting(context.caster->scene(), &ro);
     sim::RenderBuffers b;
     context.caster->Render(cal.rgb_camera, context.world_from_rig * cal.DepthFromColor(), ro, &b);
     color = b.color_bgr;

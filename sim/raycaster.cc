@@ -652,6 +652,16 @@ RayCaster::RayCaster(const scenes::Scene& scene) : scene_(scene), impl_(std::mak
 
 RayCaster::~RayCaster() = default;
 
+void ApplySceneLighting(const scenes::Scene& scene, RenderOptions* options) {
+  if (!scene.lighting) return;
+  if (options->lights.empty()) options->lights.push_back(Light{});
+  Light& key = options->lights.front();
+  key.point = false;
+  key.direction_in_world = scene.lighting->direction;
+  key.color *= scene.lighting->intensity;
+  options->ambient *= scene.lighting->ambient;
+}
+
 RenderBuffers RayCaster::Render(const core::PinholeCamera& camera, const core::Rigid3d& world_from_cam,
                                 const RenderOptions& options) const {
   RenderBuffers out;

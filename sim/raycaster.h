@@ -44,6 +44,12 @@ enum RenderBuffer : uint32_t {
   kGroundTruthBuffers = kBufferDepth | kBufferPoint | kBufferNormal | kBufferClass | kBufferInstance | kBufferMesh,
 };
 
+struct RenderOptions;
+// Applies the scene's lighting (scenes::Scene::lighting) to colour renders:
+// the first light takes its direction and intensity x its colour, the
+// ambient term is scaled by its ambient factor. No lighting: unchanged.
+void ApplySceneLighting(const scenes::Scene& scene, RenderOptions* options);
+
 struct RenderOptions {
   // Rays pass through `transparent` materials (glass) when true; the truth
   // renders glass (class 9) with this false.

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/check.h"
+#include "scenes/random_scene.h"
 #include "scenes/scene_builder.h"
 #include "tools/command.h"
 
@@ -50,6 +51,59 @@ int RunBuildSuite(const std::string& out, const GlobalFlags& global) {
   return 0;
 }
 
+struct SceneRandomFlags {
+  uint64_t seed = 0;
+  std::string type;
+  std::string out;
+  std::string trajectory;
+  bool describe = false;
+  double fps = 10.0;
+  int texture_px = 256;
+};
+
+scenes::RandomSceneOptions RandomOptions(const SceneRandomFlags& f) {
+  scenes::RandomSceneOptions options;
+  options.seed = f.seed;
+  options.fps = f.fps;
+  options.texture_px = f.texture_px;
+  if (!f.type.empty()) {
+    scenes::RandomType type;
+    if (!scenes::ParseRandomType(f.type, &type)) {
+      std::string valid;
+      for (scenes::RandomType t : scenes::AllRandomTypes()) valid += (valid.empty() ? "" : "|") + std::string(scenes::RandomTypeName(t));
+      core::ThrowInputError("--type " + f.type, "unknown random world type (valid: " + valid + ")");
+    }
+    options.type = type;
+  }
+  return options;
+}
+
+int RunRandom(const SceneRandomFlags& f, const GlobalFlags& global) {
+  const scenes::RandomSceneOptions options = RandomOptions(f);
+  if (f.describe && f.out.empty()) {
+    std::printf("%s\n", scenes::DescribeRandomScene(options).dump(2).c_str());
+    return 0;
+  }
+  if (f.out.empty()) core::ThrowInputError("--out", "a scene path is required (or --describe alone)");
+  const scenes::RandomScene scene = scenes::BuildRandomScene(options);
+  const scenes::WrittenScene written = scenes::WriteBuiltScene(scene.built, f.out, f.trajectory);
+  if (f.describe) {
+    std::printf("%s\n", scene.description.dump(2).c_str());
+  } else if (!global.quiet) {
+    size_t triangles = 0;
+    for (const auto& object : scene.built.objects) triangles += object.triangles;
+    std::printf("random world %llu (%s): %zu objects, %zu triangles, %zu hazards -> %s\n",
+                static_cast<unsigned long long>(scene.seed), scenes::RandomTypeName(scene.type),
+                scene.built.objects.size(), triangles, scene.built.hazards.size(), written.scene_path.c_str());
+    if (!written.trajectory_path.empty()) {
+      const auto& path = scene.built.trajectory["path"];
+      std::printf("trajectory: %zu keyframes, %.2f s -> %s\n", path.size(), path.back()["t"].get<double>(),
+                  written.trajectory_path.c_str());
+    }
+  }
+  return 0;
+}
+
 int RunParams(const std::string& type_name) {
   scenes::SceneType type;
   if (!scenes::ParseSceneType(type_name, &type)) {
@@ -80,6 +134,21 @@ CommandRegistrar scene_suite_registrar(Command{
       auto out = std::make_shared<std::string>();
       app->add_option("--out", *out, "Output folder (e.g. scenes/suite)")->required();
       return [out, global] { return RunBuildSuite(*out, *global); };
+    }});
+
+CommandRegistrar scene_random_registrar(Command{
+    "scene random", "Build a randomized indoor world (and its trajectory) from a seed; docs/random-worlds.md",
+    [](CLI::App* app, const GlobalFlags* global) -> std::function<int()> {
+      auto flags = std::make_shared<SceneRandomFlags>();
+      app->add_option("--seed", flags->seed, "World seed: the same seed gives the same bytes")->required();
+      app->add_option("--type", flags->type,
+                      "dropoff|curb|stairs_up|stairs_down|door|ramp|clutter|corridor|mixed (default: drawn from the seed)");
+      app->add_option("--out", flags->out, "Output .gltf");
+      app->add_option("--trajectory", flags->trajectory, "Also write the matching trajectory JSON here");
+      app->add_flag("--describe", flags->describe, "Print the drawn parameters as JSON (alone: write nothing)");
+      app->add_option("--fps", flags->fps, "Trajectory frame rate")->capture_default_str();
+      app->add_option("--texture-px", flags->texture_px, "Texture edge length (power of two)")->capture_default_str();
+      return [flags, global] { return RunRandom(*flags, *global); };
     }});
 
 CommandRegistrar scene_params_registrar(Command{

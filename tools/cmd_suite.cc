@@ -4,6 +4,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/check.h"
 #include "jobs/suite.h"
 #include "tools/command.h"
 #include "tools/progress.h"
@@ -24,6 +25,10 @@ struct SuiteFlags {
   bool no_reports = false;
   bool no_sequences = false;
   StreamFlags streams;
+  int random = 0;            // --random N (0 = the scene folder)
+  uint64_t random_first = 0;
+  double random_fps = 10.0;
+  bool resume = false;
 };
 
 int RunSuiteCommand(const SuiteFlags& flags, const GlobalFlags& global) {
@@ -43,6 +48,18 @@ int RunSuiteCommand(const SuiteFlags& flags, const GlobalFlags& global) {
   options.streams = flags.streams.Streams();
   options.png_compression = flags.streams.png_compression;
   options.keep_sequences = !flags.no_sequences;
+  options.resume = flags.resume;
+  if (flags.random != 0) {
+    if (flags.random < 0) core::ThrowInputError("--random", "must be a positive number of scenes");
+    jobs::RandomSuite random;
+    random.first = flags.random_first;
+    random.count = flags.random;
+    random.fps = flags.random_fps;
+    if (!(random.fps >= 1.0 && random.fps <= 120.0)) core::ThrowInputError("--random-fps", "must be in [1, 120]");
+    options.random = random;
+  } else if (flags.random_first != 0) {
+    core::ThrowInputError("--random-first", "needs --random N");
+  }
   options.notice = [](const std::string& text) { std::fprintf(stderr, "notice: %s\n", text.c_str()); };
   ProgressBar bar("suite", global.quiet);
   options.progress = [&](const std::string& id, int done, int total) {
@@ -54,7 +71,8 @@ int RunSuiteCommand(const SuiteFlags& flags, const GlobalFlags& global) {
   std::stringstream text;
   text << md.rdbuf();
   if (!global.quiet) std::fputs(text.str().c_str(), stdout);
-  std::printf("suite: %zu of %d jobs%s -> %s (summary.json, summary.md)\n", result.job_ids.size(), result.jobs_total,
+  std::printf(options.random ? "suite: %zu of %d jobs%s -> %s (summary.json, summary.md, summary.html)\n"
+                             : "suite: %zu of %d jobs%s -> %s (summary.json, summary.md)\n", result.job_ids.size(), result.jobs_total,
               options.shard.IsWhole() ? "" : (" (shard " + std::to_string(options.shard.index) + "/" + std::to_string(options.shard.count) + ")").c_str(), flags.out.c_str());
   return 0;
 }
@@ -82,6 +100,12 @@ const CommandRegistrar kRegistrar(Command{
       AddStreamFlags(app, &flags->streams);
       app->add_flag("--no-sequences", flags->no_sequences,
                     "Keep only each job's detections, metrics and report (no sequence/ folders)");
+      app->add_option("--random", flags->random,
+                      "Run N randomized worlds (scene seeds --random-first .. +N-1, generated into DIR/scenes/) "
+                      "instead of the scene folder");
+      app->add_option("--random-first", flags->random_first, "First scene seed of --random (default 0)");
+      app->add_option("--random-fps", flags->random_fps, "Frame rate of the random worlds' drives")->capture_default_str();
+      app->add_flag("--resume", flags->resume, "Keep the jobs of --out that finished (their metrics.json exists)");
       app->add_option("--out", flags->out, "Output folder")->required();
       return [flags, global] { return RunSuiteCommand(*flags, *global); };
     }});
