@@ -223,6 +223,100 @@ TEST(Merge, TwoShardsMergeIntoExactlyTheUnshardedSuite) {
   for (const char* bad : {"/bad1", "/bad2", "/bad3", "/bad4"}) EXPECT_FALSE(fs::exists(dir + bad)) << bad;
 }
 
+// The random suite: worlds generated into DIR/scenes/, rows that carry what
+// pooling needs, and shards that merge into the unsharded bytes, the
+// "random" block and summary.html included.
+TEST(RandomSuite, ShardsMergeIntoTheUnshardedRunWithItsPooledBlock) {
+  const std::string dir = FreshDir("random_suite");
+  SuiteOptions options;
+  options.sensors = {"ideal"};
+  options.max_frames = 4;
+  options.write_reports = false;
+  options.keep_sequences = false;
+  options.random = RandomSuite{41, 3, 10.0};
+  const SuiteResult whole = RunSuite(options, dir + "/whole");
+  EXPECT_EQ(whole.job_ids, (std::vector<std::string>{"random_00000041__ideal", "random_00000042__ideal",
+                                                     "random_00000043__ideal"}));
+  for (const char* f : {"random_00000041.gltf", "random_00000042.traj.json", "random_00000043.describe.json"}) {
+    EXPECT_TRUE(fs::exists(dir + "/whole/scenes/" + f)) << f;
+  }
+  options.shard = {1, 2};
+  RunSuite(options, dir + "/s1");
+  options.shard = {2, 2};
+  RunSuite(options, dir + "/s2");
+  MergeShards({dir + "/s1", dir + "/s2"}, dir + "/merged");
+  for (const char* f : {"summary.json", "summary.md", "summary.html"}) {
+    EXPECT_EQ(ReadFile(dir + "/merged/" + f), ReadFile(dir + "/whole/" + f)) << f;
+  }
+  for (const char* f : {"random_00000041.gltf", "random_00000042.gltf", "random_00000043.gltf"}) {
+    EXPECT_EQ(ReadFile(dir + "/merged/scenes/" + f), ReadFile(dir + "/whole/scenes/" + f)) << f;
+  }
+  const json summary = json::parse(ReadFile(dir + "/whole/summary.json"));
+  const json& random = summary.at("random");
+  EXPECT_EQ(random.at("seed_first"), 41);
+  EXPECT_EQ(random.at("count"), 3);
+  const json& all = random.at("sensors").at("ideal").at("all");
+  EXPECT_EQ(all.at("scenes"), 3);
+  // Pooled as metrics.json pools frames: the sums of the rows' counts.
+  int64_t frames = 0, true_ground = 0;
+  for (const json& row : summary.at("rows")) {
+    frames += row.at("pool").at("obstacle").at("frames").get<int64_t>();
+    true_ground += row.at("pool").at("ground").at("true_ground_px").get<int64_t>();
+    EXPECT_TRUE(row.at("random").at("params").contains("floor_family"));
+  }
+  EXPECT_EQ(frames, 12);
+  EXPECT_EQ(all.at("obstacle").at("frames"), 12);
+  EXPECT_EQ(all.at("ground").at("true_ground_px"), true_ground);
+  for (const char* block : {"ground", "camera", "drop_off", "stairs_up", "door_open", "obstacle"}) {
+    EXPECT_TRUE(all.contains(block)) << block;
+  }
+  EXPECT_TRUE(all.at("camera").contains("height_abs_error_m_p95"));
+  EXPECT_TRUE(all.at("door_open").contains("width_abs_error_m_p95"));
+  ASSERT_FALSE(random.at("failures").empty());
+  EXPECT_EQ(random.at("failures")[0].at("metric"), "ground.tp");
+  EXPECT_LE(random.at("failures")[0].at("worst").size(), 20u);
+  EXPECT_NE(ReadFile(dir + "/whole/summary.html").find("<svg"), std::string::npos);
+  // Resuming a finished run reruns nothing and writes the same summary.
+  options.shard = {};
+  options.resume = true;
+  const std::string before = ReadFile(dir + "/whole/summary.json");
+  RunSuite(options, dir + "/whole");
+  EXPECT_EQ(ReadFile(dir + "/whole/summary.json"), before);
+  // Bad ranges are refused before anything runs.
+  options.random = RandomSuite{0, 0, 10.0};
+  EXPECT_THROW(RunSuite(options, dir + "/bad"), core::InputError);
+  options.random = RandomSuite{UINT64_MAX, 2, 10.0};
+  EXPECT_THROW(RunSuite(options, dir + "/bad"), core::InputError);
+}
+
+TEST(RandomSuite, PoolingSumsCountsAndTakesTheP95OfAllSamples) {
+  const json a = {{"ground", {{"true_ground_px", 100}, {"true_non_ground_px", 50}, {"tp_px", 90}, {"fp_px", 5}}},
+                  {"camera", {{"frames_with_gt", 2}, {"frames_with_plane", 2}, {"roll_abs_error_deg", 0.5}}},
+                  {"drop_off", {{"frames", 10}, {"frames_with_gt", 4}, {"tp_frames", 3}, {"fp_frames", 1},
+                                {"distance_abs_error_m", {{"0-1", 0.05}, {"1-2", nullptr}}}}},
+                  {"error_samples", {{"camera.height_abs_error_m", {0.01, 0.03}},
+                                     {"drop_off.distance_abs_error_m", {0.0, 0.1}}}}};
+  const json b = {{"ground", {{"true_ground_px", 300}, {"true_non_ground_px", 150}, {"tp_px", 300}, {"fp_px", 0}}},
+                  {"camera", {{"frames_with_gt", 2}, {"frames_with_plane", 2}, {"roll_abs_error_deg", 1.5}}},
+                  {"drop_off", {{"frames", 10}, {"frames_with_gt", 6}, {"tp_frames", 6}, {"fp_frames", 0},
+                                {"distance_abs_error_m", {{"0-1", 0.02}, {"1-2", 0.2}}}}},
+                  {"error_samples", {{"camera.height_abs_error_m", {0.02, 0.04}},
+                                     {"drop_off.distance_abs_error_m", {0.2, 0.3, 0.4}}}}};
+  const json pooled = PoolMetricBlocks({&a, &b});
+  EXPECT_EQ(pooled.at("scenes"), 2);
+  EXPECT_DOUBLE_EQ(pooled.at("ground").at("tp").get<double>(), 390.0 / 400.0);
+  EXPECT_DOUBLE_EQ(pooled.at("ground").at("fp").get<double>(), 5.0 / 200.0);
+  EXPECT_DOUBLE_EQ(pooled.at("camera").at("height_abs_error_m").get<double>(), 0.025);
+  EXPECT_DOUBLE_EQ(pooled.at("camera").at("roll_abs_error_deg").get<double>(), 1.0);
+  EXPECT_NEAR(pooled.at("camera").at("height_abs_error_m_p95").get<double>(), 0.0385, 1e-9);  // of 0.01..0.04
+  EXPECT_DOUBLE_EQ(pooled.at("drop_off").at("tp_rate").get<double>(), 0.9);
+  EXPECT_DOUBLE_EQ(pooled.at("drop_off").at("fp_rate").get<double>(), 0.05);
+  EXPECT_DOUBLE_EQ(pooled.at("drop_off").at("distance_abs_error_m").at("0-1").get<double>(), 0.05);
+  EXPECT_DOUBLE_EQ(pooled.at("drop_off").at("distance_abs_error_m").at("1-2").get<double>(), 0.2);
+  EXPECT_NEAR(pooled.at("drop_off").at("distance_abs_error_m_p95").get<double>(), 0.38, 1e-9);  // of 0, .1, .2, .3, .4
+  EXPECT_TRUE(pooled.at("stairs_up").at("tp_rate").is_null());  // no block, no frames
+}
+
 TEST(Study, SweepParsing) {
   const Sweep s = ParseSweep("ambient_ir=0:4:5");
   EXPECT_EQ(s.param, "ambient_ir");
