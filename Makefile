@@ -10,7 +10,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config \
   libopencv-dev libopencv-contrib-dev libeigen3-dev libembree-dev libglm-dev \
   libtinygltf-dev nlohmann-json3-dev libstb-dev libcli11-dev libtbb-dev libdeflate-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
-  libfreenect-dev libfreenect-bin libopenni2-dev \
+  libfreenect-dev libfreenect-bin libopenni2-dev parallel \
   chromium
 
 .PHONY: deps build demo test clean fuzz-deps fuzz test-asan bench-deps

@@ -35,3 +35,9 @@ foreach(module core scenes sim sensors detect live eval jobs tools)
                          PROPERTIES TIMEOUT 900 ENVIRONMENT TMPDIR=${WS_TEST_TMPDIR} FIXTURES_REQUIRED ws_test_tmp)
   endif()
 endforeach()
+# The random suite in 4 shards through GNU parallel, merged byte for byte
+# (skipped, exit 77, where parallel is missing).
+add_test(NAME RandomSuite.FourShardsThroughGnuParallelMergeByteForByte
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/tools/random_shards.sh $<TARGET_FILE:wheelsight> ${WS_TEST_TMPDIR}/random_shards)
+set_tests_properties(RandomSuite.FourShardsThroughGnuParallelMergeByteForByte PROPERTIES
+                     SKIP_RETURN_CODE 77 TIMEOUT 900 FIXTURES_REQUIRED ws_test_tmp)
