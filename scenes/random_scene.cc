@@ -639,6 +639,7 @@ void EndPartition(World* w, Rng* rng, const Palette& pal, const HallDraw& h, dou
     const Doorway& d = ways[i];
     w->Box("partition_above_" + std::to_string(i), SemanticClass::kWall, V3(d.x0 - jamb, door_h + jamb, -t),
            V3(d.x1 + jamb, ceiling, 0.0), pal.wall);
+    x = d.x1 + jamb;
     const std::string n = std::to_string(i);
     a.Object("door_frame_" + n, SemanticClass::kDoorFrame,
              {{a.Box(V3(d.x0 - jamb, 0.0, -t - proud), V3(d.x0, door_h, proud), pal.door_frame), pal.door_frame},
