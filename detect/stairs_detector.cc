@@ -211,6 +211,71 @@ std::vector<double> FollowTreads(const std::vector<std::pair<double, double>>& h
   return tread_offsets;
 }
 
+// A first-riser line fit keeps only its stretch that ends at a step's top.
+// Stairs that rise from an opening in a wall have their first riser flush
+// with the wall on either side: the line fit of the low vertical samples
+// runs on along the wall, and the wall's samples going on up would read as
+// the riser overrunning its top (FollowRisers) and the reported segment
+// would span the wall. Along the line in bins of bin_m, a bin is wall when
+// its samples above max_rise_m + 0.05 (up to 0.35 m more) number at least
+// half of those in the riser band (0.02 m to min_rise_m - 0.02 m); the
+// longest run of non-wall bins with riser samples (gaps of one empty bin
+// bridged) is the riser. nullopt when no run is min_riser_length_m long.
+std::optional<FloorLineFit> TrimRiserToItsTop(const FloorLineFit& fit, const std::vector<Sample>& vertical,
+                                              const GeometricStairsOptions& o) {
+  constexpr double kBinM = 0.1;
+  const Eigen::Vector2d dir = (fit.b - fit.a).normalized(), nrm(-dir.y(), dir.x());
+  const double length = (fit.b - fit.a).norm();
+  const double margin = 0.5;  // look past the fit's ends: it may stop short of the wall's far end
+  const int bins = static_cast<int>(std::ceil((length + 2 * margin) / kBinM));
+  std::vector<int> riser(static_cast<size_t>(bins), 0), wall(static_cast<size_t>(bins), 0);
+  std::vector<double> lo(static_cast<size_t>(bins), 1e9), hi(static_cast<size_t>(bins), -1e9);
+  const double cos_facing = std::cos(o.riser_facing_max_deg * M_PI / 180.0);
+  for (const Sample& s : vertical) {
+    if (std::abs(s.nx * nrm.x() + s.nz * nrm.y()) < cos_facing) continue;
+    const Eigen::Vector2d r = Eigen::Vector2d(s.x, s.z) - fit.a;
+    if (std::abs(nrm.dot(r)) > o.riser_inlier_m) continue;
+    const double along = dir.dot(r);
+    const int bin = static_cast<int>(std::floor((along + margin) / kBinM));
+    if (bin < 0 || bin >= bins) continue;
+    if (s.h > 0.02 && s.h < o.min_rise_m - 0.02) {
+      ++riser[static_cast<size_t>(bin)];
+      lo[static_cast<size_t>(bin)] = std::min(lo[static_cast<size_t>(bin)], along);
+      hi[static_cast<size_t>(bin)] = std::max(hi[static_cast<size_t>(bin)], along);
+    } else if (s.h > o.max_rise_m + 0.05 && s.h < o.max_rise_m + 0.4) {
+      ++wall[static_cast<size_t>(bin)];
+    }
+  }
+  int best_start = -1, best_end = -1, start = -1, last = -1, gap = 0;
+  auto close_run = [&] {
+    if (start >= 0 && (best_start < 0 || hi[static_cast<size_t>(last)] - lo[static_cast<size_t>(start)] >
+                                              hi[static_cast<size_t>(best_end)] - lo[static_cast<size_t>(best_start)])) {
+      best_start = start, best_end = last;
+    }
+    start = -1, gap = 0;
+  };
+  for (int b = 0; b < bins; ++b) {
+    const size_t i = static_cast<size_t>(b);
+    const bool is_wall = wall[i] >= 2 && 2 * wall[i] >= riser[i];
+    if (is_wall) {
+      close_run();
+    } else if (riser[i] > 0) {
+      if (start < 0) start = b;
+      last = b, gap = 0;
+    } else if (start >= 0 && ++gap > 1) {
+      close_run();
+    }
+  }
+  close_run();
+  if (best_start < 0) return std::nullopt;
+  const double a = lo[static_cast<size_t>(best_start)], b = hi[static_cast<size_t>(best_end)];
+  if (b - a < o.min_riser_length_m) return std::nullopt;
+  FloorLineFit trimmed = fit;
+  trimmed.a = fit.a + a * dir;
+  trimmed.b = fit.a + b * dir;
+  return trimmed;
+}
+
 // The stairs a riser fit stands for: its risers and treads followed; nullopt
 // when the line is seen at grazing incidence (a side wall) or fewer than
 // min_levels steps are found. `chain`: the tread levels (LongestLevelChain).
@@ -275,7 +340,9 @@ std::vector<StairsUp> Geometric(const StairsInput& in, const GeometricStairsOpti
       FitFloorLines(FirstRiserPoints(vertical, o), o.riser_inlier_m, 0.005, o.min_riser_support, o.min_riser_length_m,
                     o.max_riser_candidates, o.ransac_iterations, o.seed);
   for (const FloorLineFit& fit : fits) {
-    if (std::optional<StairsUp> stairs = StairsAtRiser(fit, best, vertical, horizontal, o)) return {*stairs};
+    const std::optional<FloorLineFit> riser = TrimRiserToItsTop(fit, vertical, o);
+    if (!riser) continue;
+    if (std::optional<StairsUp> stairs = StairsAtRiser(*riser, best, vertical, horizontal, o)) return {*stairs};
   }
   return {};
 }

@@ -457,5 +457,44 @@ TEST(SuiteRegression, ReducedSuiteMeetsTheAccuracyThresholds) {
   }
 }
 
+// A fixed set of random worlds (training seeds), both sensors, physical
+// mode, the first 30 frames (3 s) of each drive; thresholds on the figures
+// pooled per sensor (docs/random-worlds.md). The shipped-suite regression
+// above stays as it is.
+TEST(RandomRegression, FixedWorldsMeetThePooledThresholds) {
+  const std::string dir = FreshDir("random_regression");
+  SuiteOptions options;
+  options.sensors = {"bumblebee2", "kinect_v1"};
+  options.max_frames = 30;
+  options.write_reports = false;
+  options.keep_sequences = false;
+  options.random = RandomSuite{kRegressionFirstSeed, 12, 10.0};
+  RunSuite(options, dir);
+  const json summary = json::parse(ReadFile(dir + "/summary.json"));
+  struct Limits {
+    double ground_tp_min, ground_fp_max, height_p95_max, pitch_p95_max, drop_tp_min, drop_fp_max, door_fp_max,
+        obstacle_p95_max;
+  };
+  const std::map<std::string, Limits> limits = kRegressionLimits;
+  for (const auto& [sensor, l] : limits) {
+    SCOPED_TRACE(sensor);
+    const json& all = summary.at("random").at("sensors").at(sensor).at("all");
+    EXPECT_EQ(all.at("scenes"), 12);
+    auto number = [&](const char* block, const char* key) {
+      const json& v = all.at(block).at(key);
+      EXPECT_TRUE(v.is_number()) << block << "." << key;
+      return v.is_number() ? v.get<double>() : std::nan("");
+    };
+    EXPECT_GE(number("ground", "tp"), l.ground_tp_min);
+    EXPECT_LE(number("ground", "fp"), l.ground_fp_max);
+    EXPECT_LE(number("camera", "height_abs_error_m_p95"), l.height_p95_max);
+    EXPECT_LE(number("camera", "pitch_abs_error_deg_p95"), l.pitch_p95_max);
+    EXPECT_GE(number("drop_off", "tp_rate"), l.drop_tp_min);
+    EXPECT_LE(number("drop_off", "fp_rate"), l.drop_fp_max);
+    EXPECT_LE(number("door_open", "fp_rate"), l.door_fp_max);
+    EXPECT_LE(number("obstacle", "distance_abs_error_m_p95"), l.obstacle_p95_max);
+  }
+}
+
 }  // namespace
 }  // namespace wheelsight::jobs
