@@ -51,6 +51,9 @@ bool Admissible(const Plane3& plane, PriorKind kind, const PlanePrior& prior,
   if (prior.reference_normal_in_cam && AngleDeg(n, *prior.reference_normal_in_cam) > options.max_tilt_from_reference_deg) {
     return false;
   }
+  if (prior.up_from_gravity_in_cam && AngleDeg(n, *prior.up_from_gravity_in_cam) > options.max_tilt_from_gravity_deg) {
+    return false;
+  }
   switch (kind) {
     case PriorKind::kPrevious:
       return AngleDeg(n, prior.previous->normal_in_cam) <= options.max_tilt_from_previous_deg &&

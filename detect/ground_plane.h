@@ -79,8 +79,15 @@ struct GroundPlaneOptions {
   double inlier_threshold_m = 0.02;
   // Up-direction constraint (walls are large planes too; seed 4.2.2).
   // With the accelerometer's gravity: maximum angle between the plane normal
-  // and "up"; ramps up to 1:12 (4.8 deg) plus mount vibration.
-  double max_tilt_from_gravity_deg = 12.0;
+  // and "up": the chair stands on a level floor or an accessible ramp (at
+  // most 1:12, 4.8 deg; ADA 2010 405.2) and the mount vibrates by about a
+  // degree. 12 deg let a stereo pair on untextured floors (no floor depth,
+  // only mismatches) report planes 10 deg off (pitch p95 15 deg on those
+  // training worlds; 6 deg: 1.5-5 deg, the textured ones unchanged). Checked
+  // under every prior: a plane followed from frame to frame (each within
+  // max_tilt_from_previous_deg of the last) must not drift off gravity (a
+  // stereo pair on an untextured floor walked a wrong plane 18 deg away).
+  double max_tilt_from_gravity_deg = 6.0;
   // With a plane from the previous frame: maximum change of the normal and of
   // the camera height between frames (a wheelchair at 30 fps moves little).
   double max_tilt_from_previous_deg = 8.0;

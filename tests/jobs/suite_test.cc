@@ -457,6 +457,17 @@ TEST(SuiteRegression, ReducedSuiteMeetsTheAccuracyThresholds) {
   }
 }
 
+// The regression worlds: training seeds (below 100000, docs/random-worlds.md).
+constexpr uint64_t kRegressionFirstSeed = 200;
+struct RegressionLimits {
+  double ground_tp_min, ground_fp_max, height_p95_max, pitch_p95_max, drop_tp_min, drop_fp_max, door_fp_max,
+      obstacle_p95_max;
+};
+const std::map<std::string, RegressionLimits> kRegressionLimits = {
+    {"kinect_v1", {0.98, 0.01, 0.02, 1.0, 0.5, 0.05, 0.06, 0.10}},
+    {"bumblebee2", {0.90, 0.03, 0.50, 10.0, 0.2, 0.15, 0.06, 0.50}},
+};
+
 // A fixed set of random worlds (training seeds), both sensors, physical
 // mode, the first 30 frames (3 s) of each drive; thresholds on the figures
 // pooled per sensor (docs/random-worlds.md). The shipped-suite regression
@@ -471,12 +482,7 @@ TEST(RandomRegression, FixedWorldsMeetThePooledThresholds) {
   options.random = RandomSuite{kRegressionFirstSeed, 12, 10.0};
   RunSuite(options, dir);
   const json summary = json::parse(ReadFile(dir + "/summary.json"));
-  struct Limits {
-    double ground_tp_min, ground_fp_max, height_p95_max, pitch_p95_max, drop_tp_min, drop_fp_max, door_fp_max,
-        obstacle_p95_max;
-  };
-  const std::map<std::string, Limits> limits = kRegressionLimits;
-  for (const auto& [sensor, l] : limits) {
+  for (const auto& [sensor, l] : kRegressionLimits) {
     SCOPED_TRACE(sensor);
     const json& all = summary.at("random").at("sensors").at(sensor).at("all");
     EXPECT_EQ(all.at("scenes"), 12);
