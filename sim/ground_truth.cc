@@ -6,12 +6,14 @@
 #include <tbb/parallel_invoke.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
+#include <tuple>
 
 #include "core/check.h"
 #include "core/file_io.h"
@@ -26,6 +28,25 @@ constexpr double kDegPerRad = 180.0 / M_PI;
 constexpr double kHazardSampleBackoffM = 0.01;
 
 nlohmann::json Vec(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+// Sutherland-Hodgman: the part of a convex polygon with sign * q[axis] <= limit.
+std::vector<Eigen::Vector3d> ClipPolygon(const std::vector<Eigen::Vector3d>& polygon, int axis, double sign,
+                                         double limit) {
+  std::vector<Eigen::Vector3d> out;
+  const size_t n = polygon.size();
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d& p = polygon[i];
+    const Eigen::Vector3d& q = polygon[(i + 1) % n];
+    const double dp = sign * p[axis] - limit, dq = sign * q[axis] - limit;
+    if (dp <= 0.0) out.push_back(p);
+    if ((dp < 0.0 && dq > 0.0) || (dp > 0.0 && dq < 0.0)) {
+      Eigen::Vector3d x = p + dp / (dp - dq) * (q - p);
+      x[axis] = sign * limit;  // exactly on the plane
+      out.push_back(x);
+    }
+  }
+  return out;
+}
 
 double HorizontalDistanceToSegment(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   const Eigen::Vector2d ab = b - a;
@@ -285,6 +306,73 @@ FrameTruth ComputeGroundTruth(const RayCaster& caster, const core::PinholeCamera
       }
     }
   }
+
+  // The same over the whole scene, in view or not: every triangle that is
+  // not walkable (its normal turned towards the camera, as the render's)
+  // clipped to the corridor box; the least z of the clipped polygons' points
+  // (vertices and centroid) that are exposed: the horizontal segment from the
+  // point (5 mm inside its polygon, moved 2 mm towards the segment's end) to
+  // the vertical through the camera's floor point at the same height is
+  // unobstructed. That drops faces hidden inside
+  // or against other solids (a ramp's back face against its landing, the
+  // landing's front face behind the ramp), which the chair can never reach;
+  // an obstructed point lies behind something nearer in the corridor anyway.
+  const double half = options.corridor_half_width_m, length = options.corridor_length_m;
+  const double h0 = options.obstacle_min_height_m, h1 = options.obstacle_max_height_m;
+  const core::Rigid3d world_from_floor = floor_from_world.inverse();
+  std::vector<Eigen::Vector3d> candidates_in_floor;
+  std::vector<Eigen::Vector3f> exposed_from, exposed_to;
+  for (const scenes::Mesh& mesh : scene.meshes) {
+    const uint8_t cls = static_cast<uint8_t>(mesh.semantic);
+    for (const Eigen::Vector3i& tri : mesh.triangles) {
+      const Eigen::Vector3d a = mesh.positions[tri[0]].cast<double>(), b = mesh.positions[tri[1]].cast<double>(),
+                            c = mesh.positions[tri[2]].cast<double>();
+      Eigen::Vector3d n = (b - a).cross(c - a);
+      if (!(n.norm() > 0.0)) continue;
+      n.normalize();
+      if (n.dot(centre - a) < 0.0) n = -n;
+      if (walkable_normal(cls, static_cast<float>(n.y()))) continue;
+      std::vector<Eigen::Vector3d> polygon = {floor_from_world * a, floor_from_world * b, floor_from_world * c};
+      // (axis, sign, limit): keep sign * q[axis] <= limit; y is the height above the floor.
+      const std::array<std::tuple<int, double, double>, 6> planes = {{{0, 1.0, half},
+                                                                      {0, -1.0, half},
+                                                                      {2, -1.0, 0.0},
+                                                                      {2, 1.0, length},
+                                                                      {1, -1.0, -h0},
+                                                                      {1, 1.0, h1}}};
+      for (const auto& [axis, sign, limit] : planes) {
+        polygon = ClipPolygon(polygon, axis, sign, limit);
+        if (polygon.empty()) break;
+      }
+      if (polygon.empty()) continue;
+      Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+      for (const Eigen::Vector3d& q : polygon) centroid += q / static_cast<double>(polygon.size());
+      polygon.push_back(centroid);
+      for (const Eigen::Vector3d& q : polygon) {
+        // Tested 5 mm inside the polygon: a hidden face's edge on another solid's
+        // surface (the landing's front edge on the ramp's top) is not exposed.
+        const Eigen::Vector3d inward = centroid - q;
+        const double inset = std::min(0.005, inward.norm());
+        const Eigen::Vector3d probe = inset > 0.0 ? q + inset / inward.norm() * inward : q;
+        const Eigen::Vector3d target(0.0, probe.y(), 0.0);
+        const Eigen::Vector3d towards = target - probe;
+        const double gap = towards.norm();
+        const Eigen::Vector3d from = gap > 0.002 ? probe + 0.002 / gap * towards : probe;
+        candidates_in_floor.push_back(q);
+        exposed_from.push_back((world_from_floor * from).cast<float>());
+        exposed_to.push_back((world_from_floor * target).cast<float>());
+      }
+    }
+  }
+  const std::vector<uint8_t> exposed = caster.Visible(exposed_from, exposed_to, /*skip_transparent=*/false);
+  for (size_t i = 0; i < candidates_in_floor.size(); ++i) {
+    const Eigen::Vector3d& q = candidates_in_floor[i];
+    if (!exposed[i]) continue;
+    if (!truth.nearest_obstacle_all_m || q.z() < *truth.nearest_obstacle_all_m) {
+      truth.nearest_obstacle_all_m = q.z();
+      truth.nearest_obstacle_all_in_floor = q;
+    }
+  }
   return truth;
 }
 
@@ -317,6 +405,10 @@ nlohmann::json FrameTruth::ToJson() const {
   j["nearest_obstacle_m"] = nearest_obstacle_m ? nlohmann::json(*nearest_obstacle_m) : nlohmann::json(nullptr);
   j["nearest_obstacle_in_floor"] =
       nearest_obstacle_in_floor ? Vec(*nearest_obstacle_in_floor) : nlohmann::json(nullptr);
+  j["nearest_obstacle_all_m"] =
+      nearest_obstacle_all_m ? nlohmann::json(*nearest_obstacle_all_m) : nlohmann::json(nullptr);
+  j["nearest_obstacle_all_in_floor"] =
+      nearest_obstacle_all_in_floor ? Vec(*nearest_obstacle_all_in_floor) : nlohmann::json(nullptr);
   return j;
 }
 

@@ -32,6 +32,16 @@
 //   test, e.g. the top of a raised floor), whose floor-frame position has
 //   |x| <= corridor_half_width_m and 0 < z <= corridor_length_m. Its distance
 //   is z (ahead along the floor frame), the point is reported in the floor frame.
+// - Nearest obstacle, all (nearest_obstacle_all_*): the same corridor box and
+//   height band over the whole scene geometry, in view or not (below the
+//   image, beside the chair): each triangle that is not walkable (the normal
+//   test above, its normal turned towards the camera) clipped to the box; the
+//   least z of the clipped polygons' vertices and centroids that are exposed
+//   (the horizontal segment from the point towards the vertical through the
+//   camera's floor point is unobstructed: faces inside or against other
+//   solids do not count). The two figures differ by the pixel sampling
+//   (millimetres) when the nearest point is in view. The scorer's
+//   obstacle_all (docs/metrics.md).
 //
 // gt.json schema:
 // {
@@ -48,7 +58,8 @@
 //                 drop_off: "depth_m"; stairs: "steps", "rise_m", "run_m";
 //                 doors: "height_m", "width_m"; ramp: "slope_deg";
 //                 drop_off derived from stairs_down: "derived_from": "stairs_down"} ],
-//   "nearest_obstacle": {"distance_m": z, "point_in_floor": [x, y, z]} | null
+//   "nearest_obstacle": {"distance_m": z, "point_in_floor": [x, y, z]} | null,
+//   "nearest_obstacle_all_m": z | null, "nearest_obstacle_all_in_floor": [x, y, z] | null
 // }
 #pragma once
 
@@ -115,6 +126,9 @@ struct FrameTruth {
   std::vector<VisibleHazard> all_hazards;   // every annotated hazard with its fraction (diagnostics)
   std::optional<double> nearest_obstacle_m; // drive corridor
   std::optional<Eigen::Vector3d> nearest_obstacle_in_floor;
+  // The drive corridor over the whole scene, in view or not.
+  std::optional<double> nearest_obstacle_all_m;
+  std::optional<Eigen::Vector3d> nearest_obstacle_all_in_floor;
   nlohmann::json ToJson() const;
 };
 

@@ -294,6 +294,8 @@ TEST(GroundTruthTest, NearestObstacleInTheDriveCorridor) {
     const FrameTruth empty = ComputeGroundTruth(caster, camera, pose, 0.0, 0.0, GroundTruthOptions{});
     EXPECT_FALSE(empty.nearest_obstacle_m.has_value());
     EXPECT_TRUE(empty.ToJson()["nearest_obstacle"].is_null());
+    EXPECT_FALSE(empty.nearest_obstacle_all_m.has_value());
+    EXPECT_TRUE(empty.ToJson()["nearest_obstacle_all_m"].is_null());
   }
   AddBox(&scene, Eigen::Vector3f(-0.2f, 0, -2.5f), Eigen::Vector3f(0.2f, 0.5f, -2.0f), SemanticClass::kObstacle, 2);
   AddBox(&scene, Eigen::Vector3f(0.45f, 0, -1.3f), Eigen::Vector3f(0.8f, 0.5f, -1.0f), SemanticClass::kObstacle, 3);   // outside |x| <= 0.4
@@ -309,6 +311,73 @@ TEST(GroundTruthTest, NearestObstacleInTheDriveCorridor) {
   const FrameTruth lower = ComputeGroundTruth(caster, camera, pose, -0.1, 0.0, GroundTruthOptions{});
   ASSERT_TRUE(lower.nearest_obstacle_m.has_value());
   EXPECT_NEAR(*lower.nearest_obstacle_m, 1.4, 1e-5);
+  // Everything in view: the whole-scene figure is the same (exactly the face's z).
+  ASSERT_TRUE(truth.nearest_obstacle_all_m && lower.nearest_obstacle_all_m);
+  EXPECT_NEAR(*truth.nearest_obstacle_all_m, 2.0, 1e-6);
+  EXPECT_NEAR(*lower.nearest_obstacle_all_m, 1.4, 1e-6);
+  EXPECT_LE(std::abs(truth.nearest_obstacle_all_in_floor->x()), 0.2 + 1e-6);
+}
+
+TEST(GroundTruthTest, NearestObstacleAllIncludesTheCorridorOutOfView) {
+  scenes::Scene scene;
+  AddFloor(&scene, 0.0f, -10, 10, -10, 10);
+  const core::PinholeCamera camera;
+  const core::Rigid3d pose = CameraPose(Eigen::Vector3d(0, 0.9, 0), 0, -20);
+  AddBox(&scene, Eigen::Vector3f(-0.2f, 0, -2.5f), Eigen::Vector3f(0.2f, 0.5f, -2.0f), SemanticClass::kObstacle, 2);
+  // Below the image (its lowest ray, 44.6 deg down, passes 0.2 m high 0.71 m ahead).
+  AddBox(&scene, Eigen::Vector3f(0.1f, 0, -0.65f), Eigen::Vector3f(0.6f, 0.2f, -0.45f), SemanticClass::kObstacle, 3);
+  // Behind the camera and beside the corridor: not in it.
+  AddBox(&scene, Eigen::Vector3f(-0.3f, 0, 0.2f), Eigen::Vector3f(0.3f, 0.5f, 0.4f), SemanticClass::kObstacle, 4);
+  AddBox(&scene, Eigen::Vector3f(-1.0f, 0, -0.4f), Eigen::Vector3f(-0.45f, 0.5f, -0.2f), SemanticClass::kObstacle, 5);
+  RayCaster caster(scene);
+  const FrameTruth truth = ComputeGroundTruth(caster, camera, pose, 0.0, 0.0, GroundTruthOptions{});
+  ASSERT_TRUE(truth.nearest_obstacle_m && truth.nearest_obstacle_all_m);
+  EXPECT_NEAR(*truth.nearest_obstacle_m, 2.0, 1e-5);
+  EXPECT_NEAR(*truth.nearest_obstacle_all_m, 0.45, 1e-6);
+  // Its nearest point: the front face's part inside |x| <= 0.4, 0.02..1.5 m high.
+  const Eigen::Vector3d& q = *truth.nearest_obstacle_all_in_floor;
+  EXPECT_GE(q.x(), 0.1 - 1e-6);
+  EXPECT_LE(q.x(), 0.4 + 1e-6);
+  EXPECT_GE(q.y(), 0.02 - 1e-6);
+  EXPECT_LE(q.y(), 0.2 + 1e-6);
+  const nlohmann::json j = truth.ToJson();
+  EXPECT_NEAR(j["nearest_obstacle_all_m"].get<double>(), 0.45, 1e-6);
+  EXPECT_EQ(j["nearest_obstacle_all_in_floor"].size(), 3u);
+  EXPECT_NEAR(j["nearest_obstacle_m"].get<double>(), 2.0, 1e-5);
+  // A walkable step (floor class, top 0.1 m high) in the corridor counts by its riser only.
+  AddBox(&scene, Eigen::Vector3f(-0.3f, 0, -0.4f), Eigen::Vector3f(0.3f, 0.1f, -0.3f), SemanticClass::kFloor, 6);
+  RayCaster with_step(scene);
+  const FrameTruth step = ComputeGroundTruth(with_step, camera, pose, 0.0, 0.0, GroundTruthOptions{});
+  ASSERT_TRUE(step.nearest_obstacle_all_m);
+  EXPECT_NEAR(*step.nearest_obstacle_all_m, 0.3, 1e-6);
+  EXPECT_LE(step.nearest_obstacle_all_in_floor->y(), 0.1 + 1e-6);
+}
+
+// A ramp wedge (5 deg, walkable) up to a landing box, a wall beyond: the
+// landing's front face and the wedge's back face meet at 2 m and are hidden
+// inside the solids; the whole-scene figure is the wall, as the pixels'.
+TEST(GroundTruthTest, NearestObstacleAllIgnoresFacesHiddenInsideSolids) {
+  scenes::Scene scene;
+  AddFloor(&scene, 0.0f, -10, 10, -10, 10);
+  const float top = static_cast<float>(std::tan(testing::Deg(5.0)));  // 1 m long
+  scenes::Mesh wedge;
+  wedge.positions = {{-1, 0, -1}, {1, 0, -1}, {1, top, -2}, {-1, top, -2}, {-1, 0, -2}, {1, 0, -2}};
+  wedge.triangles = {{0, 1, 2}, {0, 2, 3},   // incline
+                     {4, 3, 2}, {4, 2, 5},   // back, against the landing
+                     {0, 3, 4}, {1, 5, 2}};  // sides
+  wedge.semantic = SemanticClass::kRamp;
+  wedge.instance = 2;
+  scene.meshes.push_back(wedge);
+  AddBox(&scene, Eigen::Vector3f(-1, 0, -3), Eigen::Vector3f(1, top, -2), SemanticClass::kFloor, 3);
+  AddBox(&scene, Eigen::Vector3f(-2, 0, -4.6f), Eigen::Vector3f(2, 2, -4.5f), SemanticClass::kWall, 4);
+  RayCaster caster(scene);
+  const core::PinholeCamera camera;
+  const core::Rigid3d pose = CameraPose(Eigen::Vector3d(0, 0.9, 0), 0, -20);
+  const FrameTruth truth = ComputeGroundTruth(caster, camera, pose, 0.0, 0.0, GroundTruthOptions{});
+  ASSERT_TRUE(truth.nearest_obstacle_all_m);
+  EXPECT_NEAR(*truth.nearest_obstacle_all_m, 4.5, 1e-5);
+  ASSERT_TRUE(truth.nearest_obstacle_m);
+  EXPECT_NEAR(*truth.nearest_obstacle_m, 4.5, 0.01);
 }
 
 TEST(GroundTruthTest, JsonSchemaAndFilesOnDisk) {
