@@ -135,10 +135,15 @@ nlohmann::json DetectionsToJson(const Detections& d) {
                          {"nearest", Vec3(o.nearest_in_floor)},
                          {"distance_m", Finite(o.distance_m, "obstacle distance_m")},
                          {"in_corridor", o.in_corridor},
-                         {"pixels", o.pixels}});
+                         {"pixels", o.pixels},
+                         {"remembered", o.remembered},
+                         {"in_view", o.in_view}});
   }
   j["obstacles"] = std::move(obstacles);
   j["nearest_obstacle_m"] = Optional(d.nearest_obstacle_m, "nearest_obstacle_m");
+  j["nearest_obstacle_remembered"] = d.nearest_obstacle_remembered;
+  j["nearest_obstacle_in_view_m"] = Optional(d.nearest_obstacle_in_view_m, "nearest_obstacle_in_view_m");
+  j["nearest_obstacle_behind_m"] = Optional(d.nearest_obstacle_behind_m, "nearest_obstacle_behind_m");
   json drop_offs = json::array();
   for (const DropOff& h : d.drop_offs) {
     drop_offs.push_back({{"segment", SegmentJson(h.segment)},
@@ -240,6 +245,8 @@ Detections DetectionsFromJson(const nlohmann::json& j, const std::string& where)
     any_corridor_flag |= item.contains("in_corridor");
     o.in_corridor = r.Bool(item, "in_corridor", path, false);
     o.pixels = r.Int(item, "pixels", path, 0);
+    o.remembered = r.Bool(item, "remembered", path, false);
+    o.in_view = r.Bool(item, "in_view", path, true);
     d.obstacles.push_back(o);
   }
   if (j.contains("nearest_obstacle_m")) {
@@ -252,6 +259,20 @@ Detections DetectionsFromJson(const nlohmann::json& j, const std::string& where)
         d.nearest_obstacle_m = o.distance_m;
       }
     }
+  }
+  // Files without the key (older producers): everything they report counts as in view.
+  if (j.contains("nearest_obstacle_in_view_m")) {
+    d.nearest_obstacle_in_view_m = r.OptionalNumber(j, "nearest_obstacle_in_view_m", "");
+    if (d.nearest_obstacle_in_view_m && *d.nearest_obstacle_in_view_m < 0) {
+      r.Fail("nearest_obstacle_in_view_m", "must be >= 0");
+    }
+  } else {
+    d.nearest_obstacle_in_view_m = d.nearest_obstacle_m;
+  }
+  d.nearest_obstacle_remembered = r.Bool(j, "nearest_obstacle_remembered", "", false);
+  d.nearest_obstacle_behind_m = r.OptionalNumber(j, "nearest_obstacle_behind_m", "");
+  if (d.nearest_obstacle_behind_m && *d.nearest_obstacle_behind_m < 0) {
+    r.Fail("nearest_obstacle_behind_m", "must be >= 0");
   }
 
   const json& drop_offs = r.List(j, "drop_offs");

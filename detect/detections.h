@@ -37,7 +37,13 @@ struct Obstacle {
   double distance_m = 0.0;            // in_corridor: z ahead of its nearest point (k-th smallest z of its
                                       // corridor points); otherwise the horizontal distance
   bool in_corridor = false;           // inside the drive corridor
-  int pixels = 0;
+  int pixels = 0;                     // remembered: the number of its remembered points
+  // Made of remembered points of earlier frames (detect/obstacles.h,
+  // ObstacleTracker), not measured in this frame.
+  bool remembered = false;
+  // False for a remembered obstacle out of the image (below it, beside or
+  // behind the chair: the blind zone); every measured obstacle is in view.
+  bool in_view = true;
 };
 
 struct DropOff {
@@ -76,7 +82,18 @@ struct Detections {
   double timestamp_s = 0.0;
   std::optional<GroundPlane> ground_plane;
   std::vector<Obstacle> obstacles;
-  std::optional<double> nearest_obstacle_m;   // in the drive corridor
+  // In the drive corridor, remembered obstacles out of view included.
+  std::optional<double> nearest_obstacle_m;
+  // nearest_obstacle_m is a remembered obstacle's (Obstacle::remembered).
+  bool nearest_obstacle_remembered = false;
+  // The nearest over the obstacles in view (Obstacle::in_view): what a truth
+  // made of the visible pixels scores (docs/metrics.md). Whoever sets
+  // nearest_obstacle_m sets this too; equal to it when nothing out of view is nearer.
+  std::optional<double> nearest_obstacle_in_view_m;
+  // Behind the floor frame's origin (the camera's floor point): the least -z
+  // of the remembered points with |x| <= the corridor's half width, z < 0
+  // (reversing; not scored, the truth has no figure behind).
+  std::optional<double> nearest_obstacle_behind_m;
   std::vector<DropOff> drop_offs;
   std::vector<StairsUp> stairs_up;
   std::vector<Door> doors;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <unordered_map>
 
 #include "core/check.h"
 #include "core/depth_model.h"
@@ -279,6 +280,7 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
     result.obstacles.push_back(obstacle);
     result.footprints.push_back(std::move(hull));
   }
+  result.nearest_in_view_m = result.nearest_in_corridor_m;  // one frame: everything is in view
   result.occupancy = counts >= o.min_points_per_cell;
   result.stride_px = s;
   result.labels = cv::Mat(gh, gw, CV_32S, cv::Scalar(-1));
@@ -306,6 +308,13 @@ bool ObstacleTemporalOptions::Check(std::string* why) const {
   if (memory_view_margin_px < 0) return Fail(why, "obstacle_temporal.memory_view_margin_px must be >= 0");
   if (!(memory_interpolated_max_age_s >= 0.0))
     return Fail(why, "obstacle_temporal.memory_interpolated_max_age_s must be >= 0");
+  if (blind_zone && !(blind_zone_max_age_s >= memory_max_age_s))
+    return Fail(why, "obstacle_temporal.blind_zone_max_age_s must be >= memory_max_age_s");
+  if (!(blind_zone_behind_m >= 0.0 && blind_zone_radius_m > 0.0))
+    return Fail(why, "obstacle_temporal blind zone must satisfy blind_zone_behind_m >= 0, blind_zone_radius_m > 0");
+  if (blind_zone_max_points < 0) return Fail(why, "obstacle_temporal.blind_zone_max_points must be >= 0");
+  if (!(blind_zone_cluster_m > 0.0)) return Fail(why, "obstacle_temporal.blind_zone_cluster_m must be > 0");
+  if (!(blind_zone_min_track_s >= 0.0)) return Fail(why, "obstacle_temporal.blind_zone_min_track_s must be >= 0");
   return true;
 }
 
@@ -536,6 +545,7 @@ void ObstacleTracker::MoveIntoThisFrame(const ObstacleTemporalInput& in) {
   for (MemoryPoint& m : memory_) {
     m.in_cam = r * m.in_cam + t;
     ++m.age;
+    ++m.unmeasured_in_view;
   }
 }
 
@@ -621,7 +631,11 @@ cv::Mat ObstacleTracker::RememberedDepth(const core::PinholeCamera& camera) cons
   cv::Mat remembered(camera.height, camera.width, CV_32F, cv::Scalar(0));
   const int r = std::max(1, options_.memory_stride_px / 2);
   for (const MemoryPoint& m : memory_) {
-    if (m.age > memory_max_age_frames_ || !(m.in_cam.z() > 0.05f)) continue;
+    // The points MemoryToKeep keeps in view (a point back from the blind zone counts from its return).
+    if (m.unmeasured_in_view > memory_max_age_frames_ || m.age > longest_age_frames_ ||
+        !(m.in_cam.z() > 0.05f)) {
+      continue;
+    }
     const Eigen::Vector2d px = camera.Project(m.in_cam.cast<double>());
     if (!(std::abs(px.x()) < 1e6 && std::abs(px.y()) < 1e6)) continue;
     const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
@@ -674,51 +688,119 @@ void ObstacleTracker::KeepByMemory(const ObstacleTemporalInput& in, const cv::Ma
   }
 }
 
+namespace {
+
+// Beyond these normalised image coordinates (|x/z|, |y/z|) a point is out of
+// view whatever its pixel: the border pixels' rays widened by `margin_px` + 1
+// pixels. Guards the pixel test against a distortion polynomial that folds
+// points far outside the field of view back into the image.
+Eigen::Vector2d NormalisedViewExtent(const RayTable& rays, int margin_px) {
+  const core::PinholeCamera& camera = rays.camera();
+  Eigen::Vector2d extent = Eigen::Vector2d::Zero();
+  for (int v = 0; v < camera.height; ++v) {
+    extent.x() = std::max({extent.x(), std::abs(static_cast<double>(rays.RayX(v)[0])),
+                           std::abs(static_cast<double>(rays.RayX(v)[camera.width - 1]))});
+  }
+  for (int v : {0, camera.height - 1}) {
+    for (int u = 0; u < camera.width; ++u) {
+      extent.y() = std::max(extent.y(), std::abs(static_cast<double>(rays.RayY(v)[u])));
+    }
+  }
+  extent.x() += (margin_px + 1.0) / camera.fx;
+  extent.y() += (margin_px + 1.0) / camera.fy;
+  return extent;
+}
+
+}  // namespace
+
 std::vector<ObstacleTracker::MemoryPoint> ObstacleTracker::MemoryToKeep(const ObstacleTemporalInput& in,
                                                                        const cv::Mat& measured_depth) const {
   const core::PinholeCamera& camera = in.rays->camera();
-  std::vector<MemoryPoint> kept_memory;
+  const int margin = options_.memory_view_margin_px;
+  const bool blind_zone = options_.blind_zone;
+  const Eigen::Vector2d extent = NormalisedViewExtent(*in.rays, margin);
+  std::vector<MemoryPoint> kept_memory, out_of_view;
   for (const MemoryPoint& m : memory_) {
-    if (m.age > memory_max_age_frames_ || !(m.in_cam.z() > 0.05f)) continue;
-    const Eigen::Vector2d px = camera.Project(m.in_cam.cast<double>());
-    const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
-    const int margin = options_.memory_view_margin_px;
-    if (u < -margin || v < -margin || u >= camera.width + margin || v >= camera.height + margin) continue;  // out of view
+    if (m.age > longest_age_frames_) continue;
+    const Eigen::Vector3d p = m.in_cam.cast<double>();
+    bool in_view = false;
+    int u = 0, v = 0;
+    if (p.z() > 0.05 && std::abs(p.x() / p.z()) <= extent.x() && std::abs(p.y() / p.z()) <= extent.y()) {
+      const Eigen::Vector2d px = camera.Project(p);
+      u = static_cast<int>(std::lround(px.x()));
+      v = static_cast<int>(std::lround(px.y()));
+      in_view = u >= -margin && v >= -margin && u < camera.width + margin && v < camera.height + margin;
+    }
+    if (!in_view) {
+      // The blind zone: kept while near the chair and not behind it, once it
+      // was measured at its place in enough frames (a mismatch blob that
+      // moves with the camera never is).
+      if (!blind_zone || m.hits < blind_zone_min_hits_) continue;
+      const Eigen::Vector3d q = in.floor->ToFloor(p);
+      if (q.z() < -options_.blind_zone_behind_m || std::hypot(q.x(), q.z()) > options_.blind_zone_radius_m) continue;
+      MemoryPoint k = m;
+      k.out_of_view = true;
+      k.unmeasured_in_view = 0;
+      out_of_view.push_back(k);
+      continue;
+    }
+    if (m.unmeasured_in_view > memory_max_age_frames_) continue;
     if (HasDepthNear(measured_depth, u, v)) continue;  // measured now: this frame decides
     // Interpolated now (stereo hole filling): no evidence either way, for a while.
-    if (m.age > memory_interpolated_max_age_frames_ && HasDepthNear(in.depth_m, u, v)) continue;
-    kept_memory.push_back(m);
+    if (m.unmeasured_in_view > memory_interpolated_max_age_frames_ && HasDepthNear(in.depth_m, u, v)) continue;
+    MemoryPoint k = m;
+    k.out_of_view = false;
+    kept_memory.push_back(k);
   }
-  // One remembered obstacle per source.
-  std::sort(kept_memory.begin(), kept_memory.end(),
-            [](const MemoryPoint& a, const MemoryPoint& b) { return a.source < b.source; });
+  // One remembered obstacle in view per source.
+  std::stable_sort(kept_memory.begin(), kept_memory.end(),
+                   [](const MemoryPoint& a, const MemoryPoint& b) { return a.source < b.source; });
+  // The cap: the nearest blind_zone_max_points out of view (horizontal distance), in memory order.
+  const size_t cap = static_cast<size_t>(options_.blind_zone_max_points);
+  if (out_of_view.size() > cap) {
+    std::vector<std::pair<double, size_t>> by_distance(out_of_view.size());
+    for (size_t i = 0; i < out_of_view.size(); ++i) {
+      const Eigen::Vector3d q = in.floor->ToFloor(out_of_view[i].in_cam.cast<double>());
+      by_distance[i] = {std::hypot(q.x(), q.z()), i};
+    }
+    std::nth_element(by_distance.begin(), by_distance.begin() + cap, by_distance.end());
+    std::vector<char> keep(out_of_view.size(), 0);
+    for (size_t i = 0; i < cap; ++i) keep[by_distance[i].second] = 1;
+    size_t n = 0;
+    for (size_t i = 0; i < out_of_view.size(); ++i) {
+      if (keep[i]) out_of_view[n++] = out_of_view[i];
+    }
+    out_of_view.resize(n);
+  }
+  kept_memory.insert(kept_memory.end(), out_of_view.begin(), out_of_view.end());
   return kept_memory;
 }
 
-void ObstacleTracker::AddRememberedObstacles(const std::vector<MemoryPoint>& kept_memory, const FloorFrame& floor,
-                                             const ObstacleOptions& o, bool with_contours, ObstacleResult* out,
-                                             cv::Mat* counts) {
-  for (size_t a = 0; a < kept_memory.size();) {
-    size_t b = a;
-    Obstacle obstacle;
+namespace {
+
+// A remembered obstacle from floor points (already in the height band and on the map).
+struct RememberedBuilder {
+  Obstacle obstacle;
+  std::vector<std::pair<float, cv::Vec3f>> in_corridor, any;
+  std::vector<cv::Point2f> footprint;
+  RememberedBuilder() {
     obstacle.min_in_floor = Eigen::Vector3d::Constant(1e30);
     obstacle.max_in_floor = Eigen::Vector3d::Constant(-1e30);
-    std::vector<std::pair<float, cv::Vec3f>> in_corridor, any;
-    std::vector<cv::Point2f> footprint;
-    for (; b < kept_memory.size() && kept_memory[b].source == kept_memory[a].source; ++b) {
-      const Eigen::Vector3d q = floor.ToFloor(kept_memory[b].in_cam.cast<double>());
-      if (!(q.y() >= o.min_height_m && q.y() <= o.max_height_m)) continue;
-      if (!(q.z() > 0.0 && q.z() <= o.grid_ahead_m && std::abs(q.x()) <= o.grid_half_width_m)) continue;
-      const cv::Vec3f qf(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()));
-      obstacle.min_in_floor = obstacle.min_in_floor.cwiseMin(q);
-      obstacle.max_in_floor = obstacle.max_in_floor.cwiseMax(q);
-      any.emplace_back(std::hypot(qf[0], qf[2]), qf);
-      if (InCorridor(q, o)) in_corridor.emplace_back(qf[2], qf);
-      footprint.emplace_back(qf[0], qf[2]);
-      CountCell(q.x(), q.z(), o, counts);
-    }
-    a = b;
-    if (any.empty()) continue;
+    obstacle.remembered = true;
+  }
+  void Add(const Eigen::Vector3d& q, const ObstacleOptions& o, cv::Mat* counts) {
+    const cv::Vec3f qf(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()));
+    obstacle.min_in_floor = obstacle.min_in_floor.cwiseMin(q);
+    obstacle.max_in_floor = obstacle.max_in_floor.cwiseMax(q);
+    any.emplace_back(std::hypot(qf[0], qf[2]), qf);
+    if (InCorridor(q, o)) in_corridor.emplace_back(qf[2], qf);
+    footprint.emplace_back(qf[0], qf[2]);
+    CountCell(q.x(), q.z(), o, counts);
+  }
+  // Appends the obstacle (if it has points) to *out.
+  void Finish(bool in_view, bool with_contours, ObstacleResult* out) {
+    if (any.empty()) return;
+    obstacle.in_view = in_view;
     obstacle.pixels = static_cast<int>(any.size());
     obstacle.in_corridor = !in_corridor.empty();
     const auto nearest = KthNearest(obstacle.in_corridor ? &in_corridor : &any, 1);
@@ -730,12 +812,123 @@ void ObstacleTracker::AddRememberedObstacles(const std::vector<MemoryPoint>& kep
     out->footprints.push_back(std::move(hull));
     if (!out->contours.empty() || with_contours) out->contours.emplace_back();
   }
+};
+
+// The 8-connected blobs of the points' cells (cell_m, floor x and z):
+// per point its blob, numbered in the order of the points. O(n) expected.
+std::vector<int> CellBlobs(const std::vector<Eigen::Vector3d>& points, double cell_m) {
+  std::unordered_map<int64_t, int> cell_index;  // packed cell -> index into cells
+  std::vector<std::pair<int64_t, int64_t>> cells;
+  std::vector<int> point_cell(points.size());
+  auto pack = [](int64_t ix, int64_t iz) {
+    return static_cast<int64_t>((static_cast<uint64_t>(ix) << 32) ^ (static_cast<uint64_t>(iz) & 0xffffffffu));
+  };
+  for (size_t i = 0; i < points.size(); ++i) {
+    const int64_t ix = static_cast<int64_t>(std::floor(points[i].x() / cell_m));
+    const int64_t iz = static_cast<int64_t>(std::floor(points[i].z() / cell_m));
+    auto [it, added] = cell_index.emplace(pack(ix, iz), static_cast<int>(cells.size()));
+    if (added) cells.emplace_back(ix, iz);
+    point_cell[i] = it->second;
+  }
+  std::vector<int> cell_blob(cells.size(), -1);
+  int blobs = 0;
+  std::vector<int> open;
+  for (size_t c = 0; c < cells.size(); ++c) {
+    if (cell_blob[c] >= 0) continue;
+    cell_blob[c] = blobs;
+    open.assign(1, static_cast<int>(c));
+    while (!open.empty()) {
+      const int a = open.back();
+      open.pop_back();
+      for (int64_t dx = -1; dx <= 1; ++dx) {
+        for (int64_t dz = -1; dz <= 1; ++dz) {
+          auto it = cell_index.find(pack(cells[a].first + dx, cells[a].second + dz));
+          if (it == cell_index.end() || cell_blob[it->second] >= 0) continue;
+          cell_blob[it->second] = blobs;
+          open.push_back(it->second);
+        }
+      }
+    }
+    ++blobs;
+  }
+  std::vector<int> blob(points.size());
+  for (size_t i = 0; i < points.size(); ++i) blob[i] = cell_blob[point_cell[i]];
+  return blob;
 }
 
-void ObstacleTracker::Remember(const ObstacleTemporalInput& in, const cv::Mat& measured_depth, const ObstacleResult& out,
-                               const cv::Mat& disagree) {
+}  // namespace
+
+void ObstacleTracker::AddRememberedObstacles(const std::vector<MemoryPoint>& kept_memory, const FloorFrame& floor,
+                                             const ObstacleOptions& o, bool with_contours, ObstacleResult* out,
+                                             cv::Mat* counts) const {
+  auto on_map = [&](const Eigen::Vector3d& q) {
+    return q.y() >= o.min_height_m && q.y() <= o.max_height_m && q.z() > 0.0 && q.z() <= o.grid_ahead_m &&
+           std::abs(q.x()) <= o.grid_half_width_m;
+  };
+  std::vector<Eigen::Vector3d> in_floor(kept_memory.size());
+  for (size_t i = 0; i < kept_memory.size(); ++i) in_floor[i] = floor.ToFloor(kept_memory[i].in_cam.cast<double>());
+  // In view: one obstacle per source (kept_memory has them first, by source).
+  size_t a = 0;
+  while (a < kept_memory.size() && !kept_memory[a].out_of_view) {
+    RememberedBuilder builder;
+    size_t b = a;
+    for (; b < kept_memory.size() && !kept_memory[b].out_of_view && kept_memory[b].source == kept_memory[a].source;
+         ++b) {
+      if (on_map(in_floor[b])) builder.Add(in_floor[b], o, counts);
+    }
+    builder.Finish(/*in_view=*/true, with_contours, out);
+    a = b;
+  }
+  // Out of view: one obstacle per blob; behind the camera, the nearest in the corridor's width.
+  std::vector<Eigen::Vector3d> ahead;
+  for (size_t i = a; i < kept_memory.size(); ++i) {
+    if (on_map(in_floor[i])) ahead.push_back(in_floor[i]);
+  }
+  for (const Eigen::Vector3d& q : in_floor) {
+    if (q.z() < 0.0 && std::abs(q.x()) <= o.corridor_half_width_m && q.y() >= o.min_height_m &&
+        q.y() <= o.max_height_m && (!out->nearest_behind_m || -q.z() < *out->nearest_behind_m)) {
+      out->nearest_behind_m = -q.z();
+    }
+  }
+  if (ahead.empty()) return;
+  const std::vector<int> blob = CellBlobs(ahead, options_.blind_zone_cluster_m);
+  const int blobs = *std::max_element(blob.begin(), blob.end()) + 1;
+  std::vector<RememberedBuilder> builders(blobs);
+  for (size_t i = 0; i < ahead.size(); ++i) builders[blob[i]].Add(ahead[i], o, counts);
+  for (RememberedBuilder& builder : builders) builder.Finish(/*in_view=*/false, with_contours, out);
+}
+
+std::vector<Eigen::Vector3d> ObstacleTracker::RememberedPointsInFloor(const FloorFrame& floor,
+                                                                      bool out_of_view_only) const {
+  std::vector<Eigen::Vector3d> points;
+  for (const MemoryPoint& m : memory_) {
+    if (!out_of_view_only || m.out_of_view) points.push_back(floor.ToFloor(m.in_cam.cast<double>()));
+  }
+  return points;
+}
+
+cv::Mat ObstacleTracker::RememberedHits(const ObstacleTemporalInput& in, const cv::Mat& measured_depth) const {
+  const core::PinholeCamera& camera = in.rays->camera();
+  const int cell = options_.memory_stride_px;
+  cv::Mat hits((camera.height + cell - 1) / cell, (camera.width + cell - 1) / cell, CV_32S, cv::Scalar(0));
+  for (const MemoryPoint& m : memory_) {
+    if (!(m.in_cam.z() > 0.05f)) continue;
+    const Eigen::Vector2d px = camera.Project(m.in_cam.cast<double>());
+    if (!(std::abs(px.x()) < 1e6 && std::abs(px.y()) < 1e6)) continue;
+    const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+    if (u < 0 || v < 0 || u >= camera.width || v >= camera.height) continue;
+    if (!AgreesNear(measured_depth, u, v, m.in_cam.z(), in.disparity_scale, options_)) continue;
+    int& h = hits.at<int>(v / cell, u / cell);
+    h = std::max(h, m.hits);
+  }
+  return hits;
+}
+
+void ObstacleTracker::Remember(const ObstacleTemporalInput& in, const cv::Mat& measured_depth, const cv::Mat& hits,
+                               const ObstacleResult& out, const cv::Mat& disagree) {
   const int s = out.stride_px;
   const int step = std::max(1, options_.memory_stride_px / s);
+  const int hits_cell = options_.memory_stride_px;
   std::vector<int64_t> source_of(out.obstacles.size(), 0);
   for (size_t k = 0; k < out.obstacles.size(); ++k) source_of[k] = next_source_++;
   for (int gv = 0; gv < out.labels.rows; gv += step) {
@@ -749,6 +942,15 @@ void ObstacleTracker::Remember(const ObstacleTemporalInput& in, const cv::Mat& m
       MemoryPoint m;
       m.in_cam = in.rays->Point(gu * s, gv * s, z).cast<float>();
       m.source = source_of[l[gu]];
+      // The re-measured lineage: the most hits in the 3x3 cells around this pixel.
+      const int cu = gu * s / hits_cell, cv_ = gv * s / hits_cell;
+      int before = 0;
+      for (int y = std::max(cv_ - 1, 0); y <= std::min(cv_ + 1, hits.rows - 1); ++y) {
+        for (int x = std::max(cu - 1, 0); x <= std::min(cu + 1, hits.cols - 1); ++x) {
+          before = std::max(before, hits.at<int>(y, x));
+        }
+      }
+      m.hits = 1 + before;
       memory_.push_back(m);
     }
   }
@@ -778,8 +980,13 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
   confirm_history_frames_ = std::max(1, core::FramesIn(options_.confirm_history_s, in.frame_rate_hz));
   memory_max_age_frames_ = core::FramesIn(options_.memory_max_age_s, in.frame_rate_hz);
   memory_interpolated_max_age_frames_ = core::FramesIn(options_.memory_interpolated_max_age_s, in.frame_rate_hz);
+  blind_zone_min_hits_ = std::max(1, core::FramesIn(options_.blind_zone_min_track_s, in.frame_rate_hz));
+  longest_age_frames_ = options_.blind_zone ? core::FramesIn(options_.blind_zone_max_age_s, in.frame_rate_hz)
+                                            : memory_max_age_frames_;
   MoveIntoThisFrame(in);
   const cv::Mat measured_depth = MeasuredDepth(in);
+  // Before the memory is filtered: which remembered points this frame re-measures where they should be.
+  const cv::Mat hits = options_.memory && options_.blind_zone ? RememberedHits(in, measured_depth) : cv::Mat();
   const cv::Mat& labels = result->labels;
   const int n = static_cast<int>(result->obstacles.size());
   // Confirmation against the earlier depth images, then the hysteresis: a
@@ -805,15 +1012,22 @@ void ObstacleTracker::Process(const ObstacleTemporalInput& in, const ObstacleOpt
     AddRememberedObstacles(kept_memory, *in.floor, o, !result->contours.empty(), &out, &counts);
   }
   for (const Obstacle& obstacle : out.obstacles) {
-    if (obstacle.in_corridor && (!out.nearest_in_corridor_m || obstacle.distance_m < *out.nearest_in_corridor_m)) {
+    if (!obstacle.in_corridor) continue;
+    if (!out.nearest_in_corridor_m || obstacle.distance_m < *out.nearest_in_corridor_m) {
       out.nearest_in_corridor_m = obstacle.distance_m;
+      out.nearest_remembered = obstacle.remembered;
+    }
+    if (obstacle.in_view && (!out.nearest_in_view_m || obstacle.distance_m < *out.nearest_in_view_m)) {
+      out.nearest_in_view_m = obstacle.distance_m;
     }
   }
   out.occupancy = counts >= o.min_points_per_cell;
   out.obstacle_mask = KeptObstacleMask(result->obstacle_mask, labels, new_index, result->stride_px);
   // Remember this frame: its kept obstacles' measured points, its depth.
   memory_ = std::move(kept_memory);
-  if (options_.memory) Remember(in, measured_depth, out, disagree);
+  if (options_.memory) {
+    Remember(in, measured_depth, hits.empty() ? cv::Mat(1, 1, CV_32S, cv::Scalar(0)) : hits, out, disagree);
+  }
   if (options_.confirm) PushHistory(in, result->obstacle_mask);
   *result = std::move(out);
 }
@@ -966,6 +1180,23 @@ void RegisterOptions(const std::string& prefix, ObstacleTemporalOptions* o, core
   r->AddBool(prefix + "confirm_by_memory", &o->confirm_by_memory,
              "Hysteresis: keep a region the confirmation drops when its measured points re-measure remembered obstacle "
              "points");
+  r->AddBool(prefix + "blind_zone", &o->blind_zone,
+             "Keep remembered obstacle points that leave the view (below the image, beside or behind the chair), moved "
+             "by the ego-motion, and report them (in_view false)");
+  r->AddDouble(prefix + "blind_zone_max_age_s", &o->blind_zone_max_age_s, 0.0, 600.0, "s",
+               "A remembered point is forgotten this long (s) after it was last measured, in view or not; >= "
+               "memory_max_age_s");
+  r->AddDouble(prefix + "blind_zone_min_track_s", &o->blind_zone_min_track_s, 0.0, 10.0, "s",
+               "A point enters the blind zone only once measured at its predicted place in frames spanning this long "
+               "(s; drops stereo mismatch blobs that move with the camera)");
+  r->AddDouble(prefix + "blind_zone_behind_m", &o->blind_zone_behind_m, 0.0, 20.0, "m",
+               "Out-of-view points more than this (m) behind the camera's floor point are forgotten");
+  r->AddDouble(prefix + "blind_zone_radius_m", &o->blind_zone_radius_m, 0.0, 20.0, "m",
+               "Out-of-view points farther than this (m, horizontal) from the camera's floor point are forgotten");
+  r->AddInt(prefix + "blind_zone_max_points", &o->blind_zone_max_points, 0, 10000000, "",
+            "At most this many remembered points out of view (the farthest go first); bounds memory and time");
+  r->AddDouble(prefix + "blind_zone_cluster_m", &o->blind_zone_cluster_m, 0.01, 1.0, "m",
+               "Out-of-view points are reported as one obstacle per 8-connected blob of floor cells of this size (m)");
 }
 
 void RegisterOptions(const std::string& prefix, TopDownOptions* o, core::OptionRegistry* r) {

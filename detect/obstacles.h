@@ -65,6 +65,13 @@ void RegisterOptions(const std::string& prefix, ObstacleOptions* options, core::
 struct ObstacleResult {
   std::vector<Obstacle> obstacles;
   std::optional<double> nearest_in_corridor_m;
+  // ObstacleTracker's additions (DetectObstacles: every obstacle is in view,
+  // nearest_in_view_m = nearest_in_corridor_m): the nearest over the
+  // obstacles in view, whether the nearest is a remembered one, and the
+  // nearest remembered point behind the camera's floor point (-z).
+  std::optional<double> nearest_in_view_m;
+  bool nearest_remembered = false;
+  std::optional<double> nearest_behind_m;
   // Per obstacle (same order): footprint polygon in the floor plane (x, z;
   // convex hull of its points) and image contour (depth-grid pixels).
   std::vector<std::vector<cv::Point2f>> footprints;
@@ -118,6 +125,24 @@ std::vector<int> GrowRegions(const cv::Mat& candidate, const std::vector<float>&
 //   the stereo cleanup only interpolated a depth (ObstacleTemporalInput::
 //   measured), the point stays `memory_interpolated_max_age_s`. Only
 //   measured points are remembered.
+// - blind zone (`blind_zone`): a remembered point that leaves the view
+//   (below the image, beside or behind the chair, behind the camera) stays,
+//   moved by the ego-motion every frame like the rest of the memory, until
+//   its direction is back in view and measured (3x3, as above: the frame
+//   decides, and re-remembers it if it is still an obstacle), it is more
+//   than `blind_zone_behind_m` behind or `blind_zone_radius_m` away from the
+//   camera's floor point, or `blind_zone_max_age_s` passed since it was last
+//   measured. Back in view without a measurement it has the in-view rules
+//   above (the time counted from its return). Turning on the spot keeps
+//   everything within the radius. At most `blind_zone_max_points` points
+//   are out of view (the nearest kept); so the memory holds at most that
+//   plus two frames' worth of strided obstacle pixels (the in-view memory
+//   and this frame's), 2 (W / memory_stride_px) (H / memory_stride_px).
+//   Out-of-view points are reported as obstacles ahead (in_view false,
+//   grouped into 8-connected blobs of `blind_zone_cluster_m` cells) and in
+//   the nearest in the corridor; behind the camera, in nearest_behind_m.
+// Without ego-motion (lost, or a source without one) the history and the
+// memory are reset: nothing can be moved into this frame.
 struct ObstacleTemporalOptions {
   bool confirm = true;
   bool confirm_drop_without_history = false;
@@ -155,6 +180,34 @@ struct ObstacleTemporalOptions {
   // holds the mismatched table top's disparity interpolated down, which
   // outvoted the edge's own measurements.
   bool confirm_by_memory = true;
+  // Blind zone: remembered points out of view stay (see above).
+  bool blind_zone = true;
+  // Longest time (s) since a point was last measured; >= memory_max_age_s
+  // (checked when blind_zone is on).
+  // Generous: turning on the spot and backing out of a tight place take
+  // 5-15 s; the ego-motion's drift bounds it (docs/detect.md).
+  double blind_zone_max_age_s = 20.0;
+  // A point enters the blind zone only after this frame and earlier ones,
+  // spanning this long (s; frames at the source's rate, 3 at 30 Hz),
+  // measured it where the ego-motion predicted it (the confirmation's
+  // tolerance). A stereo mismatch blob keeps its disparity while the chair
+  // moves, so its remembered points are never re-measured: once out of view
+  // they would stay in the corridor as phantoms (corridor, bumblebee2: 20
+  // frames at 0.8 -> 0.03 m without this).
+  double blind_zone_min_track_s = 0.1;
+  // Dropped when more than this behind the camera's floor point (m): the
+  // chair's rear is mount forward_m + ~0.35 m behind it (0.65 m for the
+  // suite's chair), so 2.5 m keeps a wall the chair turned away from and
+  // reverses towards.
+  double blind_zone_behind_m = 2.5;
+  // Dropped when farther than this from the camera's floor point (m, horizontal).
+  double blind_zone_radius_m = 3.0;
+  // Cap on the points out of view; beyond it the farthest go first.
+  int blind_zone_max_points = 30000;
+  // Out-of-view points are reported as one obstacle per 8-connected blob of
+  // cells this size in the floor plane (m): gaps narrower than this are not
+  // passable for a wheelchair anyway.
+  double blind_zone_cluster_m = 0.10;
   bool Check(std::string* why) const;
 };
 // Registers every member under `prefix` ("detect.<path>."; core/options.h).
@@ -183,6 +236,9 @@ class ObstacleTracker {
   void Reset();
   void Process(const ObstacleTemporalInput& input, const ObstacleOptions& obstacle_options, ObstacleResult* result);
   int remembered_points() const { return static_cast<int>(memory_.size()); }
+  // The remembered points as of the last Process, in `floor` (the frame's
+  // floor frame); with in_view false only those out of the image then.
+  std::vector<Eigen::Vector3d> RememberedPointsInFloor(const FloorFrame& floor, bool out_of_view_only) const;
 
  private:
   struct HistoryFrame {
@@ -196,8 +252,11 @@ class ObstacleTracker {
   };
   struct MemoryPoint {
     Eigen::Vector3f in_cam;
-    int age = 0;
-    int64_t source = 0;  // the obstacle it was seen on (one remembered obstacle per source)
+    int age = 0;                 // frames since it was measured
+    int unmeasured_in_view = 0;  // frames in view without a measurement since it was measured or out of view
+    int64_t source = 0;  // the obstacle it was seen on (one remembered obstacle in view per source)
+    bool out_of_view = false;    // out of the image in the last Process (the blind zone)
+    int hits = 1;                // frames it was measured at its predicted place (this point's lineage)
   };
   // Process's steps.
   // Moves the history and the memory into this frame's camera (resets both without ego-motion).
@@ -212,21 +271,32 @@ class ObstacleTracker {
   // Sets keep[i] again for dropped regions that re-measure the memory; clears those points' disagreement.
   void KeepByMemory(const ObstacleTemporalInput& input, const cv::Mat& measured_depth, const ObstacleResult& result,
                     std::vector<char>* keep, cv::Mat* disagree) const;
-  // The remembered points in view that the sensor does not measure now, ordered by source.
+  // The remembered points in view that the sensor does not measure now and
+  // (blind zone) those out of view, capped; in view first, by source.
   std::vector<MemoryPoint> MemoryToKeep(const ObstacleTemporalInput& input, const cv::Mat& measured_depth) const;
-  // Appends one obstacle per source of `kept_memory` to *out, its points counted in *counts.
-  static void AddRememberedObstacles(const std::vector<MemoryPoint>& kept_memory, const FloorFrame& floor,
-                                     const ObstacleOptions& obstacle_options, bool with_contours, ObstacleResult* out,
-                                     cv::Mat* counts);
-  // Adds the measured, agreeing points of `out`'s obstacles (every memory_stride_px) to the memory.
-  void Remember(const ObstacleTemporalInput& input, const cv::Mat& measured_depth, const ObstacleResult& out,
-                const cv::Mat& disagree);
+  // Appends one obstacle per source of the in-view points of `kept_memory`
+  // and one per blob of its out-of-view points to *out, their points counted
+  // in *counts; sets out->nearest_behind_m.
+  void AddRememberedObstacles(const std::vector<MemoryPoint>& kept_memory, const FloorFrame& floor,
+                              const ObstacleOptions& obstacle_options, bool with_contours, ObstacleResult* out,
+                              cv::Mat* counts) const;
+  // Per cell of memory_stride_px x memory_stride_px depth pixels (CV_32S):
+  // the most hits of the remembered points that project into it and whose
+  // depth this frame measured there (3x3) within the confirmation
+  // tolerance; 0 = none.
+  cv::Mat RememberedHits(const ObstacleTemporalInput& input, const cv::Mat& measured_depth) const;
+  // Adds the measured, agreeing points of `out`'s obstacles (every memory_stride_px) to the memory,
+  // each with 1 + the most hits in the 3x3 cells of `hits` around it.
+  void Remember(const ObstacleTemporalInput& input, const cv::Mat& measured_depth, const cv::Mat& hits,
+                const ObstacleResult& out, const cv::Mat& disagree);
   // Puts this frame's depth (and candidates, for persistence) first in the history.
   void PushHistory(const ObstacleTemporalInput& input, const cv::Mat& candidates_now);
 
   ObstacleTemporalOptions options_;
   // The time windows in frames at the current input's rate (set by Process).
   int confirm_history_frames_ = 1, memory_max_age_frames_ = 0, memory_interpolated_max_age_frames_ = 0;
+  // Since a point was measured: blind_zone_max_age_s (memory_max_age_s without the blind zone); blind_zone_min_track_s.
+  int longest_age_frames_ = 0, blind_zone_min_hits_ = 1;
   std::vector<HistoryFrame> history_;  // most recent first
   std::vector<MemoryPoint> memory_;
   int64_t next_source_ = 0;

@@ -285,6 +285,7 @@ void Pipeline::ClassifyFloor(const FrameContext& c, Detections* detections) {
   last_.obstacles = DetectObstacles(depth, last_.points_in_floor, detections->ground_mask, options_.obstacles);
   detections->obstacles = last_.obstacles.obstacles;
   detections->nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
+  detections->nearest_obstacle_in_view_m = last_.obstacles.nearest_in_view_m;
   detections->timing_ms["obstacles"] = MsSince(t);
 }
 
@@ -305,6 +306,9 @@ void Pipeline::TrackObstacles(const FrameContext& c, Detections* detections) {
   obstacle_tracker_.Process(temporal, options_.obstacles, &last_.obstacles);
   detections->obstacles = last_.obstacles.obstacles;
   detections->nearest_obstacle_m = last_.obstacles.nearest_in_corridor_m;
+  detections->nearest_obstacle_remembered = last_.obstacles.nearest_remembered;
+  detections->nearest_obstacle_in_view_m = last_.obstacles.nearest_in_view_m;
+  detections->nearest_obstacle_behind_m = last_.obstacles.nearest_behind_m;
   detections->timing_ms["obstacle_temporal"] = MsSince(t);
 }
 

@@ -111,6 +111,8 @@ class Pipeline {
 
   const PipelineOptions& options() const { return options_; }
   const PipelineIntermediates& last() const { return last_; }
+  // The obstacles across frames (its memory, for tests and diagnostics).
+  const ObstacleTracker& obstacle_tracker() const { return obstacle_tracker_; }
 
  private:
   // What the stages of one frame share.

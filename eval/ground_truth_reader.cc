@@ -87,6 +87,17 @@ GroundTruthFrame GroundTruthFromJson(const json& j, const std::string& where) {
   if (j.contains("nearest_obstacle_in_floor") && !j["nearest_obstacle_in_floor"].is_null()) {
     truth.nearest_obstacle_in_floor = Vector3(j["nearest_obstacle_in_floor"], where, "nearest_obstacle_in_floor");
   }
+  // Optional (sequences written before it lack it: then unknown).
+  if (j.contains("nearest_obstacle_all_m")) {
+    truth.has_nearest_obstacle_all = true;
+    if (!j["nearest_obstacle_all_m"].is_null()) {
+      truth.nearest_obstacle_all_m = Number(j, "nearest_obstacle_all_m", where, "");
+    }
+    if (j.contains("nearest_obstacle_all_in_floor") && !j["nearest_obstacle_all_in_floor"].is_null()) {
+      truth.nearest_obstacle_all_in_floor =
+          Vector3(j["nearest_obstacle_all_in_floor"], where, "nearest_obstacle_all_in_floor");
+    }
+  }
   return truth;
 }
 

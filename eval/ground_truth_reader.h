@@ -3,7 +3,9 @@
 //   gt.json    camera_height_m, pitch_deg, roll_deg, floor_normal_in_cam [3],
 //              floor_offset_m, hazards [visible ones], all_hazards [optional:
 //              every annotated hazard], nearest_obstacle_m (number or null),
-//              nearest_obstacle_in_floor ([3] or null, optional).
+//              nearest_obstacle_in_floor ([3] or null, optional),
+//              nearest_obstacle_all_m / _in_floor (optional: the corridor
+//              over the whole scene, in view or not).
 //              Each hazard: type ("drop_off", "stairs_up", "stairs_down",
 //              "door_open", "door_closed", "ramp"), id, a_in_floor [3],
 //              b_in_floor [3], distance_m, visible_fraction.
@@ -40,6 +42,11 @@ struct GroundTruthFrame {
   std::vector<GtHazard> hazards;
   std::optional<double> nearest_obstacle_m;
   std::optional<Eigen::Vector3d> nearest_obstacle_in_floor;
+  // The drive corridor over the whole scene, in view or not; known only
+  // when gt.json has the key (has_nearest_obstacle_all).
+  bool has_nearest_obstacle_all = false;
+  std::optional<double> nearest_obstacle_all_m;
+  std::optional<Eigen::Vector3d> nearest_obstacle_all_in_floor;
   cv::Mat depth_m;      // CV_32F
   cv::Mat class_id;     // CV_8U
   cv::Mat ground_mask;  // CV_8U, 255 = ground

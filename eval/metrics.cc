@@ -128,6 +128,7 @@ bool EvaluateOptions::Check(std::string* why) const {
   if (!(match_angle_deg > 0 && match_angle_deg <= 90)) return core::Fail(why, "match_angle_deg must lie in (0, 90]");
   if (!(rpe_delta_s > 0)) return core::Fail(why, "rpe_delta_s must be > 0");
   if (num_distance_bins < 1 || !(distance_bin_m > 0)) return core::Fail(why, "distance bins must be >= 1 of width > 0");
+  if (!(out_of_view_margin_m >= 0)) return core::Fail(why, "out_of_view_margin_m must be >= 0");
   if (range_min_m && range_max_m && !(*range_max_m > *range_min_m)) return core::Fail(why, "range_max_m must exceed range_min_m");
   return true;
 }
@@ -321,12 +322,23 @@ detect::Detections OracleDetections(const GroundTruthFrame* truth_or_null, doubl
         break;
     }
   }
-  d.nearest_obstacle_m = truth.nearest_obstacle_m;
+  // In view: the visible truth; in all: the whole corridor's where the truth has it.
+  d.nearest_obstacle_in_view_m = truth.nearest_obstacle_m;
+  d.nearest_obstacle_m = truth.has_nearest_obstacle_all ? truth.nearest_obstacle_all_m : truth.nearest_obstacle_m;
   if (truth.nearest_obstacle_m && truth.nearest_obstacle_in_floor) {
     detect::Obstacle o;
     o.min_in_floor = o.max_in_floor = o.nearest_in_floor = *truth.nearest_obstacle_in_floor;
     o.distance_m = *truth.nearest_obstacle_m;
     o.in_corridor = true;
+    d.obstacles.push_back(o);
+  }
+  if (truth.has_nearest_obstacle_all && truth.nearest_obstacle_all_m && truth.nearest_obstacle_all_in_floor &&
+      truth.nearest_obstacle_all_m != truth.nearest_obstacle_m) {
+    detect::Obstacle o;
+    o.min_in_floor = o.max_in_floor = o.nearest_in_floor = *truth.nearest_obstacle_all_in_floor;
+    o.distance_m = *truth.nearest_obstacle_all_m;
+    o.in_corridor = true;
+    o.in_view = false;
     d.obstacles.push_back(o);
   }
   return d;
@@ -455,21 +467,44 @@ struct MetricsAccumulator::Impl {
 
     AddHazards(frame, det);
 
-    // Nearest obstacle in the drive corridor.
-    ++m.obstacle.frames;
-    if (truth.nearest_obstacle_m) {
-      ++m.obstacle.frames_with_gt;
-      if (det.nearest_obstacle_m) {
-        ++m.obstacle.frames_detected;
-        const int bin = DistanceBin(*truth.nearest_obstacle_m, options);
-        const double error = std::abs(*det.nearest_obstacle_m - *truth.nearest_obstacle_m);
+    // Nearest obstacle in the drive corridor: the visible truth against the
+    // nearest in view; the whole corridor's against the nearest reported.
+    AddNearest(truth.nearest_obstacle_m, det.nearest_obstacle_in_view_m, &m.obstacle);
+    if (truth.has_nearest_obstacle_all) {
+      AddNearest(truth.nearest_obstacle_all_m, det.nearest_obstacle_m, &m.obstacle_all);
+      const bool out_of_view =
+          truth.nearest_obstacle_all_m &&
+          (!truth.nearest_obstacle_m ||
+           *truth.nearest_obstacle_all_m < *truth.nearest_obstacle_m - options.out_of_view_margin_m);
+      if (out_of_view) {
+        ++m.obstacle_all.frames_out_of_view;
+        if (det.nearest_obstacle_m) {
+          ++m.obstacle_all.frames_out_of_view_detected;
+          const double error = std::abs(*det.nearest_obstacle_m - *truth.nearest_obstacle_all_m);
+          auto& worst = m.obstacle_all.out_of_view_max_abs_error_m;
+          worst = worst ? std::max(*worst, error) : error;
+        }
+      }
+    }
+  }
+
+  // One frame of an obstacle metric: a true nearest (null = none) against a reported one.
+  void AddNearest(const std::optional<double>& truth_m, const std::optional<double>& reported_m,
+                  ObstacleMetrics* o) const {
+    ++o->frames;
+    if (truth_m) {
+      ++o->frames_with_gt;
+      if (reported_m) {
+        ++o->frames_detected;
+        const int bin = DistanceBin(*truth_m, options);
+        const double error = std::abs(*reported_m - *truth_m);
         if (bin >= 0) {
-          auto& slot = m.obstacle.distance_abs_error_m[bin];
+          auto& slot = o->distance_abs_error_m[bin];
           slot = slot ? std::max(*slot, error) : error;
         }
       }
-    } else if (det.nearest_obstacle_m) {
-      ++m.obstacle.false_alarm_frames;
+    } else if (reported_m) {
+      ++o->false_alarm_frames;
     }
   }
 
@@ -502,11 +537,11 @@ struct MetricsAccumulator::Impl {
         }
       }
     }
-    if (out.obstacle.frames_with_gt > 0) {
-      out.obstacle.detected_rate = static_cast<double>(out.obstacle.frames_detected) / out.obstacle.frames_with_gt;
+    for (ObstacleMetrics* o : {&out.obstacle, &out.obstacle_all}) {
+      if (o->frames_with_gt > 0) o->detected_rate = static_cast<double>(o->frames_detected) / o->frames_with_gt;
+      const int without = o->frames - o->frames_with_gt;
+      if (without > 0) o->false_alarm_rate = static_cast<double>(o->false_alarm_frames) / without;
     }
-    const int without = out.obstacle.frames - out.obstacle.frames_with_gt;
-    if (without > 0) out.obstacle.false_alarm_rate = static_cast<double>(out.obstacle.false_alarm_frames) / without;
 
     std::vector<double> trans, rot;
     for (const auto& chain : chains) AppendRpeErrors(chain, truth_poses, options.rpe_delta_s, &trans, &rot);
@@ -539,6 +574,7 @@ MetricsAccumulator::MetricsAccumulator(const EvaluateOptions& options, double ra
   const DistanceBins empty(options.num_distance_bins);
   for (auto& h : impl_->hazards) h.m.distance_abs_error_m = empty;
   impl_->m.obstacle.distance_abs_error_m = empty;
+  impl_->m.obstacle_all.distance_abs_error_m = empty;
 }
 
 void MetricsAccumulator::Add(const FrameInput& frame) { impl_->Add(frame); }
@@ -672,6 +708,17 @@ json MetricsToJson(const Metrics& m, const EvaluateOptions& options) {
                    {"detected_rate", Figure(m.obstacle.detected_rate)},
                    {"false_alarm_frames", m.obstacle.false_alarm_frames},
                    {"false_alarm_rate", Figure(m.obstacle.false_alarm_rate)}};
+  const ObstacleMetrics& all = m.obstacle_all;
+  j["obstacle_all"] = {{"frames_with_gt", all.frames_with_gt},
+                       {"distance_abs_error_m", BinsJson(all.distance_abs_error_m, options)},
+                       {"frames", all.frames},
+                       {"frames_detected", all.frames_detected},
+                       {"detected_rate", Figure(all.detected_rate)},
+                       {"false_alarm_frames", all.false_alarm_frames},
+                       {"false_alarm_rate", Figure(all.false_alarm_rate)},
+                       {"frames_out_of_view", all.frames_out_of_view},
+                       {"frames_out_of_view_detected", all.frames_out_of_view_detected},
+                       {"out_of_view_max_abs_error_m", Figure(all.out_of_view_max_abs_error_m)}};
   j["ego_motion"] = {{"rpe_trans_m", Figure(m.ego_motion.rpe_trans_m)},
                      {"rpe_rot_deg", Figure(m.ego_motion.rpe_rot_deg)},
                      {"delta_s", m.ego_motion.delta_s},

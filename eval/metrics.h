@@ -36,6 +36,10 @@ struct EvaluateOptions {
   // Distance-error bins: num_bins bins of bin_width_m from 0 ("0-1" .. "4-5").
   int num_distance_bins = 5;
   double distance_bin_m = 1.0;
+  // obstacle_all: the true nearest is out of view when it is nearer than the
+  // visible truth's by more than this (the two differ by the pixel sampling,
+  // millimetres, when it is in view).
+  double out_of_view_margin_m = 0.05;
   // Sensor working range (z-depth) for the evaluated pixels. When unset, the
   // sequence's sensor_parameters range_min_m / range_max_m, else [0, inf).
   std::optional<double> range_min_m, range_max_m;
@@ -78,6 +82,12 @@ struct ObstacleMetrics {
   int false_alarm_frames = 0;      // frames with no true corridor obstacle but one reported
   std::optional<double> detected_rate, false_alarm_rate;
   DistanceBins distance_abs_error_m;
+  // obstacle_all only: frames whose true nearest is out of view (nearer than
+  // the visible truth by more than EvaluateOptions::out_of_view_margin_m, or
+  // no visible one), of those the frames with a reported nearest, and their
+  // largest |reported - true| (null when none).
+  int frames_out_of_view = 0, frames_out_of_view_detected = 0;
+  std::optional<double> out_of_view_max_abs_error_m;
 };
 
 struct EgoMotionMetrics {
@@ -101,7 +111,12 @@ struct Metrics {
   GroundMetrics ground_all;        // every evaluated pixel
   CameraMetrics camera;
   HazardMetrics drop_off, stairs_up, door_open;
-  ObstacleMetrics obstacle;
+  // obstacle: the contract's, the visible truth against the nearest in view
+  // (Detections::nearest_obstacle_in_view_m). obstacle_all: the truth over
+  // the whole corridor, in view or not (gt.json nearest_obstacle_all_m,
+  // frames without it not counted) against nearest_obstacle_m, remembered
+  // obstacles out of view included. docs/metrics.md.
+  ObstacleMetrics obstacle, obstacle_all;
   EgoMotionMetrics ego_motion;
   std::map<std::string, TimingStat> timing_ms;
 };

@@ -548,8 +548,9 @@ ReportData CollectReportData(const std::string& sequence_dir, const std::string&
         if (!matches_any) ++status.unmatched_detections;
       }
     }
-    if (truth->nearest_obstacle_m && det.nearest_obstacle_m) {
-      data.distances.push_back({"obstacle", t, *truth->nearest_obstacle_m, *det.nearest_obstacle_m});
+    // The pair the obstacle metric scores: the visible truth against the nearest in view (docs/metrics.md).
+    if (truth->nearest_obstacle_m && det.nearest_obstacle_in_view_m) {
+      data.distances.push_back({"obstacle", t, *truth->nearest_obstacle_m, *det.nearest_obstacle_in_view_m});
     }
   }
   return data;

@@ -32,6 +32,9 @@ const std::vector<std::string>& RowMetricPaths() {
       "stairs_up.frames_with_gt", "stairs_up.tp_rate", "stairs_up.fp_rate",
       "door_open.frames_with_gt", "door_open.tp_rate", "door_open.fp_rate", "door_open.width_abs_error_m",
       "obstacle.frames_with_gt", "obstacle.detected_rate", "obstacle.false_alarm_rate",
+      "obstacle_all.frames_with_gt", "obstacle_all.detected_rate", "obstacle_all.false_alarm_rate",
+      "obstacle_all.frames_out_of_view", "obstacle_all.frames_out_of_view_detected",
+      "obstacle_all.out_of_view_max_abs_error_m",
       "ego_motion.rpe_trans_m", "ego_motion.rpe_rot_deg"};
   return paths;
 }
@@ -219,6 +222,8 @@ json SuiteRow(const std::string& id, const std::string& scene, const std::string
   for (const std::string& path : RowMetricPaths()) values[path] = MetricAt(metrics, path);
   values["obstacle.distance_abs_error_m.max_within_3m"] =
       MaxBinError(MetricAt(metrics, "obstacle.distance_abs_error_m"), 3.0);
+  values["obstacle_all.distance_abs_error_m.max_within_3m"] =
+      MaxBinError(MetricAt(metrics, "obstacle_all.distance_abs_error_m"), 3.0);
   values["drop_off.distance_abs_error_m.max_within_4m"] =
       MaxBinError(MetricAt(metrics, "drop_off.distance_abs_error_m"), 4.0);
   return {{"id", id}, {"scene", scene}, {"sensor", sensor}, {"metrics", values}};

@@ -175,7 +175,10 @@ cv::Mat LiveViewRenderer::Render(const core::Frame& frame, const detect::Detecti
   } else {
     line << "  no floor";
   }
-  if (detections.nearest_obstacle_m) line << "  nearest " << *detections.nearest_obstacle_m << " m";
+  if (detections.nearest_obstacle_m) {
+    line << "  nearest " << *detections.nearest_obstacle_m << " m";
+    if (detections.nearest_obstacle_remembered) line << " (remembered)";
+  }
   cv::putText(out, line.str(), cv::Point(8, 20), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 3);
   cv::putText(out, line.str(), cv::Point(8, 20), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(255, 255, 255), 1);
   if (!status.empty()) {

@@ -36,7 +36,7 @@ Detections Full() {
   o.in_corridor = true;
   o.pixels = 321;
   d.obstacles = {o};
-  d.nearest_obstacle_m = 1.5;
+  d.nearest_obstacle_m = d.nearest_obstacle_in_view_m = 1.5;
   DropOff drop;
   drop.segment.a_in_floor = Eigen::Vector3d(-1, 0, 2);
   drop.segment.b_in_floor = Eigen::Vector3d(1, 0, 2.1);
@@ -111,6 +111,65 @@ TEST(DetectionsJson, RoundTripIsExact) {
   const Detections re = DetectionsFromJson(e, "test");
   EXPECT_FALSE(re.ground_plane);
   EXPECT_FALSE(re.nearest_obstacle_m);
+}
+
+// The obstacle memory's keys: added to each line, absent from older files.
+TEST(DetectionsJson, RememberedObstacleKeysRoundTripAndOldLinesStillParse) {
+  Detections d = Full();
+  Obstacle below = d.obstacles[0];
+  below.min_in_floor = Eigen::Vector3d(-0.2, 0.0, 0.66);
+  below.max_in_floor = Eigen::Vector3d(0.2, 0.22, 0.74);
+  below.nearest_in_floor = Eigen::Vector3d(0.0, 0.1, 0.66);
+  below.distance_m = 0.66;
+  below.remembered = true;
+  below.in_view = false;
+  d.obstacles.push_back(below);
+  d.nearest_obstacle_m = 0.66;
+  d.nearest_obstacle_remembered = true;
+  d.nearest_obstacle_in_view_m = 1.5;
+  d.nearest_obstacle_behind_m = 0.8;
+  const json j = DetectionsToJson(d);
+  EXPECT_EQ(j["obstacles"][1]["remembered"], true);
+  EXPECT_EQ(j["obstacles"][1]["in_view"], false);
+  EXPECT_EQ(j["obstacles"][0]["remembered"], false);
+  EXPECT_EQ(j["nearest_obstacle_remembered"], true);
+  const Detections r = DetectionsFromJson(json::parse(j.dump()), "test");
+  ASSERT_EQ(r.obstacles.size(), 2u);
+  EXPECT_FALSE(r.obstacles[0].remembered);
+  EXPECT_TRUE(r.obstacles[0].in_view);
+  EXPECT_TRUE(r.obstacles[1].remembered);
+  EXPECT_FALSE(r.obstacles[1].in_view);
+  EXPECT_EQ(*r.nearest_obstacle_m, 0.66);
+  EXPECT_TRUE(r.nearest_obstacle_remembered);
+  EXPECT_EQ(*r.nearest_obstacle_in_view_m, 1.5);
+  EXPECT_EQ(*r.nearest_obstacle_behind_m, 0.8);
+  // A line of an older producer: no such keys. Nothing remembered, everything in view.
+  json old = DetectionsToJson(Full());
+  for (const char* key : {"nearest_obstacle_remembered", "nearest_obstacle_in_view_m", "nearest_obstacle_behind_m"}) {
+    old.erase(key);
+  }
+  old["obstacles"][0].erase("remembered");
+  old["obstacles"][0].erase("in_view");
+  const Detections o = DetectionsFromJson(old, "old");
+  EXPECT_FALSE(o.obstacles[0].remembered);
+  EXPECT_TRUE(o.obstacles[0].in_view);
+  EXPECT_FALSE(o.nearest_obstacle_remembered);
+  ASSERT_TRUE(o.nearest_obstacle_in_view_m);
+  EXPECT_EQ(*o.nearest_obstacle_in_view_m, 1.5);
+  EXPECT_FALSE(o.nearest_obstacle_behind_m);
+  // Bad values are refused naming the field.
+  json bad = j;
+  bad["obstacles"][1]["in_view"] = "no";
+  EXPECT_THROW(DetectionsFromJson(bad, "x"), core::InputError);
+  bad = j;
+  bad["nearest_obstacle_in_view_m"] = -1;
+  try {
+    DetectionsFromJson(bad, "DET/frames.jsonl:3");
+    ADD_FAILURE() << "a negative distance was accepted";
+  } catch (const core::InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("DET/frames.jsonl:3: nearest_obstacle_in_view_m: must be >= 0", 0), 0u)
+        << e.what();
+  }
 }
 
 std::string ErrorOf(const json& j) {

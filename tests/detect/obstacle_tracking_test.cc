@@ -191,6 +191,250 @@ TEST(ObstacleTracker, RemembersTheNearPartTheSensorNoLongerMeasures) {
   EXPECT_GT(*s3.result.nearest_in_corridor_m - *truth, 0.08);
 }
 
+// ---- the blind zone -------------------------------------------------------
+
+// A low box (0.15 m) across the corridor, its front face at front_m, 0.3 m
+// deep; no walls: only the box and the floor.
+SyntheticScene LowBox(double front_m, bool with_box = true) {
+  SyntheticScene s;
+  s.camera_height_m = 0.9;
+  s.pitch_deg = -20.0;
+  if (with_box) s.boxes.push_back({Eigen::Vector3d(-0.2, 0.0, front_m), Eigen::Vector3d(0.2, 0.15, front_m + 0.3)});
+  return s;
+}
+
+// The camera turned left by 90 degrees about the vertical through its
+// centre (pitch kept): prev_cam_from_cam. In the new floor frame a point
+// that was ahead at z lies to the right at x = z.
+core::Rigid3d TurnLeft90(const SyntheticFrame& f) {
+  Eigen::Matrix3d yaw;  // floor frame (x right, y up, z ahead): new right = old ahead, new ahead = old left
+  yaw << 0, 0, -1,  //
+      0, 1, 0,      //
+      1, 0, 0;
+  core::Rigid3d m = core::Rigid3d::Identity();
+  m.linear() = f.world_from_cam_linear.transpose() * yaw * f.world_from_cam_linear;
+  return m;
+}
+
+// Runs the tracker on the exact frame of `scene` after `prev_cam_from_cam`.
+struct TrackedFrame {
+  SyntheticFrame frame;
+  Stage stage;
+};
+TrackedFrame Track(ObstacleTracker* tracker, const SyntheticScene& scene,
+                   const std::optional<core::Rigid3d>& prev_cam_from_cam) {
+  TrackedFrame t;
+  t.frame = RenderSynthetic(scene);
+  t.stage = RunStage(t.frame, scene.camera_height_m, scene.pitch_deg, ObstacleOptions());
+  ObstacleTemporalInput in = TemporalInput(t.frame, t.stage);
+  // The stage's floor frame points at its own rays: re-point them after the copy.
+  in.rays = &t.stage.rays;
+  in.floor = &*t.stage.floor;
+  in.prev_cam_from_cam = prev_cam_from_cam;
+  tracker->Process(in, ObstacleOptions(), &t.stage.result);
+  return t;
+}
+
+// The chair standing for `frames` frames before `scene` (the first without
+// ego-motion): its obstacles are measured where they were, so their points
+// may enter the blind zone (blind_zone_min_track_s: 3 frames at 30 Hz).
+TrackedFrame StandBefore(ObstacleTracker* tracker, const SyntheticScene& scene, int frames = 3) {
+  TrackedFrame t = Track(tracker, scene, std::nullopt);
+  for (int i = 1; i < frames; ++i) t = Track(tracker, scene, core::Rigid3d::Identity());
+  return t;
+}
+
+ObstacleTemporalOptions MemoryOnly() {
+  ObstacleTemporalOptions o;
+  o.confirm = false;  // the memory alone
+  return o;
+}
+
+// Every remembered out-of-view point lies on the box [lo, hi] (floor frame) within tol_m.
+void ExpectOnBox(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                 double tol_m) {
+  ASSERT_FALSE(points.empty());
+  int outside = 0;
+  for (const Eigen::Vector3d& p : points) {
+    outside += (p.array() < lo.array() - tol_m).any() || (p.array() > hi.array() + tol_m).any();
+  }
+  EXPECT_EQ(outside, 0) << "of " << points.size() << " points, first " << points.front().transpose();
+}
+
+TEST(ObstacleBlindZone, PointsBelowTheImageAreKeptAndMovedByTheEgoMotion) {
+  ObstacleTracker tracker(MemoryOnly());
+  // The box's top edge leaves the image's bottom row (44.6 deg down) at
+  // 0.76 m: at 1.4, 1.2 and 1.0 m all of it is in view, at 0.3 m none.
+  Track(&tracker, LowBox(1.4), std::nullopt);
+  Track(&tracker, LowBox(1.2), ForwardMotion(RenderSynthetic(LowBox(1.2)), 0.2));
+  TrackedFrame f = Track(&tracker, LowBox(1.0), ForwardMotion(RenderSynthetic(LowBox(1.0)), 0.2));
+  ASSERT_TRUE(f.stage.result.nearest_in_corridor_m);
+  EXPECT_NEAR(*f.stage.result.nearest_in_corridor_m, 1.0, 0.02);
+  f = Track(&tracker, LowBox(0.3), ForwardMotion(f.frame, 0.7));
+  const ObstacleResult& r = f.stage.result;
+  // Nothing of the box in view: the frame alone finds nothing, the memory the box.
+  EXPECT_FALSE(r.nearest_in_view_m);
+  ASSERT_TRUE(r.nearest_in_corridor_m);
+  EXPECT_NEAR(*r.nearest_in_corridor_m, 0.3, 0.02);
+  EXPECT_TRUE(r.nearest_remembered);
+  ASSERT_EQ(r.obstacles.size(), 1u) << "one blob";
+  EXPECT_TRUE(r.obstacles[0].remembered);
+  EXPECT_FALSE(r.obstacles[0].in_view);
+  EXPECT_TRUE(r.obstacles[0].in_corridor);
+  // Where the exact ego-motion put them: on the box within a centimetre.
+  ExpectOnBox(tracker.RememberedPointsInFloor(*f.stage.floor, /*out_of_view_only=*/true),
+              Eigen::Vector3d(-0.2, 0.0, 0.3), Eigen::Vector3d(0.2, 0.15, 0.6), 0.01);
+  EXPECT_EQ(tracker.RememberedPointsInFloor(*f.stage.floor, true).size(),
+            tracker.RememberedPointsInFloor(*f.stage.floor, false).size());
+
+  // Driving on over it: behind the camera it is no obstacle ahead, but the
+  // nearest behind (the box's far side, 0.4 m behind).
+  f = Track(&tracker, LowBox(-0.7), ForwardMotion(f.frame, 1.0));
+  EXPECT_FALSE(f.stage.result.nearest_in_corridor_m);
+  EXPECT_TRUE(f.stage.result.obstacles.empty());
+  ASSERT_TRUE(f.stage.result.nearest_behind_m);
+  EXPECT_NEAR(*f.stage.result.nearest_behind_m, 0.4, 0.03);
+  ExpectOnBox(tracker.RememberedPointsInFloor(*f.stage.floor, true), Eigen::Vector3d(-0.2, 0.0, -0.7),
+              Eigen::Vector3d(0.2, 0.15, -0.4), 0.01);
+  // Well behind (more than blind_zone_behind_m = 2.5 m): forgotten.
+  f = Track(&tracker, LowBox(-2.7), ForwardMotion(f.frame, 2.0));
+  EXPECT_GT(tracker.remembered_points(), 0) << "2.4-2.7 m behind: part of it still kept";
+  f = Track(&tracker, LowBox(-3.2), ForwardMotion(f.frame, 0.5));
+  EXPECT_EQ(tracker.remembered_points(), 0);
+  EXPECT_FALSE(f.stage.result.nearest_behind_m);
+}
+
+TEST(ObstacleBlindZone, TurningOnTheSpotKeepsTheBoxBesideAndSeeingItFreeDropsIt) {
+  ObstacleTracker tracker(MemoryOnly());
+  TrackedFrame f = StandBefore(&tracker, LowBox(1.0));
+  // Turned left by 90 degrees: the box is beside the chair, x = 1.0..1.3, out of view.
+  SyntheticScene beside = LowBox(1.0, /*with_box=*/false);
+  beside.boxes.push_back({Eigen::Vector3d(1.0, 0.0, -0.2), Eigen::Vector3d(1.3, 0.15, 0.2)});
+  f = Track(&tracker, beside, TurnLeft90(f.frame));
+  const ObstacleResult& r = f.stage.result;
+  EXPECT_FALSE(r.nearest_in_corridor_m) << "beside the corridor";
+  ASSERT_FALSE(r.obstacles.empty());
+  for (const Obstacle& o : r.obstacles) {
+    EXPECT_FALSE(o.in_view);
+    EXPECT_FALSE(o.in_corridor);
+  }
+  // The part ahead of the camera's floor point is listed; all of it is kept.
+  ExpectOnBox(tracker.RememberedPointsInFloor(*f.stage.floor, true), Eigen::Vector3d(1.0, 0.0, -0.2),
+              Eigen::Vector3d(1.3, 0.15, 0.2), 0.01);
+  const size_t kept = tracker.RememberedPointsInFloor(*f.stage.floor, true).size();
+  // Another frame standing: still there, unchanged in number.
+  f = Track(&tracker, beside, core::Rigid3d::Identity());
+  EXPECT_EQ(tracker.RememberedPointsInFloor(*f.stage.floor, true).size(), kept);
+  // Turning back (the inverse turn) to face where it was, and it has gone:
+  // the floor is measured there, every point is dropped.
+  f = Track(&tracker, LowBox(1.0, /*with_box=*/false), TurnLeft90(f.frame).inverse());
+  EXPECT_EQ(tracker.remembered_points(), 0);
+  EXPECT_FALSE(f.stage.result.nearest_in_corridor_m);
+}
+
+TEST(ObstacleBlindZone, BackInViewWhereTheSensorHasNoDepthItKeepsTheInViewRules) {
+  ObstacleTracker tracker(MemoryOnly());
+  StandBefore(&tracker, LowBox(1.0));
+  TrackedFrame f = Track(&tracker, LowBox(0.3), ForwardMotion(RenderSynthetic(LowBox(0.3)), 0.7));
+  ASSERT_TRUE(f.stage.result.nearest_in_corridor_m);
+  // Reversing 0.7 m while the sensor returns nothing at all (covered): the
+  // box is back in view, unmeasured, so it stays (memory_max_age_s)...
+  SyntheticFrame blind = RenderSynthetic(LowBox(1.0));
+  blind.frame.depth_m.setTo(0.0f);
+  Stage s = RunStage(blind, 0.9, -20.0, ObstacleOptions());
+  ObstacleTemporalInput in = TemporalInput(blind, s);
+  in.prev_cam_from_cam = ForwardMotion(blind, -0.7);
+  tracker.Process(in, ObstacleOptions(), &s.result);
+  ASSERT_TRUE(s.result.nearest_in_corridor_m);
+  EXPECT_NEAR(*s.result.nearest_in_corridor_m, 1.0, 0.02);
+  EXPECT_TRUE(s.result.nearest_remembered);
+  ASSERT_TRUE(s.result.nearest_in_view_m) << "back in view";
+  // ... for at most memory_max_age_s (1.5 s = 45 frames at 30 Hz) from its return.
+  for (int i = 0; i < 45; ++i) {
+    in.prev_cam_from_cam = core::Rigid3d::Identity();
+    s.result = DetectObstacles(blind.frame.depth_m, s.points, cv::Mat(), ObstacleOptions());
+    tracker.Process(in, ObstacleOptions(), &s.result);
+  }
+  EXPECT_EQ(tracker.remembered_points(), 0);
+}
+
+// Only what was measured at its place in 3 frames (0.1 s) enters the blind
+// zone: a box seen twice does not, and a stereo mismatch blob that keeps its
+// pixels and disparity while the chair drives (its remembered points are
+// predicted nearer every frame) never does, however long it is seen.
+TEST(ObstacleBlindZone, OnlyWhatWasTrackedAtItsPlaceEntersTheBlindZone) {
+  {
+    ObstacleTracker tracker(MemoryOnly());
+    StandBefore(&tracker, LowBox(1.0), 2);
+    Track(&tracker, LowBox(0.3), ForwardMotion(RenderSynthetic(LowBox(0.3)), 0.7));
+    EXPECT_EQ(tracker.remembered_points(), 0) << "seen in two frames";
+  }
+  for (double min_track_s : {0.1, 0.0}) {
+    ObstacleTemporalOptions options = MemoryOnly();
+    options.blind_zone_min_track_s = min_track_s;
+    ObstacleTracker tracker(options);
+    // A blob of constant depth 0.6 m over the bottom rows, 0.05 m of motion a frame (1.5 m/s).
+    for (int i = 0; i < 8; ++i) {
+      SyntheticFrame f = RenderSynthetic(LowBox(1.0, /*with_box=*/false));
+      f.frame.depth_m(cv::Rect(280, 400, 80, 80)).setTo(0.6f);
+      Stage stage = RunStage(f, 0.9, -20.0, ObstacleOptions());
+      ObstacleTemporalInput in = TemporalInput(f, stage);
+      in.disparity_scale = 60.0;  // f B of a Bumblebee2-like pair (px m): 0.8 px is 0.5 cm at 0.6 m
+      if (i > 0) in.prev_cam_from_cam = ForwardMotion(f, 0.05);
+      tracker.Process(in, ObstacleOptions(), &stage.result);
+      ASSERT_TRUE(stage.result.nearest_in_view_m) << "the blob is an obstacle in every frame";
+      const int out_of_view = static_cast<int>(tracker.RememberedPointsInFloor(*stage.floor, true).size());
+      if (min_track_s > 0) {
+        EXPECT_EQ(out_of_view, 0) << "frame " << i;
+      } else if (i > 0) {
+        EXPECT_GT(out_of_view, 0) << "frame " << i << ": without the rule the phantom goes below the image";
+      }
+    }
+  }
+}
+
+TEST(ObstacleBlindZone, MemoryIsCappedKeepingTheNearest) {
+  ObstacleTemporalOptions capped = MemoryOnly();
+  capped.blind_zone_max_points = 50;
+  ObstacleTracker small(capped), full(MemoryOnly());
+  std::vector<Eigen::Vector3d> kept, all;
+  std::optional<double> nearest_small, nearest_full;
+  for (ObstacleTracker* tracker : {&small, &full}) {
+    StandBefore(tracker, LowBox(1.0));
+    const TrackedFrame f = Track(tracker, LowBox(0.3), ForwardMotion(RenderSynthetic(LowBox(0.3)), 0.7));
+    (tracker == &small ? kept : all) = tracker->RememberedPointsInFloor(*f.stage.floor, true);
+    (tracker == &small ? nearest_small : nearest_full) = f.stage.result.nearest_in_corridor_m;
+  }
+  ASSERT_GT(all.size(), 200u);
+  ASSERT_EQ(kept.size(), 50u);
+  std::vector<double> distances;
+  for (const Eigen::Vector3d& p : all) distances.push_back(std::hypot(p.x(), p.z()));
+  std::nth_element(distances.begin(), distances.begin() + 49, distances.end());
+  for (const Eigen::Vector3d& p : kept) EXPECT_LE(std::hypot(p.x(), p.z()), distances[49] + 1e-9);
+  ASSERT_TRUE(nearest_small && nearest_full);
+  EXPECT_NEAR(*nearest_small, *nearest_full, 1e-3);
+}
+
+TEST(ObstacleBlindZone, OffItForgetsWhatLeavesTheImageAsBefore) {
+  ObstacleTemporalOptions off = MemoryOnly();
+  off.blind_zone = false;
+  ObstacleTracker tracker(off);
+  StandBefore(&tracker, LowBox(1.0));
+  const TrackedFrame f = Track(&tracker, LowBox(0.3), ForwardMotion(RenderSynthetic(LowBox(0.3)), 0.7));
+  EXPECT_FALSE(f.stage.result.nearest_in_corridor_m);
+  EXPECT_EQ(tracker.remembered_points(), 0);
+}
+
+TEST(ObstacleBlindZone, LostEgoMotionResetsTheMemory) {
+  ObstacleTracker tracker(MemoryOnly());
+  StandBefore(&tracker, LowBox(1.0));
+  Track(&tracker, LowBox(0.3), ForwardMotion(RenderSynthetic(LowBox(0.3)), 0.7));
+  ASSERT_GT(tracker.remembered_points(), 0);
+  const TrackedFrame f = Track(&tracker, LowBox(0.3), std::nullopt);
+  EXPECT_EQ(tracker.remembered_points(), 0);
+  EXPECT_FALSE(f.stage.result.nearest_in_corridor_m);
+}
+
 TEST(ObstacleTracker, ConfirmationDropsAMismatchBlobOfConstantDisparity) {
   const ObstacleOptions options;
   ObstacleTemporalOptions temporal;
@@ -243,6 +487,18 @@ TEST(ObstacleTracker, OptionsAreChecked) {
   bad = ObstacleTemporalOptions();
   bad.confirm_min_fraction = 1.5;
   EXPECT_FALSE(bad.Check(&why));
+  bad = ObstacleTemporalOptions();
+  bad.blind_zone_max_age_s = 1.0;  // below memory_max_age_s
+  EXPECT_FALSE(bad.Check(&why));
+  EXPECT_NE(why.find("blind_zone_max_age_s"), std::string::npos);
+  bad = ObstacleTemporalOptions();
+  bad.blind_zone_min_track_s = -1.0;
+  EXPECT_FALSE(bad.Check(&why));
+  EXPECT_NE(why.find("blind_zone_min_track_s"), std::string::npos);
+  bad = ObstacleTemporalOptions();
+  bad.blind_zone_cluster_m = 0.0;
+  EXPECT_FALSE(bad.Check(&why));
+  EXPECT_NE(why.find("blind_zone_cluster_m"), std::string::npos);
   PipelineOptions pipeline;
   pipeline.obstacle_tracking.memory_stride_px = 0;
   EXPECT_THROW(Pipeline{pipeline}, core::InputError);

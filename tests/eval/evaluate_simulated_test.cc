@@ -78,6 +78,13 @@ TEST_F(SimulatedSequence, OracleIsExact) {
   for (const auto& bin : m.obstacle.distance_abs_error_m) {
     if (bin) EXPECT_EQ(*bin, 0.0);
   }
+  // The simulator writes the whole corridor's truth: obstacle_all applies, exactly.
+  EXPECT_EQ(m.obstacle_all.frames, m.obstacle.frames);
+  for (const auto& bin : m.obstacle_all.distance_abs_error_m) {
+    if (bin) EXPECT_EQ(*bin, 0.0);
+  }
+  if (m.obstacle_all.false_alarm_rate) EXPECT_EQ(*m.obstacle_all.false_alarm_rate, 0.0);
+  if (m.obstacle_all.detected_rate) EXPECT_EQ(*m.obstacle_all.detected_rate, 1.0);
   ASSERT_TRUE(m.ego_motion.rpe_trans_m);
   EXPECT_GT(m.ego_motion.pairs, 0);
   EXPECT_LT(*m.ego_motion.rpe_trans_m, 1e-9);

@@ -310,17 +310,65 @@ TEST(Obstacle, CorridorDistanceBinsAndRates) {
   std::vector<GroundTruthFrame> truths(4);
   std::vector<detect::Detections> dets(4);
   truths[0].nearest_obstacle_m = 1.5;
-  dets[0].nearest_obstacle_m = 1.58;
+  dets[0].nearest_obstacle_m = dets[0].nearest_obstacle_in_view_m = 1.58;
   truths[1].nearest_obstacle_m = 1.2;
-  dets[1].nearest_obstacle_m = 1.17;
+  dets[1].nearest_obstacle_m = dets[1].nearest_obstacle_in_view_m = 1.17;
   truths[2].nearest_obstacle_m = 3.0;  // missed
-  dets[3].nearest_obstacle_m = 2.0;    // false alarm
+  dets[3].nearest_obstacle_m = dets[3].nearest_obstacle_in_view_m = 2.0;  // false alarm
   const Metrics m = Score(truths, dets);
   EXPECT_EQ(m.obstacle.frames_with_gt, 3);
   EXPECT_NEAR(*m.obstacle.distance_abs_error_m[1], 0.08, 1e-12);
   EXPECT_FALSE(m.obstacle.distance_abs_error_m[3]);
   EXPECT_DOUBLE_EQ(*m.obstacle.detected_rate, 2.0 / 3.0);
   EXPECT_DOUBLE_EQ(*m.obstacle.false_alarm_rate, 1.0);
+  // No whole-corridor truth (older sequences): obstacle_all counts nothing.
+  EXPECT_EQ(m.obstacle_all.frames, 0);
+  EXPECT_FALSE(m.obstacle_all.detected_rate);
+  EXPECT_FALSE(m.obstacle_all.false_alarm_rate);
+}
+
+// A remembered obstacle out of view (below the image): the contract's
+// metric scores the nearest in view against the visible truth, obstacle_all
+// the nearest reported against the whole corridor's truth.
+TEST(Obstacle, RememberedOutOfViewScoresInObstacleAllOnly) {
+  std::vector<GroundTruthFrame> truths(4);
+  std::vector<detect::Detections> dets(4);
+  for (GroundTruthFrame& t : truths) t.has_nearest_obstacle_all = true;
+  // Frame 0: a box 0.7 m ahead below the image, a wall 1.9 m ahead in view.
+  truths[0].nearest_obstacle_m = 1.9;
+  truths[0].nearest_obstacle_all_m = 0.7;
+  dets[0].nearest_obstacle_m = 0.72;
+  dets[0].nearest_obstacle_remembered = true;
+  dets[0].nearest_obstacle_in_view_m = 1.93;
+  // Frame 1: only the box, out of view, and forgotten: obstacle_all misses it.
+  truths[1].nearest_obstacle_all_m = 0.6;
+  // Frame 2: only the box, out of view, remembered: no false alarm in obstacle.
+  truths[2].nearest_obstacle_all_m = 0.5;
+  dets[2].nearest_obstacle_m = 0.55;
+  dets[2].nearest_obstacle_remembered = true;
+  // Frame 3: in view, the two truths 1 mm apart: not out of view.
+  truths[3].nearest_obstacle_m = 2.501;
+  truths[3].nearest_obstacle_all_m = 2.5;
+  dets[3].nearest_obstacle_m = dets[3].nearest_obstacle_in_view_m = 2.45;
+  const Metrics m = Score(truths, dets);
+  EXPECT_EQ(m.obstacle.frames_with_gt, 2);
+  EXPECT_EQ(m.obstacle.false_alarm_frames, 0);
+  EXPECT_NEAR(*m.obstacle.distance_abs_error_m[1], 0.03, 1e-12);
+  EXPECT_NEAR(*m.obstacle.distance_abs_error_m[2], 0.051, 1e-12);
+  EXPECT_EQ(m.obstacle_all.frames, 4);
+  EXPECT_EQ(m.obstacle_all.frames_with_gt, 4);
+  EXPECT_EQ(m.obstacle_all.frames_detected, 3);
+  EXPECT_DOUBLE_EQ(*m.obstacle_all.detected_rate, 0.75);
+  EXPECT_FALSE(m.obstacle_all.false_alarm_rate);
+  EXPECT_NEAR(*m.obstacle_all.distance_abs_error_m[0], 0.05, 1e-12);  // 0.02 and 0.05
+  EXPECT_NEAR(*m.obstacle_all.distance_abs_error_m[2], 0.05, 1e-12);
+  EXPECT_EQ(m.obstacle_all.frames_out_of_view, 3);
+  EXPECT_EQ(m.obstacle_all.frames_out_of_view_detected, 2);
+  EXPECT_NEAR(*m.obstacle_all.out_of_view_max_abs_error_m, 0.05, 1e-12);
+  const nlohmann::json j = MetricsToJson(m, EvaluateOptions{});
+  EXPECT_EQ(j["obstacle_all"]["frames_out_of_view"], 3);
+  EXPECT_EQ(j["obstacle_all"]["frames_detected"], 3);
+  EXPECT_TRUE(j["obstacle_all"]["distance_abs_error_m"]["1-2"].is_null());
 }
 
 TEST(Timing, MedianAndP95OnKnownNumbers) {
