@@ -20,7 +20,7 @@ using json = nlohmann::json;
 
 namespace {
 
-const char* const kBlocks[] = {"ground", "camera", "drop_off", "stairs_up", "door_open", "obstacle"};
+const char* const kBlocks[] = {"ground", "camera", "drop_off", "stairs_up", "door_open", "obstacle", "obstacle_all"};
 
 double Rounded(double x) {
   const double r = std::round(x * 1e9) / 1e9;
@@ -157,12 +157,15 @@ json PoolCamera(const std::vector<const json*>& pools) {
           {"pitch_abs_error_deg_p95", P95(pitches)}};
 }
 
-json PoolObstacle(const std::vector<const json*>& pools) {
+// `name`: "obstacle" (the nearest in view against the visible truth) or
+// "obstacle_all" (the nearest reported, remembered ones included, against
+// the whole corridor's truth).
+json PoolObstacle(const std::vector<const json*>& pools, const std::string& name) {
   std::vector<const json*> blocks;
   double frames = 0, fwg = 0, detected = 0, fa = 0;
   for (const json* p : pools) {
-    if (!p->contains("obstacle")) continue;
-    const json& o = p->at("obstacle");
+    if (!p->contains(name) || !p->at(name).is_object()) continue;
+    const json& o = p->at(name);
     blocks.push_back(&o);
     frames += Num(o, "frames"), fwg += Num(o, "frames_with_gt"), detected += Num(o, "frames_detected");
     fa += Num(o, "false_alarm_frames");
@@ -174,7 +177,7 @@ json PoolObstacle(const std::vector<const json*>& pools) {
           {"detected_rate", Ratio(detected, fwg)},
           {"false_alarm_rate", Ratio(fa, frames - fwg)},
           {"distance_abs_error_m", MaxBins(blocks)},
-          {"distance_abs_error_m_p95", P95(SamplesOf(pools, "obstacle.distance_abs_error_m"))}};
+          {"distance_abs_error_m_p95", P95(SamplesOf(pools, name + ".distance_abs_error_m"))}};
 }
 
 // The failure list's metrics: path in a row's pool, and whether low is bad.
@@ -198,6 +201,7 @@ const FailureMetric kFailureMetrics[] = {
     {"door_open.width_abs_error_m_p95", false},
     {"obstacle.distance_abs_error_m_p95", false},
     {"obstacle.false_alarm_rate", false},
+    {"obstacle_all.distance_abs_error_m_p95", false},
 };
 constexpr size_t kWorst = 20;
 
@@ -274,7 +278,8 @@ json PoolMetricBlocks(const std::vector<const json*>& pools) {
           {"drop_off", PoolHazard(pools, "drop_off")},
           {"stairs_up", PoolHazard(pools, "stairs_up")},
           {"door_open", PoolHazard(pools, "door_open")},
-          {"obstacle", PoolObstacle(pools)}};
+          {"obstacle", PoolObstacle(pools, "obstacle")},
+          {"obstacle_all", PoolObstacle(pools, "obstacle_all")}};
 }
 
 json RandomSummaryBlock(const json& config, const json& rows) {
