@@ -30,7 +30,7 @@ nlohmann::json WriteRandomScene(uint64_t seed, double fps, const std::string& sc
 // The row members of a random-suite job: "random" (seed, type and the
 // parameters the plots and the failure list use) and "pool" (the
 // metrics.json blocks ground, camera, drop_off, stairs_up, door_open,
-// obstacle and error_samples).
+// obstacle, obstacle_all and error_samples).
 nlohmann::json RandomRowExtras(const nlohmann::json& description, const nlohmann::json& metrics);
 
 // summary.json's "random" block from the config and the rows: seed_first,
