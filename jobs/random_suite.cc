@@ -370,21 +370,22 @@ std::string RandomSummaryHtml(const json& config, const json& block, const json&
        << "<th>height p95 m</th><th>pitch p95 deg</th><th>drop-off TP</th><th>drop-off FP</th><th>drop-off dist p95 m</th>"
        << "<th>stairs TP</th><th>stairs FP</th><th>door TP</th><th>door FP</th><th>door width p95 m</th>"
        << "<th>obstacle dist p95 m</th></tr>\n";
+  // A figure scaled and rounded; percentages (scale 100) get their sign, n/a stays bare.
   auto cell = [](const json& v, double scale, int digits) {
     if (!v.is_number()) return std::string("n/a");
     char buffer[32];
-    std::snprintf(buffer, sizeof(buffer), "%.*f", digits, v.get<double>() * scale);
+    std::snprintf(buffer, sizeof(buffer), "%.*f%s", digits, v.get<double>() * scale, scale == 100 ? "%" : "");
     return std::string(buffer);
   };
   for (const auto& [sensor, types] : block.at("sensors").items()) {
     for (const auto& [type, m] : types.items()) {
       html << "<tr><td>" << HtmlEscape(sensor) << "</td><td>" << HtmlEscape(type) << "</td><td>" << m.at("scenes").dump()
-           << "</td><td>" << cell(m["ground"]["tp"], 100, 2) << "%</td><td>" << cell(m["ground"]["fp"], 100, 2) << "%</td><td>"
+           << "</td><td>" << cell(m["ground"]["tp"], 100, 2) << "</td><td>" << cell(m["ground"]["fp"], 100, 2) << "</td><td>"
            << cell(m["camera"]["height_abs_error_m_p95"], 1, 3) << "</td><td>" << cell(m["camera"]["pitch_abs_error_deg_p95"], 1, 2)
-           << "</td><td>" << cell(m["drop_off"]["tp_rate"], 100, 1) << "%</td><td>" << cell(m["drop_off"]["fp_rate"], 100, 1)
-           << "%</td><td>" << cell(m["drop_off"]["distance_abs_error_m_p95"], 1, 3) << "</td><td>"
-           << cell(m["stairs_up"]["tp_rate"], 100, 1) << "%</td><td>" << cell(m["stairs_up"]["fp_rate"], 100, 1) << "%</td><td>"
-           << cell(m["door_open"]["tp_rate"], 100, 1) << "%</td><td>" << cell(m["door_open"]["fp_rate"], 100, 1) << "%</td><td>"
+           << "</td><td>" << cell(m["drop_off"]["tp_rate"], 100, 1) << "</td><td>" << cell(m["drop_off"]["fp_rate"], 100, 1)
+           << "</td><td>" << cell(m["drop_off"]["distance_abs_error_m_p95"], 1, 3) << "</td><td>"
+           << cell(m["stairs_up"]["tp_rate"], 100, 1) << "</td><td>" << cell(m["stairs_up"]["fp_rate"], 100, 1) << "</td><td>"
+           << cell(m["door_open"]["tp_rate"], 100, 1) << "</td><td>" << cell(m["door_open"]["fp_rate"], 100, 1) << "</td><td>"
            << cell(m["door_open"]["width_abs_error_m_p95"], 1, 3) << "</td><td>"
            << cell(m["obstacle"]["distance_abs_error_m_p95"], 1, 3) << "</td></tr>\n";
     }
