@@ -6,6 +6,11 @@
 set -eu
 bin=$1
 out=$2
+if [ ! -x "$bin" ]; then
+  # A build of a subset of the targets (make test-asan ASAN_TARGETS=...) has no wheelsight program.
+  echo "SKIP: $bin is not built"
+  exit 77
+fi
 if ! command -v parallel >/dev/null 2>&1; then
   echo "SKIP: GNU parallel is not installed (make deps installs the Debian package 'parallel')"
   exit 77
