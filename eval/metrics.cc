@@ -75,12 +75,8 @@ struct CameraSums {
   double height_max = 0, pitch_max = 0, roll_max = 0;
 };
 
-double Rounded(double x) {
-  const double r = std::round(x * 1e9) / 1e9;
-  return r == 0.0 ? 0.0 : r;  // no "-0"
-}
 
-json Figure(const std::optional<double>& x) { return x ? json(Rounded(*x)) : json(nullptr); }
+json Figure(const std::optional<double>& x) { return x ? json(RoundFigure(*x)) : json(nullptr); }
 
 // The 95th percentile (core::Quantile, interpolated); unset when empty.
 std::optional<double> P95(const std::vector<double>& values) {
@@ -725,6 +721,11 @@ Metrics Evaluate(const EvaluateInput& input, const EvaluateOptions& options) {
   return metrics;
 }
 
+double RoundFigure(double x) {
+  const double r = std::round(x * 1e9) / 1e9;
+  return r == 0.0 ? 0.0 : r;  // no "-0"
+}
+
 // ---- JSON ----------------------------------------------------------------------------------
 
 json MetricsToJson(const Metrics& m, const EvaluateOptions& options) {
@@ -775,7 +776,7 @@ json MetricsToJson(const Metrics& m, const EvaluateOptions& options) {
                      {"pairs", m.ego_motion.pairs}};
   json timing = json::object();
   for (const auto& [stage, s] : m.timing_ms) {
-    timing[stage] = {{"median", Rounded(s.median_ms)}, {"p95", Rounded(s.p95_ms)}, {"frames", s.frames}};
+    timing[stage] = {{"median", RoundFigure(s.median_ms)}, {"p95", RoundFigure(s.p95_ms)}, {"frames", s.frames}};
   }
   j["timing_ms"] = std::move(timing);
   // Every error the p95 figures come from, so that suites can pool scenes

@@ -224,8 +224,11 @@ detect::Detections OracleDetections(const GroundTruthFrame* truth, double timest
                                     const std::optional<core::Rigid3d>& world_from_cam,
                                     const EvaluateOptions& options);
 
+// A figure as metrics.json writes it: rounded to 1e-9, never "-0".
+double RoundFigure(double x);
+
 // metrics.json (contract fields plus the additions documented in docs/metrics.md);
-// figures rounded to 1e-9.
+// figures rounded to 1e-9 (RoundFigure).
 nlohmann::json MetricsToJson(const Metrics& metrics, const EvaluateOptions& options);
 // Writes via a temporary file and rename; throws InputError naming the file.
 void WriteMetricsJson(const std::string& path, const Metrics& metrics, const EvaluateOptions& options);

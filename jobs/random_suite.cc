@@ -11,6 +11,7 @@
 #include "core/check.h"
 #include "core/file_io.h"
 #include "core/statistics.h"
+#include "eval/metrics.h"
 #include "jobs/svg_plot.h"
 #include "scenes/random_scene.h"
 
@@ -22,12 +23,8 @@ namespace {
 
 const char* const kBlocks[] = {"ground", "camera", "drop_off", "stairs_up", "door_open", "obstacle", "obstacle_all"};
 
-double Rounded(double x) {
-  const double r = std::round(x * 1e9) / 1e9;
-  return r == 0.0 ? 0.0 : r;
-}
-json Figure(double x) { return Rounded(x); }
-json Ratio(double num, double den) { return den > 0 ? json(Rounded(num / den)) : json(nullptr); }
+using eval::RoundFigure;
+json Ratio(double num, double den) { return den > 0 ? json(RoundFigure(num / den)) : json(nullptr); }
 
 double Num(const json& j, const char* key) {
   const auto it = j.find(key);
@@ -36,7 +33,7 @@ double Num(const json& j, const char* key) {
 
 json P95(std::vector<double> samples) {
   if (samples.empty()) return nullptr;
-  return Rounded(core::Quantile(std::move(samples), 0.95));
+  return RoundFigure(core::Quantile(std::move(samples), 0.95));
 }
 
 std::vector<double> SamplesOf(const std::vector<const json*>& pools, const std::string& key) {
@@ -98,7 +95,7 @@ json PoolHazard(const std::vector<const json*>& pools, const std::string& name) 
             {"detections", static_cast<int64_t>(det)},
             {"matched_detections", static_cast<int64_t>(matched)},
             {"tp_rate", Ratio(tp, fwg)},
-            {"fn_rate", fwg > 0 ? json(Rounded(1.0 - tp / fwg)) : json(nullptr)},
+            {"fn_rate", fwg > 0 ? json(RoundFigure(1.0 - tp / fwg)) : json(nullptr)},
             {"fp_rate", Ratio(fp, frames)},
             {"distance_abs_error_m", MaxBins(blocks)},
             {"distance_abs_error_m_p95", P95(SamplesOf(pools, name + ".distance_abs_error_m"))},
@@ -118,7 +115,7 @@ json PoolGround(const std::vector<const json*>& pools) {
   }
   return {{"tp", Ratio(tp, tg)},
           {"fp", Ratio(fp, tn)},
-          {"fn", tg > 0 ? json(Rounded(1.0 - tp / tg)) : json(nullptr)},
+          {"fn", tg > 0 ? json(RoundFigure(1.0 - tp / tg)) : json(nullptr)},
           {"true_ground_px", static_cast<int64_t>(tg)},
           {"true_non_ground_px", static_cast<int64_t>(tn)},
           {"tp_px", static_cast<int64_t>(tp)},
@@ -143,7 +140,7 @@ json PoolCamera(const std::vector<const json*>& pools) {
     if (v.empty()) return json(nullptr);
     double s = 0;
     for (double x : v) s += x;
-    return json(Rounded(s / static_cast<double>(v.size())));
+    return json(RoundFigure(s / static_cast<double>(v.size())));
   };
   return {{"height_abs_error_m", mean(heights)},
           {"pitch_abs_error_deg", mean(pitches)},
@@ -258,7 +255,7 @@ json RandomRowExtras(const json& d, const json& metrics) {
     params["rise_m"] = hazard.at("rise_m");
     params["run_m"] = hazard.at("run_m");
     params["stair_width_m"] = hazard.at("width_m");
-    if (kind == "stairs_down") params["drop_m"] = Rounded(hazard.at("steps").get<double>() * hazard.at("rise_m").get<double>());
+    if (kind == "stairs_down") params["drop_m"] = RoundFigure(hazard.at("steps").get<double>() * hazard.at("rise_m").get<double>());
   } else if (kind == "door") {
     params["door_width_m"] = hazard.at("door_width_m");
     params["wall_thickness_m"] = hazard.at("wall_thickness_m");

@@ -72,12 +72,13 @@ std::array<Eigen::Vector2d, 4> Corners(const Pose2& p) {
           base - f.rear_m * h - f.half_width_m * l, base - f.rear_m * h + f.half_width_m * l};
 }
 
-// Poses along a trajectory path every <= 5 cm and <= 2 degrees.
-std::vector<Pose2> SamplePath(const json& path) {
+// Poses along a trajectory path every <= 5 cm and <= 2 degrees, from
+// keyframe first_key on.
+std::vector<Pose2> SamplePath(const json& path, size_t first_key = 0) {
   std::vector<Pose2> out;
-  for (size_t i = 0; i < path.size(); ++i) {
+  for (size_t i = first_key; i < path.size(); ++i) {
     const Pose2 b{path[i]["x"].get<double>(), path[i]["z"].get<double>(), path[i]["yaw_deg"].get<double>()};
-    if (i == 0) {
+    if (i == first_key) {
       out.push_back(b);
       continue;
     }
@@ -224,7 +225,6 @@ struct World {
   bool make_textures = true;
   std::vector<Rect> free_space;       // where the chair may be
   std::vector<Rect> occupied;         // object footprints (xz), for placement
-  int surfaces = 0;
 
   Surface Define(const std::string& name, const Look& look, float roughness, double ir_albedo = -1.0,
                  bool specular = false, bool transparent = false) {
@@ -803,7 +803,7 @@ HallDraw DrawHall(Rng* rng, RandomType type) {
   return h;
 }
 
-void BuildHall(World* w, RandomType type, uint64_t seed, const Palette& pal, const json& mount, PathBuilder* path_out) {
+void BuildHall(World* w, RandomType type, uint64_t seed, const Palette& pal, PathBuilder* path_out) {
   Rng rng(seed, "hall");
   HallDraw h = DrawHall(&rng, type);
   json& d = *w->description;
@@ -1029,7 +1029,6 @@ void BuildHall(World* w, RandomType type, uint64_t seed, const Palette& pal, con
   d["drive"] = drive;
   d["objects"] = objects;
   *path_out = approach.path;
-  (void)mount;
 }
 
 // ------------------------------------------------------------------ the cluttered room
@@ -1052,6 +1051,8 @@ void BuildRoom(World* w, uint64_t seed, const Palette& pal, PathBuilder* path_ou
     for (int attempt = 0; attempt < 8; ++attempt) {
       const double pick = drive_rng.Uniform();
       PathBuilder trial = path;
+      // The path so far is inside the room: only the new move is checked.
+      const size_t last_key = path.Path().size() - 1;
       json seg;
       double length = 0.0;
       if (pick < 0.4) {
@@ -1072,7 +1073,7 @@ void BuildRoom(World* w, uint64_t seed, const Palette& pal, PathBuilder* path_ou
         trial.Hold(hold);
         seg = {{"hold_s", R2(hold)}};
       }
-      if (!FootprintInside(SamplePath(trial.Path()), {room}, 0.15)) continue;
+      if (!FootprintInside(SamplePath(trial.Path(), last_key), {room}, 0.15)) continue;
       if (seg.contains("spin_deg")) spins.push_back({path.x(), path.z(), path.yaw_deg()});
       path = trial;
       driven += length;
@@ -1249,7 +1250,7 @@ RandomScene Build(const RandomSceneOptions& options, bool make_textures) {
   switch (out.type) {
     case RandomType::kClutter: BuildRoom(&w, options.seed, pal, &path); break;
     case RandomType::kCorridor: BuildCorridorL(&w, options.seed, pal, &path); break;
-    default: BuildHall(&w, out.type, options.seed, pal, mount, &path); break;
+    default: BuildHall(&w, out.type, options.seed, pal, &path); break;
   }
   out.description = description;
   out.built = w.assembler.Finish({{"type", "random"}, {"random", description}}, {{"lighting", lighting}},
