@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "core/check.h"
@@ -107,35 +108,96 @@ DoorJamb AnalyseJamb(const DoorInput& in, const LineSegment2& line, const DoorOp
   return jamb;
 }
 
+// A column: the pixels whose rays share one bearing (x / z in the floor
+// frame, seen from the camera's floor point) within a bin as wide as
+// column_step_px image columns at the principal point. A vertical edge in the
+// world keeps one bearing at every height, so a door post is one column even
+// where the pitched camera leans it across image columns.
 struct DoorColumn {
-  int u = 0;
+  std::vector<int> pixels;  // v * width + u of the bin's pixels, row by row
   bool valid = false;
   Eigen::Vector2d xz = Eigen::Vector2d::Zero();
   double bearing = 0.0;  // median x / z of its band points (the column's direction in the floor frame)
   double range = 0.0;
   double surface_top_m = 0.0;  // highest band point on the column's median surface
-  double view_top_m = 0.0;     // highest point the column sees at all
+  // The height where the column's highest ray reaches its median range:
+  // how high it could see a wall standing there (valid columns only).
+  double view_top_m = 0.0;
   // The farthest floor point of the column (floor seen through a doorway
   // whose room is beyond the band's reach or the sensor's range).
   bool has_floor = false;
   Eigen::Vector2d floor_far_xz = Eigen::Vector2d::Zero();
+  // The farthest point more than below_floor_m under the floor (a lower
+  // level seen past an edge), if any.
+  bool has_below = false;
+  Eigen::Vector2d below_far_xz = Eigen::Vector2d::Zero();
 };
 
-std::vector<DoorColumn> BandColumns(const cv::Mat& pts, const DoorOptions& o) {
+// The floor-frame direction of pixel (u, v)'s ray.
+Eigen::Vector3d FloorRay(const DoorInput& in, int u, int v) {
+  return in.floor->floor_from_cam_linear() * in.rays->Ray(u, v);
+}
+
+std::vector<DoorColumn> BandColumns(const DoorInput& in, const DoorOptions& o) {
+  const cv::Mat& pts = in.points_in_floor;
+  const int width = pts.cols, height = pts.rows;
+  // Bins of bearing, left to right; the bin width is column_step_px pixels
+  // at the principal point.
+  const core::PinholeCamera& camera = in.rays->camera();
+  const double step = o.column_step_px / camera.fx;
+  const Eigen::Matrix3d& r = in.floor->floor_from_cam_linear();
+  // bearing = (row 0 of r . ray) / (row 2 of r . ray), ray = (x, y, 1).
+  // Image columns with no reading at all lie outside the measured field
+  // (the Kinect's 8-pixel band on the right, a stereo matcher's band on the
+  // left): their pixels belong to no bin, neither seen nor silent.
+  std::vector<char> measured(width, 0);
+  for (int v = 0; v < height; ++v) {
+    const float* depth = in.depth_m.ptr<float>(v);
+    for (int u = 0; u < width; ++u) measured[u] |= depth[u] > 0.0f;
+  }
+  std::vector<float> bearing(static_cast<size_t>(width) * height, std::numeric_limits<float>::quiet_NaN());
+  double lo = 1e9, hi = -1e9;
+  for (int v = 0; v < height; ++v) {
+    const float* rx = in.rays->RayX(v);
+    const float* ry = in.rays->RayY(v);
+    float* out = &bearing[static_cast<size_t>(v) * width];
+    for (int u = 0; u < width; ++u) {
+      if (!measured[u]) continue;
+      const double dz = r(2, 0) * rx[u] + r(2, 1) * ry[u] + r(2, 2);
+      if (dz <= 1e-6) continue;  // looking back or straight down
+      const double b = (r(0, 0) * rx[u] + r(0, 1) * ry[u] + r(0, 2)) / dz;
+      if (std::abs(b) > 20.0) continue;
+      out[u] = static_cast<float>(b);
+      lo = std::min(lo, b), hi = std::max(hi, b);
+    }
+  }
   std::vector<DoorColumn> columns;
+  if (!(hi > lo)) return columns;
+  const int bins = std::min(4 * width, static_cast<int>((hi - lo) / step) + 1);
+  columns.resize(bins);
+  std::vector<int> bin_of(bearing.size(), -1), count(bins, 0);
+  for (size_t p = 0; p < bearing.size(); ++p) {
+    if (std::isnan(bearing[p])) continue;
+    bin_of[p] = std::min(bins - 1, static_cast<int>((bearing[p] - lo) / step));
+    ++count[bin_of[p]];
+  }
+  for (int i = 0; i < bins; ++i) columns[i].pixels.reserve(count[i]);
+  for (size_t p = 0; p < bearing.size(); ++p) {
+    if (bin_of[p] >= 0) columns[bin_of[p]].pixels.push_back(static_cast<int>(p));
+  }
   std::vector<double> xs, zs, rs, ts;
-  for (int u = o.column_step_px / 2; u < pts.cols; u += o.column_step_px) {
-    DoorColumn c;
-    c.u = u;
+  for (DoorColumn& c : columns) {
     xs.clear(), zs.clear(), rs.clear(), ts.clear();
-    double view_top = -1e9, floor_far = -1.0;
-    for (int v = 0; v < pts.rows; ++v) {
-      const cv::Vec3f& q = pts.at<cv::Vec3f>(v, u);
+    double floor_far = -1.0, below_far = -1.0;
+    for (int p : c.pixels) {
+      const cv::Vec3f& q = pts.at<cv::Vec3f>(p / width, p % width);
       if (std::isnan(q[1])) continue;
-      view_top = std::max<double>(view_top, q[1]);
       if (std::abs(q[1]) <= o.floor_band_m) {
         const double r = std::hypot(q[0], q[2]);
         if (r > floor_far) floor_far = r, c.floor_far_xz = Eigen::Vector2d(q[0], q[2]);
+      } else if (q[1] < -o.below_floor_m) {
+        const double r = std::hypot(q[0], q[2]);
+        if (r > below_far) below_far = r, c.below_far_xz = Eigen::Vector2d(q[0], q[2]);
       }
       if (q[1] < o.band_min_height_m || q[1] > o.band_max_height_m) continue;
       const double r = std::hypot(q[0], q[2]);
@@ -143,8 +205,8 @@ std::vector<DoorColumn> BandColumns(const cv::Mat& pts, const DoorOptions& o) {
       xs.push_back(q[0]), zs.push_back(q[2]), rs.push_back(r);
       if (q[2] > 0) ts.push_back(q[0] / q[2]);
     }
-    c.view_top_m = view_top;
     c.has_floor = floor_far > 0.0;
+    c.has_below = below_far > 0.0;
     if (static_cast<int>(xs.size()) >= o.min_band_points) {
       c.valid = true;
       c.range = Median(&rs);
@@ -152,26 +214,81 @@ std::vector<DoorColumn> BandColumns(const cv::Mat& pts, const DoorOptions& o) {
       c.bearing = ts.empty() ? c.xz.x() / std::max(1e-6, c.xz.y()) : Median(&ts);
       const double tol = o.wall_inlier_m + o.wall_inlier_per_m * c.range;
       double top = -1e9;
-      for (int v = 0; v < pts.rows; ++v) {
-        const cv::Vec3f& q = pts.at<cv::Vec3f>(v, u);
+      for (int p : c.pixels) {
+        const cv::Vec3f& q = pts.at<cv::Vec3f>(p / width, p % width);
         if (std::isnan(q[1]) || q[1] < o.band_min_height_m) continue;
         if (std::abs(std::hypot(q[0], q[2]) - c.range) <= tol + 0.05) top = std::max<double>(top, q[1]);
       }
       c.surface_top_m = top;
+      // Geometric, not the highest reading: a column whose upper rays
+      // returned nothing (an opening onto a room beyond range) still saw
+      // that no wall stands there.
+      // (The pixels are in row order and a ray's elevation falls down the
+      // image: the bin's first rows hold its highest ray.)
+      double view = -1e9;
+      const int first_row = c.pixels.front() / width;
+      for (int p : c.pixels) {
+        if (p / width > first_row + 2) break;
+        const Eigen::Vector3d d = FloorRay(in, p % width, p / width);
+        const double horizontal = std::hypot(d.x(), d.z());
+        if (horizontal > 1e-9) view = std::max(view, in.floor->camera_height_m() + c.range * d.y() / horizontal);
+      }
+      c.view_top_m = view;
     }
-    columns.push_back(c);
   }
+  // Drop the bins no pixel fell in (the bearing range's far ends).
+  columns.erase(std::remove_if(columns.begin(), columns.end(), [](const DoorColumn& c) { return c.pixels.empty(); }),
+                columns.end());
   return columns;
+}
+
+// Whether column c looks through the wall line (a, dir, facing normal
+// nrm): of the column's pixels whose rays meet the wall's vertical plane
+// between band_min_height_m and band_max_height_m, at least min_band_points
+// and a no_return_min_fraction share returned no reading or one from at
+// least min_gap_depth_m behind the wall (beyond the band's max_distance_m).
+// An active sensor's silence there means the surface is beyond its range
+// (an open doorway onto a deep room) where a wall would have answered. On
+// success `along` is where the column meets the wall line at mid-band. (The
+// caller also asks that the column's floor reach the wall line: a stairwell
+// or a drop seen past a side wall's end is silent too, but its floor ends
+// short of the line.)
+bool SilentThroughWall(const DoorInput& in, const DoorColumn& c, const Eigen::Vector2d& a, const Eigen::Vector2d& dir,
+                       const Eigen::Vector2d& nrm, const DoorOptions& o, double* along) {
+  const int width = in.depth_m.cols;
+  const double cam_height = in.floor->camera_height_m();
+  const double to_wall = nrm.dot(a);  // from the camera (the floor frame's origin), nrm facing away
+  int expected = 0, silent = 0;
+  double along_sum = 0.0;
+  for (int p : c.pixels) {
+    const int v = p / width, u = p % width;
+    const Eigen::Vector3d d = FloorRay(in, u, v);
+    const double rate = nrm.x() * d.x() + nrm.y() * d.z();
+    if (rate <= 1e-9) continue;  // the ray runs parallel to the wall or away from it
+    const double t = to_wall / rate;
+    const double height = cam_height + t * d.y();
+    if (height < o.band_min_height_m || height > o.band_max_height_m) continue;
+    ++expected;
+    // Silent, or answered from well behind the wall (t is the ray's camera
+    // depth at the wall: the rays have unit z).
+    const float depth = in.depth_m.at<float>(v, u);
+    if (depth > 0.0f && depth < t + o.min_gap_depth_m) continue;
+    ++silent;
+    along_sum += dir.dot(Eigen::Vector2d(t * d.x(), t * d.z()) - a);
+  }
+  if (expected < o.min_band_points || silent < o.no_return_min_fraction * expected) return false;
+  *along = along_sum / silent;
+  return true;
 }
 
 // Gaps in the walls facing the camera (see DoorOptions).
 std::vector<Door> WallGaps(const DoorInput& in, const DoorOptions& o) {
-  const std::vector<DoorColumn> columns = BandColumns(in.points_in_floor, o);
+  const std::vector<DoorColumn> columns = BandColumns(in, o);
   std::vector<FloorPoint2> points;
   std::vector<int> column_of;
   for (size_t i = 0; i < columns.size(); ++i) {
     if (!columns[i].valid) continue;
-    points.push_back({columns[i].xz.x(), columns[i].xz.y(), columns[i].u});
+    points.push_back({columns[i].xz.x(), columns[i].xz.y(), static_cast<int>(i)});
     column_of.push_back(static_cast<int>(i));
   }
   const std::vector<FloorLineFit> walls = FitFloorLines(points, o.wall_inlier_m, o.wall_inlier_per_m,
@@ -196,6 +313,14 @@ std::vector<Door> WallGaps(const DoorInput& in, const DoorOptions& o) {
           kind[i] = kDeeper;
           off[i] = nrm.dot(c.floor_far_xz - wall.a);
           along[i] = dir.dot(c.floor_far_xz - wall.a);
+        } else if (o.no_return_opening && c.has_floor &&
+                   nrm.dot(c.floor_far_xz - wall.a) >= -o.no_return_max_floor_gap_m) {
+          double along_at_wall = 0.0;
+          if (SilentThroughWall(in, c, wall.a, dir, nrm, o, &along_at_wall)) {
+            kind[i] = kDeeper;
+            off[i] = o.min_gap_depth_m;
+            along[i] = along_at_wall;
+          }
         }
         continue;
       }
@@ -221,15 +346,19 @@ std::vector<Door> WallGaps(const DoorInput& in, const DoorOptions& o) {
     for (int i = 0; i < n; ++i) {
       if (kind[i] != kWall) continue;
       if (last_wall >= 0 && i > last_wall + 1) {
-        int deeper = 0, other = 0;
+        int deeper = 0, other = 0, down = 0;
         for (int k = last_wall + 1; k < i; ++k) {
           if (kind[k] == kDeeper) {
             ++deeper;
+            // The opening looks down onto a lower level (a stairwell or a
+            // drop behind the wall line): not a door onto a room.
+            if (columns[k].has_below && nrm.dot(columns[k].below_far_xz - wall.a) > 0.0) ++down;
           } else if (kind[k] == kOther) {
             ++other;
           }
         }
         if (deeper >= 2 && deeper >= o.min_deeper_fraction * (deeper + other) &&
+            down <= o.max_down_fraction * deeper &&
             side_support(last_wall, -1) >= o.min_side_columns && side_support(i, +1) >= o.min_side_columns) {
           // Edges: where the wall ends, at its last column beside the gap.
           // (a) As an occluding edge: the column's bearing (exact to the
@@ -265,21 +394,44 @@ std::vector<Door> WallGaps(const DoorInput& in, const DoorOptions& o) {
             last_wall = i;
             continue;
           }
+          // A post hidden behind something nearer (the first seen column
+          // inside the gap beside the wall lies in front of the wall): the
+          // wall reappears from behind the occluder, not at the post, and
+          // the opening's width is unknown.
+          auto occluded = [&](int k0, int step) {
+            for (int k = k0 + step; k > last_wall && k < i; k += step) {
+              if (kind[k] == kNone) continue;
+              const double tol = o.wall_inlier_m + o.wall_inlier_per_m * columns[k].range;
+              return kind[k] == kOther && off[k] < -tol;
+            }
+            return false;
+          };
+          if (occluded(last_wall, +1) || occluded(i, -1)) {
+            last_wall = i;
+            continue;
+          }
           const double t0 = edge_along(last_wall, -1), t1 = edge_along(i, +1);
           const double width = t1 - t0;
           // The wall beside the gap is tall: its highest point over the side's
-          // wall columns (or the view ends lower there).
+          // wall columns (or the view ends lower there), over at least
+          // 2 min_side_columns columns and jamb_reach_m along the wall: with
+          // the camera pitched, a post leans in the image, and the columns
+          // just beside its foot look through the opening higher up.
           auto jamb_ok = [&](int k0) {
             const int step = k0 == last_wall ? -1 : +1;
             double top = -1e9, view = -1e9;
             int seen = 0;
-            for (int k = k0; k >= 0 && k < n && seen < 2 * o.min_side_columns; k += step) {
+            for (int k = k0; k >= 0 && k < n; k += step) {
               if (kind[k] == kNone) continue;
+              if (seen >= 2 * o.min_side_columns && std::abs(along[k] - along[k0]) > o.jamb_reach_m) break;
               ++seen;
-              view = std::max(view, columns[k].view_top_m);
+              if (columns[k].valid) view = std::max(view, columns[k].view_top_m);
               if (kind[k] == kWall) top = std::max(top, columns[k].surface_top_m);
             }
-            return view < o.min_jamb_top_m + 0.05 || top >= o.min_jamb_top_m;
+            // Tall enough, or as tall as the view reaches there (less a
+            // margin): a low box seen where the view would show more of a
+            // wall is no post.
+            return top >= std::min(o.min_jamb_top_m, view - o.jamb_view_margin_m);
           };
           if (width >= o.min_width_m && width <= o.max_width_m && jamb_ok(last_wall) && jamb_ok(i)) {
             Door door;
@@ -307,6 +459,8 @@ bool DoorOptions::Check(std::string* why) const {
   if (!(wall_inlier_m > 0 && wall_inlier_per_m >= 0 && min_wall_columns >= 2 && max_walls >= 1 &&
         max_wall_view_angle_deg > 0 && max_wall_view_angle_deg <= 90))
     return Fail(why, "doors wall fit options out of range");
+  if (!(no_return_min_fraction > 0 && no_return_min_fraction <= 1))
+    return Fail(why, "doors.no_return_min_fraction must lie in (0, 1]");
   if (!(min_gap_depth_m > 0 && floor_band_m > 0 && min_deeper_fraction > 0 && min_deeper_fraction <= 1 && min_side_columns >= 1))
     return Fail(why, "doors gap options out of range");
   if (!(max_tilt_deg > 0 && max_tilt_deg <= 90)) return Fail(why, "doors.max_tilt_deg must lie in (0, 90]");
@@ -456,6 +610,26 @@ void RegisterOptions(const std::string& prefix, DoorOptions* o, core::OptionRegi
   r->AddDouble(
       prefix + "floor_band_m", &o->floor_band_m, 0.0, 0.5, "m",
       "Wall-gap method: points within this height (m) of the floor are floor, for columns seeing through a doorway");
+  r->AddBool(prefix + "no_return_opening", &o->no_return_opening,
+            "Wall-gap method: a column whose rays at the wall's band heights returned nothing sees through the wall "
+            "(set from the depth model: no return means far)");
+  r->AddDouble(prefix + "no_return_min_fraction", &o->no_return_min_fraction, 0.0, 1.0, "",
+               "Wall-gap method, no_return_opening: share of a column's wall-band pixels that must have returned "
+               "nothing");
+  r->AddDouble(prefix + "no_return_max_floor_gap_m", &o->no_return_max_floor_gap_m, 0.0, 10.0, "m",
+               "Wall-gap method, no_return_opening: the column's farthest floor point lies at most this (m) short "
+               "of the wall line");
+  r->AddDouble(prefix + "jamb_reach_m", &o->jamb_reach_m, 0.0, 5.0, "m",
+               "Wall-gap method: the wall beside a gap is judged tall over its columns within this (m) along the "
+               "wall of the post (and at least 2 min_side_columns of them)");
+  r->AddDouble(prefix + "jamb_view_margin_m", &o->jamb_view_margin_m, 0.0, 5.0, "m",
+               "Wall-gap method: where the view ends below min_jamb_top_m, the wall beside a gap reaches to within "
+               "this (m) of the view's top");
+  r->AddDouble(prefix + "below_floor_m", &o->below_floor_m, 0.0, 5.0, "m",
+               "Wall-gap method: points this far (m) under the floor plane are a lower level");
+  r->AddDouble(prefix + "max_down_fraction", &o->max_down_fraction, 0.0, 1.0, "",
+               "Wall-gap method: a gap is no door when more than this share of its deeper columns see a lower "
+               "level behind the wall line (a stairwell or a drop)");
   r->AddDouble(prefix + "min_deeper_fraction", &o->min_deeper_fraction, 0.0, 1.0, "",
                "Wall-gap method: fraction of a gap's columns that must be seen behind the wall (at least two)");
   r->AddInt(prefix + "min_side_columns", &o->min_side_columns, 1, 1000, "",

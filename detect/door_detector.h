@@ -58,12 +58,38 @@ struct DoorOptions {
   // farthest floor point (|height| <= floor_band_m) lies min_gap_depth_m
   // behind the wall line: the floor goes on through the doorway.
   double floor_band_m = 0.05;
+  // A column with no reading in the band is also seen behind the wall when
+  // no_return_opening (set from core::DepthModel: no return means "far", an
+  // active sensor) and at least no_return_min_fraction of its pixels whose
+  // rays meet the wall between the band's heights returned nothing: a
+  // doorway onto a room beyond the sensor's range (the Kinect sees no floor
+  // beyond about 3.5 m at a low mount) where a wall would have answered.
+  bool no_return_opening = false;
+  double no_return_min_fraction = 0.9;
+  // ... and its floor reaches the wall: its farthest floor point at most
+  // no_return_max_floor_gap_m short of the wall line (a stairwell or a drop
+  // seen past a wall's end is silent too, but its floor ends at the edge).
+  double no_return_max_floor_gap_m = 0.5;
   double min_deeper_fraction = 0.5;
+  // A gap is no door when more than max_down_fraction of its deeper columns
+  // see, behind the wall line, points more than below_floor_m under the
+  // floor: the opening gives onto a lower level (stairs down set in a wall
+  // opening, a drop), which the drop-off and stairs detectors report.
+  double below_floor_m = 0.10;
+  double max_down_fraction = 0.3;
   int min_side_columns = 3;
   // The wall columns on either side of the gap reach at least this high (a
-  // wall beside a doorway does; furniture tops end lower) unless the
-  // column's view ends below it.
+  // wall beside a doorway does; furniture tops end lower) or, where the
+  // column's view (its highest ray at the wall's range) ends lower, to
+  // within jamb_view_margin_m of the view's top.
   double min_jamb_top_m = 0.85;
+  double jamb_view_margin_m = 0.10;
+  // ... judged over the wall columns within jamb_reach_m of the post along
+  // the wall (and at least 2 min_side_columns of them): with the camera
+  // pitched down, a post leans in the image (by up to about 0.3 m at 1.5 m
+  // for a -35 deg pitch at the image's side), and the columns just beside
+  // its foot look through the opening higher up.
+  double jamb_reach_m = 0.4;
   // Edges: how far (pixels) a depth edge lies inside the opening because the
   // sensor's matcher fattens the foreground (stereo block matching: about
   // half its correlation window; 0 = none corrected).

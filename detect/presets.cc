@@ -106,6 +106,8 @@ PipelineOptions OptionsForDepthModel(const core::DepthModel& model) {
   // drop only where no return means "far" (an active sensor), not where it
   // means "no texture to match" (passive stereo).
   options.hazards.drop_off.frontier_options.no_return = model.no_return == core::NoReturnMeaning::kFar;
+  // The same for a doorway: silence where a wall would answer is an opening.
+  options.hazards.door.no_return_opening = model.no_return == core::NoReturnMeaning::kFar;
   return options;
 }
 

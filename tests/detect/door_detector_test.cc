@@ -168,5 +168,66 @@ TEST(DoorDetector, EdgesAreTheWallsEndsNotTheRevealOrALeaf) {
   EXPECT_NEAR(r.doors[0].segment.b_in_floor.x(), 0.45, 0.015);
 }
 
+// A doorway onto a room beyond the sensor's range: nothing answers through
+// the opening and the floor in front ends at the wall. Silence is an opening
+// only where no return means "far" (the Kinect's depth model); for a passive
+// stereo matcher it means "no texture" and proves nothing.
+TEST(DoorDetector, SilenceThroughAGapIsAnOpeningWhereNoReturnMeansFar) {
+  HazardScene scene = Doorway(2.8, -0.45, 0.45, 1000.0);
+  scene.boxes.erase(scene.boxes.begin());  // the floor: only up to the wall
+  scene.boxes.pop_back();                  // no room behind
+  scene.AddFloor(-1.0, 2.8 + 0.12, 0.0);
+  EXPECT_TRUE(Detect(scene).doors.empty());
+  DoorOptions active;
+  active.no_return_opening = true;
+  const DoorResult r = Detect(scene, active);
+  ASSERT_EQ(r.doors.size(), 1u);
+  EXPECT_NEAR(r.doors[0].width_m, 0.90, 0.02);
+}
+
+// Stairs down (or a drop) set in a wall opening: through the gap the camera
+// sees a lower level. That is the drop-off and stairs detectors' hazard, not
+// an open door onto a room.
+TEST(DoorDetector, AnOpeningOntoALowerLevelIsNoDoor) {
+  HazardScene scene;
+  scene.AddFloor(-1.0, 2.62, 0.0);
+  const cv::Vec3b wall(210, 210, 215);
+  scene.boxes.push_back({Eigen::Vector3d(-4, 0, 2.5), Eigen::Vector3d(-0.6, 2.5, 2.62), wall});
+  scene.boxes.push_back({Eigen::Vector3d(0.6, 0, 2.5), Eigen::Vector3d(4, 2.5, 2.62), wall});
+  scene.boxes.push_back({Eigen::Vector3d(-4, 2.0, 2.5), Eigen::Vector3d(4, 2.5, 2.62), wall});
+  scene.AddFloor(2.62, 6.0, -0.7);  // the lower hall, 0.7 m down
+  scene.boxes.push_back({Eigen::Vector3d(-4, -0.7, 4.6), Eigen::Vector3d(4, 2.5, 4.7), cv::Vec3b(180, 200, 190)});
+  EXPECT_TRUE(Detect(scene).doors.empty());
+  DoorOptions any_level;
+  any_level.max_down_fraction = 1.0;
+  EXPECT_EQ(Detect(scene, any_level).doors.size(), 1u);
+}
+
+// Pitched down 35 deg, a doorway towards the image's side: its posts lean
+// across image columns, and the columns beside a post's foot look through
+// the opening higher up. Columns of one floor-frame bearing keep each post
+// in one column: the width and the posts stay exact.
+TEST(DoorDetector, PostsThatLeanInThePitchedImageKeepTheirWidth) {
+  HazardScene scene = Doorway(1.9, 0.35, 1.25, 1.9 + 2.0);
+  scene.pitch_deg = -35.0;
+  scene.camera_height_m = 1.2;
+  const DoorResult r = Detect(scene);
+  ASSERT_EQ(r.doors.size(), 1u);
+  EXPECT_NEAR(r.doors[0].width_m, 0.90, 0.02);
+  EXPECT_NEAR(r.doors[0].segment.a_in_floor.x(), 0.35, 0.015);
+  EXPECT_NEAR(r.doors[0].segment.b_in_floor.x(), 1.25, 0.015);
+}
+
+// A post hidden behind something nearer: the wall reappears from behind the
+// occluder, not at the post, so the width is unknown and no door is
+// reported (rather than one too wide).
+TEST(DoorDetector, AHiddenPostGivesNoDoor) {
+  HazardScene scene = Doorway(2.6, -0.45, 0.45, 2.6 + 2.0);
+  EXPECT_EQ(Detect(scene).doors.size(), 1u);
+  // A 0.3 m column 1.3 m ahead covering the right post's bearing.
+  scene.boxes.push_back({Eigen::Vector3d(0.10, 0.0, 1.3), Eigen::Vector3d(0.30, 2.2, 1.5), cv::Vec3b(60, 90, 120)});
+  EXPECT_TRUE(Detect(scene).doors.empty());
+}
+
 }  // namespace
 }  // namespace wheelsight::detect
