@@ -167,7 +167,8 @@ nlohmann::json DetectionsToJson(const Detections& d) {
     doors.push_back({{"segment", SegmentJson(h.segment)},
                      {"distance_m", Finite(h.distance_m, "door distance_m")},
                      {"width_m", Finite(h.width_m, "door width_m")},
-                     {"passable", h.passable}});
+                     {"passable", h.passable},
+                     {"partial", h.partial}});
   }
   j["doors"] = std::move(doors);
   auto ego_json = [](const EgoMotion& e) {
@@ -310,6 +311,7 @@ Detections DetectionsFromJson(const nlohmann::json& j, const std::string& where)
     h.width_m = doors[i].contains("width_m") ? r.NonNegative(doors[i].at("width_m"), path + ".width_m")
                                              : HorizontalLength(h.segment);
     h.passable = r.Bool(doors[i], "passable", path, false);
+    h.partial = r.Bool(doors[i], "partial", path, false);
     d.doors.push_back(h);
   }
 

@@ -66,6 +66,9 @@ struct Door {
   double distance_m = 0.0;
   double width_m = 0.0;
   bool passable = false;
+  // One post is out of the measured field: the segment runs from the seen
+  // post to the field's edge and width_m is a lower bound.
+  bool partial = false;
 };
 
 struct EgoMotion {

@@ -281,174 +281,236 @@ bool SilentThroughWall(const DoorInput& in, const DoorColumn& c, const Eigen::Ve
   return true;
 }
 
+// One wall line facing the camera and every column classed against it.
+class WallView {
+ public:
+  enum Kind { kNone, kWall, kDeeper, kOther };
+
+  WallView(const DoorInput& in, const DoorOptions& o, const std::vector<DoorColumn>& columns, const FloorLineFit& wall,
+           const Eigen::Vector2d& nrm)
+      : in_(in), o_(o), columns_(columns), a_(wall.a), dir_((wall.b - wall.a).normalized()), nrm_(nrm),
+        facing_cos_(nrm.dot((0.5 * (wall.a + wall.b)).normalized())), n_(static_cast<int>(columns.size())),
+        kind_(n_, kNone), off_(n_, 0.0), along_(n_, 0.0) {
+    for (int i = 0; i < n_; ++i) Classify(i);
+  }
+
+  // Every door in the wall: gaps between wall columns and, with
+  // o.partial, gaps running from a wall's end to the measured field's edge.
+  void Doors(std::vector<Door>* doors) const {
+    int first_wall = -1, last_wall = -1;
+    for (int i = 0; i < n_; ++i) {
+      if (kind_[i] != kWall) continue;
+      if (first_wall < 0) first_wall = i;
+      if (last_wall >= 0 && i > last_wall + 1) Judge(last_wall, i, doors);
+      last_wall = i;
+    }
+    if (o_.partial && first_wall >= 0) {
+      Judge(-1, first_wall, doors);
+      Judge(last_wall, n_, doors);
+    }
+  }
+
+ private:
+  void Classify(int i) {
+    const DoorColumn& c = columns_[i];
+    if (!c.valid) {
+      // Nothing in the band, but floor seen well behind the wall line: the
+      // column looks through an opening.
+      if (c.has_floor && nrm_.dot(c.floor_far_xz - a_) >= o_.min_gap_depth_m) {
+        kind_[i] = kDeeper;
+        off_[i] = nrm_.dot(c.floor_far_xz - a_);
+        along_[i] = dir_.dot(c.floor_far_xz - a_);
+      } else if (o_.no_return_opening && c.has_floor &&
+                 nrm_.dot(c.floor_far_xz - a_) >= -o_.no_return_max_floor_gap_m) {
+        double along_at_wall = 0.0;
+        if (SilentThroughWall(in_, c, a_, dir_, nrm_, o_, &along_at_wall)) {
+          kind_[i] = kDeeper;
+          off_[i] = o_.min_gap_depth_m;
+          along_[i] = along_at_wall;
+        }
+      }
+      return;
+    }
+    off_[i] = nrm_.dot(c.xz - a_);
+    along_[i] = dir_.dot(c.xz - a_);
+    if (std::abs(off_[i]) <= Tolerance(i)) kind_[i] = kWall;
+    else if (off_[i] >= o_.min_gap_depth_m) kind_[i] = kDeeper;
+    else kind_[i] = kOther;
+  }
+
+  double Tolerance(int k) const { return o_.wall_inlier_m + o_.wall_inlier_per_m * columns_[k].range; }
+
+  // Wall columns among the 2 min_side_columns seen columns from i on.
+  int SideSupport(int i, int step) const {
+    int count = 0, seen = 0;
+    for (int k = i; k >= 0 && k < n_ && seen < 2 * o_.min_side_columns; k += step) {
+      if (kind_[k] == kNone) continue;
+      ++seen;
+      if (kind_[k] == kWall) ++count;
+    }
+    return count;
+  }
+
+  // Edges: where the wall ends, at its last column k beside the gap.
+  // (a) As an occluding edge: the column's bearing (exact to the pixel),
+  // moved half a column step on into the gap (the boundary lies between it
+  // and the next column) and o.edge_fattening_px back out of it (a matcher
+  // gives the wall's depth to the pixels of the opening within about half
+  // its correlation window of the edge), met with the wall line (fitted over
+  // many columns): the depth noise of the column stays out. (b) The column's
+  // own point along the wall: where the jamb's reveal is in view (the camera
+  // between the posts) the wall's tolerance takes in the reveal's first
+  // centimetres, whose bearings lie inside the opening. The edge is the
+  // outer of (a) and (b). (Not the last column in front of the gap's depth:
+  // that is the reveal, the open leaf or a reading mixed across the depth
+  // edge, and widens the door; docs/hazards.md, "Doors: stereo near the
+  // door, widths, door memory".)
+  double EdgeAlong(int k, int outward) const {
+    double t = columns_[k].bearing;
+    const int k_out = k + outward;
+    if (k_out >= 0 && k_out < n_ && kind_[k_out] == kWall) {
+      const double per_px = (t - columns_[k_out].bearing) / o_.column_step_px;
+      t += per_px * (0.5 * o_.column_step_px - o_.edge_fattening_px);
+    }
+    const double den = dir_.x() - t * dir_.y();
+    if (std::abs(den) < 1e-9) return along_[k];
+    const double by_bearing = (t * a_.y() - a_.x()) / den;
+    return outward < 0 ? std::min(by_bearing, along_[k]) : std::max(by_bearing, along_[k]);
+  }
+
+  // A post hidden behind something nearer: the first seen column inside the
+  // gap (k0 + step onwards, up to `stop`) lies in front of the wall. The wall
+  // then reappears from behind the occluder, not at the post, and the
+  // opening's width is unknown.
+  bool Occluded(int k0, int step, int stop) const {
+    for (int k = k0 + step; k != stop; k += step) {
+      if (kind_[k] == kNone) continue;
+      return kind_[k] == kOther && off_[k] < -Tolerance(k);
+    }
+    return false;
+  }
+
+  // The wall beside the gap (from k0 outward) is tall: its highest point over
+  // the side's wall columns, over at least 2 min_side_columns columns and
+  // jamb_reach_m along the wall (with the camera pitched, a post leans in the
+  // image, and the columns just beside its foot look through the opening
+  // higher up); or as tall as the view reaches there, less a margin (a low
+  // box seen where the view would show more of a wall is no post).
+  bool JambOk(int k0, int step) const {
+    double top = -1e9, view = -1e9;
+    int seen = 0;
+    for (int k = k0; k >= 0 && k < n_; k += step) {
+      if (kind_[k] == kNone) continue;
+      if (seen >= 2 * o_.min_side_columns && std::abs(along_[k] - along_[k0]) > o_.jamb_reach_m) break;
+      ++seen;
+      if (columns_[k].valid) view = std::max(view, columns_[k].view_top_m);
+      if (kind_[k] == kWall) top = std::max(top, columns_[k].surface_top_m);
+    }
+    return top >= std::min(o_.min_jamb_top_m, view - o_.jamb_view_margin_m);
+  }
+
+  // The gap between wall columns lo and hi; lo = -1 / hi = n: the measured
+  // field's edge (a partial door: one post out of the field).
+  void Judge(int lo, int hi, std::vector<Door>* doors) const {
+    if (hi <= lo + 1) return;
+    const bool left_edge = lo < 0, right_edge = hi >= n_;
+    int deeper = 0, other = 0, down = 0, outer_deeper = -1;
+    for (int k = lo + 1; k < hi; ++k) {
+      if (kind_[k] == kDeeper) {
+        ++deeper;
+        // The opening looks down onto a lower level (a stairwell or a drop
+        // behind the wall line): not a door onto a room.
+        if (columns_[k].has_below && nrm_.dot(columns_[k].below_far_xz - a_) > 0.0) ++down;
+        if (outer_deeper < 0 || right_edge) outer_deeper = k;
+      } else if (kind_[k] == kOther) {
+        ++other;
+      }
+    }
+    if (deeper < 2 || deeper < o_.min_deeper_fraction * (deeper + other) || down > o_.max_down_fraction * deeper) return;
+    if (!left_edge && SideSupport(lo, -1) < o_.min_side_columns) return;
+    if (!right_edge && SideSupport(hi, +1) < o_.min_side_columns) return;
+    // Within the range where the wall band is wider than the noise.
+    const double range = std::max(left_edge ? 0.0 : columns_[lo].range, right_edge ? 0.0 : columns_[hi].range);
+    if (in_.depth_noise_per_m * range * range > o_.max_noise_to_wall_band * (o_.wall_inlier_m + o_.wall_inlier_per_m * range))
+      return;
+    if (!left_edge && Occluded(lo, +1, hi)) return;
+    if (!right_edge && Occluded(hi, -1, lo)) return;
+    if (!left_edge && !JambOk(lo, -1)) return;
+    if (!right_edge && !JambOk(hi, +1)) return;
+    // A partial door runs to the field's edge: the last seen column there
+    // looks through the opening; its far end is that column's point on the
+    // wall line, and the width seen is a lower bound.
+    if (left_edge || right_edge) {
+      const int step = left_edge ? +1 : -1;
+      for (int k = left_edge ? 0 : n_ - 1; k != (left_edge ? hi : lo); k += step) {
+        if (kind_[k] == kNone) continue;
+        if (kind_[k] != kDeeper) return;
+        break;
+      }
+    }
+    const double t0 = left_edge ? along_[outer_deeper] : EdgeAlong(lo, -1);
+    const double t1 = right_edge ? along_[outer_deeper] : EdgeAlong(hi, +1);
+    const double width = t1 - t0;
+    const bool partial = left_edge || right_edge;
+    if (width > o_.max_width_m || width < (partial ? o_.partial_min_width_m : o_.min_width_m)) return;
+    if (partial && facing_cos_ < std::cos(o_.partial_max_view_angle_deg * M_PI / 180.0)) return;
+    Door door;
+    const Eigen::Vector2d pa = a_ + t0 * dir_, pb = a_ + t1 * dir_;
+    door.segment.a_in_floor = Eigen::Vector3d(pa.x(), 0.0, pa.y());
+    door.segment.b_in_floor = Eigen::Vector3d(pb.x(), 0.0, pb.y());
+    door.distance_m = HorizontalDistanceToSegment(door.segment);
+    door.width_m = width;
+    door.passable = width >= o_.passable_width_m;
+    door.partial = partial;
+    if (door.distance_m <= (partial ? o_.partial_max_distance_m : o_.max_distance_m)) doors->push_back(door);
+  }
+
+  const DoorInput& in_;
+  const DoorOptions& o_;
+  const std::vector<DoorColumn>& columns_;
+  const Eigen::Vector2d a_, dir_, nrm_;
+  const double facing_cos_;  // the wall normal against the line of sight to its middle
+  const int n_;
+  std::vector<Kind> kind_;
+  std::vector<double> off_, along_;
+};
+
 // Gaps in the walls facing the camera (see DoorOptions).
 std::vector<Door> WallGaps(const DoorInput& in, const DoorOptions& o) {
   const std::vector<DoorColumn> columns = BandColumns(in, o);
   std::vector<FloorPoint2> points;
-  std::vector<int> column_of;
   for (size_t i = 0; i < columns.size(); ++i) {
     if (!columns[i].valid) continue;
     points.push_back({columns[i].xz.x(), columns[i].xz.y(), static_cast<int>(i)});
-    column_of.push_back(static_cast<int>(i));
   }
   const std::vector<FloorLineFit> walls = FitFloorLines(points, o.wall_inlier_m, o.wall_inlier_per_m,
                                                         o.min_wall_columns, 0.3, o.max_walls, 120, 17);
   std::vector<Door> doors;
-  enum Kind { kNone, kWall, kDeeper, kOther };
   for (const FloorLineFit& wall : walls) {
     const Eigen::Vector2d dir = (wall.b - wall.a).normalized();
     Eigen::Vector2d nrm(-dir.y(), dir.x());
     const Eigen::Vector2d mid = 0.5 * (wall.a + wall.b);
     if (nrm.dot(mid) < 0) nrm = -nrm;
     if (nrm.dot(mid.normalized()) < std::cos(o.max_wall_view_angle_deg * M_PI / 180.0)) continue;
-    const int n = static_cast<int>(columns.size());
-    std::vector<Kind> kind(n, kNone);
-    std::vector<double> off(n, 0.0), along(n, 0.0);
-    for (int i = 0; i < n; ++i) {
-      const DoorColumn& c = columns[i];
-      if (!c.valid) {
-        // Nothing in the band, but floor seen well behind the wall line: the
-        // column looks through an opening.
-        if (c.has_floor && nrm.dot(c.floor_far_xz - wall.a) >= o.min_gap_depth_m) {
-          kind[i] = kDeeper;
-          off[i] = nrm.dot(c.floor_far_xz - wall.a);
-          along[i] = dir.dot(c.floor_far_xz - wall.a);
-        } else if (o.no_return_opening && c.has_floor &&
-                   nrm.dot(c.floor_far_xz - wall.a) >= -o.no_return_max_floor_gap_m) {
-          double along_at_wall = 0.0;
-          if (SilentThroughWall(in, c, wall.a, dir, nrm, o, &along_at_wall)) {
-            kind[i] = kDeeper;
-            off[i] = o.min_gap_depth_m;
-            along[i] = along_at_wall;
-          }
-        }
-        continue;
-      }
-      off[i] = nrm.dot(c.xz - wall.a);
-      along[i] = dir.dot(c.xz - wall.a);
-      const double tol = o.wall_inlier_m + o.wall_inlier_per_m * c.range;
-      if (std::abs(off[i]) <= tol) kind[i] = kWall;
-      else if (off[i] >= o.min_gap_depth_m) kind[i] = kDeeper;
-      else kind[i] = kOther;
-    }
-    // Wall columns on a side: count walls among the valid columns next to i.
-    // Wall columns among the 2 * min_side_columns valid columns from i on.
-    auto side_support = [&](int i, int step) {
-      int count = 0, seen = 0;
-      for (int k = i; k >= 0 && k < n && seen < 2 * o.min_side_columns; k += step) {
-        if (kind[k] == kNone) continue;
-        ++seen;
-        if (kind[k] == kWall) ++count;
-      }
-      return count;
-    };
-    int last_wall = -1;
-    for (int i = 0; i < n; ++i) {
-      if (kind[i] != kWall) continue;
-      if (last_wall >= 0 && i > last_wall + 1) {
-        int deeper = 0, other = 0, down = 0;
-        for (int k = last_wall + 1; k < i; ++k) {
-          if (kind[k] == kDeeper) {
-            ++deeper;
-            // The opening looks down onto a lower level (a stairwell or a
-            // drop behind the wall line): not a door onto a room.
-            if (columns[k].has_below && nrm.dot(columns[k].below_far_xz - wall.a) > 0.0) ++down;
-          } else if (kind[k] == kOther) {
-            ++other;
-          }
-        }
-        if (deeper >= 2 && deeper >= o.min_deeper_fraction * (deeper + other) &&
-            down <= o.max_down_fraction * deeper &&
-            side_support(last_wall, -1) >= o.min_side_columns && side_support(i, +1) >= o.min_side_columns) {
-          // Edges: where the wall ends, at its last column beside the gap.
-          // (a) As an occluding edge: the column's bearing (exact to the
-          // pixel), moved half a column step on into the gap (the boundary
-          // lies between it and the next column) and o.edge_fattening_px back
-          // out of it (a matcher gives the wall's depth to the pixels of the
-          // opening within about half its correlation window of the edge),
-          // met with the wall line (fitted over many columns): the depth noise
-          // of the column stays out. (b) The column's own point along the
-          // wall: where the jamb's reveal is in view (the camera between the
-          // posts) the wall's tolerance takes in the reveal's first
-          // centimetres, whose bearings lie inside the opening. The edge is the
-          // outer of (a) and (b). (Not the last column in front of the gap's
-          // depth: that is the reveal, the open leaf or a reading mixed across
-          // the depth edge, and widens the door; docs/hazards.md, "Doors:
-          // stereo near the door, widths, door memory".)
-          auto edge_along = [&](int k, int outward) {
-            double t = columns[k].bearing;
-            const int k_out = k + outward;
-            if (k_out >= 0 && k_out < n && kind[k_out] == kWall) {
-              const double per_px = (t - columns[k_out].bearing) / o.column_step_px;
-              t += per_px * (0.5 * o.column_step_px - o.edge_fattening_px);
-            }
-            const double den = dir.x() - t * dir.y();
-            if (std::abs(den) < 1e-9) return along[k];
-            const double by_bearing = (t * wall.a.y() - wall.a.x()) / den;
-            return outward < 0 ? std::min(by_bearing, along[k]) : std::max(by_bearing, along[k]);
-          };
-          // Within the range where the wall band is wider than the noise.
-          const double range = std::max(columns[last_wall].range, columns[i].range);
-          if (in.depth_noise_per_m * range * range >
-              o.max_noise_to_wall_band * (o.wall_inlier_m + o.wall_inlier_per_m * range)) {
-            last_wall = i;
-            continue;
-          }
-          // A post hidden behind something nearer (the first seen column
-          // inside the gap beside the wall lies in front of the wall): the
-          // wall reappears from behind the occluder, not at the post, and
-          // the opening's width is unknown.
-          auto occluded = [&](int k0, int step) {
-            for (int k = k0 + step; k > last_wall && k < i; k += step) {
-              if (kind[k] == kNone) continue;
-              const double tol = o.wall_inlier_m + o.wall_inlier_per_m * columns[k].range;
-              return kind[k] == kOther && off[k] < -tol;
-            }
-            return false;
-          };
-          if (occluded(last_wall, +1) || occluded(i, -1)) {
-            last_wall = i;
-            continue;
-          }
-          const double t0 = edge_along(last_wall, -1), t1 = edge_along(i, +1);
-          const double width = t1 - t0;
-          // The wall beside the gap is tall: its highest point over the side's
-          // wall columns (or the view ends lower there), over at least
-          // 2 min_side_columns columns and jamb_reach_m along the wall: with
-          // the camera pitched, a post leans in the image, and the columns
-          // just beside its foot look through the opening higher up.
-          auto jamb_ok = [&](int k0) {
-            const int step = k0 == last_wall ? -1 : +1;
-            double top = -1e9, view = -1e9;
-            int seen = 0;
-            for (int k = k0; k >= 0 && k < n; k += step) {
-              if (kind[k] == kNone) continue;
-              if (seen >= 2 * o.min_side_columns && std::abs(along[k] - along[k0]) > o.jamb_reach_m) break;
-              ++seen;
-              if (columns[k].valid) view = std::max(view, columns[k].view_top_m);
-              if (kind[k] == kWall) top = std::max(top, columns[k].surface_top_m);
-            }
-            // Tall enough, or as tall as the view reaches there (less a
-            // margin): a low box seen where the view would show more of a
-            // wall is no post.
-            return top >= std::min(o.min_jamb_top_m, view - o.jamb_view_margin_m);
-          };
-          if (width >= o.min_width_m && width <= o.max_width_m && jamb_ok(last_wall) && jamb_ok(i)) {
-            Door door;
-            const Eigen::Vector2d pa = wall.a + t0 * dir, pb = wall.a + t1 * dir;
-            door.segment.a_in_floor = Eigen::Vector3d(pa.x(), 0.0, pa.y());
-            door.segment.b_in_floor = Eigen::Vector3d(pb.x(), 0.0, pb.y());
-            door.distance_m = HorizontalDistanceToSegment(door.segment);
-            door.width_m = width;
-            door.passable = width >= o.passable_width_m;
-            if (door.distance_m <= o.max_distance_m) doors.push_back(door);
-          }
-        }
-      }
-      last_wall = i;
-    }
+    WallView(in, o, columns, wall, nrm).Doors(&doors);
   }
-  return doors;
+  // A partial door that is part of a door measured whole (its midpoint on
+  // that door's segment, within partial_overlap_m) is that door's piece.
+  std::vector<Door> kept;
+  for (const Door& d : doors) {
+    bool piece = false;
+    if (d.partial) {
+      const Eigen::Vector3d mid = 0.5 * (d.segment.a_in_floor + d.segment.b_in_floor);
+      for (const Door& whole : doors) {
+        if (whole.partial) continue;
+        Segment3 around_mid = whole.segment;
+        around_mid.a_in_floor -= mid, around_mid.b_in_floor -= mid;
+        piece = piece || HorizontalDistanceToSegment(around_mid) <= o.partial_overlap_m;
+      }
+    }
+    if (!piece) kept.push_back(d);
+  }
+  return kept;
 }
 
 }  // namespace
@@ -622,6 +684,18 @@ void RegisterOptions(const std::string& prefix, DoorOptions* o, core::OptionRegi
   r->AddDouble(prefix + "jamb_reach_m", &o->jamb_reach_m, 0.0, 5.0, "m",
                "Wall-gap method: the wall beside a gap is judged tall over its columns within this (m) along the "
                "wall of the post (and at least 2 min_side_columns of them)");
+  r->AddBool(prefix + "partial", &o->partial,
+            "Wall-gap method: also report a door whose one post is out of the measured field (partial: true; "
+            "width_m is the width seen, a lower bound)");
+  r->AddDouble(prefix + "partial_min_width_m", &o->partial_min_width_m, 0.0, 5.0, "m",
+               "Wall-gap method: a partial door shows at least this width (m) of opening");
+  r->AddDouble(prefix + "partial_max_distance_m", &o->partial_max_distance_m, 0.0, 100.0, "m",
+               "Wall-gap method: partial doors are reported within this horizontal distance (m)");
+  r->AddDouble(prefix + "partial_max_view_angle_deg", &o->partial_max_view_angle_deg, 0.0, 90.0, "deg",
+               "Wall-gap method: a partial door's wall faces the camera within this angle (deg)");
+  r->AddDouble(prefix + "partial_overlap_m", &o->partial_overlap_m, 0.0, 10.0, "m",
+               "Wall-gap method: a partial door whose midpoint lies within this (m) of a whole door's segment is "
+               "dropped (a piece of that door)");
   r->AddDouble(prefix + "jamb_view_margin_m", &o->jamb_view_margin_m, 0.0, 5.0, "m",
                "Wall-gap method: where the view ends below min_jamb_top_m, the wall beside a gap reaches to within "
                "this (m) of the view's top");

@@ -83,6 +83,21 @@ struct DoorOptions {
   // column's view (its highest ray at the wall's range) ends lower, to
   // within jamb_view_margin_m of the view's top.
   double min_jamb_top_m = 0.85;
+  // A door whose one post lies out of the measured field (the image's edge
+  // or a band the sensor does not measure): a wall's end with a post as
+  // above, and the opening seen from it to the field's edge, at least
+  // partial_min_width_m of it, the last column there seen behind the wall.
+  // Reported with `partial` set: its width is the width seen, a lower bound.
+  // Partial doors are judged only near (a post leaves the image as the
+  // chair comes close; far off the whole doorway is in view), on walls
+  // facing the camera within partial_max_view_angle_deg, and one whose
+  // midpoint lies within partial_overlap_m of a whole door's segment is
+  // that door's piece and dropped.
+  bool partial = true;
+  double partial_min_width_m = 0.35;
+  double partial_max_distance_m = 3.0;
+  double partial_max_view_angle_deg = 50.0;
+  double partial_overlap_m = 0.30;
   double jamb_view_margin_m = 0.10;
   // ... judged over the wall columns within jamb_reach_m of the post along
   // the wall (and at least 2 min_side_columns of them): with the camera

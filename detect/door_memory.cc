@@ -91,11 +91,15 @@ bool DoorMemoryOptions::Check(std::string* why) const {
 std::vector<Door> DoorMemory::Process(const DoorMemoryInput& in, const DoorMemoryOptions& o) {
   WS_CHECK(in.floor && in.rays, "door memory needs the floor frame and the rays");
   WS_CHECK(in.depth_m.type() == CV_32F, "door memory depth must be CV_32F");
-  std::vector<Door> out = in.measured;
   if (!o.enabled) {
     held_.clear();
-    return out;
+    return in.measured;
   }
+  // Partial doors (one post out of the field) are reported but not held,
+  // and yield to a held door they are part of (which keeps its full width).
+  std::vector<Door> out, partial;
+  for (const Door& d : in.measured) (d.partial ? partial : out).push_back(d);
+  const std::vector<Door> full = out;
   // Held doors into this frame's camera; without the motion since the
   // previous frame they cannot be placed and are forgotten.
   if (in.prev_cam_from_cam && last_index_ >= 0 && in.frame_index == last_index_ + 1) {
@@ -108,7 +112,7 @@ std::vector<Door> DoorMemory::Process(const DoorMemoryInput& in, const DoorMemor
   auto midpoint = [&](const Held& h) {
     return Eigen::Vector3d(0.5 * (in.floor->ToFloor(h.a_in_cam) + in.floor->ToFloor(h.b_in_cam)));
   };
-  for (const Door& d : in.measured) {
+  for (const Door& d : full) {
     const Eigen::Vector3d mid = 0.5 * (d.segment.a_in_floor + d.segment.b_in_floor);
     held_.erase(std::remove_if(held_.begin(), held_.end(),
                                [&](const Held& h) {
@@ -132,7 +136,18 @@ std::vector<Door> DoorMemory::Process(const DoorMemoryInput& in, const DoorMemor
     d.passable = h.passable;
     out.push_back(d);
   }
-  for (const Door& d : in.measured) {
+  const size_t confirmed_from = full.size();
+  for (const Door& p : partial) {
+    const Eigen::Vector3d mid = 0.5 * (p.segment.a_in_floor + p.segment.b_in_floor);
+    bool explained = false;
+    for (size_t k = confirmed_from; k < out.size() && !explained; ++k) {
+      Segment3 around_mid = out[k].segment;  // the held door seen from the partial's midpoint
+      around_mid.a_in_floor -= mid, around_mid.b_in_floor -= mid;
+      explained = HorizontalDistanceToSegment(around_mid) <= o.same_door_m;
+    }
+    if (!explained) out.push_back(p);
+  }
+  for (const Door& d : full) {
     held_.push_back({in.floor->ToCam(d.segment.a_in_floor), in.floor->ToCam(d.segment.b_in_floor), d.width_m, d.passable,
                      in.frame_index});
   }

@@ -386,7 +386,11 @@ struct MetricsAccumulator::Impl {
     std::vector<ScoredDetection> detected[3];
     for (const auto& x : det.drop_offs) detected[0].push_back({x.segment, x.distance_m, std::nullopt});
     for (const auto& x : det.stairs_up) detected[1].push_back({x.segment, x.distance_m, std::nullopt});
-    for (const auto& x : det.doors) detected[2].push_back({x.segment, x.distance_m, x.width_m});
+    // A partial door (one post out of the field) reports the width it saw, a
+    // lower bound: it is found or not like any door, but has no width error.
+    for (const auto& x : det.doors) {
+      detected[2].push_back({x.segment, x.distance_m, x.partial ? std::nullopt : std::optional<double>(x.width_m)});
+    }
     for (int k = 0; k < 3; ++k) {
       HazardAccumulator& acc = hazards[k];
       const HazardKind kind = static_cast<HazardKind>(k);

@@ -57,7 +57,12 @@ Detections Full() {
   door.distance_m = 3.0;
   door.width_m = 0.9;
   door.passable = true;
-  d.doors = {door};
+  Door partial = door;
+  partial.segment.b_in_floor = Eigen::Vector3d(0.0, 0, 3);
+  partial.width_m = 0.45;
+  partial.passable = false;
+  partial.partial = true;
+  d.doors = {door, partial};
   EgoMotion e;
   e.translation_m = Eigen::Vector3d(0.01, 0, 0.05);
   e.rotation_xyzw = Eigen::Vector4d(0, 0.0087265, 0, 0.9999619).normalized();
@@ -96,6 +101,10 @@ TEST(DetectionsJson, RoundTripIsExact) {
   EXPECT_FALSE(r.stairs_up[0].run_m);
   EXPECT_EQ(r.doors[0].width_m, 0.9);
   EXPECT_TRUE(r.doors[0].passable);
+  EXPECT_FALSE(r.doors[0].partial);
+  ASSERT_EQ(r.doors.size(), 2u);
+  EXPECT_TRUE(r.doors[1].partial);
+  EXPECT_EQ(r.doors[1].width_m, 0.45);
   EXPECT_EQ(r.ego_motion->translation_m, d.ego_motion->translation_m);
   EXPECT_NEAR((r.ego_motion->rotation_xyzw - d.ego_motion->rotation_xyzw).norm(), 0.0, 1e-15);
   EXPECT_EQ(*r.ego_motion->time_to_contact_s, 4.2);

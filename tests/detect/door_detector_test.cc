@@ -229,5 +229,27 @@ TEST(DoorDetector, AHiddenPostGivesNoDoor) {
   EXPECT_TRUE(Detect(scene).doors.empty());
 }
 
+// Close to a doorway towards the side, its right post is out of the image:
+// a partial door from the seen post to the image's edge, its width the
+// width seen (a lower bound); with partial doors off, nothing.
+TEST(DoorDetector, APostOutOfTheImageGivesAPartialDoor) {
+  const HazardScene scene = Doorway(2.0, 0.55, 1.75, 2.0 + 2.0);
+  const DoorResult r = Detect(scene);
+  ASSERT_EQ(r.doors.size(), 1u);
+  const Door& d = r.doors[0];
+  EXPECT_TRUE(d.partial);
+  EXPECT_NEAR(d.segment.a_in_floor.x(), 0.55, 0.015);
+  EXPECT_GE(d.width_m, 0.35);
+  EXPECT_LT(d.width_m, 1.20);
+  EXPECT_NEAR(d.distance_m, HorizontalDistanceToSegment(d.segment), 1e-12);
+  DoorOptions whole_only;
+  whole_only.partial = false;
+  EXPECT_TRUE(Detect(scene, whole_only).doors.empty());
+  // The whole doorway in view: one whole door, no partial pieces.
+  const DoorResult whole = Detect(Doorway(2.6, -0.45, 0.45, 2.6 + 2.0));
+  ASSERT_EQ(whole.doors.size(), 1u);
+  EXPECT_FALSE(whole.doors[0].partial);
+}
+
 }  // namespace
 }  // namespace wheelsight::detect

@@ -51,19 +51,24 @@ View Render(const HazardScene& scene, int blank_left_px) {
   return {std::move(hf), floor};
 }
 
-std::vector<Door> Measure(const View& view) {
+// This frame's doors; `partial`: also those with one post out of the field
+// (off by default here: the memory's own tests are about whole doors).
+std::vector<Door> Measure(const View& view, bool partial = false) {
   DoorInput in;
   in.depth_m = view.hf.frame.depth_m;
   in.points_in_floor = view.hf.points_in_floor;
   in.rays = &view.hf.rays;
   in.floor = &view.floor;
-  return DetectDoors(in, DoorOptions()).doors;
+  DoorOptions options;
+  options.partial = partial;
+  return DetectDoors(in, options).doors;
 }
 
 std::vector<Door> Remember(DoorMemory* memory, const View& view, int64_t index,
-                           std::optional<core::Rigid3d> prev_cam_from_cam = core::Rigid3d::Identity()) {
+                           std::optional<core::Rigid3d> prev_cam_from_cam = core::Rigid3d::Identity(),
+                           bool partial = false) {
   DoorMemoryInput in;
-  in.measured = Measure(view);
+  in.measured = Measure(view, partial);
   in.floor = &view.floor;
   in.rays = &view.hf.rays;
   in.depth_m = view.hf.frame.depth_m;
@@ -147,6 +152,32 @@ TEST(DoorMemory, OptionsAreChecked) {
   DoorOptions door;
   door.memory.max_age_s = -1.0;
   EXPECT_FALSE(door.Check(&why));
+}
+
+// A partial door (one post out of the field) that is part of a held whole
+// door yields to it (the whole width is kept); a partial door alone is
+// reported but never held.
+TEST(DoorMemory, PartialDoorsYieldToAHeldWholeDoorAndAreNotHeld) {
+  const View full = Render(Doorway(2.0, -0.45, 0.45, true), 0);
+  const View band = Render(Doorway(2.0, -0.45, 0.45, true), kBand);
+  const std::vector<Door> piece = Measure(band, true);
+  ASSERT_EQ(piece.size(), 1u);
+  ASSERT_TRUE(piece[0].partial);
+  {
+    DoorMemory memory;
+    ASSERT_EQ(Remember(&memory, full, 0).size(), 1u);
+    const std::vector<Door> out = Remember(&memory, band, 1, core::Rigid3d::Identity(), true);
+    ASSERT_EQ(out.size(), 1u);
+    EXPECT_FALSE(out[0].partial);
+    EXPECT_NEAR(out[0].width_m, 0.90, 0.03);
+  }
+  {
+    DoorMemory memory;
+    const std::vector<Door> first = Remember(&memory, band, 0, core::Rigid3d::Identity(), true);
+    ASSERT_EQ(first.size(), 1u);
+    EXPECT_TRUE(first[0].partial);
+    EXPECT_TRUE(Remember(&memory, band, 1).empty()) << "a partial door is not held";
+  }
 }
 
 }  // namespace

@@ -219,6 +219,27 @@ TEST(Hazards, DoorWidthError) {
   EXPECT_FALSE(j["drop_off"].contains("width_abs_error_m"));
 }
 
+// A partial door (one post out of the field) reports the width it saw, a
+// lower bound: found like any door, left out of the width error.
+TEST(Hazards, PartialDoorCountsAsFoundButHasNoWidthError) {
+  std::vector<GroundTruthFrame> truths(2);
+  std::vector<detect::Detections> dets(2);
+  const detect::Segment3 posts = Seg(-0.45, 3, 0.45, 3);
+  for (int i = 0; i < 2; ++i) {
+    truths[i].hazards = {Hazard("door_open", posts, 3.0)};
+    detect::Door door;
+    door.segment = i == 0 ? Seg(-0.44, 3.01, 0.44, 3.01) : Seg(-0.44, 3.01, 0.05, 3.01);
+    door.distance_m = 3.01;
+    door.width_m = i == 0 ? 0.88 : 0.49;
+    door.partial = i == 1;
+    dets[i].doors = {door};
+  }
+  const Metrics m = Score(truths, dets);
+  EXPECT_DOUBLE_EQ(*m.door_open.tp_rate, 1.0);
+  EXPECT_DOUBLE_EQ(*m.door_open.fp_rate, 0.0);
+  EXPECT_NEAR(*m.door_open.width_abs_error_m, 0.02, 1e-12);  // the whole door's only
+}
+
 // 10x10: columns 0-4 wall (class 2), 5-9 ground floor (class 1), depth 2 m.
 GroundTruthFrame TinyTruth() {
   GroundTruthFrame t;
