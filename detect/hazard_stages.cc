@@ -2,7 +2,9 @@
 
 #include <tbb/parallel_invoke.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 
 #include "core/check.h"
@@ -113,6 +115,34 @@ void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, D
     stairs();
     doors();
   }
+  if (options.doors && options.door_on_hazard_m > 0.0) {
+    // An opening whose threshold is a drop-off's or stairs' edge found in
+    // the same frame is that hazard (stairs or a drop set in a wall
+    // opening), not a door onto a room.
+    std::vector<Segment3> edges;
+    if (options.drop_offs) {
+      for (const DropOff& d : last->drop_off.drop_offs) edges.push_back(d.segment);
+    }
+    if (options.stairs) {
+      for (const StairsUp& st : last->stairs.stairs) edges.push_back(st.segment);
+    }
+    auto on_edge = [&](const Door& door) {
+      const Eigen::Vector3d mid = 0.5 * (door.segment.a_in_floor + door.segment.b_in_floor);
+      const Eigen::Vector2d dd(door.segment.b_in_floor.x() - door.segment.a_in_floor.x(),
+                               door.segment.b_in_floor.z() - door.segment.a_in_floor.z());
+      for (const Segment3& e : edges) {
+        Segment3 around_mid = e;
+        around_mid.a_in_floor -= mid, around_mid.b_in_floor -= mid;
+        const Eigen::Vector2d ed(e.b_in_floor.x() - e.a_in_floor.x(), e.b_in_floor.z() - e.a_in_floor.z());
+        const double n = dd.norm() * ed.norm();
+        const bool parallel = n > 1e-12 && std::abs(dd.dot(ed)) / n >= std::cos(20.0 * M_PI / 180.0);
+        if (parallel && HorizontalDistanceToSegment(around_mid) <= options.door_on_hazard_m) return true;
+      }
+      return false;
+    };
+    std::vector<Door>& doors = last->doors.doors;
+    doors.erase(std::remove_if(doors.begin(), doors.end(), on_edge), doors.end());
+  }
   if (options.drop_offs) {
     detections->drop_offs = last->drop_off.drop_offs;
     detections->timing_ms["drop_off"] = drop_off_ms;
@@ -139,6 +169,9 @@ void RegisterOptions(const std::string& prefix, HazardOptions* o, core::OptionRe
   RegisterOptions(prefix + "lines.", &o->lines, r);
   RegisterOptions(prefix + "depth_discontinuity.", &o->depth_discontinuity, r);
   RegisterOptions(prefix + "drop_off.", &o->drop_off, r);
+  r->AddDouble(prefix + "door_on_hazard_m", &o->door_on_hazard_m, 0.0, 10.0, "m",
+               "A door whose midpoint lies within this (m) of a drop-off's or stairs' edge of the same frame, parallel "
+               "within 20 deg, is that hazard's opening and dropped; 0 = off");
   r->AddDouble(prefix + "held_floor_max_s", &o->held_floor_max_s, 0.0, 60.0, "s",
                "With no floor plane in view, run the drop-off and stairs stages on the last plane found for up to this "
                "long (s); 0 = off");

@@ -45,6 +45,11 @@ struct HazardOptions {
   double held_floor_max_s = 5.0;
   StairsOptions stairs_up;
   DoorOptions door;
+  // A door whose midpoint lies within door_on_hazard_m of a drop-off's or
+  // stairs' edge found in the same frame (parallel within 20 deg) is that
+  // hazard's opening (stairs or a drop set in a wall opening): dropped.
+  // 0 = off.
+  double door_on_hazard_m = 0.30;
   bool Check(std::string* why) const;
 };
 // Registers every member under `prefix` ("detect.<path>."; core/options.h).
