@@ -503,9 +503,7 @@ std::vector<Door> WallGaps(const DoorInput& in, const DoorOptions& o) {
       const Eigen::Vector3d mid = 0.5 * (d.segment.a_in_floor + d.segment.b_in_floor);
       for (const Door& whole : doors) {
         if (whole.partial) continue;
-        Segment3 around_mid = whole.segment;
-        around_mid.a_in_floor -= mid, around_mid.b_in_floor -= mid;
-        piece = piece || HorizontalDistanceToSegment(around_mid) <= o.partial_overlap_m;
+        piece = piece || HorizontalDistanceToSegment(whole.segment, mid) <= o.partial_overlap_m;
       }
     }
     if (!piece) kept.push_back(d);

@@ -141,9 +141,7 @@ std::vector<Door> DoorMemory::Process(const DoorMemoryInput& in, const DoorMemor
     const Eigen::Vector3d mid = 0.5 * (p.segment.a_in_floor + p.segment.b_in_floor);
     bool explained = false;
     for (size_t k = confirmed_from; k < out.size() && !explained; ++k) {
-      Segment3 around_mid = out[k].segment;  // the held door seen from the partial's midpoint
-      around_mid.a_in_floor -= mid, around_mid.b_in_floor -= mid;
-      explained = HorizontalDistanceToSegment(around_mid) <= o.same_door_m;
+      explained = HorizontalDistanceToSegment(out[k].segment, mid) <= o.same_door_m;
     }
     if (!explained) out.push_back(p);
   }

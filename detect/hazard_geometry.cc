@@ -18,6 +18,12 @@ double HorizontalDistanceToSegment(const Segment3& segment) {
   return (a + t * d).norm();
 }
 
+double HorizontalDistanceToSegment(const Segment3& segment, const Eigen::Vector3d& from) {
+  Segment3 seen_from = segment;
+  seen_from.a_in_floor -= from, seen_from.b_in_floor -= from;
+  return HorizontalDistanceToSegment(seen_from);
+}
+
 std::vector<cv::Point> SamplePixels(const LineSegment2& segment, double step_px, cv::Size size) {
   std::vector<cv::Point> out;
   const double len = segment.LengthPx();

@@ -34,6 +34,8 @@ std::vector<FloorLineFit> FitFloorLines(const std::vector<FloorPoint2>& points, 
 
 // Horizontal (x, z) distance from the origin to the nearest point of the segment.
 double HorizontalDistanceToSegment(const Segment3& segment);
+// ... from the point `from` (its x and z).
+double HorizontalDistanceToSegment(const Segment3& segment, const Eigen::Vector3d& from);
 
 // Pixels along a segment every step_px (rounded, inside the image).
 std::vector<cv::Point> SamplePixels(const LineSegment2& segment, double step_px, cv::Size size);

@@ -9,6 +9,7 @@
 
 #include "core/check.h"
 #include "core/options.h"
+#include "detect/hazard_geometry.h"
 #include "detect/pipeline.h"
 
 namespace wheelsight::detect {
@@ -131,12 +132,10 @@ void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, D
       const Eigen::Vector2d dd(door.segment.b_in_floor.x() - door.segment.a_in_floor.x(),
                                door.segment.b_in_floor.z() - door.segment.a_in_floor.z());
       for (const Segment3& e : edges) {
-        Segment3 around_mid = e;
-        around_mid.a_in_floor -= mid, around_mid.b_in_floor -= mid;
         const Eigen::Vector2d ed(e.b_in_floor.x() - e.a_in_floor.x(), e.b_in_floor.z() - e.a_in_floor.z());
         const double n = dd.norm() * ed.norm();
         const bool parallel = n > 1e-12 && std::abs(dd.dot(ed)) / n >= std::cos(20.0 * M_PI / 180.0);
-        if (parallel && HorizontalDistanceToSegment(around_mid) <= options.door_on_hazard_m) return true;
+        if (parallel && HorizontalDistanceToSegment(e, mid) <= options.door_on_hazard_m) return true;
       }
       return false;
     };
