@@ -139,7 +139,9 @@ Eigen::Vector3d FloorRay(const DoorInput& in, int u, int v) {
 }
 
 std::vector<DoorColumn> BandColumns(const DoorInput& in, const DoorOptions& o) {
-  const cv::Mat& pts = in.points_in_floor;
+  // Indexed by v * width + u below (a column's pixel list).
+  const cv::Mat pts = in.points_in_floor.isContinuous() ? in.points_in_floor : in.points_in_floor.clone();
+  const cv::Vec3f* point = pts.ptr<cv::Vec3f>(0);
   const int width = pts.cols, height = pts.rows;
   // Bins of bearing, left to right; the bin width is column_step_px pixels
   // at the principal point.
@@ -190,7 +192,7 @@ std::vector<DoorColumn> BandColumns(const DoorInput& in, const DoorOptions& o) {
     xs.clear(), zs.clear(), rs.clear(), ts.clear();
     double floor_far = -1.0, below_far = -1.0;
     for (int p : c.pixels) {
-      const cv::Vec3f& q = pts.at<cv::Vec3f>(p / width, p % width);
+      const cv::Vec3f& q = point[p];
       if (std::isnan(q[1])) continue;
       if (std::abs(q[1]) <= o.floor_band_m) {
         const double r = std::hypot(q[0], q[2]);
@@ -215,7 +217,7 @@ std::vector<DoorColumn> BandColumns(const DoorInput& in, const DoorOptions& o) {
       const double tol = o.wall_inlier_m + o.wall_inlier_per_m * c.range;
       double top = -1e9;
       for (int p : c.pixels) {
-        const cv::Vec3f& q = pts.at<cv::Vec3f>(p / width, p % width);
+        const cv::Vec3f& q = point[p];
         if (std::isnan(q[1]) || q[1] < o.band_min_height_m) continue;
         if (std::abs(std::hypot(q[0], q[2]) - c.range) <= tol + 0.05) top = std::max<double>(top, q[1]);
       }
@@ -421,7 +423,7 @@ class WallView {
         // The opening looks down onto a lower level (a stairwell or a drop
         // behind the wall line): not a door onto a room.
         if (columns_[k].has_below && nrm_.dot(columns_[k].below_far_xz - a_) > 0.0) ++down;
-        if (outer_deeper < 0 || right_edge) outer_deeper = k;
+        if (outer_deeper < 0 || right_edge) outer_deeper = k;  // the deeper column nearest the field's edge
       } else if (kind_[k] == kOther) {
         ++other;
       }

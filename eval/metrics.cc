@@ -75,7 +75,6 @@ struct CameraSums {
   double height_max = 0, pitch_max = 0, roll_max = 0;
 };
 
-
 json Figure(const std::optional<double>& x) { return x ? json(RoundFigure(*x)) : json(nullptr); }
 
 // The 95th percentile (core::Quantile, interpolated); unset when empty.
