@@ -230,7 +230,22 @@ void EvaluateLip(const Frame& f, const FrontierOptions& o, int u, int vg, std::v
   if (static_cast<int>(heights.size()) >= o.beyond_samples) {
     const double med = Median(&heights);
     if (!floor_ended) {
-      // The floor may have left the sensor's range: its colour tells where it ended.
+      // The floor may have left the sensor's range, but a reading below it
+      // brackets the edge (FrontierOptions::bracket_max_m).
+      const double thr = std::max(o.min_drop_m, o.noise_sigmas * beyond_sigma);
+      if (o.bracket_max_m > 0 && !truncated && med < -thr && beyond_z > dist) {
+        if (const std::optional<Eigen::Vector3d> q = f.FloorHit(first_reading, u)) {
+          const double crossing = std::hypot(q->x(), q->z());
+          if (crossing >= dist && crossing - dist <= o.bracket_max_m) {
+            if (o.beyond_shape && !BeyondLooksLikeDrop(f, o, u, first_reading, dist)) return;
+            if (std::hypot(lip.p.x, lip.p.z) > crossing) lip.p = {q->x(), q->z(), u};
+            lip.drop = -med;
+            lips->push_back(lip);
+            return;
+          }
+        }
+      }
+      // Its colour tells where it ended.
       if (!o.appearance || truncated || f.in.color_bgr.empty()) return;
       if (!(med < -std::max(o.appearance_min_drop_m, o.noise_sigmas * beyond_sigma))) return;
       const int v_lip = AppearanceLipRow(f, o, u, vg, first_reading);
@@ -324,10 +339,20 @@ std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vec
     std::vector<double> drops;
     for (int i : fit.inliers) {
       if (std::isfinite(lips[i].drop)) drops.push_back(lips[i].drop);
-      if (lip_pixels) lip_pixels->push_back(lips[i].px);
     }
     // A height only when most lip points measured one.
     const double height = 2 * drops.size() >= fit.inliers.size() ? Median(&drops) : kNaN;
+    if (!std::isfinite(height) && o.no_return_min_view_angle_deg > 0.0) {
+      // Silence past a line seen nearly along the line of sight is what a
+      // side wall at grazing incidence gives (the pattern fades there as on
+      // the far floor): such a lip needs readings beyond it.
+      const Eigen::Vector2d mid = 0.5 * (fit.a + fit.b), dir = fit.b - fit.a;
+      const double n = mid.norm() * dir.norm();
+      if (n > 1e-12 && std::abs(mid.dot(dir)) / n > std::cos(o.no_return_min_view_angle_deg * M_PI / 180.0)) continue;
+    }
+    if (lip_pixels) {
+      for (int i : fit.inliers) lip_pixels->push_back(lips[i].px);
+    }
     out.push_back(MakeDropOff(fit.a, fit.b, height, "frontier", static_cast<double>(fit.inliers.size())));
   }
   return out;
@@ -513,6 +538,9 @@ bool FrontierOptions::Check(std::string* why) const {
   if (!(beyond_shape_samples >= 2 && beyond_max_descent_deg > 0 && beyond_max_descent_deg < 90 &&
         beyond_hover_min_run >= 1 && beyond_hover_margin_m >= 0))
     return Fail(why, "drop_off.frontier beyond_shape options out of range");
+  if (!(no_return_min_view_angle_deg >= 0 && no_return_min_view_angle_deg < 90))
+    return Fail(why, "drop_off.frontier.no_return_min_view_angle_deg must lie in [0, 90)");
+  if (!(bracket_max_m >= 0)) return Fail(why, "drop_off.frontier.bracket_max_m must be >= 0");
   if (!(appearance_min_drop_m > 0 && appearance_min_beyond_m >= 0 && appearance_rows >= 1 &&
         appearance_half_width_px >= 0 && appearance_model_rows >= 2 && appearance_min_delta > 0 && appearance_sigmas >= 0))
     return Fail(why, "drop_off.frontier appearance options out of range");
@@ -655,6 +683,14 @@ void RegisterOptions(const std::string& prefix, FrontierOptions* o, core::Option
   r->AddBool(prefix + "truncated_lips", &o->truncated_lips,
              "Allow lips whose floor run starts at the image's bottom row, shorter runs included (the chair standing "
              "at the edge)");
+  r->AddDouble(prefix + "no_return_min_view_angle_deg", &o->no_return_min_view_angle_deg, 0.0, 89.9, "deg",
+               "A lip line without measured drop height (nothing returned beyond) must cross the line of sight to "
+               "its midpoint at least this steeply (deg): silence past a line seen along the view is a side wall at "
+               "grazing incidence; 0 = off");
+  r->AddDouble(prefix + "bracket_max_m", &o->bracket_max_m, 0.0, 5.0, "m",
+               "Where the floor may have left the sensor's range, a reading below it still places the lip when the "
+               "last floor pixel and that reading's ray's crossing of the floor level are at most this far apart (m, "
+               "horizontal); 0 = off");
   r->AddBool(prefix + "appearance", &o->appearance,
              "Where the floor may have left the sensor's range, put the lip where the floor's colour ends (needs a "
              "colour image)");

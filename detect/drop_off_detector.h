@@ -65,6 +65,13 @@ struct FrontierOptions {
   // half window lost at an edge (lip_extension_px) plus 4 rows of evidence.
   bool no_return = true;
   double floor_visible_max_depth_m = 4.0;
+  // A lip line with no measured drop height (most of its points had no
+  // reading beyond) must cross the line of sight to its midpoint at no less
+  // than this angle: the silence past a line seen nearly along the view is
+  // what a side wall at grazing incidence gives, its pattern fading as the
+  // far floor's does. 0 = off (structured-light preset: 30; the true
+  // drop-off edges of the random training worlds cross the view at >= 41 deg).
+  double no_return_min_view_angle_deg = 0.0;
   int no_return_min_rows = 8;
   // ... and, for a lip with no reading beyond, rows where even a surface
   // sloping down by no_return_ramp_deg would have been seen: the ray meets
@@ -132,6 +139,20 @@ struct FrontierOptions {
   int appearance_model_rows = 12;
   double appearance_min_delta = 30.0;   // BGR distance, 8-bit units
   double appearance_sigmas = 3.0;
+  // Bracketed lip: when the floor may have left the sensor's range before
+  // the next reading (the gap is not known to be floor-free) but that
+  // reading lies below the floor, the lip is still bracketed by geometry.
+  // The ray to a reading below the floor crosses the floor's level where
+  // there is no floor (had the floor gone on, the ray would have ended
+  // there), so the edge lies between the last floor pixel and that
+  // crossing. When the two are at most bracket_max_m apart (horizontal) the
+  // lip is taken as in a closed gap (extended by lip_extension_px, never
+  // past the crossing). Past a drop the first reading beyond is the lower
+  // level's nearest visible point, whose ray grazes the edge, so the
+  // bracket is narrow at any range the sensor reads the lower level at;
+  // a floor that faded out well before its edge gives a wide one (then
+  // the appearance lip decides). 0 = off (structured-light preset: 0.3).
+  double bracket_max_m = 0.0;
   // A depth sensor that loses readings next to a depth edge (the Kinect's
   // 9x9 correlation window: about half a window) ends the floor run early;
   // when no reading follows the last floor pixel for this many rows, the lip

@@ -18,10 +18,18 @@ const std::vector<Preset>& Presets() {
            // Drop-offs from depth only (the seed's Kinect variant used the
            // depth mask, not ridge lines on the colour image).
            {"detect.hazards.drop_off.lines", "false"},
-           // The frontier trusts the floor to 3.3 m of depth: the simulated
-           // Kinect's floor readings fade out at about 3.45 m at the usual
-           // 20 deg pitch (docs/hazards.md).
-           {"detect.hazards.drop_off.frontier_options.floor_visible_max_depth_m", "3.3"},
+           // The frontier trusts the floor to 4.0 m of depth: with the
+           // imager's data-sheet noise the simulated Kinect reads a floor
+           // to 4.46 m at 0.9 m / -20 deg (docs/sensors/kinect.md "Floor
+           // range"; a real one to 6.7 m), less on darker floors and lower
+           // mounts. Chosen on the random training worlds over 3.3 / 3.7 /
+           // 4.0 (docs/detect.md "Kinect drop-offs past 3 m").
+           {"detect.hazards.drop_off.frontier_options.floor_visible_max_depth_m", "4.0"},
+           // Silence past a lip line seen along the view is a side wall at
+           // grazing incidence, not a drop.
+           {"detect.hazards.drop_off.frontier_options.no_return_min_view_angle_deg", "30"},
+           // A reading below the floor brackets a lip past the floor's range.
+           {"detect.hazards.drop_off.frontier_options.bracket_max_m", "0.3"},
            // Lips extended by the 9x9 matcher's half window.
            {"detect.hazards.drop_off.frontier_options.lip_extension_px", "4"},
            // Door edges: the 9x9 correlation window, shiftable by 1 px

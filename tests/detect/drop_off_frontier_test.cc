@@ -59,6 +59,15 @@ DropOffOptions KinectLike() {
   return o;
 }
 
+// The same, for a sensor that reads the floor to 3.45 m of depth (a dark
+// floor, a low mount: CutFloorBeyond(3.45)), with the frontier's floor range
+// set to match.
+DropOffOptions KinectLikeFloorTo345() {
+  DropOffOptions o = KinectLike();
+  o.frontier_options.floor_visible_max_depth_m = 3.3;
+  return o;
+}
+
 TEST(DropOffFrontier, TruncatedLipWhenTheFloorBeforeItHasLeftTheView) {
   // f = 525, 20 deg pitch, 0.9 m: the bottom row sees the floor at 0.913 m.
   // The upper floor ends at 0.90 m: only the floor 0.4 m below is in view.
@@ -87,7 +96,7 @@ TEST(DropOffFrontier, AppearanceLipBeyondTheFloorRange) {
   s.boxes.push_back({Eigen::Vector3d(-3, -0.4, 7.0), Eigen::Vector3d(3, 2.5, 7.2), cv::Vec3b(120, 120, 120)});
   HazardFrame hf = RenderHazardScene(s);
   CutFloorBeyond(&hf, 3.45, {0.0, -0.4});
-  const DropOffOptions o = KinectLike();
+  const DropOffOptions o = KinectLikeFloorTo345();
   const DropOffResult r = Detect(hf, o);
   ASSERT_EQ(r.drop_offs.size(), 1u);
   EXPECT_NEAR(r.drop_offs[0].distance_m, 3.8, 0.03);
@@ -118,7 +127,7 @@ TEST(DropOffFrontier, AppearanceLipOnAFleckedFloor) {
     }
   }
   CutFloorBeyond(&hf, 3.45, {0.0, -0.4});
-  const DropOffResult r = Detect(hf, KinectLike());
+  const DropOffResult r = Detect(hf, KinectLikeFloorTo345());
   ASSERT_EQ(r.drop_offs.size(), 1u);
   EXPECT_NEAR(r.drop_offs[0].distance_m, 3.8, 0.05);
 }
@@ -132,7 +141,7 @@ TEST(DropOffFrontier, SameColourBeyondTheRangeIsNoLip) {
   s.boxes.push_back({Eigen::Vector3d(-3, -0.4, 7.0), Eigen::Vector3d(3, 2.5, 7.2), cv::Vec3b(120, 120, 120)});
   HazardFrame hf = RenderHazardScene(s);
   CutFloorBeyond(&hf, 3.45, {0.0, -0.4});
-  EXPECT_TRUE(Detect(hf, KinectLike()).drop_offs.empty());
+  EXPECT_TRUE(Detect(hf, KinectLikeFloorTo345()).drop_offs.empty());
 }
 
 TEST(DropOffFrontier, CurbWithNoReturnBeyondIsPlacedAtItsLip) {
@@ -144,7 +153,7 @@ TEST(DropOffFrontier, CurbWithNoReturnBeyondIsPlacedAtItsLip) {
   s.AddFloor(2.8, 7.0, -0.12, 3.0, cv::Vec3b(150, 110, 100));
   HazardFrame hf = RenderHazardScene(s);
   CutFloorBeyond(&hf, 3.45, {0.0, -0.12});
-  const DropOffResult r = Detect(hf, KinectLike());
+  const DropOffResult r = Detect(hf, KinectLikeFloorTo345());
   ASSERT_EQ(r.drop_offs.size(), 1u);
   EXPECT_NEAR(r.drop_offs[0].distance_m, 2.8, 0.03);
   // A floor that merely fades out at 3.45 m of depth is none.
@@ -152,7 +161,73 @@ TEST(DropOffFrontier, CurbWithNoReturnBeyondIsPlacedAtItsLip) {
   flat.AddFloor(-1.0, 9.0, 0.0);
   HazardFrame hf_flat = RenderHazardScene(flat);
   CutFloorBeyond(&hf_flat, 3.45, {0.0});
-  EXPECT_TRUE(Detect(hf_flat, KinectLike()).drop_offs.empty());
+  EXPECT_TRUE(Detect(hf_flat, KinectLikeFloorTo345()).drop_offs.empty());
+}
+
+TEST(DropOffFrontier, AReadingBelowTheFloorBracketsALipPastTheFloorsRange) {
+  // A 0.4 m drop at 3.6 m (3.70 m of depth), the lower floor the same colour
+  // as the upper (no appearance edge), a wall at 7 m. The upper floor is
+  // read to 3.60 m of depth only, within the 9x9 window's reach of the lip,
+  // and the frontier trusts the floor to 3.3 m: whether the floor ended or
+  // left the range is not known from the silent rows. The lower floor's
+  // first reading is where the ray grazing the lip lands, so its crossing
+  // of the floor level brackets the lip.
+  HazardScene s;
+  s.AddFloor(-1.0, 3.6, 0.0);
+  s.AddFloor(3.6, 7.0, -0.4);
+  s.boxes.push_back({Eigen::Vector3d(-3, -0.4, 7.0), Eigen::Vector3d(3, 2.5, 7.2)});
+  HazardFrame hf = RenderHazardScene(s);
+  CutFloorBeyond(&hf, 3.60, {0.0});
+  DropOffOptions o = KinectLikeFloorTo345();
+  o.frontier_options.bracket_max_m = 0.3;
+  const DropOffResult r = Detect(hf, o);
+  ASSERT_EQ(r.drop_offs.size(), 1u);
+  EXPECT_NEAR(r.drop_offs[0].distance_m, 3.6, 0.06);
+  ASSERT_TRUE(r.drop_offs[0].drop_height_m.has_value());
+  EXPECT_NEAR(*r.drop_offs[0].drop_height_m, 0.4, 0.03);
+  // Off, or with a bracket narrower than the gap, the lip is not placed.
+  o.frontier_options.bracket_max_m = 0.0;
+  EXPECT_TRUE(Detect(hf, o).drop_offs.empty());
+  o.frontier_options.bracket_max_m = 0.03;
+  EXPECT_TRUE(Detect(hf, o).drop_offs.empty());
+  // A floor that faded out well before its edge gives a wide bracket: no
+  // guessed lip (the floor read to 3.2 m of depth, 3.07 m ahead, the edge at
+  // 3.6 m; fewer than no_return_min_rows silent rows before 3.3 m of depth).
+  HazardFrame early = RenderHazardScene(s);
+  CutFloorBeyond(&early, 3.2, {0.0});
+  o.frontier_options.bracket_max_m = 0.3;
+  EXPECT_TRUE(Detect(early, o).drop_offs.empty());
+}
+
+TEST(DropOffFrontier, SilencePastASideWallAtGrazingIncidenceIsNoLip) {
+  // A corridor 1.8 m wide, its floor read to 4.3 m of depth, its right wall
+  // lost beyond 2.5 m (the pattern fades at grazing incidence) and nothing
+  // else in range: past the wall's base the frontier's columns see no reading
+  // where the floor plane (behind the wall) would be within range. The lip
+  // line that gives runs along the view.
+  HazardScene s;
+  s.AddFloor(-1.0, 12.0, 0.0);
+  s.boxes.push_back({Eigen::Vector3d(0.9, 0.0, -1.0), Eigen::Vector3d(1.1, 2.5, 12.0)});
+  HazardFrame hf = RenderHazardScene(s);
+  CutFloorBeyond(&hf, 4.3, {0.0});
+  for (int v = 0; v < hf.frame.depth_m.rows; ++v) {
+    for (int u = 0; u < hf.frame.depth_m.cols; ++u) {
+      float& z = hf.frame.depth_m.at<float>(v, u);
+      const cv::Vec3f p = hf.points_in_floor.at<cv::Vec3f>(v, u);
+      if (z > 2.5f && std::abs(p[0] - 0.9f) < 1e-3f) z = 0.0f;
+    }
+  }
+  hf.points_in_floor = ComputeFloorPoints(hf.frame.depth_m, hf.rays, FloorFrame(hf.plane), FloorPointsOptions());
+  DropOffOptions o = KinectLike();
+  ASSERT_GT(o.frontier_options.no_return_min_view_angle_deg, 0.0);
+  EXPECT_TRUE(Detect(hf, o).drop_offs.empty());
+  // Without the view-angle test the wall's base reads as a lip along the drive.
+  o.frontier_options.no_return_min_view_angle_deg = 0.0;
+  const DropOffResult r = Detect(hf, o);
+  ASSERT_FALSE(r.drop_offs.empty());
+  const DropOff& d = r.drop_offs[0];
+  EXPECT_NEAR(d.segment.a_in_floor.x(), 0.9, 0.05);
+  EXPECT_NEAR(d.segment.b_in_floor.x(), 0.9, 0.05);
 }
 
 // Stereo's frontier settings (PresetFor("bumblebee2").hazards, whose
