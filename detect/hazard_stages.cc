@@ -32,6 +32,25 @@ bool HazardOptions::Check(std::string* why) const {
          door.Check(why);
 }
 
+void DropDoorsOnHazardEdges(const std::vector<Segment3>& edges, double max_m, std::vector<Door>* doors) {
+  // An opening whose threshold is a drop-off's or stairs' edge found in the
+  // same frame is that hazard (stairs or a drop set in a wall opening), not
+  // a door onto a room.
+  auto on_edge = [&](const Door& door) {
+    const Eigen::Vector3d mid = 0.5 * (door.segment.a_in_floor + door.segment.b_in_floor);
+    const Eigen::Vector2d dd(door.segment.b_in_floor.x() - door.segment.a_in_floor.x(),
+                             door.segment.b_in_floor.z() - door.segment.a_in_floor.z());
+    for (const Segment3& e : edges) {
+      const Eigen::Vector2d ed(e.b_in_floor.x() - e.a_in_floor.x(), e.b_in_floor.z() - e.a_in_floor.z());
+      const double n = dd.norm() * ed.norm();
+      const bool parallel = n > 1e-12 && std::abs(dd.dot(ed)) / n >= std::cos(20.0 * M_PI / 180.0);
+      if (parallel && HorizontalDistanceToSegment(e, mid) <= max_m) return true;
+    }
+    return false;
+  };
+  doors->erase(std::remove_if(doors->begin(), doors->end(), on_edge), doors->end());
+}
+
 void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, Detections* detections,
                      HazardIntermediates* last) {
   WS_CHECK(in.frame && in.rays && in.floor && detections && last, "hazard stages need frame, rays, floor, outputs");
@@ -117,9 +136,6 @@ void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, D
     doors();
   }
   if (options.doors && options.door_on_hazard_m > 0.0) {
-    // An opening whose threshold is a drop-off's or stairs' edge found in
-    // the same frame is that hazard (stairs or a drop set in a wall
-    // opening), not a door onto a room.
     std::vector<Segment3> edges;
     if (options.drop_offs) {
       for (const DropOff& d : last->drop_off.drop_offs) edges.push_back(d.segment);
@@ -127,20 +143,7 @@ void RunHazardStages(const HazardStageInput& in, const HazardOptions& options, D
     if (options.stairs) {
       for (const StairsUp& st : last->stairs.stairs) edges.push_back(st.segment);
     }
-    auto on_edge = [&](const Door& door) {
-      const Eigen::Vector3d mid = 0.5 * (door.segment.a_in_floor + door.segment.b_in_floor);
-      const Eigen::Vector2d dd(door.segment.b_in_floor.x() - door.segment.a_in_floor.x(),
-                               door.segment.b_in_floor.z() - door.segment.a_in_floor.z());
-      for (const Segment3& e : edges) {
-        const Eigen::Vector2d ed(e.b_in_floor.x() - e.a_in_floor.x(), e.b_in_floor.z() - e.a_in_floor.z());
-        const double n = dd.norm() * ed.norm();
-        const bool parallel = n > 1e-12 && std::abs(dd.dot(ed)) / n >= std::cos(20.0 * M_PI / 180.0);
-        if (parallel && HorizontalDistanceToSegment(e, mid) <= options.door_on_hazard_m) return true;
-      }
-      return false;
-    };
-    std::vector<Door>& doors = last->doors.doors;
-    doors.erase(std::remove_if(doors.begin(), doors.end(), on_edge), doors.end());
+    DropDoorsOnHazardEdges(edges, options.door_on_hazard_m, &last->doors.doors);
   }
   if (options.drop_offs) {
     detections->drop_offs = last->drop_off.drop_offs;

@@ -55,6 +55,11 @@ struct HazardOptions {
 // Registers every member under `prefix` ("detect.<path>."; core/options.h).
 void RegisterOptions(const std::string& prefix, HazardOptions* options, core::OptionRegistry* registry);
 
+// HazardOptions::door_on_hazard_m: removes from `doors` each door whose
+// midpoint lies within max_m (horizontal) of one of `edges` (drop-off and
+// stairs edges of the same frame) and runs parallel to it within 20 deg.
+void DropDoorsOnHazardEdges(const std::vector<Segment3>& edges, double max_m, std::vector<Door>* doors);
+
 struct HazardStageInput {
   const core::Frame* frame = nullptr;
   cv::Mat depth_m;            // the depth the stages use (CV_32F)

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "detect/hazard_stages.h"
 #include "tests/detect/hazard_scene.h"
 
 namespace wheelsight::detect {
@@ -249,6 +250,40 @@ TEST(DoorDetector, APostOutOfTheImageGivesAPartialDoor) {
   const DoorResult whole = Detect(Doorway(2.6, -0.45, 0.45, 2.6 + 2.0));
   ASSERT_EQ(whole.doors.size(), 1u);
   EXPECT_FALSE(whole.doors[0].partial);
+}
+
+TEST(DoorOnHazard, ADoorWhoseThresholdIsAHazardsEdgeIsDropped) {
+  auto door = [](double x0, double z0, double x1, double z1) {
+    Door d;
+    d.segment.a_in_floor = Eigen::Vector3d(x0, 0, z0);
+    d.segment.b_in_floor = Eigen::Vector3d(x1, 0, z1);
+    return d;
+  };
+  auto edge = [](double x0, double z0, double x1, double z1) {
+    Segment3 e;
+    e.a_in_floor = Eigen::Vector3d(x0, 0, z0);
+    e.b_in_floor = Eigen::Vector3d(x1, 0, z1);
+    return e;
+  };
+  // A stairwell's first edge 0.2 m past a 0.9 m opening at 3 m, a wall's
+  // drop-off 2 m to the side, and one across the opening's line.
+  const std::vector<Segment3> edges = {edge(-1.0, 3.2, 1.0, 3.2), edge(2.0, 3.0, 4.0, 3.0),
+                                       edge(-0.2, 2.0, -0.2, 4.0)};
+  std::vector<Door> doors = {door(-0.45, 3.0, 0.45, 3.0),   // on the stairwell's edge: dropped
+                             door(-0.45, 3.0, 0.45, 3.35),  // 21 deg off parallel: kept
+                             door(-3.5, 3.0, -2.6, 3.0),    // beside the edges: kept
+                             door(-0.45, 2.6, 0.45, 2.6)};  // 0.6 m before the edge: kept
+  DropDoorsOnHazardEdges(edges, 0.30, &doors);
+  ASSERT_EQ(doors.size(), 3u);
+  EXPECT_DOUBLE_EQ(doors[0].segment.b_in_floor.z(), 3.35);
+  EXPECT_DOUBLE_EQ(doors[1].segment.a_in_floor.x(), -3.5);
+  EXPECT_DOUBLE_EQ(doors[2].segment.a_in_floor.z(), 2.6);
+  // Within 0.7 m the door before the edge goes too.
+  DropDoorsOnHazardEdges(edges, 0.70, &doors);
+  EXPECT_EQ(doors.size(), 2u);
+  // No edges: nothing dropped.
+  DropDoorsOnHazardEdges({}, 0.70, &doors);
+  EXPECT_EQ(doors.size(), 2u);
 }
 
 }  // namespace
