@@ -65,6 +65,15 @@ struct FrontierOptions {
   // half window lost at an edge (lip_extension_px) plus 4 rows of evidence.
   bool no_return = true;
   double floor_visible_max_depth_m = 4.0;
+  int no_return_min_rows = 8;
+  // ... and, for a lip with no reading beyond, rows where even a surface
+  // sloping down by no_return_ramp_deg would have been seen: the ray meets
+  // the floor at least this much steeper than at the floor's range
+  // (asin(camera height / floor_visible_max_depth_m)). 0 = off (default: the
+  // first-reading rule below kept the suite's ramp out at a 3.3 m floor
+  // range; 9 deg did too but cost the curb's lips beyond 2 m; the
+  // structured-light preset, with the floor trusted to 4.0 m: 2.8).
+  double no_return_ramp_deg = 0.0;
   // A lip line with no measured drop height (most of its points had no
   // reading beyond) must cross the line of sight to its midpoint at no less
   // than this angle: the silence past a line seen nearly along the view is
@@ -72,14 +81,6 @@ struct FrontierOptions {
   // far floor's does. 0 = off (structured-light preset: 30; the true
   // drop-off edges of the random training worlds cross the view at >= 41 deg).
   double no_return_min_view_angle_deg = 0.0;
-  int no_return_min_rows = 8;
-  // ... and, for a lip with no reading beyond, rows where even a surface
-  // sloping down by no_return_ramp_deg would have been seen: the ray meets
-  // the floor at least this much steeper than at the floor's range
-  // (asin(camera height / floor_visible_max_depth_m)). 0 = off (default: the
-  // first-reading rule below keeps the suite's ramp out; 9 deg did too but
-  // cost the curb's lips beyond 2 m).
-  double no_return_ramp_deg = 0.0;
   // A lip with no reading beyond also needs the first reading farther up its
   // column (if any) below the floor: past a drop one sees a far wall's base
   // below the floor level; past a ramp down that the sensor loses at grazing

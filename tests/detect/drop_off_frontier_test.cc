@@ -65,6 +65,7 @@ DropOffOptions KinectLike() {
 DropOffOptions KinectLikeFloorTo345() {
   DropOffOptions o = KinectLike();
   o.frontier_options.floor_visible_max_depth_m = 3.3;
+  o.frontier_options.no_return_ramp_deg = 0.0;
   return o;
 }
 
