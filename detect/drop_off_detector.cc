@@ -229,41 +229,36 @@ void EvaluateLip(const Frame& f, const FrontierOptions& o, int u, int vg, std::v
   const bool floor_ended = gap_rows <= o.max_hole_px || !gap_beyond_range || silent_visible >= o.no_return_min_rows;
   if (static_cast<int>(heights.size()) >= o.beyond_samples) {
     const double med = Median(&heights);
-    if (!floor_ended) {
-      // The floor may have left the sensor's range, but a reading below it
-      // brackets the edge (FrontierOptions::bracket_max_m).
-      const double thr = std::max(o.min_drop_m, o.noise_sigmas * beyond_sigma);
-      if (o.bracket_max_m > 0 && !truncated && med < -thr && beyond_z > dist) {
-        if (const std::optional<Eigen::Vector3d> q = f.FloorHit(first_reading, u)) {
-          const double crossing = std::hypot(q->x(), q->z());
-          if (crossing >= dist && crossing - dist <= o.bracket_max_m) {
-            if (o.beyond_shape && !BeyondLooksLikeDrop(f, o, u, first_reading, dist)) return;
-            if (std::hypot(lip.p.x, lip.p.z) > crossing) lip.p = {q->x(), q->z(), u};
-            lip.drop = -med;
-            lips->push_back(lip);
-            return;
-          }
-        }
-      }
-      // Its colour tells where it ended.
-      if (!o.appearance || truncated || f.in.color_bgr.empty()) return;
-      if (!(med < -std::max(o.appearance_min_drop_m, o.noise_sigmas * beyond_sigma))) return;
-      const int v_lip = AppearanceLipRow(f, o, u, vg, first_reading);
-      if (v_lip < 0) return;
-      const std::optional<Eigen::Vector3d> hit = f.FloorHit(v_lip, u);
-      if (!hit || std::hypot(hit->x(), hit->z()) + o.appearance_min_beyond_m > beyond_z) return;
-      if (std::hypot(hit->x(), hit->z()) > o.max_distance_m) return;
-      lip.p = {hit->x(), hit->z(), u};
-      lip.px = cv::Point(u, v_lip);
-      lips->push_back(lip);  // drop height unknown: the readings beyond are a far wall, not the floor below
-      return;
-    }
     const double thr = std::max(o.min_drop_m, o.noise_sigmas * beyond_sigma);
-    if (med < -thr && beyond_z > dist) {
+    const bool below = med < -thr && beyond_z > dist;
+    // The floor may have left the sensor's range, but a reading below it
+    // brackets the edge (FrontierOptions::bracket_max_m).
+    bool bracketed = false;
+    if (!floor_ended && below && o.bracket_max_m > 0 && !truncated) {
+      if (const std::optional<Eigen::Vector3d> q = f.FloorHit(first_reading, u)) {
+        const double crossing = std::hypot(q->x(), q->z());
+        bracketed = crossing >= dist && crossing - dist <= o.bracket_max_m;
+        if (bracketed && std::hypot(lip.p.x, lip.p.z) > crossing) lip.p = {q->x(), q->z(), u};
+      }
+    }
+    if (floor_ended || bracketed) {
+      if (!below) return;
       if (o.beyond_shape && !BeyondLooksLikeDrop(f, o, u, first_reading, dist)) return;
       lip.drop = -med;
       lips->push_back(lip);
+      return;
     }
+    // Otherwise the floor's colour tells where it ended.
+    if (!o.appearance || truncated || f.in.color_bgr.empty()) return;
+    if (!(med < -std::max(o.appearance_min_drop_m, o.noise_sigmas * beyond_sigma))) return;
+    const int v_lip = AppearanceLipRow(f, o, u, vg, first_reading);
+    if (v_lip < 0) return;
+    const std::optional<Eigen::Vector3d> hit = f.FloorHit(v_lip, u);
+    if (!hit || std::hypot(hit->x(), hit->z()) + o.appearance_min_beyond_m > beyond_z) return;
+    if (std::hypot(hit->x(), hit->z()) > o.max_distance_m) return;
+    lip.p = {hit->x(), hit->z(), u};
+    lip.px = cv::Point(u, v_lip);
+    lips->push_back(lip);  // drop height unknown: the readings beyond are a far wall, not the floor below
     return;
   }
   if (!o.no_return || truncated) return;
