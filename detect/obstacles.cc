@@ -1,6 +1,8 @@
 #include "detect/obstacles.h"
 
 #include <algorithm>
+#include <array>
+#include <limits>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <unordered_map>
@@ -47,6 +49,15 @@ bool ObstacleOptions::Check(std::string* why) const {
   if (!(min_region_growth_per_m >= 0.0)) return Fail(why, "obstacles.min_region_growth_per_m must be >= 0");
   if (nearest_rank < 1) return Fail(why, "obstacles.nearest_rank must be >= 1");
   if (min_points_per_cell < 1) return Fail(why, "obstacles.min_points_per_cell must be >= 1");
+  if (!(incline_max_slope_deg >= 0.0 && incline_max_noisy_slope_deg >= incline_max_slope_deg &&
+        incline_max_noisy_slope_deg < 90.0))
+    return Fail(why, "obstacles incline slopes must satisfy 0 <= incline_max_slope_deg <= incline_max_noisy_slope_deg < 90");
+  if (incline_window_px < 3 || incline_window_px % 2 == 0)
+    return Fail(why, "obstacles.incline_window_px must be odd and >= 3");
+  if (!(incline_max_residual_m >= 0.0 && incline_residual_per_m2 >= 0.0 && incline_max_step_m >= 0.0 &&
+        incline_slope_sigmas >= 0.0 && incline_island_disagree_fraction >= 0.0 &&
+        incline_island_disagree_fraction <= 1.0 && incline_island_max_span_m >= 0.0))
+    return Fail(why, "obstacles incline residual, step and slope_sigmas must be >= 0, island fraction in [0, 1]");
   return true;
 }
 
@@ -84,6 +95,222 @@ cv::Mat CandidateGrid(const cv::Mat& points_in_floor, const cv::Mat& ground_mask
     }
   }
   return candidate;
+}
+
+// Prefix sums of the floor points' moments over the grid (valid points
+// only), for least-squares plane fits h = a x + b z + c over any window in
+// O(1) (integral images; Viola & Jones 2001, as in PCL's integral-image
+// normal estimation).
+class MomentSums {
+ public:
+  enum { kN, kX, kZ, kH, kXX, kXZ, kZZ, kXH, kZH, kHH, kCount };
+  MomentSums(const cv::Mat& points_in_floor, int gw, int gh, int s) : w_(gw + 1), sums_((gw + 1) * (gh + 1)) {
+    for (int gv = 0; gv < gh; ++gv) {
+      const cv::Vec3f* p = points_in_floor.ptr<cv::Vec3f>(gv * s);
+      std::array<double, kCount> row{};
+      for (int gu = 0; gu < gw; ++gu) {
+        const cv::Vec3f& q = p[gu * s];
+        if (std::isfinite(q[0]) && std::isfinite(q[1]) && std::isfinite(q[2])) {
+          const double x = q[0], h = q[1], z = q[2];
+          const double m[kCount] = {1.0, x, z, h, x * x, x * z, z * z, x * h, z * h, h * h};
+          for (int k = 0; k < kCount; ++k) row[k] += m[k];
+        }
+        const std::array<double, kCount>& above = sums_[gv * w_ + gu + 1];
+        std::array<double, kCount>& out = sums_[(gv + 1) * w_ + gu + 1];
+        for (int k = 0; k < kCount; ++k) out[k] = above[k] + row[k];
+      }
+    }
+  }
+  // Sums over grid columns [u0, u1) and rows [v0, v1).
+  std::array<double, kCount> Window(int u0, int v0, int u1, int v1) const {
+    const auto& a = sums_[v1 * w_ + u1];
+    const auto& b = sums_[v0 * w_ + u1];
+    const auto& c = sums_[v1 * w_ + u0];
+    const auto& d = sums_[v0 * w_ + u0];
+    std::array<double, kCount> out;
+    for (int k = 0; k < kCount; ++k) out[k] = a[k] - b[k] - c[k] + d[k];
+    return out;
+  }
+
+ private:
+  int w_;
+  std::vector<std::array<double, kCount>> sums_;
+};
+
+// Whether the surface around grid pixel (gu, gv) is a walkable incline:
+// the window's least-squares plane h = a x + b z + c fits within the
+// residual allowed at `depth_m`, its footprint on the floor is not a line
+// (4 det / trace^2 of the points' x-z covariance at least 0.02: a wall seen
+// edge-on gives about 0), and its slope is at most incline_max_slope_deg
+// give or take incline_slope_sigmas standard errors (a far floor's noisy
+// fit), never beyond incline_max_noisy_slope_deg (a face seen nearly
+// edge-on fits a steep plane with a large error).
+bool WalkableIncline(const MomentSums& sums, int gu, int gv, int gw, int gh, float depth_m,
+                     const ObstacleOptions& o) {
+  using M = MomentSums;
+  const int r = o.incline_window_px / 2;
+  const int u0 = std::max(0, gu - r), v0 = std::max(0, gv - r);
+  const int u1 = std::min(gw, gu + r + 1), v1 = std::min(gh, gv + r + 1);
+  const std::array<double, M::kCount> m = sums.Window(u0, v0, u1, v1);
+  const double n = m[M::kN];
+  if (n < std::max(6.0, 0.25 * o.incline_window_px * o.incline_window_px)) return false;
+  const double mx = m[M::kX] / n, mz = m[M::kZ] / n, mh = m[M::kH] / n;
+  const double sxx = m[M::kXX] - n * mx * mx, sxz = m[M::kXZ] - n * mx * mz, szz = m[M::kZZ] - n * mz * mz;
+  const double sxh = m[M::kXH] - n * mx * mh, szh = m[M::kZH] - n * mz * mh, shh = m[M::kHH] - n * mh * mh;
+  const double det = sxx * szz - sxz * sxz, trace = sxx + szz;
+  if (!(trace > 0.0) || 4.0 * det < 0.02 * trace * trace) return false;
+  const double a = (szz * sxh - sxz * szh) / det, b = (sxx * szh - sxz * sxh) / det;
+  const double rms = std::sqrt(std::max(0.0, shh - a * sxh - b * szh) / n);
+  const bool fits = rms <= o.incline_max_residual_m + o.incline_residual_per_m2 * depth_m * depth_m;
+  // The slope's standard error: the fit's covariance sigma^2 S^-1 (S the
+  // x-z scatter matrix, sigma^2 the residual variance), its largest eigenvalue.
+  const double sigma2 = rms * rms * n / std::max(1.0, n - 3.0);
+  const double half_trace = 0.5 * trace / det, root = std::sqrt(std::max(0.0, half_trace * half_trace - 1.0 / det));
+  const double slope_sigma = std::sqrt(sigma2 * (half_trace + root));
+  const double max_tan = std::tan(o.incline_max_slope_deg * M_PI / 180.0);
+  const double slope = std::hypot(a, b);
+  if (slope > std::tan(o.incline_max_noisy_slope_deg * M_PI / 180.0) ||
+      slope - o.incline_slope_sigmas * slope_sigma > max_tan) {
+    return false;
+  }
+  return fits;
+}
+
+struct WalkableFlood {
+  cv::Mat cleared;             // CV_8U on the grid, 255 = candidate cleared as incline
+  std::vector<uint8_t> state;  // per grid pixel: 1 = walkable (floor or cleared incline)
+  std::vector<float> height;   // per grid pixel: floor-frame height, NaN = no depth
+};
+
+// Clears the candidates that are walkable inclines (ObstacleOptions::
+// incline_test): a flood from the floor's grid pixels (ground, or within
+// min_height_m of the floor) over 4-neighbours, jumping over at most two
+// grid pixels without depth (the Kinect's far floor thins to scattered
+// dots), into candidates that pass WalkableIncline and lie within
+// incline_max_step_m in height of the pixel they are reached from.
+
+WalkableFlood ClearWalkableInclines(const cv::Mat& points_in_floor, const cv::Mat& ground_mask,
+                                    const std::vector<float>& grid_depth, const ObstacleOptions& o,
+                                    cv::Mat* candidate) {
+  const int s = o.stride_px, gw = candidate->cols, gh = candidate->rows;
+  const MomentSums sums(points_in_floor, gw, gh, s);
+  // 0 = not reached, 1 = walkable, 2 = a candidate whose fit failed.
+  std::vector<uint8_t> state(static_cast<size_t>(gw) * gh, 0);
+  std::vector<float> height(static_cast<size_t>(gw) * gh, std::numeric_limits<float>::quiet_NaN());
+  std::vector<int> open;
+  const float floor_band = static_cast<float>(o.min_height_m);
+  for (int gv = 0; gv < gh; ++gv) {
+    const cv::Vec3f* p = points_in_floor.ptr<cv::Vec3f>(gv * s);
+    const uint8_t* g = ground_mask.empty() ? nullptr : ground_mask.ptr<uint8_t>(gv * s);
+    for (int gu = 0; gu < gw; ++gu) {
+      const float h = p[gu * s][1];
+      const int i = gv * gw + gu;
+      height[i] = std::isfinite(p[gu * s][2]) ? h : std::numeric_limits<float>::quiet_NaN();
+      if (!std::isfinite(height[i])) continue;
+      if ((g && g[gu * s]) || std::abs(h) <= floor_band) {
+        state[i] = 1;
+        open.push_back(i);
+      }
+    }
+  }
+  WalkableFlood flood;
+  cv::Mat& cleared = flood.cleared;
+  cleared = cv::Mat::zeros(gh, gw, CV_8U);
+  const float max_step = static_cast<float>(o.incline_max_step_m);
+  constexpr int kMaxGap = 2;
+  while (!open.empty()) {
+    const int a = open.back();
+    open.pop_back();
+    const int ax = a % gw, ay = a / gw;
+    const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
+    for (int k = 0; k < 4; ++k) {
+      // The first pixel with depth in this direction, past at most kMaxGap without.
+      int b = -1;
+      for (int step = 1; step <= kMaxGap + 1; ++step) {
+        const int bx = ax + dx[k] * step, by = ay + dy[k] * step;
+        if (bx < 0 || bx >= gw || by < 0 || by >= gh) break;
+        if (std::isfinite(height[by * gw + bx])) {
+          b = by * gw + bx;
+          break;
+        }
+      }
+      if (b < 0 || state[b] != 0 || !candidate->data[b]) continue;
+      if (std::abs(height[b] - height[a]) > max_step) continue;
+      if (!WalkableIncline(sums, b % gw, b / gw, gw, gh, grid_depth[b], o)) {
+        state[b] = 2;
+        continue;
+      }
+      state[b] = 1;
+      cleared.data[b] = 255;
+      candidate->data[b] = 0;
+      open.push_back(b);
+    }
+  }
+  flood.state = std::move(state);
+  flood.height = std::move(height);
+  return flood;
+}
+
+// Islands of candidates inside the walkable floor: a region no taller than
+// incline_island_max_span_m whose every neighbour with depth (4-neighbours
+// outside it) is walkable and within incline_max_step_m of the region pixel
+// beside it, up to incline_island_disagree_fraction of them, and whose
+// heights stay within incline_max_step_m of the range of those neighbours'
+// heights, is floor (depth noise where the far floor or incline fades, a
+// patch the local fit refused) and is cleared: labels -1, size 0, and
+// marked in flood->cleared. A real object in full view has a border with a
+// height step (its top or sides against the floor beyond it, or another
+// region); the image's edge counts against (a wall whose top is out of
+// view), and an object whose only border with depth is the floor at its
+// foot (shadowed by the Kinect's projector, or with nothing beyond in
+// range) rises above that border.
+void ClearWalkableIslands(const ObstacleOptions& o, WalkableFlood* flood, cv::Mat* labels,
+                          std::vector<int>* region_size) {
+  const int gw = labels->cols, gh = labels->rows;
+  std::vector<int> agree(region_size->size(), 0), disagree(region_size->size(), 0);
+  std::vector<float> hmin(region_size->size(), 1e30f), hmax(region_size->size(), -1e30f);
+  std::vector<float> border_min(region_size->size(), 1e30f), border_max(region_size->size(), -1e30f);
+  const float max_step = static_cast<float>(o.incline_max_step_m);
+  int* lab = labels->ptr<int>(0);
+  for (int gv = 0; gv < gh; ++gv) {
+    for (int gu = 0; gu < gw; ++gu) {
+      const int a = gv * gw + gu, id = lab[a];
+      if (id < 0) continue;
+      const bool inside[4] = {gu + 1 < gw, gu > 0, gv + 1 < gh, gv > 0};
+      const int next[4] = {a + 1, a - 1, a + gw, a - gw};
+      hmin[id] = std::min(hmin[id], flood->height[a]);
+      hmax[id] = std::max(hmax[id], flood->height[a]);
+      for (int k = 0; k < 4; ++k) {
+        if (!inside[k]) {  // the region goes on out of the view
+          ++disagree[id];
+          continue;
+        }
+        const int b = next[k];
+        if (lab[b] == id || !std::isfinite(flood->height[b])) continue;
+        if (flood->state[b] == 1 && std::abs(flood->height[b] - flood->height[a]) <= max_step) {
+          ++agree[id];
+          border_min[id] = std::min(border_min[id], flood->height[b]);
+          border_max[id] = std::max(border_max[id], flood->height[b]);
+        } else {
+          ++disagree[id];
+        }
+      }
+    }
+  }
+  std::vector<uint8_t> clear(region_size->size(), 0);
+  for (size_t i = 0; i < clear.size(); ++i) {
+    clear[i] = agree[i] > 0 && disagree[i] <= o.incline_island_disagree_fraction * (agree[i] + disagree[i]) &&
+               hmax[i] - hmin[i] <= o.incline_island_max_span_m && hmax[i] <= border_max[i] + max_step &&
+               hmin[i] >= border_min[i] - max_step;
+  }
+  for (int i = 0; i < gw * gh; ++i) {
+    if (lab[i] < 0 || !clear[lab[i]]) continue;
+    lab[i] = -1;
+    flood->cleared.data[i] = 255;
+  }
+  for (size_t i = 0; i < clear.size(); ++i) {
+    if (clear[i]) (*region_size)[i] = 0;
+  }
 }
 
 // The obstacle a region of `size` grid pixels with statistics `region`
@@ -240,7 +467,7 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
   WS_CHECK(ground_mask.empty() || ground_mask.size() == depth_m.size(), "ground mask grid mismatch");
   const int s = o.stride_px;
   const int gw = (depth_m.cols + s - 1) / s, gh = (depth_m.rows + s - 1) / s;
-  const cv::Mat candidate = CandidateGrid(points_in_floor, ground_mask, gw, gh, o);
+  cv::Mat candidate = CandidateGrid(points_in_floor, ground_mask, gw, gh, o);
   // Region growing (flood fill) on depth closeness, 4-connected, over the
   // depth at the grid pixels (contiguous: the flood fill reads it per neighbour).
   std::vector<float> grid_depth(static_cast<size_t>(gw) * gh);
@@ -248,10 +475,14 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
     const float* d = depth_m.ptr<float>(gv * s);
     for (int gu = 0; gu < gw; ++gu) grid_depth[static_cast<size_t>(gv) * gw + gu] = d[gu * s];
   }
+  WalkableFlood flood;
+  if (o.incline_test) flood = ClearWalkableInclines(points_in_floor, ground_mask, grid_depth, o, &candidate);
+  const cv::Mat& walkable_incline = flood.cleared;
   cv::Mat labels;
-  const std::vector<int> region_size =
+  std::vector<int> region_size =
       internal::GrowRegions(candidate, grid_depth, static_cast<float>(o.region_tolerance_m),
                             static_cast<float>(o.region_tolerance_per_m), &labels);
+  if (o.incline_test) ClearWalkableIslands(o, &flood, &labels, &region_size);
   std::vector<Region> regions = RegionStatistics(labels, region_size, points_in_floor, o);
   // The regions large enough, as obstacles; their footprints on the occupancy grid.
   ObstacleResult result;
@@ -290,6 +521,7 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
     for (int gu = 0; gu < gw; ++gu) out[gu] = l[gu] >= 0 ? kept_index[l[gu]] : -1;
   }
   result.obstacle_mask = KeptRegionMask(labels, kept_index, depth_m.size(), ground_mask, s);
+  result.walkable_incline = walkable_incline;
   if (o.contours) {
     result.contours = RegionContours(labels, regions, kept_index, static_cast<int>(result.obstacles.size()), s);
   }
@@ -1135,6 +1367,31 @@ void RegisterOptions(const std::string& prefix, ObstacleOptions* o, core::Option
             "An occupancy grid cell is occupied when at least this many obstacle points fall into it");
   r->AddBool(prefix + "contours", &o->contours,
              "Compute each obstacle's image contour (cv::findContours on its region) for the detections and overlays");
+  r->AddBool(prefix + "incline_test", &o->incline_test,
+             "Walkable inclines (a ramp, and the landing it leads to) are no obstacle: a flood from the floor into "
+             "candidates whose local plane fit is tilted at most incline_max_slope_deg");
+  r->AddDouble(prefix + "incline_max_slope_deg", &o->incline_max_slope_deg, 0.0, 89.9, "deg",
+               "Incline test: steepest walkable local plane (deg from level)");
+  r->AddDouble(prefix + "incline_slope_sigmas", &o->incline_slope_sigmas, 0.0, 100.0, "",
+               "Incline test: a local plane is walkable when its slope less this many standard errors of the fit's "
+               "slope is at most incline_max_slope_deg (far, noisy floor readings)");
+  r->AddDouble(prefix + "incline_island_disagree_fraction", &o->incline_island_disagree_fraction, 0.0, 1.0, "",
+               "Incline test: a region bordered by walkable floor at its own height (within incline_max_step_m) "
+               "except for at most this fraction of its border is floor; 0 = every border pixel must agree");
+  r->AddDouble(prefix + "incline_island_max_span_m", &o->incline_island_max_span_m, 0.0, 3.0, "m",
+               "Incline test: an island of candidates in the walkable floor is floor only when its heights span at most "
+               "this (m)");
+  r->AddDouble(prefix + "incline_max_noisy_slope_deg", &o->incline_max_noisy_slope_deg, 0.0, 89.9, "deg",
+               "Incline test: steepest local plane (deg) the noise allowance (incline_slope_sigmas) may accept; a face "
+               "seen edge-on fits a steep plane with a large standard error");
+  r->AddInt(prefix + "incline_window_px", &o->incline_window_px, 3, 63, "px",
+            "Incline test: side of the plane-fit window in region-growing grid pixels (odd)");
+  r->AddDouble(prefix + "incline_max_residual_m", &o->incline_max_residual_m, 0.0, 1.0, "m",
+               "Incline test: RMS residual of the local plane fit allowed at zero depth (m)");
+  r->AddDouble(prefix + "incline_residual_per_m2", &o->incline_residual_per_m2, 0.0, 1.0, "1/m",
+               "Incline test: residual allowance growing with depth^2, like the depth noise (m per m^2)");
+  r->AddDouble(prefix + "incline_max_step_m", &o->incline_max_step_m, 0.0, 1.0, "m",
+               "Incline test: the flood crosses no height step larger than this (m) between neighbouring grid pixels");
 }
 
 void RegisterOptions(const std::string& prefix, ObstacleTemporalOptions* o, core::OptionRegistry* r) {

@@ -57,6 +57,39 @@ struct ObstacleOptions {
   int min_points_per_cell = 1;
   // Image contours of the obstacles (cv::findContours on each region).
   bool contours = true;
+  // Walkable inclines are no obstacle (the scoring contract: a ramp or floor
+  // surface whose normal is within the ramp's slope of up is walkable at any
+  // height; a ramp rising 0.02 m above the floor is otherwise an obstacle
+  // point, and the whole visible ramp, with the landing it leads to, the
+  // nearest obstacle). A flood from the floor (ground pixels and points
+  // within min_height_m of it) clears candidate pixels whose local surface
+  // is a walkable plane: a least-squares fit h = a x + b z + c (floor frame)
+  // over the incline_window_px x incline_window_px grid pixels around it,
+  // with an RMS residual of at most incline_max_residual_m +
+  // incline_residual_per_m2 z^2 (depth noise grows as z^2), a footprint
+  // that is not a line (a wall seen edge-on), and a slope of at most
+  // incline_max_slope_deg, plus incline_slope_sigmas standard errors of the
+  // fitted slope (far, noisy readings) but never more than
+  // incline_max_noisy_slope_deg. The flood crosses no height step larger
+  // than incline_max_step_m between neighbouring grid pixels, so a table or
+  // box top (level, but above the floor behind it) is never reached, and a
+  // riser's face or a box's front stops it. Then regions of the remaining
+  // candidates that are islands in the walkable floor at its own height
+  // (no taller than incline_island_max_span_m, their border with depth
+  // walkable except for incline_island_disagree_fraction of it, their
+  // heights within incline_max_step_m of that border's) are cleared too:
+  // patches where the far incline's readings fade (docs/detect.md,
+  // "Ramps are no obstacle").
+  bool incline_test = true;
+  double incline_max_slope_deg = 12.0;
+  double incline_slope_sigmas = 2.0;
+  double incline_max_noisy_slope_deg = 25.0;
+  int incline_window_px = 9;
+  double incline_max_residual_m = 0.01;
+  double incline_residual_per_m2 = 0.001;
+  double incline_max_step_m = 0.04;
+  double incline_island_disagree_fraction = 0.05;
+  double incline_island_max_span_m = 0.15;
   bool Check(std::string* why) const;
 };
 // Registers every member under `prefix` ("detect.<path>."; core/options.h).
@@ -82,6 +115,9 @@ struct ObstacleResult {
   // into `obstacles`, -1 = none.
   cv::Mat labels;
   int stride_px = 1;
+  // CV_8U on the region-growing grid: 255 = a candidate obstacle pixel
+  // cleared as a walkable incline (ObstacleOptions::incline_test); empty when off.
+  cv::Mat walkable_incline;
 };
 
 // `points_in_floor`: CV_32FC3 from ComputeFloorPoints; `ground_mask`: CV_8U, 255 = ground.

@@ -15,7 +15,7 @@
 
 namespace wheelsight::detect::testing {
 
-enum SyntheticClass : uint8_t { kNothing = 0, kFloor = 1, kWall = 2, kCeiling = 3, kObstacle = 8 };
+enum SyntheticClass : uint8_t { kNothing = 0, kFloor = 1, kWall = 2, kCeiling = 3, kRamp = 7, kObstacle = 8 };
 
 struct SyntheticBox {
   Eigen::Vector3d min, max;  // floor frame
@@ -32,6 +32,12 @@ struct SyntheticScene {
   double wall_ahead_m = 0.0;
   double side_wall_m = 0.0;
   double ceiling_m = 0.0;     // ceiling height; <= 0: none
+  // A ramp across the whole width rising at ramp_slope_deg from its foot at
+  // z = ramp_foot_m for ramp_length_m, then a level landing at its top
+  // height (class kFloor) on to infinity; ramp_length_m <= 0: none.
+  double ramp_foot_m = 0.0;
+  double ramp_length_m = 0.0;
+  double ramp_slope_deg = 0.0;
   core::PinholeCamera camera;  // default 640x480, f = 525
   double noise_per_m = 0.0;    // depth noise sigma = noise_per_m * z^2
   double max_range_m = 8.0;
@@ -86,7 +92,26 @@ inline SyntheticFrame RenderSynthetic(const SyntheticScene& s) {
       auto consider = [&](double t, uint8_t k, const cv::Vec3b& col) {
         if (t > 1e-6 && t < best) { best = t; cls = k; colour = col; }
       };
-      if (s.floor && d.y() < 0) consider(-c.y() / d.y(), kFloor, s.floor_bgr);
+      const bool ramp = s.ramp_length_m > 0;
+      if (s.floor && d.y() < 0) {
+        const double t = -c.y() / d.y();
+        if (!ramp || c.z() + t * d.z() < s.ramp_foot_m) consider(t, kFloor, s.floor_bgr);
+      }
+      if (ramp) {
+        // Incline y = (z - foot) tan(slope) for foot <= z <= foot + length.
+        const double k = std::tan(s.ramp_slope_deg * M_PI / 180.0);
+        const double denom = d.z() * k - d.y();
+        if (std::abs(denom) > 1e-12) {
+          const double t = (c.y() - (c.z() - s.ramp_foot_m) * k) / denom;
+          const double z = c.z() + t * d.z();
+          if (z >= s.ramp_foot_m && z <= s.ramp_foot_m + s.ramp_length_m) consider(t, kRamp, s.floor_bgr);
+        }
+        const double top = s.ramp_length_m * k;
+        if (d.y() < 0 && c.y() > top) {
+          const double t = (top - c.y()) / d.y();
+          if (c.z() + t * d.z() > s.ramp_foot_m + s.ramp_length_m) consider(t, kFloor, s.floor_bgr);
+        }
+      }
       if (s.ceiling_m > 0 && d.y() > 0) consider((s.ceiling_m - c.y()) / d.y(), kCeiling, s.wall_bgr);
       if (s.wall_ahead_m > 0 && d.z() > 0) consider((s.wall_ahead_m - c.z()) / d.z(), kWall, s.wall_bgr);
       if (s.side_wall_m > 0 && d.x() > 0) consider((s.side_wall_m - c.x()) / d.x(), kWall, s.wall_bgr);
