@@ -10,6 +10,8 @@
 #include "detect/depth_geometry.h"
 #include "detect/floor_frame.h"
 #include "detect/obstacles.h"
+#include "detect/pipeline.h"
+#include "tests/detect/preset_for.h"
 #include "tests/detect/synthetic_scene.h"
 
 namespace wheelsight::detect {
@@ -152,6 +154,33 @@ TEST(ObstacleIncline, APatchOfFloorNoiseIsCleared) {
   result = Detect(s, f, off);
   ASSERT_TRUE(result.nearest_in_corridor_m);
   EXPECT_NEAR(*result.nearest_in_corridor_m, 2.82, 0.03);
+}
+
+TEST(ObstacleIncline, ThroughTheKinectPipelineTheWallBeyondARampIsTheNearest) {
+  // The whole pipeline (ground plane, ground mask, obstacles, one frame) on
+  // a noisy Kinect-like frame: a 6 deg ramp 1.8 m ahead, its landing, side
+  // walls and a wall 4.8 m ahead.
+  SyntheticScene s = RampToAWall();
+  s.ramp_foot_m = 1.8;
+  s.ramp_slope_deg = 6.0;
+  s.wall_ahead_m = 4.8;
+  s.side_wall_m = 1.5;
+  s.noise_per_m = 1.425e-3;
+  s.seed = 5;
+  const SyntheticFrame f = RenderSynthetic(s);
+  Pipeline pipeline(PresetFor("kinect_v1"));
+  const Detections d = pipeline.Process(f.frame);
+  ASSERT_TRUE(d.ground_plane) << pipeline.last().ground_plane.failure;
+  EXPECT_NEAR(d.ground_plane->camera_height_m, 0.9, 0.02);
+  ASSERT_TRUE(d.nearest_obstacle_m);
+  EXPECT_NEAR(*d.nearest_obstacle_m, 4.8, 0.1);
+  // Off, the ramp is the nearest (0.02 / tan(6 deg) = 0.19 m past its foot).
+  PipelineOptions off = PresetFor("kinect_v1");
+  off.obstacles.incline_test = false;
+  Pipeline without(off);
+  const Detections e = without.Process(f.frame);
+  ASSERT_TRUE(e.nearest_obstacle_m);
+  EXPECT_LT(*e.nearest_obstacle_m, 2.3);
 }
 
 TEST(ObstacleIncline, OptionsAreChecked) {
