@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <array>
-#include <limits>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 #include <unordered_map>
 
@@ -161,19 +161,17 @@ bool WalkableIncline(const MomentSums& sums, int gu, int gv, int gw, int gh, flo
   if (!(trace > 0.0) || 4.0 * det < 0.02 * trace * trace) return false;
   const double a = (szz * sxh - sxz * szh) / det, b = (sxx * szh - sxz * sxh) / det;
   const double rms = std::sqrt(std::max(0.0, shh - a * sxh - b * szh) / n);
-  const bool fits = rms <= o.incline_max_residual_m + o.incline_residual_per_m2 * depth_m * depth_m;
-  // The slope's standard error: the fit's covariance sigma^2 S^-1 (S the
-  // x-z scatter matrix, sigma^2 the residual variance), its largest eigenvalue.
-  const double sigma2 = rms * rms * n / std::max(1.0, n - 3.0);
-  const double half_trace = 0.5 * trace / det, root = std::sqrt(std::max(0.0, half_trace * half_trace - 1.0 / det));
-  const double slope_sigma = std::sqrt(sigma2 * (half_trace + root));
-  const double max_tan = std::tan(o.incline_max_slope_deg * M_PI / 180.0);
+  if (rms > o.incline_max_residual_m + o.incline_residual_per_m2 * depth_m * depth_m) return false;
   const double slope = std::hypot(a, b);
-  if (slope > std::tan(o.incline_max_noisy_slope_deg * M_PI / 180.0) ||
-      slope - o.incline_slope_sigmas * slope_sigma > max_tan) {
-    return false;
-  }
-  return fits;
+  if (slope > std::tan(o.incline_max_noisy_slope_deg * M_PI / 180.0)) return false;
+  // The slope's standard error: the fit's covariance sigma^2 S^-1 (S the
+  // x-z scatter matrix, sigma^2 the residual variance), the root of its
+  // largest eigenvalue (S^-1 has trace trace / det and determinant 1 / det).
+  const double sigma2 = rms * rms * n / std::max(1.0, n - 3.0);
+  const double inv_half_trace = 0.5 * trace / det;
+  const double inv_largest = inv_half_trace + std::sqrt(std::max(0.0, inv_half_trace * inv_half_trace - 1.0 / det));
+  const double slope_sigma = std::sqrt(sigma2 * inv_largest);
+  return slope - o.incline_slope_sigmas * slope_sigma <= std::tan(o.incline_max_slope_deg * M_PI / 180.0);
 }
 
 struct WalkableFlood {
@@ -188,7 +186,6 @@ struct WalkableFlood {
 // grid pixels without depth (the Kinect's far floor thins to scattered
 // dots), into candidates that pass WalkableIncline and lie within
 // incline_max_step_m in height of the pixel they are reached from.
-
 WalkableFlood ClearWalkableInclines(const cv::Mat& points_in_floor, const cv::Mat& ground_mask,
                                     const std::vector<float>& grid_depth, const ObstacleOptions& o,
                                     cv::Mat* candidate) {
@@ -214,8 +211,7 @@ WalkableFlood ClearWalkableInclines(const cv::Mat& points_in_floor, const cv::Ma
     }
   }
   WalkableFlood flood;
-  cv::Mat& cleared = flood.cleared;
-  cleared = cv::Mat::zeros(gh, gw, CV_8U);
+  flood.cleared = cv::Mat::zeros(gh, gw, CV_8U);
   const float max_step = static_cast<float>(o.incline_max_step_m);
   constexpr int kMaxGap = 2;
   while (!open.empty()) {
@@ -241,7 +237,7 @@ WalkableFlood ClearWalkableInclines(const cv::Mat& points_in_floor, const cv::Ma
         continue;
       }
       state[b] = 1;
-      cleared.data[b] = 255;
+      flood.cleared.data[b] = 255;
       candidate->data[b] = 0;
       open.push_back(b);
     }
@@ -302,14 +298,12 @@ void ClearWalkableIslands(const ObstacleOptions& o, WalkableFlood* flood, cv::Ma
     clear[i] = agree[i] > 0 && disagree[i] <= o.incline_island_disagree_fraction * (agree[i] + disagree[i]) &&
                hmax[i] - hmin[i] <= o.incline_island_max_span_m && hmax[i] <= border_max[i] + max_step &&
                hmin[i] >= border_min[i] - max_step;
+    if (clear[i]) (*region_size)[i] = 0;
   }
   for (int i = 0; i < gw * gh; ++i) {
     if (lab[i] < 0 || !clear[lab[i]]) continue;
     lab[i] = -1;
     flood->cleared.data[i] = 255;
-  }
-  for (size_t i = 0; i < clear.size(); ++i) {
-    if (clear[i]) (*region_size)[i] = 0;
   }
 }
 
@@ -477,7 +471,6 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
   }
   WalkableFlood flood;
   if (o.incline_test) flood = ClearWalkableInclines(points_in_floor, ground_mask, grid_depth, o, &candidate);
-  const cv::Mat& walkable_incline = flood.cleared;
   cv::Mat labels;
   std::vector<int> region_size =
       internal::GrowRegions(candidate, grid_depth, static_cast<float>(o.region_tolerance_m),
@@ -521,7 +514,7 @@ ObstacleResult DetectObstacles(const cv::Mat& depth_m, const cv::Mat& points_in_
     for (int gu = 0; gu < gw; ++gu) out[gu] = l[gu] >= 0 ? kept_index[l[gu]] : -1;
   }
   result.obstacle_mask = KeptRegionMask(labels, kept_index, depth_m.size(), ground_mask, s);
-  result.walkable_incline = walkable_incline;
+  result.walkable_incline = flood.cleared;
   if (o.contours) {
     result.contours = RegionContours(labels, regions, kept_index, static_cast<int>(result.obstacles.size()), s);
   }
@@ -1375,12 +1368,6 @@ void RegisterOptions(const std::string& prefix, ObstacleOptions* o, core::Option
   r->AddDouble(prefix + "incline_slope_sigmas", &o->incline_slope_sigmas, 0.0, 100.0, "",
                "Incline test: a local plane is walkable when its slope less this many standard errors of the fit's "
                "slope is at most incline_max_slope_deg (far, noisy floor readings)");
-  r->AddDouble(prefix + "incline_island_disagree_fraction", &o->incline_island_disagree_fraction, 0.0, 1.0, "",
-               "Incline test: a region bordered by walkable floor at its own height (within incline_max_step_m) "
-               "except for at most this fraction of its border is floor; 0 = every border pixel must agree");
-  r->AddDouble(prefix + "incline_island_max_span_m", &o->incline_island_max_span_m, 0.0, 3.0, "m",
-               "Incline test: an island of candidates in the walkable floor is floor only when its heights span at most "
-               "this (m)");
   r->AddDouble(prefix + "incline_max_noisy_slope_deg", &o->incline_max_noisy_slope_deg, 0.0, 89.9, "deg",
                "Incline test: steepest local plane (deg) the noise allowance (incline_slope_sigmas) may accept; a face "
                "seen edge-on fits a steep plane with a large standard error");
@@ -1392,6 +1379,12 @@ void RegisterOptions(const std::string& prefix, ObstacleOptions* o, core::Option
                "Incline test: residual allowance growing with depth^2, like the depth noise (m per m^2)");
   r->AddDouble(prefix + "incline_max_step_m", &o->incline_max_step_m, 0.0, 1.0, "m",
                "Incline test: the flood crosses no height step larger than this (m) between neighbouring grid pixels");
+  r->AddDouble(prefix + "incline_island_disagree_fraction", &o->incline_island_disagree_fraction, 0.0, 1.0, "",
+               "Incline test: a region bordered by walkable floor at its own height (within incline_max_step_m) "
+               "except for at most this fraction of its border is floor; 0 = every border pixel must agree");
+  r->AddDouble(prefix + "incline_island_max_span_m", &o->incline_island_max_span_m, 0.0, 3.0, "m",
+               "Incline test: an island of candidates in the walkable floor is floor only when its heights span at most "
+               "this (m)");
 }
 
 void RegisterOptions(const std::string& prefix, ObstacleTemporalOptions* o, core::OptionRegistry* r) {

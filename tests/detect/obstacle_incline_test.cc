@@ -38,6 +38,21 @@ ObstacleResult Detect(const SyntheticScene& scene, const ObstacleOptions& option
   return Detect(scene, RenderSynthetic(scene), options);
 }
 
+// Calls edit(point in the floor frame, ray in the camera (z = 1), depth) on
+// every floor pixel with depth of `f`; edit may change the depth.
+template <typename Edit>
+void EditFloorReadings(SyntheticFrame* f, Edit edit) {
+  const core::PinholeCamera& cam = f->frame.depth_camera;
+  for (int v = 0; v < cam.height; ++v) {
+    for (int u = 0; u < cam.width; ++u) {
+      float& z = f->frame.depth_m.at<float>(v, u);
+      if (z <= 0.0f || f->truth_class.at<uint8_t>(v, u) != testing::kFloor) continue;
+      const Eigen::Vector3d ray((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+      edit(f->ToWorld(ray * z), ray, &z);
+    }
+  }
+}
+
 // An 8 deg ramp from 1.5 m ahead, 2 m long, then its landing, and a wall
 // 4.6 m ahead: the only obstacle in the corridor is the wall.
 SyntheticScene RampToAWall() {
@@ -110,15 +125,9 @@ TEST(ObstacleIncline, ALowBoxWhoseOnlyBorderWithDepthIsTheFloorAtItsFootStays) {
   SyntheticScene s;
   s.boxes.push_back({Eigen::Vector3d(-0.3, 0.0, 1.2), Eigen::Vector3d(0.3, 0.10, 1.4)});
   SyntheticFrame f = RenderSynthetic(s);
-  const core::PinholeCamera& cam = f.frame.depth_camera;
-  for (int v = 0; v < cam.height; ++v) {
-    for (int u = 0; u < cam.width; ++u) {
-      float& z = f.frame.depth_m.at<float>(v, u);
-      if (z <= 0.0f || f.truth_class.at<uint8_t>(v, u) != testing::kFloor) continue;
-      const Eigen::Vector3d p = f.ToWorld(Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0) * z);
-      if (p.z() > 1.18) z = 0.0f;
-    }
-  }
+  EditFloorReadings(&f, [](const Eigen::Vector3d& p, const Eigen::Vector3d&, float* z) {
+    if (p.z() > 1.18) *z = 0.0f;
+  });
   const ObstacleResult result = Detect(s, f, ObstacleOptions());
   ASSERT_TRUE(result.nearest_in_corridor_m);
   EXPECT_NEAR(*result.nearest_in_corridor_m, 1.2, 0.02);
@@ -132,20 +141,12 @@ TEST(ObstacleIncline, APatchOfFloorNoiseIsCleared) {
   SyntheticScene s;
   s.wall_ahead_m = 4.6;
   SyntheticFrame f = RenderSynthetic(s);
-  const core::PinholeCamera& cam = f.frame.depth_camera;
-  const Eigen::Vector3d c = f.camera_in_world;
-  for (int v = 0; v < cam.height; ++v) {
-    for (int u = 0; u < cam.width; ++u) {
-      float& z = f.frame.depth_m.at<float>(v, u);
-      if (z <= 0.0f || f.truth_class.at<uint8_t>(v, u) != testing::kFloor) continue;
-      const Eigen::Vector3d ray = Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
-      const Eigen::Vector3d p = f.ToWorld(ray * z);
-      if (std::abs(p.x()) > 0.15 || std::abs(p.z() - 3.0) > 0.08) continue;
-      // Move the reading along its ray to 0.03 m above the floor.
-      const Eigen::Vector3d d = f.world_from_cam_linear * ray;
-      z = static_cast<float>((0.03 - c.y()) / d.y());
-    }
-  }
+  EditFloorReadings(&f, [&f](const Eigen::Vector3d& p, const Eigen::Vector3d& ray, float* z) {
+    if (std::abs(p.x()) > 0.15 || std::abs(p.z() - 3.0) > 0.08) return;
+    // Move the reading along its ray to 0.03 m above the floor.
+    const Eigen::Vector3d d = f.world_from_cam_linear * ray;
+    *z = static_cast<float>((0.03 - f.camera_in_world.y()) / d.y());
+  });
   ObstacleResult result = Detect(s, f, ObstacleOptions());
   ASSERT_TRUE(result.nearest_in_corridor_m);
   EXPECT_NEAR(*result.nearest_in_corridor_m, 4.6, 0.03);
