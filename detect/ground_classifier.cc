@@ -154,6 +154,8 @@ bool GroundClassifierOptions::Check(std::string* why) const {
   if (texture_window_px < 1 || texture_window_px % 2 == 0)
     return Fail(why, "ground_classifier.texture_window_px must be odd and >= 1");
   if (!(min_texture_std >= 0.0)) return Fail(why, "ground_classifier.min_texture_std must be >= 0");
+  if (!(floor_hole_ground_fraction >= 0.0 && floor_hole_ground_fraction <= 1.0))
+    return Fail(why, "ground_classifier.floor_hole_ground_fraction must be in [0, 1]");
   if (!(region_ground_fraction > 0.0 && region_ground_fraction < 1.0))
     return Fail(why, "ground_classifier.region_ground_fraction must be in (0, 1)");
   return watershed.Check(why) && kmeans.Check(why) && manduchi_options.Check(why);
@@ -318,7 +320,71 @@ cv::Mat HsvKMeansSegments(const cv::Mat& color_bgr, const KMeansOptions& o, int*
   return segments;
 }
 
-cv::Mat UntexturedEdgeMask(const cv::Mat& grey, const cv::Mat& measured, const GroundClassifierOptions& o) {
+cv::Mat EnclosedFloorHoles(const cv::Mat& measured, const cv::Mat& ground, double min_ground_fraction) {
+  WS_CHECK(measured.type() == CV_8U && ground.type() == CV_8U && measured.size() == ground.size(),
+           "enclosed floor holes need CV_8U measured and ground images of one size");
+  // The matcher's invalid band (whole columns without a disparity at the left
+  // and right of the image) is no hole of the scene: it is left out, so the
+  // floor's holes that reach it are judged by their other borders.
+  const int rows = measured.rows, cols = measured.cols;
+  cv::Mat column_measured;
+  cv::reduce(measured, column_measured, 0, cv::REDUCE_MAX);
+  int u0 = 0, u1 = cols;
+  while (u0 < cols && column_measured.at<uint8_t>(0, u0) == 0) ++u0;
+  while (u1 > u0 && column_measured.at<uint8_t>(0, u1 - 1) == 0) --u1;
+  cv::Mat holes = measured == 0;
+  holes.colRange(0, u0).setTo(0);
+  holes.colRange(u1, cols).setTo(0);
+  cv::Mat labels;
+  const int count = cv::connectedComponents(holes, labels, 8, CV_32S);
+  // Per hole: measured border pixels (4-neighbours of the hole, counted once
+  // per hole they touch), how many of them are ground, and whether the hole
+  // reaches the top of the image (walls leave the view there; the floor
+  // continues below the image and beside it).
+  std::vector<int> border(count, 0), border_ground(count, 0);
+  std::vector<uint8_t> open(count, 0);
+  {
+    const int* l = labels.ptr<int>(0);
+    for (int u = 0; u < cols; ++u) open[l[u]] = 1;
+  }
+  for (int v = 0; v < rows; ++v) {
+    const int* l = labels.ptr<int>(v);
+    const uint8_t* g = ground.ptr<uint8_t>(v);
+    const uint8_t* m = measured.ptr<uint8_t>(v);
+    for (int u = u0; u < u1; ++u) {
+      if (m[u] == 0) continue;
+      int seen[4];
+      int n = 0;
+      auto touch = [&](int label) {
+        if (label == 0) return;
+        for (int i = 0; i < n; ++i) {
+          if (seen[i] == label) return;
+        }
+        seen[n++] = label;
+        ++border[label];
+        border_ground[label] += g[u] != 0;
+      };
+      if (u > 0) touch(l[u - 1]);
+      if (u + 1 < cols) touch(l[u + 1]);
+      if (v > 0) touch(labels.ptr<int>(v - 1)[u]);
+      if (v + 1 < rows) touch(labels.ptr<int>(v + 1)[u]);
+    }
+  }
+  std::vector<uint8_t> enclosed(count, 0);
+  for (int k = 1; k < count; ++k) {
+    enclosed[k] = !open[k] && border[k] > 0 && border_ground[k] >= min_ground_fraction * border[k] ? 255 : 0;
+  }
+  cv::Mat out(measured.size(), CV_8U);
+  for (int v = 0; v < rows; ++v) {
+    const int* l = labels.ptr<int>(v);
+    uint8_t* o = out.ptr<uint8_t>(v);
+    for (int u = 0; u < cols; ++u) o[u] = enclosed[l[u]];
+  }
+  return out;
+}
+
+cv::Mat UntexturedEdgeMask(const cv::Mat& grey, const cv::Mat& measured, const GroundClassifierOptions& o,
+                           const cv::Mat& ground) {
   WS_CHECK(grey.type() == CV_8U && measured.type() == CV_8U && grey.size() == measured.size(),
            "untextured edge test needs CV_8U grey and measured images of one size");
   cv::Mat g, mean, mean_sq;
@@ -328,9 +394,14 @@ cv::Mat UntexturedEdgeMask(const cv::Mat& grey, const cv::Mat& measured, const G
   cv::boxFilter(g.mul(g), mean_sq, CV_32F, window);
   // variance < t^2 <=> std < t
   const cv::Mat flat = (mean_sq - mean.mul(mean)) < o.min_texture_std * o.min_texture_std;
-  // Distance (px) to the nearest unmeasured pixel.
+  // The holes that count: every unmeasured pixel, less the holes the floor encloses.
+  cv::Mat counted = measured != 0;
+  if (!ground.empty() && o.floor_hole_ground_fraction > 0.0) {
+    counted |= EnclosedFloorHoles(measured, ground, o.floor_hole_ground_fraction);
+  }
+  // Distance (px) to the nearest counted hole.
   cv::Mat distance;
-  cv::distanceTransform(measured != 0, distance, cv::DIST_L2, 3);
+  cv::distanceTransform(counted, distance, cv::DIST_L2, 3);
   const cv::Mat near_hole = distance <= o.fattening_px;
   return flat & near_hole;
 }
@@ -394,7 +465,7 @@ GroundClassifierResult ClassifyGround(const GroundClassifierInput& in, const Gro
   if (o.manduchi) result.manduchi_removed = ManduchiBoundaryTest(in, o.manduchi_options, &mask);
   if (o.untextured_edge_test && !in.grey.empty() && !in.measured.empty()) {
     WS_CHECK(in.grey.size() == mask.size() && in.measured.size() == mask.size(), "grey/measured must be on the depth grid");
-    const cv::Mat reject = UntexturedEdgeMask(in.grey, in.measured, o) & mask;
+    const cv::Mat reject = UntexturedEdgeMask(in.grey, in.measured, o, result.candidates) & mask;
     result.untextured_edge_removed = cv::countNonZero(reject);
     mask.setTo(0, reject);
   }
@@ -485,6 +556,10 @@ void RegisterOptions(const std::string& prefix, GroundClassifierOptions* o, core
   r->AddBool(prefix + "untextured_edge_test", &o->untextured_edge_test,
              "Stereo: drop untextured ground near pixels without disparity (window matchers fatten wall bases, "
              "Scharstein & Szeliski 2002)");
+  r->AddDouble(prefix + "floor_hole_ground_fraction", &o->floor_hole_ground_fraction, 0.0, 1.0, "",
+               "Edge-fattening test: holes whose measured border is at least this fraction ground candidates, and "
+               "which do not reach the top of the image, are the floor's own (sparse floor texture) "
+               "and do not count; 0 = every hole counts");
   r->AddInt(prefix + "fattening_px", &o->fattening_px, 0, 64, "px",
             "Edge-fattening test: untextured ground within this distance (px) of a pixel without disparity is dropped");
   r->AddInt(prefix + "texture_window_px", &o->texture_window_px, 1, 63, "px",

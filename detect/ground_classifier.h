@@ -109,6 +109,18 @@ struct GroundClassifierOptions {
   int fattening_px = 6;
   int texture_window_px = 5;
   double min_texture_std = 2.0;
+  // ... except near holes the floor encloses: on a floor of sparse texture
+  // (coarse flecks, tiles with grout, planks) the matcher finds the floor
+  // only around its texture, and the untextured rims of those islands are
+  // floor read at the floor's own disparity, not a wall base. A hole (a
+  // connected region without disparity, 8-neighbours) is enclosed by floor
+  // when at least floor_hole_ground_fraction of the measured pixels on its
+  // border (4-neighbours) are ground candidates and it does not reach the
+  // top of the image (blank walls leave the view there; the floor continues
+  // below and beside it). The matcher's invalid band (whole columns without
+  // a disparity at either side) is no hole. Pixels near such holes only are
+  // kept. 0 disables the exemption (every hole counts, the test as it was).
+  double floor_hole_ground_fraction = 0.9;
   // Region refinement on the colour image with the seed's rule: a region
   // with more than region_ground_fraction ground pixels becomes ground.
   RegionRefinement refinement = RegionRefinement::kNone;
@@ -153,7 +165,14 @@ cv::Mat WatershedSegments(const cv::Mat& color_bgr, const WatershedOptions& opti
 cv::Mat HsvKMeansSegments(const cv::Mat& color_bgr, const KMeansOptions& options, int* clusters, int* count);
 // The edge-fattening test's rejection mask (CV_8U 255 = untextured pixel
 // within fattening_px of an unmeasured pixel).
-cv::Mat UntexturedEdgeMask(const cv::Mat& grey, const cv::Mat& measured, const GroundClassifierOptions& options);
+// `ground` (CV_8U, may be empty) holds the ground candidates that decide
+// which holes the floor encloses (floor_hole_ground_fraction); empty = every
+// hole counts.
+cv::Mat UntexturedEdgeMask(const cv::Mat& grey, const cv::Mat& measured, const GroundClassifierOptions& options,
+                           const cv::Mat& ground = cv::Mat());
+// Holes (CV_8U 255: unmeasured pixels) that the floor encloses: see
+// GroundClassifierOptions::floor_hole_ground_fraction.
+cv::Mat EnclosedFloorHoles(const cv::Mat& measured, const cv::Mat& ground, double min_ground_fraction);
 // Regions with more than `fraction` of their pixels in `mask` become ground.
 cv::Mat ApplyRegionRule(const cv::Mat& segments, int count, const cv::Mat& mask, double fraction);
 

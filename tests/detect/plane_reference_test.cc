@@ -149,5 +149,52 @@ TEST(GroundClassifierEdge, UntexturedPixelsNextToHolesAreRejected) {
   EXPECT_NE(why.find("texture_window_px"), std::string::npos);
 }
 
+
+// A floor of sparse texture (coarse flecks): the matcher reads the floor only
+// around its flecks, and the untextured rims of those islands border holes
+// the floor encloses. Those holes do not count; a blank wall's hole, which
+// reaches the top of the image, still does, and so does a hole whose border
+// is mostly not ground. The matcher's invalid band at the left is no hole.
+TEST(GroundClassifierEdge, HolesTheFloorEnclosesDoNotCount) {
+  const int w = 160, h = 100;
+  cv::Mat grey(h, w, CV_8U, cv::Scalar(128));  // untextured everywhere
+  cv::Mat measured(h, w, CV_8U, cv::Scalar(255));
+  measured.colRange(0, 20).setTo(0);                                // invalid band, every row
+  measured(cv::Rect(20, 60, 30, 20)).setTo(0);                      // floor hole touching the band
+  measured(cv::Rect(80, 50, 20, 20)).setTo(0);                      // floor hole in the middle
+  measured(cv::Rect(120, 0, 20, 40)).setTo(0);                      // blank wall: reaches the top
+  measured(cv::Rect(60, 85, 20, 15)).setTo(0);                      // floor hole at the bottom edge
+  cv::Mat ground = measured.clone();                                // every measured pixel a candidate
+  ground(cv::Rect(30, 10, 60, 30)).setTo(0);                        // a non-ground block (an object) ...
+  measured(cv::Rect(45, 20, 30, 10)).setTo(0);                      // ... with a hole inside it
+  GroundClassifierOptions options;
+
+  const cv::Mat enclosed = EnclosedFloorHoles(measured, ground, options.floor_hole_ground_fraction);
+  EXPECT_EQ(enclosed.at<uint8_t>(70, 30), 255);  // beside the band
+  EXPECT_EQ(enclosed.at<uint8_t>(60, 90), 255);  // middle
+  EXPECT_EQ(enclosed.at<uint8_t>(95, 70), 255);  // bottom edge
+  EXPECT_EQ(enclosed.at<uint8_t>(20, 130), 0);   // the wall
+  EXPECT_EQ(enclosed.at<uint8_t>(25, 60), 0);    // inside the object
+  EXPECT_EQ(cv::countNonZero(enclosed.colRange(0, 20)), 0);  // the band is no hole
+
+  const cv::Mat reject = UntexturedEdgeMask(grey, measured, options, ground);
+  const cv::Mat every_hole = UntexturedEdgeMask(grey, measured, options);
+  // Rims of the floor's own holes are kept with the ground, dropped without it.
+  EXPECT_EQ(reject.at<uint8_t>(60, 78), 0);
+  EXPECT_EQ(every_hole.at<uint8_t>(60, 78), 255);
+  EXPECT_EQ(reject.at<uint8_t>(70, 52), 0);
+  // The wall base and the object's rim are still rejected.
+  EXPECT_EQ(reject.at<uint8_t>(42, 130), 255);
+  EXPECT_EQ(reject.at<uint8_t>(32, 60), 255);
+  // A fraction of 0 restores the test without the exemption.
+  options.floor_hole_ground_fraction = 0.0;
+  EXPECT_EQ(cv::countNonZero(UntexturedEdgeMask(grey, measured, options, ground) != every_hole), 0);
+  // A fraction above 1 is refused with its name.
+  std::string why;
+  options.floor_hole_ground_fraction = 1.5;
+  EXPECT_FALSE(options.Check(&why));
+  EXPECT_NE(why.find("floor_hole_ground_fraction"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace wheelsight::detect
