@@ -132,7 +132,7 @@ int AppearanceLipRow(const Frame& f, const FrontierOptions& o, int u, int vg, in
 // first_reading upward be what lies past a drop at lip_dist (horizontal)?
 bool BeyondLooksLikeDrop(const Frame& f, const FrontierOptions& o, int u, int first_reading, double lip_dist) {
   std::vector<double> dists, heights;
-  int v = first_reading;
+  int v = first_reading - o.beyond_skip_px;
   const int v_end = std::max(0, first_reading + 1 - o.max_gap_px);
   for (; v >= v_end && static_cast<int>(dists.size()) < o.beyond_shape_samples; --v) {
     if (!f.Valid(v, u)) continue;
@@ -156,7 +156,8 @@ bool BeyondLooksLikeDrop(const Frame& f, const FrontierOptions& o, int u, int fi
       return false;
   }
   std::vector<double> sorted = dists;
-  const double beyond_dist = Median(&sorted);
+  const double beyond_dist =
+      sorted.empty() ? std::hypot(f.P(first_reading, u)[0], f.P(first_reading, u)[2]) : Median(&sorted);
   int run = 0;
   for (; v >= 0; --v) {
     if (!f.Valid(v, u)) continue;  // holes neither break nor extend a run
@@ -531,7 +532,7 @@ bool FrontierOptions::Check(std::string* why) const {
     return Fail(why, "drop_off.frontier pixel counts must be >= 1 (max_hole_px >= 0)");
   if (lip_extension_px < 0) return Fail(why, "drop_off.frontier.lip_extension_px must be >= 0");
   if (!(beyond_shape_samples >= 2 && beyond_max_descent_deg > 0 && beyond_max_descent_deg < 90 &&
-        beyond_hover_min_run >= 1 && beyond_hover_margin_m >= 0))
+        beyond_hover_min_run >= 1 && beyond_hover_margin_m >= 0 && beyond_skip_px >= 0))
     return Fail(why, "drop_off.frontier beyond_shape options out of range");
   if (!(no_return_min_view_angle_deg >= 0 && no_return_min_view_angle_deg < 90))
     return Fail(why, "drop_off.frontier.no_return_min_view_angle_deg must lie in [0, 90)");
@@ -669,6 +670,9 @@ void RegisterOptions(const std::string& prefix, FrontierOptions* o, core::Option
   r->AddDouble(prefix + "beyond_max_descent_deg", &o->beyond_max_descent_deg, 0.0, 90.0, "deg",
                "Beyond-shape test: readings beyond a lip falling away steeper than this (deg) are a descending "
                "surface, refused");
+  r->AddInt(prefix + "beyond_skip_px", &o->beyond_skip_px, 0, 1000, "px",
+            "Beyond-shape test: the descent test starts this many rows past the first reading beyond the lip (the "
+            "window matcher's smear across the lip descends steeply onto a real lower floor)");
   r->AddInt(prefix + "beyond_hover_min_run", &o->beyond_hover_min_run, 1, 1000, "",
             "Beyond-shape test: this many consecutive readings at floor level between the lip and the readings beyond "
             "refuse it");

@@ -115,6 +115,13 @@ struct FrontierOptions {
   double beyond_max_descent_deg = 10.0;
   int beyond_hover_min_run = 3;
   double beyond_hover_margin_m = 0.3;
+  // The descent test starts this many rows past the first reading beyond the
+  // lip: a window matcher's window straddling the lip blends the two levels
+  // (a smear over about half its window, Scharstein & Szeliski 2002), so a
+  // real drop's first readings descend steeply onto the lower floor and only
+  // the readings past the smear are level; the matcher's sinking surface on
+  // a ramp keeps descending past it. 0 = from the first reading.
+  int beyond_skip_px = 0;
   // A floor run that starts at the image's bottom row may be shorter than
   // min_ground_run_px, and a column whose first reading lies below the floor
   // gives a lip at the bottom row's floor point (the chair stands at the

@@ -85,6 +85,11 @@ const std::vector<Preset>& Presets() {
            // so a drop-off needs a frontier member; the seed's ridge-line
            // variant then adds nothing but its cost (docs/hazards.md#stereo).
            {"detect.hazards.drop_off.frontier_options.beyond_shape", "true"},
+           // ... from 6 rows past the first reading: the window (mask 11)
+           // straddling a real lip smears the floor onto the lower level
+           // over about half its width, a steep descent that refused 2 in 3
+           // of the training worlds' drop-off frames (docs/detect.md).
+           {"detect.hazards.drop_off.frontier_options.beyond_skip_px", "6"},
            {"detect.hazards.drop_off.require_frontier", "true"},
            {"detect.hazards.drop_off.lines", "false"},
        }},

@@ -285,6 +285,37 @@ TEST(DropOffFrontier, BeyondShapeToleratesAMixedReadingAtTheLipsDepthEdge) {
   EXPECT_NEAR(r.drop_offs[0].distance_m, 2.0, 0.03);
 }
 
+TEST(DropOffFrontier, BeyondShapeSkipsTheMatchersSmearOntoTheLowerFloor) {
+  // A 0.3 m drop at 2.0 m, the lower floor level beyond. A window matcher
+  // straddling the lip blends the two levels over about half its window: the
+  // first 5 readings past the lip step from the lip's depth to the lower
+  // floor's, a steep descent onto a level floor. The descent test refuses it
+  // from the first reading; the stereo preset starts it past the smear.
+  HazardScene s;
+  s.AddFloor(-1.0, 2.0, 0.0);
+  s.AddFloor(2.0, 9.0, -0.3, 3.0, cv::Vec3b(140, 90, 90));
+  HazardFrame hf = RenderHazardScene(s);
+  int smeared = 0;
+  ForEachFirstReadingBeyond(hf, [&](int u, int v_lip, int v_beyond) {
+    const float z_lip = hf.frame.depth_m.at<float>(v_lip, u);
+    for (int k = 0; k < 5 && v_beyond - k >= 0; ++k) {
+      float& z = hf.frame.depth_m.at<float>(v_beyond - k, u);
+      if (!(z > 0.0f)) continue;
+      z = z_lip + static_cast<float>(k + 1) / 6.0f * (z - z_lip);
+      ++smeared;
+    }
+  });
+  ASSERT_GT(smeared, 3000);
+  hf.points_in_floor = ComputeFloorPoints(hf.frame.depth_m, hf.rays, FloorFrame(hf.plane), FloorPointsOptions());
+  DropOffOptions from_first = StereoLike();
+  from_first.frontier_options.beyond_skip_px = 0;
+  EXPECT_TRUE(Detect(hf, from_first).drop_offs.empty());
+  ASSERT_EQ(StereoLike().frontier_options.beyond_skip_px, 6);
+  const DropOffResult r = Detect(hf, StereoLike());
+  ASSERT_EQ(r.drop_offs.size(), 1u);
+  EXPECT_NEAR(r.drop_offs[0].distance_m, 2.0, 0.03);
+}
+
 TEST(DropOffFrontier, BeyondShapeRefusesASurfaceFallingAwayFromTheLip) {
   // Past the lip at 1.5 m the readings lie on a surface starting 0.2 m below
   // the floor and falling away at 20 deg down to 0.8 m below it (what stereo
