@@ -463,14 +463,15 @@ struct RegressionLimits {
   double ground_tp_min, ground_fp_max, height_p95_max, pitch_p95_max, drop_tp_min, drop_fp_max, door_tp_min,
       door_fp_max, obstacle_p95_max;
 };
-// Measured (30 frames of seeds 200-211, physical): Kinect ground 0.9946 /
-// 0.0029, height / pitch p95 0.003 m / 0.107 deg, drop-off 0.054 / 0, doors
-// 0.82 / 0.061, nearest obstacle p95 0.25 m; Bumblebee2 0.982 / 0.034,
-// 0.186 m / 3.87 deg (untextured floors), 0.25 / 0.05, 0.51 / 0.069, 1.05 m.
-// The limits leave a margin for other platforms' floating point.
+// Measured (30 frames of seeds 200-211, physical, 2026-12-25): Kinect ground
+// 0.9946 / 0.0029, height / pitch p95 0.003 m / 0.107 deg, drop-off 0.179 /
+// 0.011, doors 0.79 / 0.05, nearest obstacle p95 0.051 m; Bumblebee2 0.984 /
+// 0.023, 0.183 m / 3.87 deg (untextured floors), 0.339 / 0.039, 0.53 /
+// 0.006, 0.092 m. The limits leave a margin for other platforms' floating
+// point.
 const std::map<std::string, RegressionLimits> kRegressionLimits = {
-    {"kinect_v1", {0.985, 0.006, 0.01, 0.3, 0.02, 0.03, 0.6, 0.10, 0.40}},
-    {"bumblebee2", {0.96, 0.05, 0.30, 6.0, 0.15, 0.10, 0.35, 0.12, 1.5}},
+    {"kinect_v1", {0.985, 0.006, 0.01, 0.3, 0.12, 0.03, 0.6, 0.10, 0.15}},
+    {"bumblebee2", {0.975, 0.035, 0.30, 6.0, 0.28, 0.08, 0.35, 0.12, 0.30}},
 };
 
 // A fixed set of random worlds (training seeds), both sensors, physical
