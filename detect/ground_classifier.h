@@ -118,8 +118,9 @@ struct GroundClassifierOptions {
   // border (4-neighbours) are ground candidates and it does not reach the
   // top of the image (blank walls leave the view there; the floor continues
   // below and beside it). The matcher's invalid band (whole columns without
-  // a disparity at either side) is no hole. Pixels near such holes only are
-  // kept. 0 disables the exemption (every hole counts, the test as it was).
+  // a disparity at either side) is no hole. An untextured pixel whose only
+  // holes within fattening_px are such holes is kept. 0 disables the
+  // exemption (every hole counts, the test as it was).
   double floor_hole_ground_fraction = 0.9;
   // Region refinement on the colour image with the seed's rule: a region
   // with more than region_ground_fraction ground pixels becomes ground.
@@ -164,9 +165,9 @@ GroundClassifierResult ClassifyGround(const GroundClassifierInput& input, const 
 cv::Mat WatershedSegments(const cv::Mat& color_bgr, const WatershedOptions& options, int* count);
 cv::Mat HsvKMeansSegments(const cv::Mat& color_bgr, const KMeansOptions& options, int* clusters, int* count);
 // The edge-fattening test's rejection mask (CV_8U 255 = untextured pixel
-// within fattening_px of an unmeasured pixel).
-// `ground` (CV_8U, may be empty) holds the ground candidates that decide
-// which holes the floor encloses (floor_hole_ground_fraction); empty = every
+// within fattening_px of an unmeasured pixel outside the holes the floor
+// encloses). `ground` (CV_8U, may be empty) holds the ground candidates that
+// decide which holes those are (floor_hole_ground_fraction); empty = every
 // hole counts.
 cv::Mat UntexturedEdgeMask(const cv::Mat& grey, const cv::Mat& measured, const GroundClassifierOptions& options,
                            const cv::Mat& ground = cv::Mat());

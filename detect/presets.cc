@@ -87,8 +87,8 @@ const std::vector<Preset>& Presets() {
            {"detect.hazards.drop_off.frontier_options.beyond_shape", "true"},
            // ... from 6 rows past the first reading: the window (mask 11)
            // straddling a real lip smears the floor onto the lower level
-           // over about half its width, a steep descent that refused 2 in 3
-           // of the training worlds' drop-off frames (docs/detect.md).
+           // over about half its width, a steep descent (70 stereo training
+           // worlds: drop-off TP 31 -> 52%, docs/detect.md).
            {"detect.hazards.drop_off.frontier_options.beyond_skip_px", "6"},
            {"detect.hazards.drop_off.require_frontier", "true"},
            {"detect.hazards.drop_off.lines", "false"},
