@@ -150,7 +150,8 @@ nlohmann::json DetectionsToJson(const Detections& d) {
                          {"distance_m", Finite(h.distance_m, "drop_off distance_m")},
                          {"drop_height_m", Optional(h.drop_height_m, "drop_height_m")},
                          {"score", Finite(h.score, "drop_off score")},
-                         {"source", h.source}});
+                         {"source", h.source},
+                         {"held", h.held}});
   }
   j["drop_offs"] = std::move(drop_offs);
   json stairs = json::array();
@@ -159,7 +160,8 @@ nlohmann::json DetectionsToJson(const Detections& d) {
                       {"distance_m", Finite(h.distance_m, "stairs_up distance_m")},
                       {"steps", h.steps},
                       {"rise_m", Optional(h.rise_m, "rise_m")},
-                      {"run_m", Optional(h.run_m, "run_m")}});
+                      {"run_m", Optional(h.run_m, "run_m")},
+                      {"held", h.held}});
   }
   j["stairs_up"] = std::move(stairs);
   json doors = json::array();
@@ -286,6 +288,7 @@ Detections DetectionsFromJson(const nlohmann::json& j, const std::string& where)
     h.drop_height_m = r.OptionalNumber(drop_offs[i], "drop_height_m", path);
     h.score = r.OptionalNumber(drop_offs[i], "score", path).value_or(0.0);
     h.source = r.String(drop_offs[i], "source", path);
+    h.held = r.Bool(drop_offs[i], "held", path, false);
     d.drop_offs.push_back(h);
   }
   const json& stairs = r.List(j, "stairs_up");
@@ -298,6 +301,7 @@ Detections DetectionsFromJson(const nlohmann::json& j, const std::string& where)
     h.steps = r.Int(stairs[i], "steps", path, 0);
     h.rise_m = r.OptionalNumber(stairs[i], "rise_m", path);
     h.run_m = r.OptionalNumber(stairs[i], "run_m", path);
+    h.held = r.Bool(stairs[i], "held", path, false);
     d.stairs_up.push_back(h);
   }
   const json& doors = r.List(j, "doors");

@@ -52,6 +52,8 @@ struct DropOff {
   std::optional<double> drop_height_m;
   double score = 0.0;
   std::string source;                 // "lines", "mask", "frontier", "fused"
+  // Measured in an earlier frame and confirmed in this one (detect/hazard_memory.h).
+  bool held = false;
 };
 
 struct StairsUp {
@@ -59,6 +61,8 @@ struct StairsUp {
   double distance_m = 0.0;
   int steps = 0;
   std::optional<double> rise_m, run_m;
+  // Measured in an earlier frame and confirmed in this one (detect/hazard_memory.h).
+  bool held = false;
 };
 
 struct Door {

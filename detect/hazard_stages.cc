@@ -29,7 +29,7 @@ bool HazardOptions::Check(std::string* why) const {
     return false;
   }
   return lines.Check(why) && depth_discontinuity.Check(why) && drop_off.Check(why) && stairs_up.Check(why) &&
-         door.Check(why);
+         door.Check(why) && memory.Check(why);
 }
 
 void DropDoorsOnHazardEdges(const std::vector<Segment3>& edges, double max_m, std::vector<Door>* doors) {
@@ -179,6 +179,7 @@ void RegisterOptions(const std::string& prefix, HazardOptions* o, core::OptionRe
                "long (s); 0 = off");
   RegisterOptions(prefix + "stairs_up.", &o->stairs_up, r);
   RegisterOptions(prefix + "door.", &o->door, r);
+  RegisterOptions(prefix + "memory.", &o->memory, r);
 }
 
 }  // namespace wheelsight::detect

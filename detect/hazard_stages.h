@@ -15,6 +15,7 @@
 #include "detect/depth_geometry.h"
 #include "detect/detections.h"
 #include "detect/door_detector.h"
+#include "detect/hazard_memory.h"
 #include "detect/drop_off_detector.h"
 #include "detect/floor_frame.h"
 #include "detect/line_detector.h"
@@ -50,6 +51,10 @@ struct HazardOptions {
   // hazard's opening (stairs or a drop set in a wall opening): dropped.
   // 0 = off.
   double door_on_hazard_m = 0.30;
+  // Drop-offs and stairs measured in earlier frames, reported while this
+  // frame's depth still shows them (detect/hazard_memory.h; run by the
+  // pipeline after these stages, with the ego-motion).
+  HazardMemoryOptions memory;
   bool Check(std::string* why) const;
 };
 // Registers every member under `prefix` ("detect.<path>."; core/options.h).

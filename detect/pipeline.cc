@@ -52,6 +52,7 @@ void Pipeline::Reset() {
   time_to_contact_->Reset();
   obstacle_tracker_.Reset();
   door_memory_.Reset();
+  hazard_memory_.Reset();
 }
 
 template <typename A, typename B>
@@ -247,7 +248,11 @@ void Pipeline::ProcessWithoutFloor(const FrameContext& c, Detections* detections
     held_options.doors = false;  // a doorway needs its wall beside it, in view with the floor
     RunHazardStages(MakeHazardInput(c, held, points, detections->ground_mask), held_options, detections,
                     &last_.hazards);
+    if (RunEgoMotion(c, detections)) RunTimeToContact(detections);
+    RememberHazards(c, held, detections);
+    return;
   }
+  hazard_memory_.Reset();  // no floor frame to keep the hazards in
   if (RunEgoMotion(c, detections)) RunTimeToContact(detections);
 }
 
@@ -378,6 +383,33 @@ void Pipeline::ProcessWithFloor(const FrameContext& c, Detections* detections) {
   detections->doors = std::move(hazard_out.doors);
   RememberDoors(c, detections, &hazard_out);
   for (const auto& [stage, ms] : hazard_out.timing_ms) detections->timing_ms[stage] = ms;
+  RememberHazards(c, *last_.floor, detections);
+}
+
+void Pipeline::RememberHazards(const FrameContext& c, const FloorFrame& floor, Detections* detections) {
+  const HazardMemoryOptions& o = options_.hazards.memory;
+  if (!(o.drop_offs && options_.hazards.drop_offs) && !(o.stairs && options_.hazards.stairs)) {
+    hazard_memory_.Reset();
+    return;
+  }
+  const auto t = Clock::now();
+  HazardMemoryInput memory;
+  memory.drop_offs = std::move(detections->drop_offs);
+  memory.stairs_up = std::move(detections->stairs_up);
+  memory.floor = &floor;
+  memory.rays = c.rays;
+  memory.depth_m = last_.depth_m;
+  memory.depth_noise_per_m = c.depth_noise_per_m;
+  memory.frame_index = c.frame->index;
+  memory.frame_rate_hz = c.frame_rate_hz;
+  if (detections->ego_motion) memory.prev_cam_from_cam = PrevCamFromCam(*detections->ego_motion);
+  HazardMemoryOptions options = o;
+  options.drop_offs = o.drop_offs && options_.hazards.drop_offs;
+  options.stairs = o.stairs && options_.hazards.stairs;
+  HazardMemoryOutput out = hazard_memory_.Process(memory, options);
+  detections->drop_offs = std::move(out.drop_offs);
+  detections->stairs_up = std::move(out.stairs_up);
+  detections->timing_ms["hazard_memory"] = MsSince(t);
 }
 
 Detections Pipeline::Process(const core::Frame& frame) {

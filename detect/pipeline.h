@@ -147,6 +147,8 @@ class Pipeline {
   void RenderTopDownMap(const FrameContext& context, Detections* detections);
   // Open doors measured before, kept while a post is out of view (time in [doors]).
   void RememberDoors(const FrameContext& context, Detections* detections, Detections* hazard_out);
+  // Drop-offs and stairs across frames (detect/hazard_memory.h), on `floor`.
+  void RememberHazards(const FrameContext& context, const FloorFrame& floor, Detections* detections);
   // The hazard stages' input on a floor frame.
   HazardStageInput MakeHazardInput(const FrameContext& context, const FloorFrame& floor,
                                    const cv::Mat& points_in_floor, const cv::Mat& ground_mask) const;
@@ -173,6 +175,7 @@ class Pipeline {
   std::optional<TimeToContactEstimator> time_to_contact_;
   ObstacleTracker obstacle_tracker_;
   DoorMemory door_memory_;  // open doors across frames (detect/door_memory.h)
+  HazardMemory hazard_memory_;  // drop-offs and stairs across frames (detect/hazard_memory.h)
 };
 
 // The colour image resampled onto the depth grid (nearest neighbour through

@@ -127,6 +127,8 @@ PipelineOptions OptionsForDepthModel(const core::DepthModel& model) {
   options.hazards.drop_off.frontier_options.no_return = model.no_return == core::NoReturnMeaning::kFar;
   // The same for a doorway: silence where a wall would answer is an opening.
   options.hazards.door.no_return_opening = model.no_return == core::NoReturnMeaning::kFar;
+  // And for a drop-off held from an earlier frame: a silent ray beyond its lip went past it.
+  options.hazards.memory.no_return_far = model.no_return == core::NoReturnMeaning::kFar;
   return options;
 }
 
