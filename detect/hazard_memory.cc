@@ -74,17 +74,26 @@ void Carry(const HazardMemoryInput& in, const HazardMemoryOptions& o, bool enabl
     s.b_in_floor = OnFloor(in.floor->ToFloor(h.b_in_cam));
     return s;
   };
+  // Each measured hazard's count of consecutive measurements: one more than
+  // the held one it replaces.
+  std::vector<int> measurements(measured.size(), 1);
   held->erase(std::remove_if(held->begin(), held->end(),
                              [&](const HeldT& h) {
                                if (in.frame_index - h.measured_index > max_age_frames) return true;
                                const Segment3 s = floor_segment(h);
-                               for (const HazardT& m : measured) {
-                                 if (SameEdge(m.segment, s, o.same_hazard_m)) return true;
+                               bool replaced = false;
+                               for (size_t i = 0; i < measured.size(); ++i) {
+                                 if (!SameEdge(measured[i].segment, s, o.same_hazard_m)) continue;
+                                 if (h.measured_index == in.frame_index - 1) {
+                                   measurements[i] = std::max(measurements[i], h.measurements + 1);
+                                 }
+                                 replaced = true;
                                }
-                               return false;
+                               return replaced;
                              }),
               held->end());
   for (const HeldT& h : *held) {
+    if (h.measurements < o.min_measurements) continue;
     const Segment3 s = floor_segment(h);
     if (!internal::ConfirmHeldEdge(in, s.a_in_floor, s.b_in_floor, kind, o)) continue;
     HazardT hazard = h.hazard;
@@ -93,8 +102,10 @@ void Carry(const HazardMemoryInput& in, const HazardMemoryOptions& o, bool enabl
     hazard.held = true;
     out->push_back(hazard);
   }
-  for (const HazardT& m : measured) {
+  for (size_t i = 0; i < measured.size(); ++i) {
+    const HazardT& m = measured[i];
     HeldT h;
+    h.measurements = measurements[i];
     h.a_in_cam = in.floor->ToCam(OnFloor(m.segment.a_in_floor));
     h.b_in_cam = in.floor->ToCam(OnFloor(m.segment.b_in_floor));
     h.measured_index = in.frame_index;
@@ -157,7 +168,8 @@ bool ConfirmHeldEdge(const HazardMemoryInput& in, const Eigen::Vector3d& a, cons
 }  // namespace internal
 
 bool HazardMemoryOptions::Check(std::string* why) const {
-  if (!(max_age_s >= 0) || !(same_hazard_m > 0)) return Fail(why, "hazard memory age or radius out of range");
+  if (!(max_age_s >= 0) || !(same_hazard_m > 0) || min_measurements < 1)
+    return Fail(why, "hazard memory age, radius or measurement count out of range");
   if (!(sample_step_m > 0 && near_offset_m > 0 && far_near_m > 0 && far_far_m >= far_near_m && riser_beyond_m > 0))
     return Fail(why, "hazard memory sample offsets out of range");
   if (!(tolerance_m > 0 && min_near_samples >= 1 && min_near_fraction >= 0 && min_near_fraction <= 1 &&
@@ -198,6 +210,8 @@ void RegisterOptions(const std::string& prefix, HazardMemoryOptions* o, core::Op
              "ego-motion puts it");
   r->AddDouble(prefix + "max_age_s", &o->max_age_s, 0.0, 60.0, "s",
                "A held hazard is forgotten this long after its last measurement");
+  r->AddInt(prefix + "min_measurements", &o->min_measurements, 1, 1000, "frames",
+            "A hazard is held only once measured in this many consecutive frames (a one-frame fragment is not)");
   r->AddDouble(prefix + "same_hazard_m", &o->same_hazard_m, 0.01, 5.0, "m",
                "A measured hazard replaces a held one of its type whose midpoint lies within this of it (parallel "
                "within 20 deg)");

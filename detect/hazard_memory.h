@@ -13,7 +13,8 @@
 //  - stairs up: the first riser's face is measured where it stood, and few
 //    rays find floor beyond its foot.
 // A held hazard is reported with `held` set and yields to any measured one
-// of its type within same_hazard_m; it is forgotten max_age_s after its
+// of its type within same_hazard_m. Only a hazard measured in
+// min_measurements consecutive frames is held; it is forgotten max_age_s after its
 // last measurement, or at once when the ego-motion is missing.
 #pragma once
 
@@ -40,6 +41,10 @@ struct HazardMemoryOptions {
   // Held at most this long (s) after the hazard was last measured; counted
   // in frames of the source's nominal rate.
   double max_age_s = 1.0;
+  // Held only once measured in this many consecutive frames: the detectors'
+  // one-frame fragments beside a real edge are not carried on (with 1, the
+  // Kinect's held drop-offs on the training worlds were mostly false).
+  int min_measurements = 2;
   // A measured hazard replaces a held one of its type whose midpoint lies
   // within this (m) of it, parallel within 20 deg (the scorer's match,
   // docs/metrics.md).
@@ -107,6 +112,7 @@ class HazardMemory {
   struct Held {
     Eigen::Vector3d a_in_cam, b_in_cam;  // the edge's ends at floor level, this frame's camera
     int64_t measured_index = 0;
+    int measurements = 1;  // consecutive frames it was measured in, up to measured_index
   };
   struct HeldDropOff : Held {
     DropOff hazard;

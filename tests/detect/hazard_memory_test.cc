@@ -77,7 +77,11 @@ StairsUp MeasuredStairs(double z) {
   return s;
 }
 
+// The memory with hazards held after one measurement (min_measurements 1):
+// these tests are about the confirmation; AFragmentMeasuredOnceIsNotHeld
+// tests the default.
 struct Memory {
+  Memory() { options.min_measurements = 1; }
   HazardMemory memory;
   HazardMemoryOptions options;
   HazardMemoryOutput Step(const View& view, int64_t index, std::vector<DropOff> drop_offs,
@@ -172,6 +176,28 @@ TEST(HazardMemory, ForgetsWhatTheFrameContradictsOrCannotPlace) {
   }
 }
 
+TEST(HazardMemory, AFragmentMeasuredOnceIsNotHeld) {
+  const View view = Render(DropScene(2.5, 0.5));
+  Memory m;
+  m.options = HazardMemoryOptions();
+  ASSERT_EQ(m.options.min_measurements, 2);
+  m.Step(view, 0, {MeasuredDropOff(2.5)});
+  EXPECT_TRUE(m.Step(view, 1, {}).drop_offs.empty()) << "measured in one frame only";
+  // Measured in two consecutive frames: held.
+  m.Step(view, 2, {MeasuredDropOff(2.5)});
+  m.Step(view, 3, {MeasuredDropOff(2.5)});
+  const HazardMemoryOutput held = m.Step(view, 4, {});
+  ASSERT_EQ(held.drop_offs.size(), 1u);
+  EXPECT_TRUE(held.drop_offs[0].held);
+  // Two measurements with a frame between them are not consecutive.
+  Memory gap;
+  gap.options = HazardMemoryOptions();
+  gap.Step(view, 0, {MeasuredDropOff(2.5)});
+  gap.Step(view, 1, {});
+  gap.Step(view, 2, {MeasuredDropOff(2.5)});
+  EXPECT_TRUE(gap.Step(view, 3, {}).drop_offs.empty());
+}
+
 TEST(HazardMemory, AMeasuredHazardReplacesTheHeldOne) {
   const View view = Render(DropScene(2.5, 0.5));
   Memory m;
@@ -240,6 +266,9 @@ TEST(HazardMemory, OptionsAreChecked) {
   EXPECT_FALSE(bad.Check(&why));
   bad = HazardMemoryOptions();
   bad.far_far_m = 0.1;  // nearer than far_near_m
+  EXPECT_FALSE(bad.Check(&why));
+  bad = HazardMemoryOptions();
+  bad.min_measurements = 0;
   EXPECT_FALSE(bad.Check(&why));
   HazardOptions hazards;
   hazards.memory.max_age_s = -1.0;
