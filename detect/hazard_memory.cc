@@ -61,7 +61,7 @@ bool SameEdge(const Segment3& a, const Segment3& b, double max_m) {
 // confirmed rest appended to *out (held = true), this frame's measured
 // ones held.
 template <typename HeldT, typename HazardT>
-void Carry(const HazardMemoryInput& in, const HazardMemoryOptions& o, bool enabled, HeldKind kind,
+void Carry(const HazardMemoryInput& in, const HazardMemoryOptions& o, bool enabled, int min_measurements, HeldKind kind,
            const std::vector<HazardT>& measured, std::vector<HeldT>* held, std::vector<HazardT>* out) {
   if (!enabled) {
     held->clear();
@@ -93,7 +93,7 @@ void Carry(const HazardMemoryInput& in, const HazardMemoryOptions& o, bool enabl
                              }),
               held->end());
   for (const HeldT& h : *held) {
-    if (h.measurements < o.min_measurements) continue;
+    if (h.measurements < min_measurements) continue;
     const Segment3 s = floor_segment(h);
     if (!internal::ConfirmHeldEdge(in, s.a_in_floor, s.b_in_floor, kind, o)) continue;
     HazardT hazard = h.hazard;
@@ -168,7 +168,8 @@ bool ConfirmHeldEdge(const HazardMemoryInput& in, const Eigen::Vector3d& a, cons
 }  // namespace internal
 
 bool HazardMemoryOptions::Check(std::string* why) const {
-  if (!(max_age_s >= 0) || !(same_hazard_m > 0) || min_measurements < 1)
+  if (!(max_age_s >= 0) || !(same_hazard_m > 0) || drop_off_min_measurements < 1 ||
+      stairs_min_measurements < 1)
     return Fail(why, "hazard memory age, radius or measurement count out of range");
   if (!(sample_step_m > 0 && near_offset_m > 0 && far_near_m > 0 && far_far_m >= far_near_m && riser_beyond_m > 0))
     return Fail(why, "hazard memory sample offsets out of range");
@@ -194,8 +195,8 @@ HazardMemoryOutput HazardMemory::Process(const HazardMemoryInput& in, const Haza
     stairs_.clear();
   }
   last_index_ = in.frame_index;
-  Carry(in, o, o.drop_offs, HeldKind::kDropOff, in.drop_offs, &drop_offs_, &out.drop_offs);
-  Carry(in, o, o.stairs, HeldKind::kStairsUp, in.stairs_up, &stairs_, &out.stairs_up);
+  Carry(in, o, o.drop_offs, o.drop_off_min_measurements, HeldKind::kDropOff, in.drop_offs, &drop_offs_, &out.drop_offs);
+  Carry(in, o, o.stairs, o.stairs_min_measurements, HeldKind::kStairsUp, in.stairs_up, &stairs_, &out.stairs_up);
   return out;
 }
 
@@ -210,8 +211,10 @@ void RegisterOptions(const std::string& prefix, HazardMemoryOptions* o, core::Op
              "ego-motion puts it");
   r->AddDouble(prefix + "max_age_s", &o->max_age_s, 0.0, 60.0, "s",
                "A held hazard is forgotten this long after its last measurement");
-  r->AddInt(prefix + "min_measurements", &o->min_measurements, 1, 1000, "frames",
-            "A hazard is held only once measured in this many consecutive frames (a one-frame fragment is not)");
+  r->AddInt(prefix + "drop_off_min_measurements", &o->drop_off_min_measurements, 1, 1000, "frames",
+            "A drop-off is held only once measured in this many consecutive frames (a one-frame fragment is not)");
+  r->AddInt(prefix + "stairs_min_measurements", &o->stairs_min_measurements, 1, 1000, "frames",
+            "Stairs up are held only once measured in this many consecutive frames");
   r->AddDouble(prefix + "same_hazard_m", &o->same_hazard_m, 0.01, 5.0, "m",
                "A measured hazard replaces a held one of its type whose midpoint lies within this of it (parallel "
                "within 20 deg)");

@@ -14,7 +14,7 @@
 //    rays find floor beyond its foot.
 // A held hazard is reported with `held` set and yields to any measured one
 // of its type within same_hazard_m. Only a hazard measured in
-// min_measurements consecutive frames is held; it is forgotten max_age_s after its
+// *_min_measurements consecutive frames is held; it is forgotten max_age_s after its
 // last measurement, or at once when the ego-motion is missing.
 #pragma once
 
@@ -41,10 +41,14 @@ struct HazardMemoryOptions {
   // Held at most this long (s) after the hazard was last measured; counted
   // in frames of the source's nominal rate.
   double max_age_s = 1.0;
-  // Held only once measured in this many consecutive frames: the detectors'
-  // one-frame fragments beside a real edge are not carried on (with 1, the
-  // Kinect's held drop-offs on the training worlds were mostly false).
-  int min_measurements = 2;
+  // Held only once measured in this many consecutive frames. Drop-offs: 2,
+  // so the frontier's one-frame fragments beside a real edge are not carried
+  // on (with 1, the Kinect's held drop-offs on the training worlds were two
+  // thirds false). Stairs: 1 (the geometric stairs test rarely fires on
+  // anything else: on the training worlds 338 of 353 held Kinect stairs and
+  // all 125 held stereo ones matched real stairs).
+  int drop_off_min_measurements = 2;
+  int stairs_min_measurements = 1;
   // A measured hazard replaces a held one of its type whose midpoint lies
   // within this (m) of it, parallel within 20 deg (the scorer's match,
   // docs/metrics.md).

@@ -77,11 +77,11 @@ StairsUp MeasuredStairs(double z) {
   return s;
 }
 
-// The memory with hazards held after one measurement (min_measurements 1):
+// The memory with hazards held after one measurement (*_min_measurements 1):
 // these tests are about the confirmation; AFragmentMeasuredOnceIsNotHeld
 // tests the default.
 struct Memory {
-  Memory() { options.min_measurements = 1; }
+  Memory() { options.drop_off_min_measurements = options.stairs_min_measurements = 1; }
   HazardMemory memory;
   HazardMemoryOptions options;
   HazardMemoryOutput Step(const View& view, int64_t index, std::vector<DropOff> drop_offs,
@@ -180,7 +180,7 @@ TEST(HazardMemory, AFragmentMeasuredOnceIsNotHeld) {
   const View view = Render(DropScene(2.5, 0.5));
   Memory m;
   m.options = HazardMemoryOptions();
-  ASSERT_EQ(m.options.min_measurements, 2);
+  ASSERT_EQ(m.options.drop_off_min_measurements, 2);
   m.Step(view, 0, {MeasuredDropOff(2.5)});
   EXPECT_TRUE(m.Step(view, 1, {}).drop_offs.empty()) << "measured in one frame only";
   // Measured in two consecutive frames: held.
@@ -268,7 +268,7 @@ TEST(HazardMemory, OptionsAreChecked) {
   bad.far_far_m = 0.1;  // nearer than far_near_m
   EXPECT_FALSE(bad.Check(&why));
   bad = HazardMemoryOptions();
-  bad.min_measurements = 0;
+  bad.stairs_min_measurements = 0;
   EXPECT_FALSE(bad.Check(&why));
   HazardOptions hazards;
   hazards.memory.max_age_s = -1.0;
