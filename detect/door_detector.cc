@@ -131,6 +131,10 @@ struct DoorColumn {
   // level seen past an edge), if any.
   bool has_below = false;
   Eigen::Vector2d below_far_xz = Eigen::Vector2d::Zero();
+  // The farthest point at a step's height (step_min_height_m up to the
+  // band), if any: treads seen through an opening stairs rise from.
+  bool has_step = false;
+  Eigen::Vector2d step_far_xz = Eigen::Vector2d::Zero();
 };
 
 // The floor-frame direction of pixel (u, v)'s ray.
@@ -190,7 +194,7 @@ std::vector<DoorColumn> BandColumns(const DoorInput& in, const DoorOptions& o) {
   std::vector<double> xs, zs, rs, ts;
   for (DoorColumn& c : columns) {
     xs.clear(), zs.clear(), rs.clear(), ts.clear();
-    double floor_far = -1.0, below_far = -1.0;
+    double floor_far = -1.0, below_far = -1.0, step_far = -1.0;
     for (int p : c.pixels) {
       const cv::Vec3f& q = point[p];
       if (std::isnan(q[1])) continue;
@@ -200,6 +204,9 @@ std::vector<DoorColumn> BandColumns(const DoorInput& in, const DoorOptions& o) {
       } else if (q[1] < -o.below_floor_m) {
         const double r = std::hypot(q[0], q[2]);
         if (r > below_far) below_far = r, c.below_far_xz = Eigen::Vector2d(q[0], q[2]);
+      } else if (q[1] >= o.step_min_height_m && q[1] < o.band_min_height_m) {
+        const double r = std::hypot(q[0], q[2]);
+        if (r > step_far) step_far = r, c.step_far_xz = Eigen::Vector2d(q[0], q[2]);
       }
       if (q[1] < o.band_min_height_m || q[1] > o.band_max_height_m) continue;
       const double r = std::hypot(q[0], q[2]);
@@ -209,6 +216,7 @@ std::vector<DoorColumn> BandColumns(const DoorInput& in, const DoorOptions& o) {
     }
     c.has_floor = floor_far > 0.0;
     c.has_below = below_far > 0.0;
+    c.has_step = step_far > 0.0;
     if (static_cast<int>(xs.size()) >= o.min_band_points) {
       c.valid = true;
       c.range = Median(&rs);
@@ -416,19 +424,26 @@ class WallView {
   void Judge(int lo, int hi, std::vector<Door>* doors) const {
     if (hi <= lo + 1) return;
     const bool left_edge = lo < 0, right_edge = hi >= n_;
-    int deeper = 0, other = 0, down = 0, outer_deeper = -1;
+    int deeper = 0, other = 0, down = 0, up = 0, outer_deeper = -1;
     for (int k = lo + 1; k < hi; ++k) {
       if (kind_[k] == kDeeper) {
         ++deeper;
         // The opening looks down onto a lower level (a stairwell or a drop
         // behind the wall line): not a door onto a room.
         if (columns_[k].has_below && nrm_.dot(columns_[k].below_far_xz - a_) > 0.0) ++down;
+        // ... or up a flight rising from the wall line: step-high surfaces
+        // there or beyond it, and no floor going on through.
+        if (columns_[k].has_step && nrm_.dot(columns_[k].step_far_xz - a_) > -Tolerance(k) &&
+            !(columns_[k].has_floor && nrm_.dot(columns_[k].floor_far_xz - a_) > o_.up_floor_through_m))
+          ++up;
         if (outer_deeper < 0 || right_edge) outer_deeper = k;  // the deeper column nearest the field's edge
       } else if (kind_[k] == kOther) {
         ++other;
       }
     }
-    if (deeper < 2 || deeper < o_.min_deeper_fraction * (deeper + other) || down > o_.max_down_fraction * deeper) return;
+    if (deeper < 2 || deeper < o_.min_deeper_fraction * (deeper + other) || down > o_.max_down_fraction * deeper ||
+        up > o_.max_up_fraction * deeper)
+      return;
     if (!left_edge && SideSupport(lo, -1) < o_.min_side_columns) return;
     if (!right_edge && SideSupport(hi, +1) < o_.min_side_columns) return;
     // Within the range where the wall band is wider than the noise.
@@ -525,6 +540,9 @@ bool DoorOptions::Check(std::string* why) const {
     return Fail(why, "doors.no_return_min_fraction must lie in (0, 1]");
   if (!(min_gap_depth_m > 0 && floor_band_m > 0 && min_deeper_fraction > 0 && min_deeper_fraction <= 1 && min_side_columns >= 1))
     return Fail(why, "doors gap options out of range");
+  if (!(step_min_height_m > floor_band_m && step_min_height_m < band_min_height_m && up_floor_through_m >= 0 &&
+        max_up_fraction >= 0 && max_up_fraction <= 1))
+    return Fail(why, "doors step options out of range (step_min_height_m between floor_band_m and band_min_height_m)");
   if (!(max_tilt_deg > 0 && max_tilt_deg <= 90)) return Fail(why, "doors.max_tilt_deg must lie in (0, 90]");
   if (!(merge_angle_deg >= 0 && merge_distance_px >= 0 && merge_gap_px >= 0)) return Fail(why, "doors merge options must be >= 0");
   if (side_offset_px < 1 || side_band_px < 1 || sample_step_px < 1 || side_reach_px < side_band_px) return Fail(why, "doors side bands must be >= 1 px");
@@ -699,6 +717,14 @@ void RegisterOptions(const std::string& prefix, DoorOptions* o, core::OptionRegi
   r->AddDouble(prefix + "jamb_view_margin_m", &o->jamb_view_margin_m, 0.0, 5.0, "m",
                "Wall-gap method: where the view ends below min_jamb_top_m, the wall beside a gap reaches to within "
                "this (m) of the view's top");
+  r->AddDouble(prefix + "step_min_height_m", &o->step_min_height_m, 0.0, 2.0, "m",
+               "Wall-gap method: points from this high up to the band are step-high (treads seen through an opening)");
+  r->AddDouble(prefix + "up_floor_through_m", &o->up_floor_through_m, 0.0, 5.0, "m",
+               "Wall-gap method: a column whose floor reaches this far behind the wall line sees the floor go on "
+               "through the opening");
+  r->AddDouble(prefix + "max_up_fraction", &o->max_up_fraction, 0.0, 1.0, "fraction",
+               "Wall-gap method: a gap is no door when more than this share of its deeper columns see step-high "
+               "surfaces from the wall line on and no floor going on through (stairs up set in a wall opening)");
   r->AddDouble(prefix + "below_floor_m", &o->below_floor_m, 0.0, 5.0, "m",
                "Wall-gap method: points this far (m) under the floor plane are a lower level");
   r->AddDouble(prefix + "max_down_fraction", &o->max_down_fraction, 0.0, 1.0, "",

@@ -77,6 +77,14 @@ struct DoorOptions {
   // opening, a drop), which the drop-off and stairs detectors report.
   double below_floor_m = 0.10;
   double max_down_fraction = 0.3;
+  // ... and when more than max_up_fraction of them see step-high surfaces
+  // (step_min_height_m up to the band) at the wall line or behind it, with
+  // no floor reaching up_floor_through_m behind it: stairs up rising from
+  // the wall line (a stairwell whose first riser is flush with the wall),
+  // which the stairs detector reports. A doorway shows the floor going on.
+  double step_min_height_m = 0.08;
+  double up_floor_through_m = 0.10;
+  double max_up_fraction = 0.5;
   int min_side_columns = 3;
   // The wall columns on either side of the gap reach at least this high (a
   // wall beside a doorway does; furniture tops end lower) or, where the

@@ -204,6 +204,32 @@ TEST(DoorDetector, AnOpeningOntoALowerLevelIsNoDoor) {
   EXPECT_EQ(Detect(scene, any_level).doors.size(), 1u);
 }
 
+// Stairs up rising from a wall opening, their first riser flush with the
+// wall: through the gap the camera sees treads going up, and no floor
+// going on. The stairs detector's hazard, not an open door; the same
+// opening onto a room is one.
+TEST(DoorDetector, AnOpeningStairsRiseFromIsNoDoor) {
+  auto stairwell = [](bool stairs) {
+    HazardScene scene = Doorway(2.5, -0.5, 0.5, 8.0);
+    if (stairs) {
+      for (int k = 0; k < 10; ++k) {
+        scene.boxes.push_back({Eigen::Vector3d(-0.5, 0.0, 2.5 + 0.28 * k), Eigen::Vector3d(0.5, 0.17 * (k + 1), 8.0),
+                               cv::Vec3b(120, 140, 160)});
+      }
+    }
+    return scene;
+  };
+  EXPECT_EQ(Detect(stairwell(false)).doors.size(), 1u);
+  EXPECT_TRUE(Detect(stairwell(true)).doors.empty());
+  DoorOptions any_level;
+  any_level.max_up_fraction = 1.0;
+  EXPECT_EQ(Detect(stairwell(true), any_level).doors.size(), 1u) << "the opening itself is found";
+  DoorOptions bad;
+  bad.step_min_height_m = bad.band_min_height_m;
+  std::string why;
+  EXPECT_FALSE(bad.Check(&why));
+}
+
 // Pitched down 35 deg, a doorway towards the image's side: its posts lean
 // across image columns, and the columns beside a post's foot look through
 // the opening higher up. Columns of one floor-frame bearing keep each post
