@@ -419,6 +419,24 @@ class WallView {
     return top >= std::min(o_.min_jamb_top_m, view - o_.jamb_view_margin_m);
   }
 
+  // The wall runs on from its last column k0 beside the gap, outward, for at
+  // least min_post_wall_m along the line (see DoorOptions), or on out of the
+  // measured field (a doorway at the image's edge shows little wall beyond
+  // its post).
+  bool PostWallOk(int k0, int step) const {
+    if (o_.min_post_wall_m <= 0.0) return true;
+    for (int k = k0; k >= 0 && k < n_; k += step) {
+      if (kind_[k] == kNone) continue;
+      if (kind_[k] == kWall) {
+        if (std::abs(along_[k] - along_[k0]) >= o_.min_post_wall_m) return true;
+        continue;
+      }
+      if (kind_[k] == kOther && off_[k] < -Tolerance(k)) continue;  // hidden by something in front of the wall
+      return false;
+    }
+    return true;
+  }
+
   // The gap between wall columns lo and hi; lo = -1 / hi = n: the measured
   // field's edge (a partial door: one post out of the field).
   void Judge(int lo, int hi, std::vector<Door>* doors) const {
@@ -454,6 +472,8 @@ class WallView {
     if (!right_edge && Occluded(hi, -1, lo)) return;
     if (!left_edge && !JambOk(lo, -1)) return;
     if (!right_edge && !JambOk(hi, +1)) return;
+    if (!left_edge && !PostWallOk(lo, -1)) return;
+    if (!right_edge && !PostWallOk(hi, +1)) return;
     // A partial door runs to the field's edge: the last seen column there
     // looks through the opening; its far end is that column's point on the
     // wall line, and the width seen is a lower bound.
@@ -554,6 +574,7 @@ bool DoorOptions::Check(std::string* why) const {
   if (!(max_wall_difference_m > 0 && min_jamb_height_m >= 0 && max_distance_m > 0))
     return Fail(why, "doors wall difference, jamb height and distance out of range");
   if (!(edge_fattening_px >= 0)) return Fail(why, "doors.edge_fattening_px must be >= 0");
+  if (!(min_post_wall_m >= 0)) return Fail(why, "doors.min_post_wall_m must be >= 0");
   return memory.Check(why);
 }
 
@@ -702,6 +723,9 @@ void RegisterOptions(const std::string& prefix, DoorOptions* o, core::OptionRegi
   r->AddDouble(prefix + "jamb_reach_m", &o->jamb_reach_m, 0.0, 5.0, "m",
                "Wall-gap method: the wall beside a gap is judged tall over its columns within this (m) along the "
                "wall of the post (and at least 2 min_side_columns of them)");
+  r->AddDouble(prefix + "min_post_wall_m", &o->min_post_wall_m, 0.0, 5.0, "m",
+               "Wall-gap method: the wall beside a gap runs on from the post for at least this (m) along the line "
+               "(0 = not checked; a table's or chair's leg lined up with others ends within centimetres)");
   r->AddBool(prefix + "partial", &o->partial,
             "Wall-gap method: also report a door whose one post is out of the measured field (partial: true; "
             "width_m is the width seen, a lower bound)");

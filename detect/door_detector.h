@@ -113,6 +113,14 @@ struct DoorOptions {
   // for a -35 deg pitch at the image's side), and the columns just beside
   // its foot look through the opening higher up.
   double jamb_reach_m = 0.4;
+  // The wall beside a gap runs on from the post for at least
+  // min_post_wall_m along the line (its wall columns, across columns hidden
+  // by something in front of it, up to the first column seen behind the
+  // line), or on out of the measured field: a wall beside a doorway does.
+  // The legs of a table and of chairs standing in a row, or a pole, fit a
+  // "wall" line by chance, the room's back wall seen between them as its
+  // gaps, and each such "post" ends within centimetres.
+  double min_post_wall_m = 0.0;
   // Edges: how far (pixels) a depth edge lies inside the opening because the
   // sensor's matcher fattens the foreground (stereo block matching: about
   // half its correlation window; 0 = none corrected).

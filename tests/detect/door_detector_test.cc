@@ -230,6 +230,45 @@ TEST(DoorDetector, AnOpeningStairsRiseFromIsNoDoor) {
   EXPECT_FALSE(bad.Check(&why));
 }
 
+// Chair backs and table legs standing in a row in front of a room's back
+// wall: thin uprights on one line, the wall seen between them. A line fit
+// takes the row for a wall with door-wide gaps; a wall beside a doorway
+// runs on from its post, an upright ends within centimetres.
+TEST(DoorDetector, UprightsInARowAreNoWall) {
+  HazardScene row;
+  row.AddFloor(-1.0, 12.0, 0.0);
+  row.boxes.push_back({Eigen::Vector3d(-4, 0, 3.5), Eigen::Vector3d(4, 2.5, 3.6), cv::Vec3b(210, 210, 215)});
+  for (double x : {-1.8, -0.9, 0.0, 0.9, 1.8}) {
+    row.boxes.push_back({Eigen::Vector3d(x - 0.03, 0, 2.6), Eigen::Vector3d(x + 0.03, 1.0, 2.66), cv::Vec3b(90, 90, 95)});
+  }
+  DoorOptions unchecked;
+  unchecked.min_post_wall_m = 0.0;
+  EXPECT_FALSE(Detect(row, unchecked).doors.empty()) << "the row passes as a wall with doorways";
+  DoorOptions checked;
+  checked.min_post_wall_m = 0.15;
+  EXPECT_TRUE(Detect(row, checked).doors.empty());
+  // A doorway in a wall is still found, its posts 0.2 m from the wall's ends.
+  HazardScene door = Doorway(2.6, -0.45, 0.45, 2.6 + 2.0);
+  EXPECT_EQ(Detect(door, checked).doors.size(), 1u);
+  HazardScene stubs;
+  stubs.AddFloor(-1.0, 12.0, 0.0);
+  stubs.boxes.push_back({Eigen::Vector3d(-0.65, 0, 2.6), Eigen::Vector3d(-0.45, 2.5, 2.72), cv::Vec3b(210, 210, 215)});
+  stubs.boxes.push_back({Eigen::Vector3d(0.45, 0, 2.6), Eigen::Vector3d(0.65, 2.5, 2.72), cv::Vec3b(210, 210, 215)});
+  stubs.boxes.push_back({Eigen::Vector3d(-4, 0, 4.6), Eigen::Vector3d(4, 2.5, 4.7), cv::Vec3b(180, 200, 190)});
+  // (Their outer ends, open to the far wall, are partial doors.)
+  int whole = 0;
+  for (const Door& d : Detect(stubs, checked).doors) {
+    if (d.partial) continue;
+    ++whole;
+    EXPECT_NEAR(d.width_m, 0.90, 0.03);
+  }
+  EXPECT_EQ(whole, 1) << "wall stubs 0.2 m long beside the doorway";
+  DoorOptions bad;
+  bad.min_post_wall_m = -0.1;
+  std::string why;
+  EXPECT_FALSE(bad.Check(&why));
+}
+
 // Pitched down 35 deg, a doorway towards the image's side: its posts lean
 // across image columns, and the columns beside a post's foot look through
 // the opening higher up. Columns of one floor-frame bearing keep each post
