@@ -431,7 +431,9 @@ class WallView {
         if (std::abs(along_[k] - along_[k0]) >= o_.min_post_wall_m) return true;
         continue;
       }
-      if (kind_[k] == kOther && off_[k] < -Tolerance(k)) continue;  // hidden by something in front of the wall
+      // Hidden by something in front of the wall, or a wall turning at a
+      // corner: on; an opening seen behind the line ends the wall.
+      if (kind_[k] == kOther) continue;
       return false;
     }
     return true;

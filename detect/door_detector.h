@@ -120,7 +120,7 @@ struct DoorOptions {
   // The legs of a table and of chairs standing in a row, or a pole, fit a
   // "wall" line by chance, the room's back wall seen between them as its
   // gaps, and each such "post" ends within centimetres.
-  double min_post_wall_m = 0.0;
+  double min_post_wall_m = 0.15;
   // Edges: how far (pixels) a depth edge lies inside the opening because the
   // sensor's matcher fattens the foreground (stereo block matching: about
   // half its correlation window; 0 = none corrected).
