@@ -198,15 +198,17 @@ std::vector<DoorColumn> BandColumns(const DoorInput& in, const DoorOptions& o) {
     for (int p : c.pixels) {
       const cv::Vec3f& q = point[p];
       if (std::isnan(q[1])) continue;
+      // The farthest point of a level: floor, below the floor, step-high.
+      const auto keep_farthest = [&q](double* far, Eigen::Vector2d* xz) {
+        const double r = std::hypot(q[0], q[2]);
+        if (r > *far) *far = r, *xz = Eigen::Vector2d(q[0], q[2]);
+      };
       if (std::abs(q[1]) <= o.floor_band_m) {
-        const double r = std::hypot(q[0], q[2]);
-        if (r > floor_far) floor_far = r, c.floor_far_xz = Eigen::Vector2d(q[0], q[2]);
+        keep_farthest(&floor_far, &c.floor_far_xz);
       } else if (q[1] < -o.below_floor_m) {
-        const double r = std::hypot(q[0], q[2]);
-        if (r > below_far) below_far = r, c.below_far_xz = Eigen::Vector2d(q[0], q[2]);
+        keep_farthest(&below_far, &c.below_far_xz);
       } else if (q[1] >= o.step_min_height_m && q[1] < o.band_min_height_m) {
-        const double r = std::hypot(q[0], q[2]);
-        if (r > step_far) step_far = r, c.step_far_xz = Eigen::Vector2d(q[0], q[2]);
+        keep_farthest(&step_far, &c.step_far_xz);
       }
       if (q[1] < o.band_min_height_m || q[1] > o.band_max_height_m) continue;
       const double r = std::hypot(q[0], q[2]);

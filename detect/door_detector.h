@@ -114,9 +114,10 @@ struct DoorOptions {
   // its foot look through the opening higher up.
   double jamb_reach_m = 0.4;
   // The wall beside a gap runs on from the post for at least
-  // min_post_wall_m along the line (its wall columns, across columns hidden
-  // by something in front of it, up to the first column seen behind the
-  // line), or on out of the measured field: a wall beside a doorway does.
+  // min_post_wall_m along the line (its wall columns, passing over columns
+  // off the line, such as something in front of it or the wall turning at a
+  // corner, up to the first column seen min_gap_depth_m behind the line), or
+  // on out of the measured field: a wall beside a doorway does.
   // The legs of a table and of chairs standing in a row, or a pole, fit a
   // "wall" line by chance, the room's back wall seen between them as its
   // gaps, and each such "post" ends within centimetres.

@@ -14,8 +14,8 @@
 //    rays find floor beyond its foot.
 // A held hazard is reported with `held` set and yields to any measured one
 // of its type within same_hazard_m. Only a hazard measured in
-// *_min_measurements consecutive frames is held; it is forgotten max_age_s after its
-// last measurement, or at once when the ego-motion is missing.
+// *_min_measurements consecutive frames is held; it is forgotten max_age_s
+// after its last measurement, or at once when the ego-motion is missing.
 #pragma once
 
 #include <Eigen/Core>
