@@ -78,6 +78,9 @@ struct Lip {
   FloorPoint2 p;
   double drop = kNaN;  // NaN: no return beyond
   cv::Point px;
+  // Placed at the bottom row's floor point (the column's first reading lies
+  // below the floor): a bound, the edge lies at or before it.
+  bool truncated = false;
 };
 
 // Would the floor plane, had it continued, be seen at row v of column u
@@ -183,6 +186,7 @@ void EvaluateLip(const Frame& f, const FrontierOptions& o, int u, int vg, std::v
     const std::optional<Eigen::Vector3d> hit = f.FloorHit(rows - 1, u);
     if (!hit) return;
     lip.p = {hit->x(), hit->z(), u};
+    lip.truncated = true;
     dist = std::hypot(hit->x(), hit->z());
   } else {
     const cv::Vec3f& g = f.P(vg, u);
@@ -282,6 +286,42 @@ void EvaluateLip(const Frame& f, const FrontierOptions& o, int u, int vg, std::v
   lips->push_back(lip);
 }
 
+// Sequential RANSAC lines through the lips (floor x, z), kept when dense in
+// the columns they span; appended to *out.
+void FitLipLines(const FrontierOptions& o, const std::vector<Lip>& lips, int cols, std::vector<DropOff>* out,
+                 std::vector<cv::Point>* lip_pixels) {
+  std::vector<FloorPoint2> points;
+  points.reserve(lips.size());
+  for (const Lip& l : lips) points.push_back(l.p);
+  const std::vector<FloorLineFit> fits =
+      FitFloorLines(points, o.fit_inlier_m, o.fit_inlier_per_m, o.min_support, o.min_length_m, o.max_lines,
+                    o.ransac_iterations, o.seed);
+  for (const FloorLineFit& fit : fits) {
+    int u_min = cols, u_max = -1;
+    for (int i : fit.inliers) u_min = std::min(u_min, lips[i].p.u), u_max = std::max(u_max, lips[i].p.u);
+    const double scanned = (u_max - u_min) / static_cast<double>(o.column_stride_px) + 1.0;
+    if (fit.inliers.size() < o.min_column_density * scanned) continue;
+    std::vector<double> drops;
+    for (int i : fit.inliers) {
+      if (std::isfinite(lips[i].drop)) drops.push_back(lips[i].drop);
+    }
+    // A height only when most lip points measured one.
+    const double height = 2 * drops.size() >= fit.inliers.size() ? Median(&drops) : kNaN;
+    if (!std::isfinite(height) && o.no_return_min_view_angle_deg > 0.0) {
+      // Silence past a line seen nearly along the line of sight is what a
+      // side wall at grazing incidence gives (the pattern fades there as on
+      // the far floor): such a lip needs readings beyond it.
+      const Eigen::Vector2d mid = 0.5 * (fit.a + fit.b), dir = fit.b - fit.a;
+      const double n = mid.norm() * dir.norm();
+      if (n > 1e-12 && std::abs(mid.dot(dir)) / n > std::cos(o.no_return_min_view_angle_deg * M_PI / 180.0)) continue;
+    }
+    if (lip_pixels) {
+      for (int i : fit.inliers) lip_pixels->push_back(lips[i].px);
+    }
+    out->push_back(MakeDropOff(fit.a, fit.b, height, "frontier", static_cast<double>(fit.inliers.size())));
+  }
+}
+
 std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vector<cv::Point>* lip_pixels) {
   std::vector<Lip> lips;
   const int rows = f.size.height, cols = f.size.width;
@@ -320,37 +360,18 @@ std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vec
       }
     }
   }
-  std::vector<FloorPoint2> points;
-  points.reserve(lips.size());
-  for (const Lip& l : lips) points.push_back(l.p);
-  const std::vector<FloorLineFit> fits =
-      FitFloorLines(points, o.fit_inlier_m, o.fit_inlier_per_m, o.min_support, o.min_length_m, o.max_lines,
-                    o.ransac_iterations, o.seed);
+  // Measured lips first. The truncated ones lie along the image's bottom row,
+  // beyond the true edge wherever it has left the view: fitted with the
+  // measured lips of an oblique edge they turn its line towards the bottom
+  // row (on the forced drop-off training worlds, most of the Kinect's false
+  // drop-offs were such lines, 20-35 deg off the edge while the chair stood
+  // or turned beside it). With truncated_lips_alone they make a line only in
+  // a frame where the measured lips make none.
   std::vector<DropOff> out;
-  for (const FloorLineFit& fit : fits) {
-    int u_min = cols, u_max = -1;
-    for (int i : fit.inliers) u_min = std::min(u_min, lips[i].p.u), u_max = std::max(u_max, lips[i].p.u);
-    const double scanned = (u_max - u_min) / static_cast<double>(o.column_stride_px) + 1.0;
-    if (fit.inliers.size() < o.min_column_density * scanned) continue;
-    std::vector<double> drops;
-    for (int i : fit.inliers) {
-      if (std::isfinite(lips[i].drop)) drops.push_back(lips[i].drop);
-    }
-    // A height only when most lip points measured one.
-    const double height = 2 * drops.size() >= fit.inliers.size() ? Median(&drops) : kNaN;
-    if (!std::isfinite(height) && o.no_return_min_view_angle_deg > 0.0) {
-      // Silence past a line seen nearly along the line of sight is what a
-      // side wall at grazing incidence gives (the pattern fades there as on
-      // the far floor): such a lip needs readings beyond it.
-      const Eigen::Vector2d mid = 0.5 * (fit.a + fit.b), dir = fit.b - fit.a;
-      const double n = mid.norm() * dir.norm();
-      if (n > 1e-12 && std::abs(mid.dot(dir)) / n > std::cos(o.no_return_min_view_angle_deg * M_PI / 180.0)) continue;
-    }
-    if (lip_pixels) {
-      for (int i : fit.inliers) lip_pixels->push_back(lips[i].px);
-    }
-    out.push_back(MakeDropOff(fit.a, fit.b, height, "frontier", static_cast<double>(fit.inliers.size())));
-  }
+  std::vector<Lip> measured, truncated;
+  for (const Lip& l : lips) (l.truncated && o.truncated_lips_alone ? truncated : measured).push_back(l);
+  FitLipLines(o, measured, cols, &out, lip_pixels);
+  if (out.empty()) FitLipLines(o, truncated, cols, &out, lip_pixels);
   return out;
 }
 
@@ -682,6 +703,10 @@ void RegisterOptions(const std::string& prefix, FrontierOptions* o, core::Option
   r->AddBool(prefix + "truncated_lips", &o->truncated_lips,
              "Allow lips whose floor run starts at the image's bottom row, shorter runs included (the chair standing "
              "at the edge)");
+  r->AddBool(prefix + "truncated_lips_alone", &o->truncated_lips_alone,
+             "Lips at the bottom row's floor point (the column's first reading below the floor) make a line only in a "
+             "frame whose measured lips make none: they lie beyond an edge that has left the view and turn a measured "
+             "oblique edge's line towards the bottom row");
   r->AddDouble(prefix + "no_return_min_view_angle_deg", &o->no_return_min_view_angle_deg, 0.0, 89.9, "deg",
                "A lip line without measured drop height (nothing returned beyond) must cross the line of sight to "
                "its midpoint at least this steeply (deg): silence past a line seen along the view is a side wall at "

@@ -127,6 +127,12 @@ struct FrontierOptions {
   // gives a lip at the bottom row's floor point (the chair stands at the
   // edge and the floor before it has left the view).
   bool truncated_lips = true;
+  // The lips at the bottom row's floor point are a bound (the edge lies at or
+  // before them), not the edge: with truncated_lips_alone they are fitted
+  // only in a frame where the measured lips give no line. Fitted with the
+  // measured lips of an oblique edge whose near part has left the view they
+  // turn its line towards the image's bottom row.
+  bool truncated_lips_alone = true;
   // Appearance lip: when the readings beyond lie well below the floor
   // (median < -max(appearance_min_drop_m, noise_sigmas * sigma_h)) and far
   // beyond (>= appearance_min_beyond_m past the lip), but the floor may have

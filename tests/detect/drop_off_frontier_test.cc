@@ -88,6 +88,41 @@ TEST(DropOffFrontier, TruncatedLipWhenTheFloorBeforeItHasLeftTheView) {
   EXPECT_TRUE(Detect(hf, o).drop_offs.empty());
 }
 
+TEST(DropOffFrontier, AnObliqueEdgeHalfBelowTheViewGivesOneLine) {
+  // The chair turned 30 deg beside a 0.4 m drop 0.8 m ahead (perpendicular):
+  // to the left the edge lies nearer than the bottom row's floor (0.913 m
+  // ahead), to the right it is in view. The columns whose first reading lies
+  // below the floor give truncated lips along the bottom row, which the
+  // measured lips of the edge in view do not explain.
+  HazardScene s;
+  s.yaw_deg = 30.0;
+  s.AddFloor(-6.0, 0.8, 0.0, 6.0);
+  s.AddFloor(0.8, 9.0, -0.4, 6.0, cv::Vec3b(140, 90, 90));
+  const HazardFrame hf = RenderHazardScene(s);
+  DropOffOptions o;
+  o.mask = false;
+  o.lines = false;
+  // Acute angle between a detection and the floor frame's x axis (the image
+  // rows' direction on the floor); the true edge is at 30 deg to it.
+  auto angle_to_rows = [](const DropOff& d) {
+    const Eigen::Vector3d dir = d.segment.b_in_floor - d.segment.a_in_floor;
+    const double a = std::abs(std::atan2(dir.z(), dir.x())) * 180.0 / M_PI;
+    return std::min(a, 180.0 - a);
+  };
+  const DropOffResult r = Detect(hf, o);
+  ASSERT_EQ(r.drop_offs.size(), 1u);
+  EXPECT_NEAR(angle_to_rows(r.drop_offs[0]), 30.0, 2.0);
+  // Its nearest point in view: past the perpendicular foot, which is below the image.
+  EXPECT_GT(r.drop_offs[0].distance_m, 0.8);
+  EXPECT_LT(r.drop_offs[0].distance_m, 0.95);
+  // Fitted together, the truncated lips make a second line along the image
+  // rows, beyond the edge it stands for: a misplaced second drop-off.
+  o.frontier_options.truncated_lips_alone = false;
+  const DropOffResult mixed = Detect(hf, o);
+  ASSERT_EQ(mixed.drop_offs.size(), 2u);
+  EXPECT_LT(std::min(angle_to_rows(mixed.drop_offs[0]), angle_to_rows(mixed.drop_offs[1])), 5.0);
+}
+
 TEST(DropOffFrontier, AppearanceLipBeyondTheFloorRange) {
   // A 0.4 m drop at 3.8 m, a wall at 7 m; no floor reading beyond 3.45 m of
   // depth (horizontal ~3.3 m): the depth alone cannot place the lip.

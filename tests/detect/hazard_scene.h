@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
 #include <opencv2/core.hpp>
@@ -28,6 +29,9 @@ struct HazardBox {
 struct HazardScene {
   double camera_height_m = 0.9;
   double pitch_deg = -20.0;
+  // Heading about the world's up axis (deg): edges along the world's x axis
+  // are then seen at this angle to the image rows.
+  double yaw_deg = 0.0;
   std::vector<HazardBox> boxes;
   core::PinholeCamera camera;  // default 640x480, f = 525
 
@@ -51,6 +55,7 @@ inline HazardFrame RenderHazardScene(const HazardScene& s) {
   world_from_cam.col(0) = Eigen::Vector3d(1, 0, 0);
   world_from_cam.col(1) = Eigen::Vector3d(0, -std::cos(p), std::sin(p));
   world_from_cam.col(2) = Eigen::Vector3d(0, std::sin(p), std::cos(p));
+  world_from_cam = Eigen::AngleAxisd(s.yaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix() * world_from_cam;
   const Eigen::Vector3d c(0, s.camera_height_m, 0);
   const core::PinholeCamera& cam = s.camera;
   core::Frame& f = out.frame;
