@@ -81,6 +81,9 @@ struct Lip {
   // Placed at the bottom row's floor point (the column's first reading lies
   // below the floor): a bound, the edge lies at or before it.
   bool truncated = false;
+  // Horizontal length (m) of the floor run that ends at the lip (0 when
+  // truncated).
+  double run_m = 0.0;
 };
 
 // Would the floor plane, had it continued, be seen at row v of column u
@@ -322,7 +325,9 @@ void FitLipLines(const FrontierOptions& o, const std::vector<Lip>& lips, int col
   }
 }
 
-std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vector<cv::Point>* lip_pixels) {
+// Scans every column of the floor at f's level for lips (EvaluateLip at
+// the far end of each floor run).
+std::vector<Lip> CollectLips(const Frame& f, const FrontierOptions& o) {
   std::vector<Lip> lips;
   const int rows = f.size.height, cols = f.size.width;
   for (int u = o.column_stride_px / 2; u < cols; u += o.column_stride_px) {
@@ -333,6 +338,15 @@ std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vec
     auto long_enough = [&]() {
       return run >= o.min_ground_run_px ||
              (o.truncated_lips && run_is_first && run_start >= rows - 1 - o.min_ground_run_px - o.max_hole_px);
+    };
+    // The lip at the end of the current run, with the run's length.
+    auto lip_at_run_end = [&]() {
+      const size_t before = lips.size();
+      EvaluateLip(f, o, u, last_ground, &lips);
+      if (lips.size() > before) {
+        const cv::Vec3f &p0 = f.P(run_start, u), &p1 = f.P(last_ground, u);
+        lips.back().run_m = std::hypot(p1[0] - p0[0], p1[2] - p0[2]);
+      }
     };
     for (int v = rows - 1; v >= 0; --v) {
       if (f.Valid(v, u)) {
@@ -350,16 +364,22 @@ std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vec
         // at or before the bottom row (the chair stands at the lip).
         if (!any_reading && o.truncated_lips && h < 0.0) EvaluateLip(f, o, u, rows, &lips);
         any_reading = true;
-        if (run > 0 && long_enough()) EvaluateLip(f, o, u, last_ground, &lips);
+        if (run > 0 && long_enough()) lip_at_run_end();
         run = 0;
         last_ground = -1;
       } else if (last_ground >= 0 && last_ground - v > o.max_hole_px) {
-        if (long_enough()) EvaluateLip(f, o, u, last_ground, &lips);
+        if (long_enough()) lip_at_run_end();
         run = 0;
         last_ground = -1;
       }
     }
   }
+  return lips;
+}
+
+std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vector<cv::Point>* lip_pixels) {
+  const int cols = f.size.width;
+  const std::vector<Lip> lips = CollectLips(f, o);
   // Measured lips first. The truncated ones lie along the image's bottom row,
   // beyond the true edge wherever it has left the view: fitted with the
   // measured lips of an oblique edge they turn its line towards the bottom
@@ -372,6 +392,53 @@ std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vec
   for (const Lip& l : lips) (l.truncated && o.truncated_lips_alone ? truncated : measured).push_back(l);
   FitLipLines(o, measured, cols, &out, lip_pixels);
   if (out.empty()) FitLipLines(o, truncated, cols, &out, lip_pixels);
+  if (!o.lower_levels) return out;
+  // A lower level seen past an edge (a landing) may end in a drop of its own.
+  // Each distinct measured drop height is a level: the same scan, with the
+  // floor lowered to it, finds the lips at the far ends of runs on that level
+  // with readings farther below. Only a run at least lower_level_min_run_m
+  // long counts (a landing, not a stair's tread: those are 0.25-0.35 m deep,
+  // and a flight down is one hazard at its top), and only lips with readings
+  // beyond: the lower level's own range is unknown, so silence, colour and
+  // the bottom row tell nothing there.
+  std::vector<double> levels;
+  for (const DropOff& d : out) {
+    if (!d.drop_height_m || *d.drop_height_m < o.lower_level_min_drop_m) continue;
+    bool seen = false;
+    for (double l : levels) seen = seen || std::abs(l - *d.drop_height_m) < o.lower_level_merge_m;
+    if (!seen) levels.push_back(*d.drop_height_m);
+  }
+  FrontierOptions lower = o;
+  lower.no_return = false;
+  lower.appearance = false;
+  lower.truncated_lips = false;
+  lower.lower_levels = false;
+  const size_t upper_lines = out.size();
+  for (double level : levels) {
+    cv::Mat shifted;
+    cv::add(f.in.points_in_floor, cv::Scalar(0.0, level, 0.0), shifted);  // NaN stays NaN
+    DropOffInput in = f.in;
+    in.points_in_floor = shifted;
+    const Frame lowered{in, f.size, f.up, f.height_m + level};
+    std::vector<Lip> level_lips;
+    for (const Lip& l : CollectLips(lowered, lower)) {
+      if (l.run_m >= o.lower_level_min_run_m) level_lips.push_back(l);
+    }
+    std::vector<DropOff> found;
+    FitLipLines(lower, level_lips, cols, &found, lip_pixels);
+    for (DropOff& d : found) {
+      // Past an edge of this level's height, not in front of it.
+      bool beyond = false;
+      for (size_t i = 0; i < upper_lines; ++i) {
+        if (out[i].drop_height_m && std::abs(*out[i].drop_height_m - level) < o.lower_level_merge_m &&
+            d.distance_m > out[i].distance_m)
+          beyond = true;
+      }
+      // As high as the level's own threshold (a stereo matcher's far noise
+      // on the lower level gives lips a few centimetres deep).
+      if (beyond && d.drop_height_m && *d.drop_height_m >= o.lower_level_min_drop_m) out.push_back(d);
+    }
+  }
   return out;
 }
 
@@ -558,6 +625,8 @@ bool FrontierOptions::Check(std::string* why) const {
   if (!(no_return_min_view_angle_deg >= 0 && no_return_min_view_angle_deg < 90))
     return Fail(why, "drop_off.frontier.no_return_min_view_angle_deg must lie in [0, 90)");
   if (!(bracket_max_m >= 0)) return Fail(why, "drop_off.frontier.bracket_max_m must be >= 0");
+  if (!(lower_level_min_drop_m > 0 && lower_level_merge_m >= 0 && lower_level_min_run_m >= 0))
+    return Fail(why, "drop_off.frontier lower_level options out of range");
   if (!(appearance_min_drop_m > 0 && appearance_min_beyond_m >= 0 && appearance_rows >= 1 &&
         appearance_half_width_px >= 0 && appearance_model_rows >= 2 && appearance_min_delta > 0 && appearance_sigmas >= 0))
     return Fail(why, "drop_off.frontier appearance options out of range");
@@ -703,6 +772,16 @@ void RegisterOptions(const std::string& prefix, FrontierOptions* o, core::Option
   r->AddBool(prefix + "truncated_lips", &o->truncated_lips,
              "Allow lips whose floor run starts at the image's bottom row, shorter runs included (the chair standing "
              "at the edge)");
+  r->AddBool(prefix + "lower_levels", &o->lower_levels,
+             "Look for drop-offs at the far end of a lower level seen past a drop-off (a landing's own edge)");
+  r->AddDouble(prefix + "lower_level_min_drop_m", &o->lower_level_min_drop_m, 0.0, 5.0, "m",
+               "Lower levels: only past drop-offs at least this high (measured), and only lower drop-offs at least this "
+               "high");
+  r->AddDouble(prefix + "lower_level_merge_m", &o->lower_level_merge_m, 0.0, 1.0, "m",
+               "Lower levels: drop heights within this of each other are one level");
+  r->AddDouble(prefix + "lower_level_min_run_m", &o->lower_level_min_run_m, 0.0, 10.0, "m",
+               "Lower levels: a lip needs a run at least this long (horizontal) on its level (a landing, not a stair "
+               "tread)");
   r->AddBool(prefix + "truncated_lips_alone", &o->truncated_lips_alone,
              "Lips at the bottom row's floor point (the column's first reading below the floor) make a line only in a "
              "frame whose measured lips make none: they lie beyond an edge that has left the view and turn a measured "

@@ -133,6 +133,17 @@ struct FrontierOptions {
   // measured lips of an oblique edge whose near part has left the view they
   // turn its line towards the image's bottom row.
   bool truncated_lips_alone = true;
+  // Lower levels: past a drop-off of measured height >= lower_level_min_drop_m
+  // (heights within lower_level_merge_m are one level), the lower level's
+  // floor runs are scanned as the floor's are; a run at least
+  // lower_level_min_run_m long (a landing; a stair's tread is 0.25-0.35 m)
+  // ending in readings at least lower_level_min_drop_m farther below gives a
+  // drop-off beyond the first (a landing's own edge). Only lips with readings
+  // beyond count there.
+  bool lower_levels = true;
+  double lower_level_min_drop_m = 0.10;
+  double lower_level_merge_m = 0.05;
+  double lower_level_min_run_m = 0.40;
   // Appearance lip: when the readings beyond lie well below the floor
   // (median < -max(appearance_min_drop_m, noise_sigmas * sigma_h)) and far
   // beyond (>= appearance_min_beyond_m past the lip), but the floor may have

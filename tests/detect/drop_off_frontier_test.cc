@@ -5,6 +5,7 @@
 // plane when no floor is in view.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 
@@ -121,6 +122,50 @@ TEST(DropOffFrontier, AnObliqueEdgeHalfBelowTheViewGivesOneLine) {
   const DropOffResult mixed = Detect(hf, o);
   ASSERT_EQ(mixed.drop_offs.size(), 2u);
   EXPECT_LT(std::min(angle_to_rows(mixed.drop_offs[0]), angle_to_rows(mixed.drop_offs[1])), 5.0);
+}
+
+TEST(DropOffFrontier, ALandingsOwnEdgeIsFoundOnTheLowerLevel) {
+  // A 0.3 m drop at 2.0 m onto a 1.2 m landing, whose far edge drops another
+  // 0.5 m at 3.2 m; a wall at 6 m. The landing's edge is a drop-off of its
+  // own, found by scanning the landing as the floor is scanned.
+  HazardScene s;
+  s.AddFloor(-1.0, 2.0, 0.0);
+  s.AddFloor(2.0, 3.2, -0.3, 3.0, cv::Vec3b(140, 90, 90));
+  s.AddFloor(3.2, 6.0, -0.8, 3.0, cv::Vec3b(90, 140, 90));
+  s.boxes.push_back({Eigen::Vector3d(-3, -0.8, 6.0), Eigen::Vector3d(3, 2.5, 6.2), cv::Vec3b(120, 120, 120)});
+  const HazardFrame hf = RenderHazardScene(s);
+  DropOffOptions o;
+  o.mask = false;
+  o.lines = false;
+  const DropOffResult r = Detect(hf, o);
+  ASSERT_EQ(r.drop_offs.size(), 2u);
+  std::vector<DropOff> d = r.drop_offs;
+  std::sort(d.begin(), d.end(), [](const DropOff& a, const DropOff& b) { return a.distance_m < b.distance_m; });
+  EXPECT_NEAR(d[0].distance_m, 2.0, 0.03);
+  EXPECT_NEAR(d[1].distance_m, 3.2, 0.05);
+  ASSERT_TRUE(d[0].drop_height_m && d[1].drop_height_m);
+  EXPECT_NEAR(*d[0].drop_height_m, 0.3, 0.02);
+  EXPECT_NEAR(*d[1].drop_height_m, 0.5, 0.02);  // the landing's own drop
+  o.frontier_options.lower_levels = false;
+  EXPECT_EQ(Detect(hf, o).drop_offs.size(), 1u);
+}
+
+TEST(DropOffFrontier, AFlightDownIsOneDropOffAtItsTop) {
+  // Stairs down from 2.0 m: 6 treads 0.30 m deep, 0.17 m rise, then a floor
+  // to a wall at 6 m. A tread is too short to be a level of its own: the
+  // flight is one hazard at its top (the scene format's stairs_down).
+  HazardScene s;
+  s.AddFloor(-1.0, 2.0, 0.0);
+  for (int k = 1; k <= 6; ++k) s.AddFloor(2.0 + 0.30 * (k - 1), 2.0 + 0.30 * k, -0.17 * k, 3.0, cv::Vec3b(140, 90, 90));
+  s.AddFloor(3.8, 6.0, -1.19, 3.0, cv::Vec3b(90, 140, 90));
+  s.boxes.push_back({Eigen::Vector3d(-3, -1.19, 6.0), Eigen::Vector3d(3, 2.5, 6.2), cv::Vec3b(120, 120, 120)});
+  const HazardFrame hf = RenderHazardScene(s);
+  DropOffOptions o;
+  o.mask = false;
+  o.lines = false;
+  const DropOffResult r = Detect(hf, o);
+  ASSERT_EQ(r.drop_offs.size(), 1u);
+  EXPECT_NEAR(r.drop_offs[0].distance_m, 2.0, 0.03);
 }
 
 TEST(DropOffFrontier, AppearanceLipBeyondTheFloorRange) {
