@@ -392,6 +392,44 @@ std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vec
   for (const Lip& l : lips) (l.truncated && o.truncated_lips_alone ? truncated : measured).push_back(l);
   FitLipLines(o, measured, cols, &out, lip_pixels);
   if (out.empty()) FitLipLines(o, truncated, cols, &out, lip_pixels);
+  else if (o.truncated_lips_extend) {
+    // Each measured line runs on over the bottom-row columns it explains:
+    // where the line crosses the column's bearing at or before the column's
+    // bound, the edge continues there below the view. Contiguous columns
+    // (gaps <= 0.3 m along the line) extend the segment, so its nearest
+    // point (the reported distance) is the edge's, not the view's.
+    for (DropOff& d : out) {
+      const Eigen::Vector2d a(d.segment.a_in_floor.x(), d.segment.a_in_floor.z());
+      const Eigen::Vector2d b(d.segment.b_in_floor.x(), d.segment.b_in_floor.z());
+      const double len = (b - a).norm();
+      if (len < 1e-6) continue;
+      const Eigen::Vector2d dir = (b - a) / len;
+      std::vector<double> ts;
+      for (const Lip& l : truncated) {
+        const Eigen::Vector2d p(l.p.x, l.p.z);
+        // Solve a + t dir = s p (s in (0, 1]: at or before the bound).
+        const double den = dir.x() * p.y() - dir.y() * p.x();
+        if (std::abs(den) < 1e-9) continue;
+        const double t = (p.x() * a.y() - p.y() * a.x()) / den;
+        const Eigen::Vector2d q = a + t * dir;
+        const double sc = q.dot(p) / p.squaredNorm();
+        if (sc <= 0.0 || sc > 1.0 + 0.02) continue;
+        ts.push_back(t);
+      }
+      std::sort(ts.begin(), ts.end());
+      double lo = 0.0, hi = len;
+      for (auto it = std::lower_bound(ts.begin(), ts.end(), len); it != ts.end() && *it - hi <= 0.3; ++it) hi = std::max(hi, *it);
+      for (auto it = std::upper_bound(ts.begin(), ts.end(), 0.0); it != ts.begin();) {
+        --it;
+        if (lo - *it > 0.3) break;
+        lo = std::min(lo, *it);
+      }
+      if (lo < 0.0 || hi > len) {
+        const std::optional<double> h = d.drop_height_m;
+        d = MakeDropOff(a + lo * dir, a + hi * dir, h ? *h : kNaN, d.source, d.score);
+      }
+    }
+  }
   if (!o.lower_levels) return out;
   // A lower level seen past an edge (a landing) may end in a drop of its own.
   // Each distinct measured drop height is a level: the same scan, with the
@@ -772,6 +810,9 @@ void RegisterOptions(const std::string& prefix, FrontierOptions* o, core::Option
   r->AddBool(prefix + "truncated_lips", &o->truncated_lips,
              "Allow lips whose floor run starts at the image's bottom row, shorter runs included (the chair standing "
              "at the edge)");
+  r->AddBool(prefix + "truncated_lips_extend", &o->truncated_lips_extend,
+             "A measured lip line runs on over the bottom-row lips it explains (crossing their columns at or before "
+             "their bound): the edge's part below the view, so the reported distance is the edge's");
   r->AddBool(prefix + "lower_levels", &o->lower_levels,
              "Look for drop-offs at the far end of a lower level seen past a drop-off (a landing's own edge)");
   r->AddDouble(prefix + "lower_level_min_drop_m", &o->lower_level_min_drop_m, 0.0, 5.0, "m",

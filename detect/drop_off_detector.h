@@ -133,6 +133,11 @@ struct FrontierOptions {
   // measured lips of an oblique edge whose near part has left the view they
   // turn its line towards the image's bottom row.
   bool truncated_lips_alone = true;
+  // ... and a measured line runs on over the bottom-row columns whose
+  // bearing it crosses at or before their bound (contiguous, gaps <= 0.3 m
+  // along it): the edge's part below the view. The reported distance (the
+  // segment's nearest point) is then the edge's, as the truth's is.
+  bool truncated_lips_extend = true;
   // Lower levels: past a drop-off of measured height >= lower_level_min_drop_m
   // (heights within lower_level_merge_m are one level), the lower level's
   // floor runs are scanned as the floor's are; a run at least

@@ -113,9 +113,15 @@ TEST(DropOffFrontier, AnObliqueEdgeHalfBelowTheViewGivesOneLine) {
   const DropOffResult r = Detect(hf, o);
   ASSERT_EQ(r.drop_offs.size(), 1u);
   EXPECT_NEAR(angle_to_rows(r.drop_offs[0]), 30.0, 2.0);
-  // Its nearest point in view: past the perpendicular foot, which is below the image.
-  EXPECT_GT(r.drop_offs[0].distance_m, 0.8);
-  EXPECT_LT(r.drop_offs[0].distance_m, 0.95);
+  // The line runs on over the columns where the edge has left the view, to
+  // the perpendicular foot (0.8 m) below the image.
+  EXPECT_NEAR(r.drop_offs[0].distance_m, 0.8, 0.03);
+  // Ended where the edge leaves the view, its nearest point lies past the foot.
+  o.frontier_options.truncated_lips_extend = false;
+  const DropOffResult in_view = Detect(hf, o);
+  ASSERT_EQ(in_view.drop_offs.size(), 1u);
+  EXPECT_GT(in_view.drop_offs[0].distance_m, 0.85);
+  o.frontier_options.truncated_lips_extend = true;
   // Fitted together, the truncated lips make a second line along the image
   // rows, beyond the edge it stands for: a misplaced second drop-off.
   o.frontier_options.truncated_lips_alone = false;
