@@ -377,6 +377,46 @@ std::vector<Lip> CollectLips(const Frame& f, const FrontierOptions& o) {
   return lips;
 }
 
+// FrontierOptions::truncated_lips_extend: the measured line d runs on over
+// the bottom-row columns it explains. Where it crosses a column's bearing at
+// or before the column's bound, the edge continues there below the view;
+// contiguous columns (gaps <= kMaxGapM along the line) extend the segment,
+// so its nearest point (the reported distance) is the edge's, not the view's.
+void ExtendOverBoundLips(const std::vector<Lip>& truncated, DropOff* d) {
+  constexpr double kMaxGapM = 0.3;       // along the line, between explained columns
+  constexpr double kBoundMargin = 0.02;  // crossing at most 2% past the bound
+  const Eigen::Vector2d a(d->segment.a_in_floor.x(), d->segment.a_in_floor.z());
+  const Eigen::Vector2d b(d->segment.b_in_floor.x(), d->segment.b_in_floor.z());
+  const double len = (b - a).norm();
+  if (len < 1e-6) return;
+  const Eigen::Vector2d dir = (b - a) / len;
+  std::vector<double> ts;
+  for (const Lip& l : truncated) {
+    const Eigen::Vector2d p(l.p.x, l.p.z);
+    // Solve a + t dir = s p (s in (0, 1]: at or before the bound).
+    const double den = dir.x() * p.y() - dir.y() * p.x();
+    if (std::abs(den) < 1e-9) continue;
+    const double t = (p.x() * a.y() - p.y() * a.x()) / den;
+    const Eigen::Vector2d q = a + t * dir;
+    const double sc = q.dot(p) / p.squaredNorm();
+    if (sc <= 0.0 || sc > 1.0 + kBoundMargin) continue;
+    ts.push_back(t);
+  }
+  std::sort(ts.begin(), ts.end());
+  double lo = 0.0, hi = len;
+  for (auto it = std::lower_bound(ts.begin(), ts.end(), len); it != ts.end() && *it - hi <= kMaxGapM; ++it)
+    hi = std::max(hi, *it);
+  for (auto it = std::upper_bound(ts.begin(), ts.end(), 0.0); it != ts.begin();) {
+    --it;
+    if (lo - *it > kMaxGapM) break;
+    lo = std::min(lo, *it);
+  }
+  if (lo < 0.0 || hi > len) {
+    const std::optional<double> h = d->drop_height_m;
+    *d = MakeDropOff(a + lo * dir, a + hi * dir, h ? *h : kNaN, d->source, d->score);
+  }
+}
+
 std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vector<cv::Point>* lip_pixels) {
   const int cols = f.size.width;
   const std::vector<Lip> lips = CollectLips(f, o);
@@ -393,42 +433,7 @@ std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vec
   FitLipLines(o, measured, cols, &out, lip_pixels);
   if (out.empty()) FitLipLines(o, truncated, cols, &out, lip_pixels);
   else if (o.truncated_lips_extend) {
-    // Each measured line runs on over the bottom-row columns it explains:
-    // where the line crosses the column's bearing at or before the column's
-    // bound, the edge continues there below the view. Contiguous columns
-    // (gaps <= 0.3 m along the line) extend the segment, so its nearest
-    // point (the reported distance) is the edge's, not the view's.
-    for (DropOff& d : out) {
-      const Eigen::Vector2d a(d.segment.a_in_floor.x(), d.segment.a_in_floor.z());
-      const Eigen::Vector2d b(d.segment.b_in_floor.x(), d.segment.b_in_floor.z());
-      const double len = (b - a).norm();
-      if (len < 1e-6) continue;
-      const Eigen::Vector2d dir = (b - a) / len;
-      std::vector<double> ts;
-      for (const Lip& l : truncated) {
-        const Eigen::Vector2d p(l.p.x, l.p.z);
-        // Solve a + t dir = s p (s in (0, 1]: at or before the bound).
-        const double den = dir.x() * p.y() - dir.y() * p.x();
-        if (std::abs(den) < 1e-9) continue;
-        const double t = (p.x() * a.y() - p.y() * a.x()) / den;
-        const Eigen::Vector2d q = a + t * dir;
-        const double sc = q.dot(p) / p.squaredNorm();
-        if (sc <= 0.0 || sc > 1.0 + 0.02) continue;
-        ts.push_back(t);
-      }
-      std::sort(ts.begin(), ts.end());
-      double lo = 0.0, hi = len;
-      for (auto it = std::lower_bound(ts.begin(), ts.end(), len); it != ts.end() && *it - hi <= 0.3; ++it) hi = std::max(hi, *it);
-      for (auto it = std::upper_bound(ts.begin(), ts.end(), 0.0); it != ts.begin();) {
-        --it;
-        if (lo - *it > 0.3) break;
-        lo = std::min(lo, *it);
-      }
-      if (lo < 0.0 || hi > len) {
-        const std::optional<double> h = d.drop_height_m;
-        d = MakeDropOff(a + lo * dir, a + hi * dir, h ? *h : kNaN, d.source, d.score);
-      }
-    }
+    for (DropOff& d : out) ExtendOverBoundLips(truncated, &d);
   }
   if (!o.lower_levels) return out;
   // A lower level seen past an edge (a landing) may end in a drop of its own.
@@ -469,8 +474,10 @@ std::vector<DropOff> Frontier(const Frame& f, const FrontierOptions& o, std::vec
       bool beyond = false;
       for (size_t i = 0; i < upper_lines; ++i) {
         if (out[i].drop_height_m && std::abs(*out[i].drop_height_m - level) < o.lower_level_merge_m &&
-            d.distance_m > out[i].distance_m)
+            d.distance_m > out[i].distance_m) {
           beyond = true;
+          break;
+        }
       }
       // As high as the level's own threshold (a stereo matcher's far noise
       // on the lower level gives lips a few centimetres deep).
