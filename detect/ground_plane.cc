@@ -229,6 +229,7 @@ void ApplyWeakSupportPrior(const Cloud& grid, PriorKind kind, const PlanePrior& 
                            GroundPlaneResult* result) {
   result->normal_from_prior = false;
   result->forward_extent_m = 0.0;
+  result->lateral_extent_m = 0.0;
   const float threshold = static_cast<float>(options.inlier_threshold_m);
   const float min_cos = MinCos(options);
   auto inliers_of = [&](const Plane3& p) {
@@ -249,20 +250,24 @@ void ApplyWeakSupportPrior(const Cloud& grid, PriorKind kind, const PlanePrior& 
   // Only inliers whose local normal confirmed them count: far inliers (no
   // normal check) include the lines where a tilted plane cuts walls and the
   // lower floor beyond a drop-off, which would fake a long floor.
-  std::vector<float> along;
+  const Eigen::Vector3f across = forward.cross(plane->normal).normalized().cast<float>();
+  std::vector<float> along, side;
   along.reserve(inliers.size());
+  side.reserve(inliers.size());
   for (size_t i : inliers) {
     if (!grid.normals.empty() && grid.normals[i].isZero()) continue;
     along.push_back(forward.cast<float>().dot(grid.points[i]));
+    side.push_back(across.dot(grid.points[i]));
   }
-  if (along.empty()) along.push_back(0.0f);
-  auto percentile = [&](double q) {
-    const size_t k = static_cast<size_t>(q * (along.size() - 1));
-    std::nth_element(along.begin(), along.begin() + k, along.end());
-    return along[k];
+  if (along.empty()) along.push_back(0.0f), side.push_back(0.0f);
+  auto percentile = [](std::vector<float>* values, double q) {
+    const size_t k = static_cast<size_t>(q * (values->size() - 1));
+    std::nth_element(values->begin(), values->begin() + k, values->end());
+    return (*values)[k];
   };
-  const double lo = percentile(0.05), hi = percentile(0.95);
+  const double lo = percentile(&along, 0.05), hi = percentile(&along, 0.95);
   result->forward_extent_m = hi - lo;
+  result->lateral_extent_m = percentile(&side, 0.95) - percentile(&side, 0.05);
   if (!(options.weak_support_forward_extent_m > 0.0) || result->forward_extent_m >= options.weak_support_forward_extent_m)
     return;
   // With a reference plane: the floor under the chair, as it is (the rigid

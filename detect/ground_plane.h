@@ -197,6 +197,7 @@ struct GroundPlaneResult {
   int iterations = 0;          // hypotheses drawn
   double inlier_rms_m = 0.0;   // rms distance of the final inliers
   double forward_extent_m = 0.0;  // 5th-95th percentile span of the inliers ahead
+  double lateral_extent_m = 0.0;  // and across (on the plane, square to ahead)
   bool normal_from_prior = false; // weak support: normal taken from the prior
   bool reference_kept = false;    // the reference plane reported as it is (keep_reference_plane)
   std::string failure;         // why no plane, when none

@@ -24,6 +24,10 @@ double MsSince(Clock::time_point start) {
 }  // namespace
 
 bool HazardOptions::Check(std::string* why) const {
+  if (!(confirmed_floor_min_width_m >= 0.0)) {
+    if (why) *why = "hazards.confirmed_floor_min_width_m must be >= 0";
+    return false;
+  }
   if (!(held_floor_max_s >= 0.0)) {
     if (why) *why = "hazards.held_floor_max_s must be >= 0";
     return false;
@@ -177,6 +181,11 @@ void RegisterOptions(const std::string& prefix, HazardOptions* o, core::OptionRe
   r->AddDouble(prefix + "held_floor_max_s", &o->held_floor_max_s, 0.0, 60.0, "s",
                "With no floor plane in view, run the drop-off and stairs stages on the last plane found for up to this "
                "long (s); 0 = off");
+  r->AddBool(prefix + "confirmed_floor_only", &o->confirmed_floor_only,
+             "Drop-offs and stairs only on a well-supported plane, one at least confirmed_floor_min_width_m wide, or "
+             "one gated by a well-supported reference plane");
+  r->AddDouble(prefix + "confirmed_floor_min_width_m", &o->confirmed_floor_min_width_m, 0.0, 20.0, "m",
+               "A plane whose inliers span this much across (m, 5th-95th percentile) is a confirmed floor");
   RegisterOptions(prefix + "stairs_up.", &o->stairs_up, r);
   RegisterOptions(prefix + "door.", &o->door, r);
   RegisterOptions(prefix + "memory.", &o->memory, r);

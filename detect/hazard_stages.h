@@ -44,6 +44,19 @@ struct HazardOptions {
   // stopped 1 m before stairs no floor is in view at all). Seconds, counted
   // in frames of the source's nominal rate; 0 = off.
   double held_floor_max_s = 5.0;
+  // Drop-offs and stairs only on a confirmed floor: a plane that is itself
+  // well supported (GroundPlaneOptions::weak_support_forward_extent_m), or
+  // whose inliers span at least confirmed_floor_min_width_m across (the
+  // floor a chair drives on is wider than the chair: 0.7 m), or one
+  // admitted while a well-supported reference plane exists (the reference
+  // gates then hold it to that floor). Without one there is no floor to
+  // measure a drop from: a stereo pair on an untextured floor fits the one
+  // textured horizontal surface in view (a box top, 0.3 m up, 0.4 m wide),
+  // and every lip found on it is false. A Kinect 1.6 m from a drop sees a
+  // floor strip only 0.6 m deep but 1.2 m wide. The ground mask and the
+  // obstacles still use the plane.
+  bool confirmed_floor_only = true;
+  double confirmed_floor_min_width_m = 0.8;
   StairsOptions stairs_up;
   DoorOptions door;
   // A door whose midpoint lies within door_on_hazard_m of a drop-off's or

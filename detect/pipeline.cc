@@ -48,6 +48,7 @@ void Pipeline::Reset() {
   previous_plane_.reset();
   reference_height_m_.reset();
   reference_normal_in_cam_.reset();
+  floor_confirmed_ = false;
   ego_motion_->Reset();
   time_to_contact_->Reset();
   obstacle_tracker_.Reset();
@@ -213,8 +214,16 @@ void Pipeline::EstimatePlane(const FrameContext& c, Detections* detections) {
     previous_plane_ = detections->ground_plane;
     previous_index_ = frame.index;
     // The reference plane follows well-supported planes only, slowly; any plane keeps it alive.
-    UpdatePlaneReference(last_.ground_plane, o, &reference_height_m_, &reference_normal_in_cam_);
+    const bool gated_by_reference = prior.reference_normal_in_cam.has_value();
+    const bool well_supported =
+        UpdatePlaneReference(last_.ground_plane, o, &reference_height_m_, &reference_normal_in_cam_);
     reference_index_ = frame.index;
+    // Confirmation carries over to a plane followed from a confirmed one
+    // (the previous-plane prior's gates): at an edge approached obliquely
+    // the floor strip in view narrows below the chair's width.
+    const bool followed = prior.previous.has_value() && last_.ground_plane.prior_used == "previous";
+    floor_confirmed_ = well_supported || gated_by_reference || (followed && floor_confirmed_) ||
+                       last_.ground_plane.lateral_extent_m >= options_.hazards.confirmed_floor_min_width_m;
   }
 }
 
@@ -240,7 +249,9 @@ void Pipeline::ProcessWithoutFloor(const FrameContext& c, Detections* detections
   // floor below is in view, and stopped 1 m before stairs no floor at all
   // (the Kinect's lowest ray meets the floor 1.02 m ahead).
   const HazardOptions& hazards = options_.hazards;
+  // floor_confirmed_ is the last plane's (this frame has none).
   if (previous_plane_ && (hazards.drop_offs || hazards.stairs) && frame.index > previous_index_ &&
+      (floor_confirmed_ || !hazards.confirmed_floor_only) &&
       frame.index - previous_index_ <= core::FramesIn(hazards.held_floor_max_s, c.frame_rate_hz)) {
     const FloorFrame held(*previous_plane_);
     const cv::Mat points = ComputeFloorPoints(last_.depth_m, *c.rays, held, options_.floor_points);
@@ -371,7 +382,9 @@ void Pipeline::ProcessWithFloor(const FrameContext& c, Detections* detections) {
         HazardStageInput input = MakeHazardInput(c, *last_.floor, last_.points_in_floor, detections->ground_mask);
         if (!last_.color_on_depth.empty()) input.color_on_depth = last_.color_on_depth;
         input.concurrent = options_.concurrent_stages;
-        RunHazardStages(input, options_.hazards, &hazard_out, &last_.hazards);
+        HazardOptions hazards = options_.hazards;
+        if (hazards.confirmed_floor_only && !floor_confirmed_) hazards.drop_offs = hazards.stairs = false;
+        RunHazardStages(input, hazards, &hazard_out, &last_.hazards);
       },
       [&] {
         TrackObstacles(c, detections);

@@ -493,5 +493,40 @@ TEST(DropOffFrontier, PipelineKeepsReportingOnTheLastPlaneWhenNoFloorIsInView) {
   EXPECT_TRUE(d2.drop_offs.empty());
 }
 
+// A stereo pair on an untextured floor sees no floor, only the textured
+// top of a box 0.3 m high: a horizontal patch 0.4 m wide and 0.5 m deep,
+// with the real floor showing past it. The patch is the best plane in view,
+// but it is no floor the chair drives on, and the lip at its far edge is no
+// drop-off: hazards need a confirmed floor (HazardOptions::confirmed_floor_only).
+TEST(DropOffFrontier, APatchNarrowerThanTheChairIsNoFloorToMeasureADropFrom) {
+  HazardScene s;
+  s.boxes.push_back({Eigen::Vector3d(0.0, -0.3, 1.2), Eigen::Vector3d(0.4, 0.0, 1.7), cv::Vec3b(150, 150, 150)});
+  s.AddFloor(-1.0, 9.0, -0.3);
+  HazardFrame h = RenderHazardScene(s);
+  // The untextured floor returns nothing, except a patch past the box (its
+  // shadow ends 1.7 x 1.2 / 0.9 = 2.27 m ahead) that the lip's test needs.
+  for (int v = 0; v < h.frame.depth_m.rows; ++v) {
+    for (int u = 0; u < h.frame.depth_m.cols; ++u) {
+      const cv::Vec3f& p = h.points_in_floor.at<cv::Vec3f>(v, u);
+      const bool on_box = p[1] > -0.01f;
+      const bool past_box = p[0] >= 0.0f && p[0] <= 0.4f && p[2] >= 2.2f && p[2] <= 2.8f;
+      if (!on_box && !past_box) h.frame.depth_m.at<float>(v, u) = 0.0f;
+    }
+  }
+  h.frame.sensor = "kinect_v1";
+  PipelineOptions options = PresetFor("kinect_v1");
+  options.ego_motion.enabled = false;
+  options.hazards.stairs = options.hazards.doors = false;
+  options.hazards.confirmed_floor_only = false;
+  const Detections unconfirmed = Pipeline(options).Process(h.frame);
+  ASSERT_TRUE(unconfirmed.ground_plane.has_value());
+  EXPECT_NEAR(unconfirmed.ground_plane->camera_height_m, 0.9, 0.02);  // the box top
+  ASSERT_FALSE(unconfirmed.drop_offs.empty());  // what the detector would report on it
+  options.hazards.confirmed_floor_only = true;
+  const Detections confirmed = Pipeline(options).Process(h.frame);
+  ASSERT_TRUE(confirmed.ground_plane.has_value());  // still the plane of the ground mask
+  EXPECT_TRUE(confirmed.drop_offs.empty());
+}
+
 }  // namespace
 }  // namespace wheelsight::detect
