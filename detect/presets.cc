@@ -27,9 +27,11 @@ const std::vector<Preset>& Presets() {
            {"detect.hazards.drop_off.frontier_options.floor_visible_max_depth_m", "4.0"},
            // ... but a lip with nothing returned beyond needs silent rows
            // where a surface sloping down by 2.8 deg would still be seen
-           // (about the old 3.3 m reach): the sensor loses a 4.8 deg ramp
-           // down at 9 deg of grazing incidence, and silence past its top
-           // edge is no drop (the shipped ramp; docs/detect.md).
+           // (about the old 3.3 m reach): past 3 m the shipped ramp's dark
+           // rubber (IR albedo 0.08) returns nothing, and silence past its
+           // top edge is no drop. Depth cannot tell a dark surface from a
+           // void there; the floor's slope before the lip does not either
+           // (level: the ramp returns nothing at all). docs/detect.md.
            {"detect.hazards.drop_off.frontier_options.no_return_ramp_deg", "2.8"},
            // Silence past a lip line seen along the view is a side wall at
            // grazing incidence, not a drop.
