@@ -182,8 +182,9 @@ void RegisterOptions(const std::string& prefix, HazardOptions* o, core::OptionRe
                "With no floor plane in view, run the drop-off and stairs stages on the last plane found for up to this "
                "long (s); 0 = off");
   r->AddBool(prefix + "confirmed_floor_only", &o->confirmed_floor_only,
-             "Drop-offs and stairs only on a well-supported plane, one at least confirmed_floor_min_width_m wide, or "
-             "one gated by a well-supported reference plane");
+             "Drop-offs and stairs only on a confirmed floor: a well-supported plane, one at least "
+             "confirmed_floor_min_width_m wide, one gated by a well-supported reference, or one followed from a "
+             "confirmed plane");
   r->AddDouble(prefix + "confirmed_floor_min_width_m", &o->confirmed_floor_min_width_m, 0.0, 20.0, "m",
                "A plane whose inliers span this much across (m, 5th-95th percentile) is a confirmed floor");
   RegisterOptions(prefix + "stairs_up.", &o->stairs_up, r);
