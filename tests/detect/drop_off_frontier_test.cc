@@ -528,5 +528,30 @@ TEST(DropOffFrontier, APatchNarrowerThanTheChairIsNoFloorToMeasureADropFrom) {
   EXPECT_TRUE(confirmed.drop_offs.empty());
 }
 
+// A floor confirmed once stays confirmed while the plane is followed from
+// frame to frame: at an edge the strip of floor in view can be narrower
+// than the chair (an oblique edge, a narrow landing) without the drop-off
+// being lost (the strip here spans 0.5 m ahead and 0.5 m across: neither
+// well supported nor the chair's width; without the carry-over no drop-off).
+TEST(DropOffFrontier, ANarrowStripFollowedFromAConfirmedFloorKeepsItsDropOff) {
+  PipelineOptions options = PresetFor("kinect_v1");
+  options.ego_motion.enabled = false;
+  options.hazards.stairs = options.hazards.doors = false;
+  HazardScene wide;
+  wide.AddFloor(-1.0, 1.6, 0.0);
+  wide.AddFloor(1.6, 9.0, -0.4, 3.0, cv::Vec3b(140, 90, 90));
+  HazardScene narrow;  // a 0.6 m wide strip, ending 1.5 m ahead, the lower floor all round
+  narrow.AddFloor(-1.0, 1.5, 0.0, 0.3);
+  narrow.AddFloor(-1.0, 9.0, -0.4, 3.0, cv::Vec3b(140, 90, 90));
+  Pipeline followed(options);
+  ASSERT_FALSE(followed.Process(FrameAt(wide, 0)).drop_offs.empty());
+  const Detections d1 = followed.Process(FrameAt(narrow, 1));
+  ASSERT_TRUE(d1.ground_plane.has_value());
+  EXPECT_NEAR(d1.ground_plane->camera_height_m, 0.9, 0.02);
+  bool far_edge = false;
+  for (const DropOff& d : d1.drop_offs) far_edge = far_edge || std::abs(d.distance_m - 1.5) < 0.1;
+  EXPECT_TRUE(far_edge);
+}
+
 }  // namespace
 }  // namespace wheelsight::detect
