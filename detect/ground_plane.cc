@@ -259,7 +259,10 @@ void ApplyWeakSupportPrior(const Cloud& grid, PriorKind kind, const PlanePrior& 
     along.push_back(forward.cast<float>().dot(grid.points[i]));
     side.push_back(across.dot(grid.points[i]));
   }
-  if (along.empty()) along.push_back(0.0f), side.push_back(0.0f);
+  if (along.empty()) {
+    along.push_back(0.0f);
+    side.push_back(0.0f);
+  }
   auto percentile = [](std::vector<float>* values, double q) {
     const size_t k = static_cast<size_t>(q * (values->size() - 1));
     std::nth_element(values->begin(), values->begin() + k, values->end());

@@ -49,7 +49,9 @@ struct HazardOptions {
   // whose inliers span at least confirmed_floor_min_width_m across (the
   // floor a chair drives on is wider than the chair: 0.7 m), or one
   // admitted while a well-supported reference plane exists (the reference
-  // gates then hold it to that floor). Without one there is no floor to
+  // gates then hold it to that floor), or one followed from a confirmed
+  // plane by the previous-plane prior (at an edge approached obliquely the
+  // strip in view narrows below the chair's width). Without one there is no floor to
   // measure a drop from: a stereo pair on an untextured floor fits the one
   // textured horizontal surface in view (a box top, 0.3 m up, 0.4 m wide),
   // and every lip found on it is false. A Kinect 1.6 m from a drop sees a

@@ -382,9 +382,13 @@ void Pipeline::ProcessWithFloor(const FrameContext& c, Detections* detections) {
         HazardStageInput input = MakeHazardInput(c, *last_.floor, last_.points_in_floor, detections->ground_mask);
         if (!last_.color_on_depth.empty()) input.color_on_depth = last_.color_on_depth;
         input.concurrent = options_.concurrent_stages;
-        HazardOptions hazards = options_.hazards;
-        if (hazards.confirmed_floor_only && !floor_confirmed_) hazards.drop_offs = hazards.stairs = false;
-        RunHazardStages(input, hazards, &hazard_out, &last_.hazards);
+        if (options_.hazards.confirmed_floor_only && !floor_confirmed_) {
+          HazardOptions unconfirmed = options_.hazards;  // no floor to measure a drop or a riser from
+          unconfirmed.drop_offs = unconfirmed.stairs = false;
+          RunHazardStages(input, unconfirmed, &hazard_out, &last_.hazards);
+        } else {
+          RunHazardStages(input, options_.hazards, &hazard_out, &last_.hazards);
+        }
       },
       [&] {
         TrackObstacles(c, detections);

@@ -170,8 +170,9 @@ class Pipeline {
   std::optional<double> reference_height_m_;
   std::optional<Eigen::Vector3d> reference_normal_in_cam_;
   int64_t reference_index_ = 0;
-  // This frame's plane is, or is gated by, a well-supported floor
-  // (HazardOptions::confirmed_floor_only).
+  // The last plane found is a confirmed floor (HazardOptions::confirmed_floor_only):
+  // well supported, the chair's width, gated by the reference, or followed
+  // from a confirmed plane.
   bool floor_confirmed_ = false;
   PipelineIntermediates last_;
   std::optional<EgoMotionEstimator> ego_motion_;
